@@ -1,0 +1,1 @@
+//! fmu-dahlquist (work in progress)
