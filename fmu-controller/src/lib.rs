@@ -1,1 +1,306 @@
-//! fmu-controller (work in progress)
+//! `DLPMController.fmu`: estimation, trajectory, feedback/feedforward and overactuated
+//! commutation of the double layer planar motor behind FMI 2.0 Co-Simulation.
+//!
+//! The interface is the contract of DESIGN.md §5 (names are fixed; add, don't rename).
+//!
+//! STATUS: interface only. The control (issue 6) has not landed: every output holds zero and
+//! the inputs are accepted but have no effect. The README says so too.
+
+use fmi2::variables::{Boolean, Integer, IntegerArray, Real, RealArray, Str};
+use fmi2::{Context, Decl, ModelError, ModelInfo, Slave, TableBuilder, View};
+use serde::{Deserialize, Serialize};
+
+const POSE_UNITS: [&str; 6] = ["m", "m", "m", "rad", "rad", "rad"];
+const POSE_NAMES: [&str; 6] = [
+    "x",
+    "y",
+    "z",
+    "rotation chi about x",
+    "rotation psi about y",
+    "rotation zeta about z",
+];
+const WRENCH_UNITS: [&str; 6] = ["N", "N", "N", "N.m", "N.m", "N.m"];
+const WRENCH_NAMES: [&str; 6] = [
+    "Fx",
+    "Fy",
+    "Fz",
+    "torque about x",
+    "torque about y",
+    "torque about z",
+];
+
+pub struct Vars {
+    pub y: RealArray,
+    pub i: RealArray,
+    pub sel: IntegerArray,
+    pub qhat: RealArray,
+    pub r: RealArray,
+    pub what: RealArray,
+    pub ffhat: RealArray,
+    pub commutation: Integer,
+    pub nf_ctrl: Integer,
+    pub ff_oa: Boolean,
+    pub dist_amp: Real,
+    pub dist_freq: Real,
+    pub dist_coil: Integer,
+    pub bandwidth: Real,
+    pub x_ref: Real,
+    pub y_ref: Real,
+    pub z_ref: Real,
+    pub traj_dx: Real,
+    pub v_max: Real,
+    pub a_max: Real,
+    pub j_max: Real,
+    pub s_max: Real,
+    pub t_move: Real,
+    pub config: Str,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct State {
+    samples: u64,
+}
+
+pub struct Controller {
+    state: State,
+}
+
+impl Slave for Controller {
+    type Vars = Vars;
+    type State = State;
+
+    fn info() -> ModelInfo {
+        ModelInfo {
+            model_name: "DLPMController",
+            model_identifier: "DLPMController",
+            description: "Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, \
+                          overactuated commutation (Ts = 100 us). STATUS: interface only, outputs hold zero (control not yet implemented)",
+            version: env!("CARGO_PKG_VERSION"),
+            author: "DLPM co-simulation project",
+            default_start_time: 0.0,
+            default_stop_time: 1.0,
+            default_step_size: 1e-4,
+            log_categories: &[("logProgress", "Progress of long work (building coupling tables)")],
+        }
+    }
+
+    fn declare(t: &mut TableBuilder) -> Vars {
+        Vars {
+            y: t.real_array(
+                "y",
+                9,
+                Decl::continuous_input(
+                    "Interferometer {k} (1-3 along x, 4-6 along y, 7-9 along z)",
+                )
+                .unit("m"),
+                |_| 0.0,
+            ),
+            i: t.real_array(
+                "i",
+                40,
+                Decl::discrete_output("Current demand of amplifier {k}").unit("A"),
+                |_| 0.0,
+            ),
+            sel: t.integer_array(
+                "sel",
+                40,
+                Decl::discrete_output(
+                    "Quadrant (1..4) whose copy of coil {k} amplifier {k} drives",
+                ),
+                |_| 1,
+            ),
+            qhat: t.real_array_with(
+                "qhat",
+                6,
+                |k| {
+                    Decl::discrete_output(&format!("Estimated pose: {}", POSE_NAMES[k]))
+                        .unit(POSE_UNITS[k])
+                },
+                |_| 0.0,
+            ),
+            r: t.real_array_with(
+                "r",
+                6,
+                |k| {
+                    Decl::discrete_output(&format!("Reference pose: {}", POSE_NAMES[k]))
+                        .unit(POSE_UNITS[k])
+                },
+                |_| 0.0,
+            ),
+            what: t.real_array_with(
+                "What",
+                6,
+                |k| {
+                    Decl::discrete_output(&format!("Wrench demand W-hat: {}", WRENCH_NAMES[k]))
+                        .unit(WRENCH_UNITS[k])
+                },
+                |_| 0.0,
+            ),
+            ffhat: t.real_array(
+                "Ffhat",
+                9,
+                Decl::discrete_output("Modal force demand F-hat_f of flexible mode {k}")
+                    .unit("N/kg0.5"),
+                |_| 0.0,
+            ),
+            commutation: t.integer(
+                "commutation",
+                Decl::parameter(
+                    "Commutation: 1 rigid-body, eqs. (5)-(6); 2 overactuated, eqs. (10)-(12)",
+                )
+                .range(1.0, 2.0),
+                2,
+            ),
+            nf_ctrl: t.integer(
+                "nf_ctrl",
+                Decl::parameter(
+                    "Number of flexible modes controlled by the overactuated commutation (S_f)",
+                )
+                .range(0.0, 9.0),
+                4,
+            ),
+            ff_oa: t.boolean(
+                "ff_oa",
+                Decl::parameter("Overactuation feedforward -Gamma_d(q) i_d of eq. (13) on"),
+                false,
+            ),
+            dist_amp: t.real(
+                "dist_amp",
+                Decl::parameter("Disturbance current amplitude")
+                    .unit("A")
+                    .range(0.0, 10.0),
+                0.0,
+            ),
+            dist_freq: t.real(
+                "dist_freq",
+                Decl::parameter("Disturbance current frequency")
+                    .unit("Hz")
+                    .range(0.0, 5000.0),
+                0.0,
+            ),
+            dist_coil: t.integer(
+                "dist_coil",
+                Decl::parameter(
+                    "Amplifier carrying the disturbance, taken out of the commutation (0: none)",
+                )
+                .range(0.0, 40.0),
+                0,
+            ),
+            bandwidth: t.real(
+                "bandwidth",
+                Decl::parameter("Crossover frequency of the feedback loops")
+                    .unit("Hz")
+                    .range(0.1, 500.0),
+                9.5,
+            ),
+            x_ref: t.real(
+                "x_ref",
+                Decl::parameter("Set-point x (start of the move)")
+                    .unit("m")
+                    .range(-0.2, 0.2),
+                0.0,
+            ),
+            y_ref: t.real(
+                "y_ref",
+                Decl::parameter("Set-point y").unit("m").range(-0.2, 0.2),
+                0.0,
+            ),
+            z_ref: t.real(
+                "z_ref",
+                Decl::parameter("Set-point z of the centre of mass")
+                    .unit("m")
+                    .range(0.0, 0.05),
+                7.8e-3,
+            ),
+            traj_dx: t.real(
+                "traj_dx",
+                Decl::parameter(
+                    "Length of the x move of the fourth-order trajectory (0: standstill)",
+                )
+                .unit("m")
+                .range(-0.4, 0.4),
+                0.0,
+            ),
+            v_max: t.real(
+                "v_max",
+                Decl::parameter("Trajectory velocity bound")
+                    .unit("m/s")
+                    .range(1e-6, 10.0),
+                0.05,
+            ),
+            a_max: t.real(
+                "a_max",
+                Decl::parameter("Trajectory acceleration bound")
+                    .unit("m/s2")
+                    .range(1e-6, 100.0),
+                1.0,
+            ),
+            j_max: t.real(
+                "j_max",
+                Decl::parameter("Trajectory jerk bound")
+                    .unit("m/s3")
+                    .range(1e-6, 1e5),
+                50.0,
+            ),
+            s_max: t.real(
+                "s_max",
+                Decl::parameter("Trajectory snap bound")
+                    .unit("m/s4")
+                    .range(1e-6, 1e8),
+                5000.0,
+            ),
+            t_move: t.real(
+                "t_move",
+                Decl::parameter("Start time of the move")
+                    .unit("s")
+                    .range(0.0, 1e4),
+                0.5,
+            ),
+            config: t.string(
+                "config",
+                Decl::parameter("JSON/TOML file overriding any default (empty: defaults)"),
+                "",
+            ),
+        }
+    }
+
+    fn initialize(v: &Vars, view: &mut View, _ctx: &mut Context) -> Result<Self, ModelError> {
+        if !view.string(v.config).is_empty() {
+            return Err(ModelError::error(format!(
+                "config `{}`: configuration files are not supported yet (controller not implemented)",
+                view.string(v.config)
+            )));
+        }
+        Ok(Controller {
+            state: State { samples: 0 },
+        })
+    }
+
+    fn do_step(
+        &mut self,
+        _v: &Vars,
+        _view: &mut View,
+        _t: f64,
+        _h: f64,
+        _ctx: &mut Context,
+    ) -> Result<(), ModelError> {
+        self.state.samples += 1;
+        Ok(())
+    }
+
+    fn state(&self) -> State {
+        self.state.clone()
+    }
+
+    fn restore(&mut self, s: &State) {
+        self.state = s.clone();
+    }
+}
+
+fmi2::export_fmu!(Controller);
+
+/// The model description written into `DLPMController.fmu` and committed as
+/// `modelDescription/DLPMController.xml`.
+pub fn model_description() -> String {
+    fmi2::description::model_description_xml::<Controller>()
+}

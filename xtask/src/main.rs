@@ -1,1 +1,271 @@
-fn main() {}
+//! `cargo xtask <command>`: the project's automation, in Rust so that it runs wherever cargo does.
+//!
+//! - `dist [--dev]`: build the FMU libraries (release, or the optimised dev profile) and write
+//!   `dist/DLPMPlant.fmu`, `dist/DLPMController.fmu` (and the layer's test model
+//!   `Dahlquist.fmu`), each with its generated modelDescription.xml;
+//! - `model-descriptions`: rewrite the committed `modelDescription/*.xml` from the code (a test
+//!   fails while they differ);
+//! - `test`: formatting and lint checks, all Rust tests, the FMUs, a pinned Python `.venv`, and
+//!   the pytest suite under `tests/`;
+//! - `reproduce`: the paper's experiments (not yet: needs the plant and controller physics).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+struct Fmu {
+    /// Model identifier: FMU file name and shared-library name inside it.
+    id: &'static str,
+    /// Cargo package that builds its cdylib.
+    package: &'static str,
+    /// Shipped in the FMU's `resources/` folder, when it exists.
+    resources: &'static str,
+    /// Part of the product (committed description under modelDescription/) or the layer's test model.
+    product: bool,
+}
+
+const FMUS: &[Fmu] = &[
+    Fmu {
+        id: "DLPMPlant",
+        package: "fmu-plant",
+        resources: "fmu-plant/resources",
+        product: true,
+    },
+    Fmu {
+        id: "DLPMController",
+        package: "fmu-controller",
+        resources: "fmu-controller/resources",
+        product: true,
+    },
+    Fmu {
+        id: "Dahlquist",
+        package: "fmu-dahlquist",
+        resources: "fmu-dahlquist/resources",
+        product: false,
+    },
+];
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."))
+}
+
+fn run(cmd: &mut Command) -> Result<(), String> {
+    eprintln!("xtask: running {cmd:?}");
+    let st = cmd
+        .status()
+        .map_err(|e| format!("cannot start {cmd:?}: {e}"))?;
+    if st.success() {
+        Ok(())
+    } else {
+        Err(format!("{cmd:?} failed ({st})"))
+    }
+}
+
+fn cargo() -> Command {
+    let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+    c.current_dir(root());
+    c
+}
+
+/// Build the cdylibs and zip the FMUs into `out_dir`. Returns the FMU paths.
+fn dist(release: bool, out_dir: &Path, with_test_model: bool) -> Result<Vec<PathBuf>, String> {
+    let mut build = cargo();
+    build.arg("build");
+    if release {
+        build.arg("--release");
+    }
+    for f in FMUS {
+        build.args(["-p", f.package]);
+    }
+    run(&mut build)?;
+    let target = std::env::var("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| root().join("target"));
+    let lib_dir = target.join(if release { "release" } else { "debug" });
+    std::fs::create_dir_all(out_dir)
+        .map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+    let abi_dir = target.join("fmi2-abi");
+    std::fs::create_dir_all(&abi_dir)
+        .map_err(|e| format!("cannot create {}: {e}", abi_dir.display()))?;
+    let mut written = vec![];
+    for f in FMUS.iter().filter(|f| f.product || with_test_model) {
+        let so = lib_dir.join(format!("lib{}.so", f.package.replace('-', "_")));
+        let path = out_dir.join(format!("{}.fmu", f.id));
+        let (xml, header) = generated_texts(&so)?;
+        write_fmu(&path, f, &so, &xml)?;
+        std::fs::write(abi_dir.join(format!("{}.h", f.id)), header)
+            .map_err(|e| format!("cannot write ABI header: {e}"))?;
+        eprintln!("xtask: wrote {}", path.display());
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// The model description and ABI header, asked from the built library itself.
+fn generated_texts(so: &Path) -> Result<(String, String), String> {
+    type Text = unsafe extern "C" fn() -> *const std::ffi::c_char;
+    // SAFETY: our own library; the two functions take nothing and return static C strings.
+    unsafe {
+        let lib = libloading::Library::new(so)
+            .map_err(|e| format!("cannot load {}: {e}", so.display()))?;
+        let get = |name: &[u8]| -> Result<String, String> {
+            let f: libloading::Symbol<Text> = lib
+                .get(name)
+                .map_err(|e| format!("{}: {e}", so.display()))?;
+            Ok(std::ffi::CStr::from_ptr(f()).to_string_lossy().into_owned())
+        };
+        Ok((
+            get(b"fmi2_layer_model_description")?,
+            get(b"fmi2_layer_abi_header")?,
+        ))
+    }
+}
+
+fn write_fmu(path: &Path, f: &Fmu, so: &Path, xml: &str) -> Result<(), String> {
+    use zip::write::SimpleFileOptions;
+    let binary = std::fs::read(so).map_err(|e| format!("cannot read {}: {e}", so.display()))?;
+    let file = std::fs::File::create(path)
+        .map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let opts = SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .last_modified_time(zip::DateTime::default());
+    let err = |e: &dyn std::fmt::Display| format!("writing {}: {e}", path.display());
+    zip.start_file("modelDescription.xml", opts)
+        .map_err(|e| err(&e))?;
+    zip.write_all(xml.as_bytes()).map_err(|e| err(&e))?;
+    zip.start_file(format!("binaries/linux64/{}.so", f.id), opts)
+        .map_err(|e| err(&e))?;
+    zip.write_all(&binary).map_err(|e| err(&e))?;
+    zip.add_directory("resources/", opts).map_err(|e| err(&e))?;
+    let res = root().join(f.resources);
+    if res.is_dir() {
+        let mut entries: Vec<_> = std::fs::read_dir(&res)
+            .map_err(|e| err(&e))?
+            .filter_map(|e| e.ok())
+            .map(|e| e.path())
+            .collect();
+        entries.sort();
+        for p in entries.into_iter().filter(|p| p.is_file()) {
+            let name = p
+                .file_name()
+                .and_then(|n| n.to_str())
+                .ok_or_else(|| format!("bad resource file name {}", p.display()))?;
+            zip.start_file(format!("resources/{name}"), opts)
+                .map_err(|e| err(&e))?;
+            zip.write_all(&std::fs::read(&p).map_err(|e| err(&e))?)
+                .map_err(|e| err(&e))?;
+        }
+    }
+    zip.finish().map_err(|e| err(&e))?;
+    Ok(())
+}
+
+fn model_descriptions() -> Result<(), String> {
+    let dir = root().join("modelDescription");
+    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    let fmu_dir = root().join("target/fmu-test");
+    dist(false, &fmu_dir, false)?;
+    let lib_dir = std::env::var("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| root().join("target"))
+        .join("debug");
+    for f in FMUS.iter().filter(|f| f.product) {
+        let p = dir.join(format!("{}.xml", f.id));
+        let (xml, _) =
+            generated_texts(&lib_dir.join(format!("lib{}.so", f.package.replace('-', "_"))))?;
+        std::fs::write(&p, xml).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+        eprintln!("xtask: wrote {}", p.display());
+    }
+    Ok(())
+}
+
+/// `.venv` with the pinned requirements; reinstalled only when the requirements change.
+fn venv() -> Result<PathBuf, String> {
+    let venv = root().join(".venv");
+    let py = venv.join("bin/python");
+    if !py.exists() {
+        run(Command::new("python3").args(["-m", "venv"]).arg(&venv))?;
+    }
+    let req = root().join("tests/requirements.txt");
+    let want =
+        std::fs::read_to_string(&req).map_err(|e| format!("cannot read {}: {e}", req.display()))?;
+    let stamp = venv.join(".requirements-installed");
+    if std::fs::read_to_string(&stamp).ok().as_deref() != Some(want.as_str()) {
+        run(Command::new(&py)
+            .args([
+                "-m",
+                "pip",
+                "install",
+                "--quiet",
+                "--disable-pip-version-check",
+                "-r",
+            ])
+            .arg(&req))?;
+        std::fs::write(&stamp, want).map_err(|e| e.to_string())?;
+    }
+    Ok(py)
+}
+
+fn test() -> Result<(), String> {
+    run(cargo().args(["fmt", "--all", "--check"]))?;
+    run(cargo().args([
+        "clippy",
+        "--workspace",
+        "--all-targets",
+        "--quiet",
+        "--",
+        "-D",
+        "warnings",
+    ]))?;
+    run(cargo().args(["test", "--workspace", "--quiet"]))?;
+    run(cargo().args(["build", "--quiet", "-p", "dlpm", "--bin", "dlpm"]))?;
+    // The optimised dev profile: the same code as a release, without a second full build.
+    let fmu_dir = root().join("target/fmu-test");
+    dist(false, &fmu_dir, true)?;
+    let py = venv()?;
+    let st = Command::new(&py)
+        .args(["-m", "pytest", "-q", "tests"])
+        .current_dir(root())
+        .env("DLPM_BIN", root().join("target/debug/dlpm"))
+        .env("DLPM_DIST", &fmu_dir)
+        .env("DLPM_ABI_DIR", root().join("target/fmi2-abi"))
+        .status()
+        .map_err(|e| format!("cannot run pytest: {e}"))?;
+    if !st.success() {
+        return Err(format!("pytest failed ({st})"));
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("dist") => dist(
+            !args.iter().any(|a| a == "--dev"),
+            &root().join("dist"),
+            false,
+        )
+        .map(|_| ()),
+        Some("model-descriptions") => model_descriptions(),
+        Some("test") => test(),
+        Some("reproduce") => Err(
+            "reproduce: not yet. The experiments need the plant and controller physics \
+             (issues 5, 6, 7), which have not landed; see README.md, section Status."
+                .into(),
+        ),
+        _ => {
+            Err("usage: cargo xtask <dist [--dev] | model-descriptions | test | reproduce>".into())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("xtask: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,985 @@
+//! Generic bodies of the FMI 2.0 Co-Simulation functions. [`crate::export_fmu!`] emits the C
+//! symbols that call these.
+//!
+//! Every function: catches any panic (it becomes `fmi2Fatal` with a log message, never an
+//! unwind across the C ABI), looks the component up among the live instances of this library
+//! (a null, freed or foreign pointer is refused, never dereferenced), checks the state machine
+//! before any model code runs, and checks its arguments. A refused call leaves the instance as
+//! it was; it returns `fmi2Error` and logs the function, the state and what was wrong.
+//!
+//! # Safety
+//! Each function is the body of the FMI function of the same name and has its contract: every
+//! pointer argument is either NULL (checked, refused with a message) or valid for the length the
+//! standard gives it (`nvr` elements, `size` bytes, a NUL-terminated string).
+#![allow(clippy::missing_safety_doc)]
+
+use crate::instance::{c_str, Instance, Snapshot};
+use crate::state_machine::{Func, State};
+use crate::types::*;
+use crate::variables::{SetPhase, Value, VarType, View};
+use crate::Slave;
+use std::collections::HashMap;
+use std::ffi::CString;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Mutex;
+
+/// Addresses of the live instances of this library. Only bookkeeping of which pointers are
+/// ours: instances share no model data.
+static LIVE: Mutex<Option<HashMap<usize, std::any::TypeId>>> = Mutex::new(None);
+
+fn register<S: Slave>(p: usize) {
+    let mut g = LIVE.lock().unwrap_or_else(|e| e.into_inner());
+    g.get_or_insert_with(HashMap::new)
+        .insert(p, std::any::TypeId::of::<S>());
+}
+
+fn unregister(p: usize) -> bool {
+    let mut g = LIVE.lock().unwrap_or_else(|e| e.into_inner());
+    g.as_mut().is_some_and(|m| m.remove(&p).is_some())
+}
+
+fn is_live<S: Slave>(p: usize) -> bool {
+    let g = LIVE.lock().unwrap_or_else(|e| e.into_inner());
+    g.as_ref()
+        .and_then(|m| m.get(&p))
+        .is_some_and(|t| *t == std::any::TypeId::of::<S>())
+}
+
+/// # Safety
+/// `c` is checked against the live set before it is dereferenced.
+unsafe fn instance<'a, S: Slave>(c: fmi2Component) -> Option<&'a mut Instance<S>> {
+    if c.is_null() || !is_live::<S>(c as usize) {
+        None
+    } else {
+        Some(&mut *(c as *mut Instance<S>))
+    }
+}
+
+fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".into()
+    }
+}
+
+/// Run `f` on the instance behind `c` if it exists and `func` is allowed in its state.
+unsafe fn call<S: Slave>(
+    c: fmi2Component,
+    func: Func,
+    f: impl FnOnce(&mut Instance<S>) -> fmi2Status,
+) -> fmi2Status {
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        let Some(inst) = instance::<S>(c) else {
+            // Nobody to log through: the component is not one of ours.
+            return fmi2Status::fmi2Error;
+        };
+        if !func.is_allowed_in(inst.state) {
+            return inst.fail(func, format!("not allowed in state {}", inst.state.name()));
+        }
+        let status = f(inst);
+        if status <= fmi2Status::fmi2Warning && inst.ctx.take_warned() {
+            fmi2Status::fmi2Warning
+        } else {
+            status
+        }
+    }));
+    match r {
+        Ok(s) => s,
+        Err(p) => {
+            if let Some(inst) = instance::<S>(c) {
+                inst.state = State::Fatal;
+                inst.ctx_fatal(&format!(
+                    "{}: internal error (panic: {})",
+                    func.name(),
+                    panic_message(&*p)
+                ));
+            }
+            fmi2Status::fmi2Fatal
+        }
+    }
+}
+
+impl<S: Slave> Instance<S> {
+    fn ctx_fatal(&self, m: &str) {
+        self.ctx.fatal(m);
+    }
+}
+
+// ---- common functions ----------------------------------------------------------------------
+
+pub unsafe fn get_types_platform<S: Slave>() -> fmi2String {
+    TYPES_PLATFORM.as_ptr()
+}
+
+pub unsafe fn get_version<S: Slave>() -> fmi2String {
+    VERSION.as_ptr()
+}
+
+pub unsafe fn set_debug_logging<S: Slave>(
+    c: fmi2Component,
+    logging_on: fmi2Boolean,
+    n: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    call::<S>(c, Func::SetDebugLogging, |inst| {
+        if n > 0 && categories.is_null() {
+            return inst.fail(
+                Func::SetDebugLogging,
+                format!("categories is NULL but nCategories = {n}"),
+            );
+        }
+        let mut names = Vec::with_capacity(n);
+        for k in 0..n {
+            match c_str(*categories.add(k)) {
+                Some(s) => names.push(s.to_string()),
+                None => {
+                    return inst.fail(
+                        Func::SetDebugLogging,
+                        format!("category {k} is NULL or not UTF-8"),
+                    )
+                }
+            }
+        }
+        let unknown = inst.ctx.set_logging(logging_on != fmi2False, &names);
+        if unknown.is_empty() {
+            fmi2Status::fmi2OK
+        } else {
+            let known = inst.ctx.categories().join(", ");
+            inst.fail(
+                Func::SetDebugLogging,
+                format!("unknown log categories {unknown:?} (known: {known}); the others were set"),
+            )
+        }
+    })
+}
+
+/// `fmi2Instantiate`. On any failure: NULL, and a message through the given logger if there is one.
+pub unsafe fn instantiate<S: Slave>(
+    instance_name: fmi2String,
+    fmu_type: fmi2Type,
+    fmu_guid: fmi2String,
+    resource_location: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    logging_on: fmi2Boolean,
+) -> fmi2Component {
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        let callbacks = if functions.is_null() {
+            fmi2CallbackFunctions {
+                logger: None,
+                allocateMemory: None,
+                freeMemory: None,
+                stepFinished: None,
+                componentEnvironment: std::ptr::null_mut(),
+            }
+        } else {
+            *functions
+        };
+        let name = c_str(instance_name).unwrap_or("");
+        let resource_dir = c_str(resource_location).and_then(uri_to_path);
+        let inst = Box::new(Instance::<S>::new(
+            if name.is_empty() { "?" } else { name },
+            callbacks,
+            logging_on != fmi2False,
+            resource_dir,
+        ));
+        let refuse = |msg: String| -> fmi2Component {
+            inst.fail(Func::Instantiate, msg);
+            std::ptr::null_mut()
+        };
+        if instance_name.is_null() || name.is_empty() {
+            return refuse("instanceName is NULL or empty".into());
+        }
+        if fmu_type != fmi2Type::CO_SIMULATION {
+            return refuse(format!("fmuType {} requested, this FMU implements Co-Simulation only (fmi2CoSimulation = 1)", fmu_type.0));
+        }
+        match c_str(fmu_guid) {
+            Some(g) if g == inst.guid => {}
+            Some(g) => return refuse(format!(
+                "GUID {g} does not match this FMU's {} (modelDescription.xml from another build?)",
+                inst.guid
+            )),
+            None => return refuse("fmuGUID is NULL".into()),
+        }
+        if functions.is_null() {
+            return refuse("functions (fmi2CallbackFunctions) is NULL".into());
+        }
+        inst.ctx
+            .call(|| format!("fmi2Instantiate(instanceName=\"{name}\", loggingOn={logging_on})"));
+        let p = Box::into_raw(inst);
+        register::<S>(p as usize);
+        p as fmi2Component
+    }));
+    r.unwrap_or(std::ptr::null_mut())
+}
+
+/// A `file:` URI (as masters pass for `fmuResourceLocation`) to a path; other schemes give None.
+fn uri_to_path(uri: &str) -> Option<std::path::PathBuf> {
+    let rest = uri
+        .strip_prefix("file://")
+        .or_else(|| uri.strip_prefix("file:"))?;
+    // file:///abs, file://localhost/abs and file:/abs all name /abs.
+    let rest = rest.strip_prefix("localhost").unwrap_or(rest);
+    let mut bytes = Vec::with_capacity(rest.len());
+    let b = rest.as_bytes();
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' && i + 2 < b.len() {
+            let hex = std::str::from_utf8(&b[i + 1..i + 3]).ok()?;
+            bytes.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            bytes.push(b[i]);
+            i += 1;
+        }
+    }
+    let s = String::from_utf8(bytes).ok()?;
+    Some(std::path::PathBuf::from(if s.starts_with('/') {
+        s
+    } else {
+        format!("/{s}")
+    }))
+}
+
+pub unsafe fn free_instance<S: Slave>(c: fmi2Component) {
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        let Some(inst) = instance::<S>(c) else { return };
+        if !Func::FreeInstance.is_allowed_in(inst.state) {
+            inst.fail(
+                Func::FreeInstance,
+                format!("not allowed in state {}", inst.state.name()),
+            );
+            return;
+        }
+        inst.ctx.call(|| "fmi2FreeInstance()".into());
+        if unregister(c as usize) {
+            let inst = Box::from_raw(c as *mut Instance<S>);
+            for p in &inst.snapshots {
+                drop(Box::from_raw(*p as *mut Snapshot<S>));
+            }
+        }
+    }));
+}
+
+pub unsafe fn setup_experiment<S: Slave>(
+    c: fmi2Component,
+    _tol_defined: fmi2Boolean,
+    _tol: fmi2Real,
+    start: fmi2Real,
+    _stop_defined: fmi2Boolean,
+    _stop: fmi2Real,
+) -> fmi2Status {
+    call::<S>(c, Func::SetupExperiment, |inst| {
+        inst.ctx
+            .call(|| format!("fmi2SetupExperiment(startTime={start})"));
+        if !start.is_finite() {
+            return inst.fail(
+                Func::SetupExperiment,
+                format!("startTime must be finite, got {start}"),
+            );
+        }
+        inst.time = start;
+        fmi2Status::fmi2OK
+    })
+}
+
+pub unsafe fn enter_initialization_mode<S: Slave>(c: fmi2Component) -> fmi2Status {
+    call::<S>(c, Func::EnterInitializationMode, |inst| {
+        inst.ctx.call(|| "fmi2EnterInitializationMode()".into());
+        inst.state = State::InitializationMode;
+        inst.stale = true;
+        fmi2Status::fmi2OK
+    })
+}
+
+pub unsafe fn exit_initialization_mode<S: Slave>(c: fmi2Component) -> fmi2Status {
+    call::<S>(c, Func::ExitInitializationMode, |inst| {
+        inst.ctx.call(|| "fmi2ExitInitializationMode()".into());
+        match inst.ensure_initialized(Func::ExitInitializationMode) {
+            Ok(()) => {
+                inst.state = State::StepComplete;
+                fmi2Status::fmi2OK
+            }
+            Err(s) => s,
+        }
+    })
+}
+
+pub unsafe fn terminate<S: Slave>(c: fmi2Component) -> fmi2Status {
+    call::<S>(c, Func::Terminate, |inst| {
+        inst.ctx.call(|| "fmi2Terminate()".into());
+        inst.state = State::Terminated;
+        fmi2Status::fmi2OK
+    })
+}
+
+pub unsafe fn reset<S: Slave>(c: fmi2Component) -> fmi2Status {
+    call::<S>(c, Func::Reset, |inst| {
+        inst.ctx.call(|| "fmi2Reset()".into());
+        inst.store = inst.table.start_store();
+        inst.slave = None;
+        inst.stale = true;
+        inst.time = 0.0;
+        inst.last_step_status = fmi2Status::fmi2OK;
+        inst.state = State::Instantiated;
+        fmi2Status::fmi2OK
+    })
+}
+
+// ---- getting and setting values ------------------------------------------------------------
+
+/// Shared checks of `fmi2Get*`: arrays, state, and that outputs are up to date in
+/// initialisation mode.
+unsafe fn get_values<S: Slave, T>(
+    c: fmi2Component,
+    func: Func,
+    vtype: VarType,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut T,
+    mut read: impl FnMut(&mut Instance<S>, usize) -> T,
+) -> fmi2Status {
+    call::<S>(c, func, |inst| {
+        if nvr == 0 {
+            return fmi2Status::fmi2OK;
+        }
+        if vr.is_null() || value.is_null() {
+            return inst.fail(func, format!("vr or value is NULL with nvr = {nvr}"));
+        }
+        if inst.state == State::InitializationMode {
+            if let Err(s) = inst.ensure_initialized(func) {
+                return s;
+            }
+        }
+        for k in 0..nvr {
+            let r = *vr.add(k);
+            let slot = match inst.table.var(r) {
+                None => {
+                    return inst.fail(
+                        func,
+                        format!(
+                            "unknown value reference {r} (at position {k}); this FMU has 0..{}",
+                            inst.table.vars.len() - 1
+                        ),
+                    )
+                }
+                Some(v) if v.vtype != vtype => {
+                    return inst.fail(
+                        func,
+                        format!(
+                            "value reference {r} is {} `{}`, not a {}",
+                            v.vtype.name(),
+                            v.name,
+                            vtype.name()
+                        ),
+                    );
+                }
+                Some(v) => v.slot,
+            };
+            *value.add(k) = read(inst, slot);
+        }
+        fmi2Status::fmi2OK
+    })
+}
+
+pub unsafe fn get_real<S: Slave>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    get_values::<S, f64>(c, Func::GetReal, VarType::Real, vr, nvr, value, |i, s| {
+        i.store.reals[s]
+    })
+}
+
+pub unsafe fn get_integer<S: Slave>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    get_values::<S, i32>(
+        c,
+        Func::GetInteger,
+        VarType::Integer,
+        vr,
+        nvr,
+        value,
+        |i, s| i.store.integers[s],
+    )
+}
+
+pub unsafe fn get_boolean<S: Slave>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    get_values::<S, i32>(
+        c,
+        Func::GetBoolean,
+        VarType::Boolean,
+        vr,
+        nvr,
+        value,
+        |i, s| i.store.booleans[s] as i32,
+    )
+}
+
+pub unsafe fn get_string<S: Slave>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    if let Some(inst) = instance::<S>(c) {
+        inst.string_buf.clear();
+    }
+    get_values::<S, fmi2String>(
+        c,
+        Func::GetString,
+        VarType::String,
+        vr,
+        nvr,
+        value,
+        |i, s| {
+            let cs = CString::new(i.store.strings[s].replace('\0', "?")).unwrap_or_default();
+            let p = cs.as_ptr();
+            // The CString's heap buffer does not move when the CString is moved into the Vec.
+            i.string_buf.push(cs);
+            p
+        },
+    )
+}
+
+/// Shared checks of `fmi2Set*`: arrays, phase, causality/variability, finiteness and range;
+/// all values are checked before any is written, so a refused call changes nothing.
+unsafe fn set_values<S: Slave, T: Copy>(
+    c: fmi2Component,
+    func: Func,
+    vtype: VarType,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const T,
+    convert: impl Fn(T) -> Result<Value, String>,
+) -> fmi2Status {
+    call::<S>(c, func, |inst| {
+        if nvr == 0 {
+            return fmi2Status::fmi2OK;
+        }
+        if vr.is_null() || value.is_null() {
+            return inst.fail(func, format!("vr or value is NULL with nvr = {nvr}"));
+        }
+        let phase = match inst.state {
+            State::Instantiated => SetPhase::Instantiated,
+            State::InitializationMode => SetPhase::Initialization,
+            _ => SetPhase::Stepping,
+        };
+        let mut checked = Vec::with_capacity(nvr);
+        for k in 0..nvr {
+            let r = *vr.add(k);
+            let Some(v) = inst.table.var(r) else {
+                return inst.fail(
+                    func,
+                    format!(
+                        "unknown value reference {r} (at position {k}); this FMU has 0..{}",
+                        inst.table.vars.len() - 1
+                    ),
+                );
+            };
+            if v.vtype != vtype {
+                return inst.fail(
+                    func,
+                    format!(
+                        "value reference {r} is {} `{}`, not a {}",
+                        v.vtype.name(),
+                        v.name,
+                        vtype.name()
+                    ),
+                );
+            }
+            if !v.settable_in(phase) {
+                return inst.fail(
+                    func,
+                    format!(
+                        "`{}` ({:?}, {:?}) cannot be set in state {}",
+                        v.name,
+                        v.causality,
+                        v.variability,
+                        inst.state.name()
+                    ),
+                );
+            }
+            let x = match convert(*value.add(k)) {
+                Ok(x) => x,
+                Err(e) => return inst.fail(func, format!("`{}`: {e}", v.name)),
+            };
+            let num = match &x {
+                Value::Real(x) => Some(*x),
+                Value::Integer(i) => Some(*i as f64),
+                _ => None,
+            };
+            if let Some(x) = num {
+                if let Some(lo) = v.min {
+                    if x < lo {
+                        return inst.fail(
+                            func,
+                            format!(
+                                "`{}` = {x} is below its minimum {lo}{}",
+                                v.name,
+                                v.unit.map(|u| format!(" {u}")).unwrap_or_default()
+                            ),
+                        );
+                    }
+                }
+                if let Some(hi) = v.max {
+                    if x > hi {
+                        return inst.fail(
+                            func,
+                            format!(
+                                "`{}` = {x} is above its maximum {hi}{}",
+                                v.name,
+                                v.unit.map(|u| format!(" {u}")).unwrap_or_default()
+                            ),
+                        );
+                    }
+                }
+            }
+            checked.push((v.slot, v.causality, x));
+        }
+        for (slot, causality, x) in checked {
+            match x {
+                Value::Real(x) => inst.store.reals[slot] = x,
+                Value::Integer(x) => inst.store.integers[slot] = x,
+                Value::Boolean(x) => inst.store.booleans[slot] = x,
+                Value::String(x) => inst.store.strings[slot] = x,
+            }
+            if causality == crate::variables::Causality::Parameter {
+                inst.stale = true;
+            } else if inst.state == State::InitializationMode {
+                // Initial outputs may depend on inputs too.
+                inst.stale = true;
+            }
+        }
+        fmi2Status::fmi2OK
+    })
+}
+
+pub unsafe fn set_real<S: Slave>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
+    set_values::<S, f64>(c, Func::SetReal, VarType::Real, vr, nvr, value, |x| {
+        if x.is_finite() {
+            Ok(Value::Real(x))
+        } else {
+            Err(format!("value must be finite, got {x}"))
+        }
+    })
+}
+
+pub unsafe fn set_integer<S: Slave>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Integer,
+) -> fmi2Status {
+    set_values::<S, i32>(c, Func::SetInteger, VarType::Integer, vr, nvr, value, |x| {
+        Ok(Value::Integer(x))
+    })
+}
+
+pub unsafe fn set_boolean<S: Slave>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Boolean,
+) -> fmi2Status {
+    set_values::<S, i32>(c, Func::SetBoolean, VarType::Boolean, vr, nvr, value, |x| {
+        Ok(Value::Boolean(x != fmi2False))
+    })
+}
+
+pub unsafe fn set_string<S: Slave>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
+    set_values::<S, fmi2String>(c, Func::SetString, VarType::String, vr, nvr, value, |p| {
+        if p.is_null() {
+            return Err("string is NULL".into());
+        }
+        match c_str(p) {
+            Some(s) => Ok(Value::String(s.to_string())),
+            None => Err("string is not valid UTF-8".into()),
+        }
+    })
+}
+
+// ---- FMU states --------------------------------------------------------------------------
+
+pub unsafe fn get_fmu_state<S: Slave>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    call::<S>(c, Func::GetFMUstate, |inst| {
+        if state.is_null() {
+            return inst.fail(Func::GetFMUstate, "FMUstate is NULL");
+        }
+        let snap = inst.snapshot();
+        let existing = *state;
+        if !existing.is_null() {
+            if !inst.snapshots.contains(&(existing as usize)) {
+                return inst.fail(
+                    Func::GetFMUstate,
+                    "*FMUstate is not NULL and not an FMU state of this instance",
+                );
+            }
+            *(existing as *mut Snapshot<S>) = snap;
+        } else {
+            let p = Box::into_raw(Box::new(snap));
+            inst.snapshots.insert(p as usize);
+            *state = p as fmi2FMUstate;
+        }
+        fmi2Status::fmi2OK
+    })
+}
+
+/// The snapshot behind an `fmi2FMUstate` of this instance.
+unsafe fn own_snapshot<'a, S: Slave>(
+    inst: &Instance<S>,
+    func: Func,
+    s: fmi2FMUstate,
+) -> Result<&'a Snapshot<S>, fmi2Status> {
+    if s.is_null() {
+        return Err(inst.fail(func, "FMUstate is NULL"));
+    }
+    if !inst.snapshots.contains(&(s as usize)) {
+        return Err(inst.fail(
+            func,
+            "FMUstate was not created by this instance (or was freed)",
+        ));
+    }
+    Ok(&*(s as *const Snapshot<S>))
+}
+
+pub unsafe fn set_fmu_state<S: Slave>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+    call::<S>(c, Func::SetFMUstate, |inst| {
+        match own_snapshot(inst, Func::SetFMUstate, state) {
+            Ok(snap) => inst.restore(Func::SetFMUstate, snap),
+            Err(s) => s,
+        }
+    })
+}
+
+pub unsafe fn free_fmu_state<S: Slave>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    call::<S>(c, Func::FreeFMUstate, |inst| {
+        if state.is_null() {
+            return inst.fail(Func::FreeFMUstate, "FMUstate is NULL");
+        }
+        let p = *state;
+        if p.is_null() {
+            return fmi2Status::fmi2OK;
+        }
+        if !inst.snapshots.remove(&(p as usize)) {
+            return inst.fail(
+                Func::FreeFMUstate,
+                "FMUstate was not created by this instance (or was already freed)",
+            );
+        }
+        drop(Box::from_raw(p as *mut Snapshot<S>));
+        *state = std::ptr::null_mut();
+        fmi2Status::fmi2OK
+    })
+}
+
+pub unsafe fn serialized_fmu_state_size<S: Slave>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
+    call::<S>(c, Func::SerializedFMUstateSize, |inst| {
+        if size.is_null() {
+            return inst.fail(Func::SerializedFMUstateSize, "size is NULL");
+        }
+        let snap = match own_snapshot(inst, Func::SerializedFMUstateSize, state) {
+            Ok(s) => s,
+            Err(s) => return s,
+        };
+        match inst.serialize_snapshot(snap) {
+            Ok(b) => {
+                *size = b.len();
+                fmi2Status::fmi2OK
+            }
+            Err(e) => inst.fail(Func::SerializedFMUstateSize, e),
+        }
+    })
+}
+
+pub unsafe fn serialize_fmu_state<S: Slave>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    bytes: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
+    call::<S>(c, Func::SerializeFMUstate, |inst| {
+        if bytes.is_null() {
+            return inst.fail(Func::SerializeFMUstate, "serializedState is NULL");
+        }
+        let snap = match own_snapshot(inst, Func::SerializeFMUstate, state) {
+            Ok(s) => s,
+            Err(s) => return s,
+        };
+        match inst.serialize_snapshot(snap) {
+            Ok(b) if b.len() == size => {
+                std::ptr::copy_nonoverlapping(b.as_ptr(), bytes as *mut u8, size);
+                fmi2Status::fmi2OK
+            }
+            Ok(b) => inst.fail(
+                Func::SerializeFMUstate,
+                format!(
+                    "size is {size}, the state needs exactly {} bytes (fmi2SerializedFMUstateSize)",
+                    b.len()
+                ),
+            ),
+            Err(e) => inst.fail(Func::SerializeFMUstate, e),
+        }
+    })
+}
+
+pub unsafe fn deserialize_fmu_state<S: Slave>(
+    c: fmi2Component,
+    bytes: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    call::<S>(c, Func::DeSerializeFMUstate, |inst| {
+        if bytes.is_null() || state.is_null() {
+            return inst.fail(
+                Func::DeSerializeFMUstate,
+                "serializedState or FMUstate is NULL",
+            );
+        }
+        let data = std::slice::from_raw_parts(bytes as *const u8, size);
+        let snap = match inst.deserialize_snapshot(data) {
+            Ok(s) => s,
+            Err(e) => return inst.fail(Func::DeSerializeFMUstate, e),
+        };
+        let existing = *state;
+        if !existing.is_null() && inst.snapshots.contains(&(existing as usize)) {
+            *(existing as *mut Snapshot<S>) = snap;
+        } else {
+            let p = Box::into_raw(Box::new(snap));
+            inst.snapshots.insert(p as usize);
+            *state = p as fmi2FMUstate;
+        }
+        fmi2Status::fmi2OK
+    })
+}
+
+// ---- what this layer does not provide ----------------------------------------------------
+
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn get_directional_derivative<S: Slave>(
+    c: fmi2Component,
+    _vu: *const fmi2ValueReference,
+    _nu: usize,
+    _vk: *const fmi2ValueReference,
+    _nk: usize,
+    _dvk: *const fmi2Real,
+    _dvu: *mut fmi2Real,
+) -> fmi2Status {
+    call::<S>(c, Func::GetDirectionalDerivative, |inst| {
+        inst.fail(
+            Func::GetDirectionalDerivative,
+            "not provided (providesDirectionalDerivative=\"false\")",
+        )
+    })
+}
+
+pub unsafe fn set_real_input_derivatives<S: Slave>(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    _nvr: usize,
+    _order: *const fmi2Integer,
+    _v: *const fmi2Real,
+) -> fmi2Status {
+    call::<S>(c, Func::SetRealInputDerivatives, |inst| {
+        inst.fail(
+            Func::SetRealInputDerivatives,
+            "not supported (canInterpolateInputs=\"false\": inputs are held constant over a step)",
+        )
+    })
+}
+
+pub unsafe fn get_real_output_derivatives<S: Slave>(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    _nvr: usize,
+    _order: *const fmi2Integer,
+    _v: *mut fmi2Real,
+) -> fmi2Status {
+    call::<S>(c, Func::GetRealOutputDerivatives, |inst| {
+        inst.fail(
+            Func::GetRealOutputDerivatives,
+            "not provided (maxOutputDerivativeOrder=\"0\")",
+        )
+    })
+}
+
+// ---- stepping ------------------------------------------------------------------------------
+
+/// Allowed mismatch between the master's `currentCommunicationPoint` and the FMU's time: the
+/// master adds step sizes in floating point, so exact equality would be too strict.
+fn time_tolerance(t: f64, h: f64) -> f64 {
+    1e-9 * t.abs().max(h.abs()).max(1.0)
+}
+
+pub unsafe fn do_step<S: Slave>(
+    c: fmi2Component,
+    t: fmi2Real,
+    h: fmi2Real,
+    _no_set_prior: fmi2Boolean,
+) -> fmi2Status {
+    call::<S>(c, Func::DoStep, |inst| {
+        inst.ctx.call(|| {
+            format!("fmi2DoStep(currentCommunicationPoint={t}, communicationStepSize={h})")
+        });
+        if !h.is_finite() || h <= 0.0 {
+            return inst.fail(
+                Func::DoStep,
+                format!("communicationStepSize must be finite and > 0, got {h}"),
+            );
+        }
+        if !t.is_finite() || (t - inst.time).abs() > time_tolerance(inst.time, h) {
+            return inst.fail(
+                Func::DoStep,
+                format!(
+                    "currentCommunicationPoint {t} s does not match the FMU's time {} s",
+                    inst.time
+                ),
+            );
+        }
+        let Some(slave) = inst.slave.as_mut() else {
+            return inst.fail(Func::DoStep, "no model (internal: not initialised)");
+        };
+        let mut view = View {
+            table: &inst.table,
+            store: &mut inst.store,
+        };
+        match slave.do_step(&inst.vars, &mut view, t, h, &mut inst.ctx) {
+            Ok(()) => {
+                inst.time = t + h;
+                inst.last_step_status = fmi2Status::fmi2OK;
+                fmi2Status::fmi2OK
+            }
+            Err(e) => {
+                let s = inst.model_failed(Func::DoStep, e, true);
+                inst.last_step_status = s;
+                s
+            }
+        }
+    })
+}
+
+pub unsafe fn cancel_step<S: Slave>(c: fmi2Component) -> fmi2Status {
+    // Only allowed in stepInProgress, which this synchronous FMU never enters: the state check
+    // always refuses it with a message.
+    call::<S>(c, Func::CancelStep, |_| fmi2Status::fmi2OK)
+}
+
+pub unsafe fn get_status<S: Slave>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2Status,
+) -> fmi2Status {
+    call::<S>(c, Func::GetStatus, |inst| {
+        if value.is_null() {
+            return inst.fail(Func::GetStatus, "value is NULL");
+        }
+        if kind == fmi2StatusKind::DO_STEP_STATUS {
+            *value = inst.last_step_status;
+            fmi2Status::fmi2OK
+        } else {
+            inst.ctx.error(&format!("fmi2GetStatus: status kind {} is not defined for fmi2GetStatus (only fmi2DoStepStatus = 0)", kind.0));
+            fmi2Status::fmi2Discard
+        }
+    })
+}
+
+pub unsafe fn get_real_status<S: Slave>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    call::<S>(c, Func::GetRealStatus, |inst| {
+        if value.is_null() {
+            return inst.fail(Func::GetRealStatus, "value is NULL");
+        }
+        if kind == fmi2StatusKind::LAST_SUCCESSFUL_TIME {
+            *value = inst.time;
+            fmi2Status::fmi2OK
+        } else {
+            inst.ctx.error(&format!("fmi2GetRealStatus: status kind {} is not defined for Real (only fmi2LastSuccessfulTime = 2)", kind.0));
+            fmi2Status::fmi2Discard
+        }
+    })
+}
+
+pub unsafe fn get_integer_status<S: Slave>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    call::<S>(c, Func::GetIntegerStatus, |inst| {
+        if value.is_null() {
+            return inst.fail(Func::GetIntegerStatus, "value is NULL");
+        }
+        inst.ctx.error(&format!(
+            "fmi2GetIntegerStatus: status kind {}: FMI 2.0 defines no Integer status",
+            kind.0
+        ));
+        fmi2Status::fmi2Discard
+    })
+}
+
+pub unsafe fn get_boolean_status<S: Slave>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    call::<S>(c, Func::GetBooleanStatus, |inst| {
+        if value.is_null() {
+            return inst.fail(Func::GetBooleanStatus, "value is NULL");
+        }
+        if kind == fmi2StatusKind::TERMINATED {
+            // The slave never asks the master to stop: failures are reported as errors instead.
+            *value = fmi2False;
+            fmi2Status::fmi2OK
+        } else {
+            inst.ctx.error(&format!("fmi2GetBooleanStatus: status kind {} is not defined for Boolean (only fmi2Terminated = 3)", kind.0));
+            fmi2Status::fmi2Discard
+        }
+    })
+}
+
+pub unsafe fn get_string_status<S: Slave>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    call::<S>(c, Func::GetStringStatus, |inst| {
+        if value.is_null() {
+            return inst.fail(Func::GetStringStatus, "value is NULL");
+        }
+        inst.ctx.error(&format!(
+            "fmi2GetStringStatus: status kind {}: no asynchronous step is ever pending in this FMU",
+            kind.0
+        ));
+        fmi2Status::fmi2Discard
+    })
+}

@@ -1,0 +1,408 @@
+//! One FMU instance: its values, its state in the FMI state machine, its logger, its saved FMU
+//! states, and the versioned, checksummed format those states are serialised in.
+//!
+//! Everything an instance needs lives in it: instances share nothing mutable, so any number of
+//! them can run in one process, on different threads.
+
+use crate::state_machine::{Func, State};
+use crate::types::*;
+use crate::variables::{Store, Table, View};
+use crate::{ModelError, Severity, Slave};
+use serde::{Deserialize, Serialize};
+use std::collections::HashSet;
+use std::ffi::{CStr, CString};
+use std::path::PathBuf;
+
+/// Log categories every FMU of this layer declares (model categories come after these).
+pub const LAYER_CATEGORIES: &[(&str, &str)] = &[
+    (
+        "logStatusWarning",
+        "Warnings (on unless switched off by fmi2SetDebugLogging)",
+    ),
+    (
+        "logStatusError",
+        "Errors: every refused call and failed step says why (on unless switched off)",
+    ),
+    ("logStatusFatal", "Fatal errors (on unless switched off)"),
+    (
+        "logCalls",
+        "Every fmi2 function call with its arguments (debug; off unless loggingOn)",
+    ),
+];
+const CAT_WARNING: usize = 0;
+const CAT_ERROR: usize = 1;
+const CAT_FATAL: usize = 2;
+pub(crate) const CAT_CALLS: usize = 3;
+
+/// Logging and environment for model code: how a model talks to the master.
+pub struct Context {
+    instance_name: CString,
+    callbacks: fmi2CallbackFunctions,
+    categories: Vec<&'static str>,
+    enabled: Vec<bool>,
+    /// Directory of the FMU's unpacked `resources/`, if the master gave a `file:` location.
+    pub resource_dir: Option<PathBuf>,
+    warned: bool,
+}
+
+impl Context {
+    fn new(
+        name: &str,
+        callbacks: fmi2CallbackFunctions,
+        categories: Vec<&'static str>,
+        logging_on: bool,
+        resource_dir: Option<PathBuf>,
+    ) -> Self {
+        let enabled = (0..categories.len())
+            .map(|i| i <= CAT_FATAL || logging_on)
+            .collect();
+        Context {
+            instance_name: CString::new(name.replace('\0', "?")).unwrap_or_default(),
+            callbacks,
+            categories,
+            enabled,
+            resource_dir,
+            warned: false,
+        }
+    }
+
+    fn emit(&self, category: usize, status: fmi2Status, message: &str) {
+        if !self.enabled.get(category).copied().unwrap_or(false) {
+            return;
+        }
+        let Some(logger) = self.callbacks.logger else {
+            return;
+        };
+        let cat = CString::new(self.categories[category]).unwrap_or_default();
+        let msg = CString::new(message.replace('\0', "?")).unwrap_or_default();
+        // SAFETY: the master's logger, called with a "%s" format and one C string argument, as
+        // the standard's variadic signature requires.
+        unsafe {
+            logger(
+                self.callbacks.componentEnvironment,
+                self.instance_name.as_ptr(),
+                status,
+                cat.as_ptr(),
+                c"%s".as_ptr(),
+                msg.as_ptr(),
+            );
+        }
+    }
+
+    /// Log in a model-specific category (declared in [`crate::ModelInfo::log_categories`]);
+    /// unknown names are ignored.
+    pub fn log(&self, category: &str, message: &str) {
+        if let Some(i) = self.categories.iter().position(|c| *c == category) {
+            self.emit(i, fmi2Status::fmi2OK, message);
+        }
+    }
+
+    /// Is a category switched on? Lets a model skip formatting messages nobody reads.
+    pub fn is_enabled(&self, category: &str) -> bool {
+        self.categories
+            .iter()
+            .position(|c| *c == category)
+            .is_some_and(|i| self.enabled[i])
+    }
+
+    /// Log a warning; the current call then returns `fmi2Warning`.
+    pub fn warn(&mut self, message: &str) {
+        self.warned = true;
+        self.emit(CAT_WARNING, fmi2Status::fmi2Warning, message);
+    }
+
+    pub(crate) fn error(&self, message: &str) {
+        self.emit(CAT_ERROR, fmi2Status::fmi2Error, message);
+    }
+
+    pub(crate) fn fatal(&self, message: &str) {
+        self.emit(CAT_FATAL, fmi2Status::fmi2Fatal, message);
+    }
+
+    pub(crate) fn call(&self, message: impl FnOnce() -> String) {
+        if self.enabled[CAT_CALLS] && self.callbacks.logger.is_some() {
+            self.emit(CAT_CALLS, fmi2Status::fmi2OK, &message());
+        }
+    }
+
+    /// `fmi2SetDebugLogging`: switch the named categories (all if none named). Returns the
+    /// names it did not know.
+    pub(crate) fn set_logging(&mut self, on: bool, names: &[String]) -> Vec<String> {
+        if names.is_empty() {
+            self.enabled.iter_mut().for_each(|e| *e = on);
+            return vec![];
+        }
+        let mut unknown = vec![];
+        for n in names {
+            match self.categories.iter().position(|c| c == n) {
+                Some(i) => self.enabled[i] = on,
+                None => unknown.push(n.clone()),
+            }
+        }
+        unknown
+    }
+
+    pub(crate) fn categories(&self) -> &[&'static str] {
+        &self.categories
+    }
+
+    pub(crate) fn take_warned(&mut self) -> bool {
+        std::mem::take(&mut self.warned)
+    }
+}
+
+/// A saved FMU state (`fmi2FMUstate` points to one of these).
+#[derive(Serialize, Deserialize)]
+#[serde(bound = "")]
+pub struct Snapshot<S: Slave> {
+    state: State,
+    time: f64,
+    store: Store,
+    slave: Option<S::State>,
+    last_step_status: u8,
+}
+
+/// First bytes of every serialised FMU state of this layer.
+pub const SNAPSHOT_MAGIC: &[u8; 8] = b"FMI2RSST";
+/// Version of the serialised format; bumped whenever the layout changes.
+pub const SNAPSHOT_FORMAT: u32 = 1;
+
+/// One FMU instance.
+pub struct Instance<S: Slave> {
+    pub(crate) ctx: Context,
+    pub(crate) table: Table,
+    pub(crate) vars: S::Vars,
+    pub(crate) store: Store,
+    pub(crate) state: State,
+    pub(crate) slave: Option<S>,
+    /// A parameter or input changed since the slave was last built in initialisation mode.
+    pub(crate) stale: bool,
+    pub(crate) time: f64,
+    pub(crate) last_step_status: fmi2Status,
+    pub(crate) guid: String,
+    /// Strings handed out by the last `fmi2GetString`, alive until the next call.
+    pub(crate) string_buf: Vec<CString>,
+    /// FMU states handed out by this instance and not yet freed.
+    pub(crate) snapshots: HashSet<usize>,
+}
+
+fn status_from_u8(x: u8) -> fmi2Status {
+    match x {
+        1 => fmi2Status::fmi2Warning,
+        2 => fmi2Status::fmi2Discard,
+        3 => fmi2Status::fmi2Error,
+        4 => fmi2Status::fmi2Fatal,
+        5 => fmi2Status::fmi2Pending,
+        _ => fmi2Status::fmi2OK,
+    }
+}
+
+impl<S: Slave> Instance<S> {
+    pub(crate) fn new(
+        name: &str,
+        callbacks: fmi2CallbackFunctions,
+        logging_on: bool,
+        resource_dir: Option<PathBuf>,
+    ) -> Self {
+        let (table, vars) = crate::description::table_of::<S>();
+        let mut categories: Vec<&'static str> = LAYER_CATEGORIES.iter().map(|c| c.0).collect();
+        categories.extend(S::info().log_categories.iter().map(|c| c.0));
+        let store = table.start_store();
+        Instance {
+            ctx: Context::new(name, callbacks, categories, logging_on, resource_dir),
+            guid: crate::description::guid::<S>(&table),
+            table,
+            vars,
+            store,
+            state: State::Instantiated,
+            slave: None,
+            stale: true,
+            time: 0.0,
+            last_step_status: fmi2Status::fmi2OK,
+            string_buf: vec![],
+            snapshots: HashSet::new(),
+        }
+    }
+
+    /// Log a refused call or a failure and return the status that goes with it.
+    pub(crate) fn fail(&self, func: Func, message: impl AsRef<str>) -> fmi2Status {
+        self.ctx
+            .error(&format!("{}: {}", func.name(), message.as_ref()));
+        fmi2Status::fmi2Error
+    }
+
+    /// Build (or rebuild) the slave from the current parameters, as initialisation mode needs.
+    pub(crate) fn ensure_initialized(&mut self, func: Func) -> Result<(), fmi2Status> {
+        if self.slave.is_some() && !self.stale {
+            return Ok(());
+        }
+        let mut view = View {
+            table: &self.table,
+            store: &mut self.store,
+        };
+        match S::initialize(&self.vars, &mut view, &mut self.ctx) {
+            Ok(s) => {
+                self.slave = Some(s);
+                self.stale = false;
+                Ok(())
+            }
+            Err(e) => Err(self.model_failed(func, e, false)),
+        }
+    }
+
+    /// A model error: log it; in a step it also moves the instance to `error` or `fatal`.
+    pub(crate) fn model_failed(&mut self, func: Func, e: ModelError, in_step: bool) -> fmi2Status {
+        match e.severity {
+            Severity::Error => {
+                self.ctx.error(&format!("{}: {}", func.name(), e.message));
+                if in_step {
+                    self.state = State::Error;
+                }
+                fmi2Status::fmi2Error
+            }
+            Severity::Fatal => {
+                self.ctx.fatal(&format!("{}: {}", func.name(), e.message));
+                self.state = State::Fatal;
+                fmi2Status::fmi2Fatal
+            }
+        }
+    }
+
+    pub(crate) fn snapshot(&self) -> Snapshot<S> {
+        Snapshot {
+            state: self.state,
+            time: self.time,
+            store: self.store.clone(),
+            slave: self.slave.as_ref().map(|s| s.state()),
+            last_step_status: self.last_step_status as u8,
+        }
+    }
+
+    /// Parameters are the values a slave is built from: if they differ, the slave is rebuilt.
+    fn same_parameters(&self, other: &Store) -> bool {
+        use crate::variables::{Causality, VarType};
+        self.table
+            .vars
+            .iter()
+            .filter(|v| matches!(v.causality, Causality::Parameter))
+            .all(|v| match v.vtype {
+                VarType::Real => {
+                    self.store.reals[v.slot].to_bits() == other.reals[v.slot].to_bits()
+                }
+                VarType::Integer => self.store.integers[v.slot] == other.integers[v.slot],
+                VarType::Boolean => self.store.booleans[v.slot] == other.booleans[v.slot],
+                VarType::String => self.store.strings[v.slot] == other.strings[v.slot],
+            })
+    }
+
+    pub(crate) fn restore(&mut self, func: Func, snap: &Snapshot<S>) -> fmi2Status {
+        if snap.store.reals.len() != self.store.reals.len()
+            || snap.store.integers.len() != self.store.integers.len()
+            || snap.store.booleans.len() != self.store.booleans.len()
+            || snap.store.strings.len() != self.store.strings.len()
+        {
+            return self.fail(func, "the FMU state does not match this model's variables");
+        }
+        if let Some(st) = &snap.slave {
+            let rebuild = self.slave.is_none() || !self.same_parameters(&snap.store);
+            if rebuild {
+                let mut store = snap.store.clone();
+                let mut view = View {
+                    table: &self.table,
+                    store: &mut store,
+                };
+                match S::initialize(&self.vars, &mut view, &mut self.ctx) {
+                    Ok(s) => self.slave = Some(s),
+                    Err(e) => return self.model_failed(func, e, false),
+                }
+            }
+            if let Some(s) = self.slave.as_mut() {
+                s.restore(st);
+            }
+            self.stale = false;
+        } else {
+            self.slave = None;
+            self.stale = true;
+        }
+        self.store = snap.store.clone();
+        self.state = snap.state;
+        self.time = snap.time;
+        self.last_step_status = status_from_u8(snap.last_step_status);
+        fmi2Status::fmi2OK
+    }
+
+    /// Serialised form: magic, format version, GUID, payload length, postcard payload, CRC-32 of
+    /// everything before it. Foreign (other GUID), corrupt and truncated bytes are all detected.
+    pub(crate) fn serialize_snapshot(&self, snap: &Snapshot<S>) -> Result<Vec<u8>, String> {
+        let payload =
+            postcard::to_stdvec(snap).map_err(|e| format!("cannot encode the FMU state: {e}"))?;
+        let mut out = Vec::with_capacity(payload.len() + 64);
+        out.extend_from_slice(SNAPSHOT_MAGIC);
+        out.extend_from_slice(&SNAPSHOT_FORMAT.to_le_bytes());
+        out.extend_from_slice(&(self.guid.len() as u32).to_le_bytes());
+        out.extend_from_slice(self.guid.as_bytes());
+        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        out.extend_from_slice(&payload);
+        let crc = crc32fast::hash(&out);
+        out.extend_from_slice(&crc.to_le_bytes());
+        Ok(out)
+    }
+
+    pub(crate) fn deserialize_snapshot(&self, bytes: &[u8]) -> Result<Snapshot<S>, String> {
+        let n = bytes.len();
+        if n < 8 + 4 + 4 + 8 + 4 {
+            return Err(format!("{n} bytes is too short for a serialised FMU state"));
+        }
+        if &bytes[..8] != SNAPSHOT_MAGIC {
+            return Err("not a serialised FMU state of this FMU (wrong magic bytes)".into());
+        }
+        let (body, crc_bytes) = bytes.split_at(n - 4);
+        let crc = u32::from_le_bytes([crc_bytes[0], crc_bytes[1], crc_bytes[2], crc_bytes[3]]);
+        if crc32fast::hash(body) != crc {
+            return Err("serialised FMU state is corrupt or truncated (checksum mismatch)".into());
+        }
+        let rd_u32 = |at: usize| -> Option<u32> {
+            body.get(at..at + 4)
+                .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        };
+        let version = rd_u32(8).ok_or("truncated header")?;
+        if version != SNAPSHOT_FORMAT {
+            return Err(format!("serialised FMU state has format version {version}, this FMU reads version {SNAPSHOT_FORMAT}"));
+        }
+        let glen = rd_u32(12).ok_or("truncated header")? as usize;
+        let guid = body.get(16..16 + glen).ok_or("truncated GUID")?;
+        if guid != self.guid.as_bytes() {
+            return Err(format!(
+                "serialised FMU state belongs to another FMU (GUID {}, this FMU is {})",
+                String::from_utf8_lossy(guid),
+                self.guid
+            ));
+        }
+        let at = 16 + glen;
+        let plen = body
+            .get(at..at + 8)
+            .map(|b| u64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]))
+            .ok_or("truncated length")?;
+        let payload = body.get(at + 8..).ok_or("truncated payload")?;
+        if payload.len() as u64 != plen {
+            return Err(format!(
+                "serialised FMU state payload is {} bytes, its header says {plen}",
+                payload.len()
+            ));
+        }
+        postcard::from_bytes(payload)
+            .map_err(|e| format!("serialised FMU state cannot be decoded: {e}"))
+    }
+}
+
+/// Read a C string argument; `None` for a null pointer or invalid UTF-8.
+///
+/// # Safety
+/// `p` is null or points to a NUL-terminated string.
+pub(crate) unsafe fn c_str<'a>(p: fmi2String) -> Option<&'a str> {
+    if p.is_null() {
+        None
+    } else {
+        CStr::from_ptr(p).to_str().ok()
+    }
+}

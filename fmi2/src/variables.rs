@@ -1,0 +1,487 @@
+//! The variable table: the single source of truth for an FMU's interface.
+//!
+//! A model declares its variables once, through a [`TableBuilder`], and gets back typed handles
+//! ([`Real`], [`RealArray`], ...). From the same table come the value references the C ABI
+//! serves, the checks on every get and set (type, causality, variability, range, finiteness), and
+//! the generated `modelDescription.xml` ([`crate::description`]). Arrays use FMI 2.0 structured
+//! names with 1-based indices (`i[1]` .. `i[40]`) and occupy consecutive value references.
+
+use serde::{Deserialize, Serialize};
+
+/// FMI base type of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+impl VarType {
+    pub fn name(self) -> &'static str {
+        match self {
+            VarType::Real => "Real",
+            VarType::Integer => "Integer",
+            VarType::Boolean => "Boolean",
+            VarType::String => "String",
+        }
+    }
+}
+
+/// FMI 2.0 causality.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+/// FMI 2.0 variability.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+/// FMI 2.0 `initial` attribute.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+/// A start or current value.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Value {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(String),
+}
+
+/// One scalar variable of the table.
+#[derive(Clone, Debug)]
+pub struct Var {
+    pub name: String,
+    pub vtype: VarType,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Option<Initial>,
+    pub start: Option<Value>,
+    /// Unit (a name from [`crate::units::UNITS`]); Real only.
+    pub unit: Option<&'static str>,
+    pub description: String,
+    /// Inclusive bounds checked on every set (Real and Integer).
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    /// Index of this variable in its type's value array of the [`Store`].
+    pub slot: usize,
+}
+
+impl Var {
+    /// May the master set this variable in the given phase? (FMI 2.0 §2.2.7 and the
+    /// co-simulation state table, footnotes 1–3.)
+    pub fn settable_in(&self, phase: SetPhase) -> bool {
+        if self.variability == Variability::Constant {
+            return false;
+        }
+        match phase {
+            SetPhase::Instantiated => {
+                matches!(self.initial, Some(Initial::Exact | Initial::Approx))
+                    || self.causality == Causality::Input
+            }
+            SetPhase::Initialization => {
+                self.initial == Some(Initial::Exact) || self.causality == Causality::Input
+            }
+            SetPhase::Stepping => {
+                self.causality == Causality::Input
+                    || (self.causality == Causality::Parameter
+                        && self.variability == Variability::Tunable)
+            }
+        }
+    }
+}
+
+/// The phases in which `fmi2Set*` is allowed at all.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SetPhase {
+    Instantiated,
+    Initialization,
+    Stepping,
+}
+
+/// Handle to a Real scalar.
+#[derive(Clone, Copy, Debug)]
+pub struct Real(pub usize);
+/// Handle to an Integer scalar.
+#[derive(Clone, Copy, Debug)]
+pub struct Integer(pub usize);
+/// Handle to a Boolean scalar.
+#[derive(Clone, Copy, Debug)]
+pub struct Boolean(pub usize);
+/// Handle to a String scalar.
+#[derive(Clone, Copy, Debug)]
+pub struct Str(pub usize);
+/// Handle to consecutive Real scalars `name[1..=len]`.
+#[derive(Clone, Copy, Debug)]
+pub struct RealArray {
+    pub first: usize,
+    pub len: usize,
+}
+/// Handle to consecutive Integer scalars `name[1..=len]`.
+#[derive(Clone, Copy, Debug)]
+pub struct IntegerArray {
+    pub first: usize,
+    pub len: usize,
+}
+
+/// Description of one variable (or array) before it gets its value reference.
+#[derive(Clone, Debug)]
+pub struct Decl {
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Option<Initial>,
+    pub unit: Option<&'static str>,
+    pub description: String,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+}
+
+impl Decl {
+    fn new(
+        causality: Causality,
+        variability: Variability,
+        initial: Option<Initial>,
+        description: &str,
+    ) -> Self {
+        Decl {
+            causality,
+            variability,
+            initial,
+            unit: None,
+            description: description.to_string(),
+            min: None,
+            max: None,
+        }
+    }
+    /// A fixed parameter the master may set before or during initialisation.
+    pub fn parameter(description: &str) -> Self {
+        Self::new(
+            Causality::Parameter,
+            Variability::Fixed,
+            Some(Initial::Exact),
+            description,
+        )
+    }
+    /// A tunable parameter, settable between steps too.
+    pub fn tunable(description: &str) -> Self {
+        Self::new(
+            Causality::Parameter,
+            Variability::Tunable,
+            Some(Initial::Exact),
+            description,
+        )
+    }
+    /// A parameter computed by the FMU from the others (FMI `calculatedParameter`).
+    pub fn calculated(description: &str) -> Self {
+        Self::new(
+            Causality::CalculatedParameter,
+            Variability::Fixed,
+            Some(Initial::Calculated),
+            description,
+        )
+    }
+    /// A sampled (discrete) input, held between communication points.
+    pub fn input(description: &str) -> Self {
+        Self::new(Causality::Input, Variability::Discrete, None, description)
+    }
+    /// A continuous-time input (Real only).
+    pub fn continuous_input(description: &str) -> Self {
+        Self::new(Causality::Input, Variability::Continuous, None, description)
+    }
+    /// A continuous-time output (Real only), computed by the FMU.
+    pub fn output(description: &str) -> Self {
+        Self::new(
+            Causality::Output,
+            Variability::Continuous,
+            Some(Initial::Calculated),
+            description,
+        )
+    }
+    /// A discrete output, changing only at communication points.
+    pub fn discrete_output(description: &str) -> Self {
+        Self::new(
+            Causality::Output,
+            Variability::Discrete,
+            Some(Initial::Calculated),
+            description,
+        )
+    }
+    pub fn unit(mut self, unit: &'static str) -> Self {
+        self.unit = Some(unit);
+        self
+    }
+    pub fn range(mut self, min: f64, max: f64) -> Self {
+        self.min = Some(min);
+        self.max = Some(max);
+        self
+    }
+}
+
+/// Builds the table; each call declares one variable or array and returns its handle.
+#[derive(Default)]
+pub struct TableBuilder {
+    vars: Vec<Var>,
+    counts: [usize; 4],
+}
+
+fn type_index(t: VarType) -> usize {
+    match t {
+        VarType::Real => 0,
+        VarType::Integer => 1,
+        VarType::Boolean => 2,
+        VarType::String => 3,
+    }
+}
+
+impl TableBuilder {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn push(&mut self, name: String, vtype: VarType, decl: &Decl, start: Option<Value>) -> usize {
+        let slot = self.counts[type_index(vtype)];
+        self.counts[type_index(vtype)] += 1;
+        let vr = self.vars.len();
+        self.vars.push(Var {
+            name,
+            vtype,
+            causality: decl.causality,
+            variability: decl.variability,
+            initial: decl.initial,
+            // Calculated variables must not carry a start value (FMI 2.0 §2.2.7).
+            start: if decl.initial == Some(Initial::Calculated) {
+                None
+            } else {
+                start
+            },
+            unit: decl.unit,
+            description: decl.description.clone(),
+            min: decl.min,
+            max: decl.max,
+            slot,
+        });
+        vr
+    }
+
+    pub fn real(&mut self, name: &str, decl: Decl, start: f64) -> Real {
+        Real(self.push(name.into(), VarType::Real, &decl, Some(Value::Real(start))))
+    }
+    pub fn integer(&mut self, name: &str, decl: Decl, start: i32) -> Integer {
+        Integer(self.push(
+            name.into(),
+            VarType::Integer,
+            &decl,
+            Some(Value::Integer(start)),
+        ))
+    }
+    pub fn boolean(&mut self, name: &str, decl: Decl, start: bool) -> Boolean {
+        Boolean(self.push(
+            name.into(),
+            VarType::Boolean,
+            &decl,
+            Some(Value::Boolean(start)),
+        ))
+    }
+    pub fn string(&mut self, name: &str, decl: Decl, start: &str) -> Str {
+        Str(self.push(
+            name.into(),
+            VarType::String,
+            &decl,
+            Some(Value::String(start.into())),
+        ))
+    }
+    /// `name[1..=len]`, start value `start(k)` for 0-based k; `{k}` in the description is
+    /// replaced by the 1-based index.
+    pub fn real_array(
+        &mut self,
+        name: &str,
+        len: usize,
+        decl: Decl,
+        start: impl Fn(usize) -> f64,
+    ) -> RealArray {
+        let first = self.vars.len();
+        for k in 0..len {
+            let mut d = decl.clone();
+            d.description = decl.description.replace("{k}", &(k + 1).to_string());
+            self.push(
+                format!("{name}[{}]", k + 1),
+                VarType::Real,
+                &d,
+                Some(Value::Real(start(k))),
+            );
+        }
+        RealArray { first, len }
+    }
+    /// Like [`TableBuilder::real_array`] with a declaration per element (mixed units, as in a
+    /// pose [x y z χ ψ ζ]).
+    pub fn real_array_with(
+        &mut self,
+        name: &str,
+        len: usize,
+        decl: impl Fn(usize) -> Decl,
+        start: impl Fn(usize) -> f64,
+    ) -> RealArray {
+        let first = self.vars.len();
+        for k in 0..len {
+            self.push(
+                format!("{name}[{}]", k + 1),
+                VarType::Real,
+                &decl(k),
+                Some(Value::Real(start(k))),
+            );
+        }
+        RealArray { first, len }
+    }
+    pub fn integer_array(
+        &mut self,
+        name: &str,
+        len: usize,
+        decl: Decl,
+        start: impl Fn(usize) -> i32,
+    ) -> IntegerArray {
+        let first = self.vars.len();
+        for k in 0..len {
+            let mut d = decl.clone();
+            d.description = decl.description.replace("{k}", &(k + 1).to_string());
+            self.push(
+                format!("{name}[{}]", k + 1),
+                VarType::Integer,
+                &d,
+                Some(Value::Integer(start(k))),
+            );
+        }
+        IntegerArray { first, len }
+    }
+
+    pub fn build(self) -> Table {
+        Table {
+            vars: self.vars,
+            counts: self.counts,
+        }
+    }
+}
+
+/// The finished table. Value reference = position in [`Table::vars`].
+#[derive(Clone, Debug)]
+pub struct Table {
+    pub vars: Vec<Var>,
+    counts: [usize; 4],
+}
+
+impl Table {
+    pub fn var(&self, vr: u32) -> Option<&Var> {
+        self.vars.get(vr as usize)
+    }
+
+    pub fn find(&self, name: &str) -> Option<(u32, &Var)> {
+        self.vars
+            .iter()
+            .enumerate()
+            .find(|(_, v)| v.name == name)
+            .map(|(i, v)| (i as u32, v))
+    }
+
+    /// Values at their start (calculated ones at a neutral zero until the model computes them).
+    pub fn start_store(&self) -> Store {
+        let mut s = Store {
+            reals: vec![0.0; self.counts[0]],
+            integers: vec![0; self.counts[1]],
+            booleans: vec![false; self.counts[2]],
+            strings: vec![String::new(); self.counts[3]],
+        };
+        for v in &self.vars {
+            match &v.start {
+                Some(Value::Real(x)) => s.reals[v.slot] = *x,
+                Some(Value::Integer(x)) => s.integers[v.slot] = *x,
+                Some(Value::Boolean(x)) => s.booleans[v.slot] = *x,
+                Some(Value::String(x)) => s.strings[v.slot] = x.clone(),
+                None => {}
+            }
+        }
+        s
+    }
+
+    /// Slot of a handle's variable in its type array.
+    fn slot(&self, vr: usize) -> usize {
+        self.vars[vr].slot
+    }
+}
+
+/// The current values of all variables, one array per type. Models read parameters and inputs
+/// and write outputs here through their handles; the C ABI reads and writes the same arrays.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Store {
+    pub reals: Vec<f64>,
+    pub integers: Vec<i32>,
+    pub booleans: Vec<bool>,
+    pub strings: Vec<String>,
+}
+
+/// Typed access through handles. Handles come from the same table, so the lookups cannot fail
+/// for a table built once per model (the table is immutable after `build`).
+pub struct View<'a> {
+    pub table: &'a Table,
+    pub store: &'a mut Store,
+}
+
+impl View<'_> {
+    pub fn real(&self, h: Real) -> f64 {
+        self.store.reals[self.table.slot(h.0)]
+    }
+    pub fn set_real(&mut self, h: Real, x: f64) {
+        let s = self.table.slot(h.0);
+        self.store.reals[s] = x;
+    }
+    pub fn integer(&self, h: Integer) -> i32 {
+        self.store.integers[self.table.slot(h.0)]
+    }
+    pub fn set_integer(&mut self, h: Integer, x: i32) {
+        let s = self.table.slot(h.0);
+        self.store.integers[s] = x;
+    }
+    pub fn boolean(&self, h: Boolean) -> bool {
+        self.store.booleans[self.table.slot(h.0)]
+    }
+    pub fn set_boolean(&mut self, h: Boolean, x: bool) {
+        let s = self.table.slot(h.0);
+        self.store.booleans[s] = x;
+    }
+    pub fn string(&self, h: Str) -> &str {
+        &self.store.strings[self.table.slot(h.0)]
+    }
+    /// Consecutive slots: arrays are declared in one go, so their slots are contiguous.
+    pub fn reals(&self, h: RealArray) -> &[f64] {
+        let s = self.table.slot(h.first);
+        &self.store.reals[s..s + h.len]
+    }
+    pub fn reals_mut(&mut self, h: RealArray) -> &mut [f64] {
+        let s = self.table.slot(h.first);
+        &mut self.store.reals[s..s + h.len]
+    }
+    pub fn integers(&self, h: IntegerArray) -> &[i32] {
+        let s = self.table.slot(h.first);
+        &self.store.integers[s..s + h.len]
+    }
+    pub fn integers_mut(&mut self, h: IntegerArray) -> &mut [i32] {
+        let s = self.table.slot(h.first);
+        &mut self.store.integers[s..s + h.len]
+    }
+}

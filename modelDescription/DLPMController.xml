@@ -1,0 +1,708 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{9fb4c21f-1344-00c0-ad44-65a20764335c}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, overactuated commutation (Ts = 100 us). STATUS: interface only, outputs hold zero (control not yet implemented)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="DLPMController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <LogCategories>
+    <Category name="logStatusWarning" description="Warnings (on unless switched off by fmi2SetDebugLogging)"/>
+    <Category name="logStatusError" description="Errors: every refused call and failed step says why (on unless switched off)"/>
+    <Category name="logStatusFatal" description="Fatal errors (on unless switched off)"/>
+    <Category name="logCalls" description="Every fmi2 function call with its arguments (debug; off unless loggingOn)"/>
+    <Category name="logProgress" description="Progress of long work (building coupling tables)"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0" stopTime="1" stepSize="0.0001"/>
+  <UnitDefinitions>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="A">
+      <BaseUnit A="1"/>
+    </Unit>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+    </Unit>
+    <Unit name="N">
+      <BaseUnit kg="1" m="1" s="-2"/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N/kg0.5"/>
+    <Unit name="Hz">
+      <BaseUnit s="-1"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+    </Unit>
+    <Unit name="m/s2">
+      <BaseUnit m="1" s="-2"/>
+    </Unit>
+    <Unit name="m/s3">
+      <BaseUnit m="1" s="-3"/>
+    </Unit>
+    <Unit name="m/s4">
+      <BaseUnit m="1" s="-4"/>
+    </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
+  </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="Length">
+      <Real quantity="Length" unit="m"/>
+    </SimpleType>
+    <SimpleType name="Current">
+      <Real quantity="Current" unit="A"/>
+    </SimpleType>
+    <SimpleType name="Angle">
+      <Real quantity="Angle" unit="rad"/>
+    </SimpleType>
+    <SimpleType name="Force">
+      <Real quantity="Force" unit="N"/>
+    </SimpleType>
+    <SimpleType name="Torque">
+      <Real quantity="Torque" unit="N.m"/>
+    </SimpleType>
+    <SimpleType name="ModalForce">
+      <Real quantity="ModalForce" unit="N/kg0.5"/>
+    </SimpleType>
+    <SimpleType name="Frequency">
+      <Real quantity="Frequency" unit="Hz"/>
+    </SimpleType>
+    <SimpleType name="Velocity">
+      <Real quantity="Velocity" unit="m/s"/>
+    </SimpleType>
+    <SimpleType name="Acceleration">
+      <Real quantity="Acceleration" unit="m/s2"/>
+    </SimpleType>
+    <SimpleType name="Jerk">
+      <Real quantity="Jerk" unit="m/s3"/>
+    </SimpleType>
+    <SimpleType name="Snap">
+      <Real quantity="Snap" unit="m/s4"/>
+    </SimpleType>
+    <SimpleType name="Time">
+      <Real quantity="Time" unit="s"/>
+    </SimpleType>
+  </TypeDefinitions>
+  <ModelVariables>
+    <ScalarVariable name="y[1]" valueReference="0" description="Interferometer 1 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
+      <Real declaredType="Length" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="y[2]" valueReference="1" description="Interferometer 2 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
+      <Real declaredType="Length" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="y[3]" valueReference="2" description="Interferometer 3 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
+      <Real declaredType="Length" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="y[4]" valueReference="3" description="Interferometer 4 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
+      <Real declaredType="Length" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="y[5]" valueReference="4" description="Interferometer 5 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
+      <Real declaredType="Length" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="y[6]" valueReference="5" description="Interferometer 6 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
+      <Real declaredType="Length" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="y[7]" valueReference="6" description="Interferometer 7 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
+      <Real declaredType="Length" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="y[8]" valueReference="7" description="Interferometer 8 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
+      <Real declaredType="Length" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="y[9]" valueReference="8" description="Interferometer 9 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
+      <Real declaredType="Length" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[1]" valueReference="9" description="Current demand of amplifier 1" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[2]" valueReference="10" description="Current demand of amplifier 2" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[3]" valueReference="11" description="Current demand of amplifier 3" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[4]" valueReference="12" description="Current demand of amplifier 4" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[5]" valueReference="13" description="Current demand of amplifier 5" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[6]" valueReference="14" description="Current demand of amplifier 6" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[7]" valueReference="15" description="Current demand of amplifier 7" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[8]" valueReference="16" description="Current demand of amplifier 8" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[9]" valueReference="17" description="Current demand of amplifier 9" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[10]" valueReference="18" description="Current demand of amplifier 10" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[11]" valueReference="19" description="Current demand of amplifier 11" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[12]" valueReference="20" description="Current demand of amplifier 12" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[13]" valueReference="21" description="Current demand of amplifier 13" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[14]" valueReference="22" description="Current demand of amplifier 14" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[15]" valueReference="23" description="Current demand of amplifier 15" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[16]" valueReference="24" description="Current demand of amplifier 16" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[17]" valueReference="25" description="Current demand of amplifier 17" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[18]" valueReference="26" description="Current demand of amplifier 18" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[19]" valueReference="27" description="Current demand of amplifier 19" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[20]" valueReference="28" description="Current demand of amplifier 20" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[21]" valueReference="29" description="Current demand of amplifier 21" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[22]" valueReference="30" description="Current demand of amplifier 22" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[23]" valueReference="31" description="Current demand of amplifier 23" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[24]" valueReference="32" description="Current demand of amplifier 24" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[25]" valueReference="33" description="Current demand of amplifier 25" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[26]" valueReference="34" description="Current demand of amplifier 26" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[27]" valueReference="35" description="Current demand of amplifier 27" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[28]" valueReference="36" description="Current demand of amplifier 28" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[29]" valueReference="37" description="Current demand of amplifier 29" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[30]" valueReference="38" description="Current demand of amplifier 30" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[31]" valueReference="39" description="Current demand of amplifier 31" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[32]" valueReference="40" description="Current demand of amplifier 32" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[33]" valueReference="41" description="Current demand of amplifier 33" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[34]" valueReference="42" description="Current demand of amplifier 34" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[35]" valueReference="43" description="Current demand of amplifier 35" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[36]" valueReference="44" description="Current demand of amplifier 36" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[37]" valueReference="45" description="Current demand of amplifier 37" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[38]" valueReference="46" description="Current demand of amplifier 38" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[39]" valueReference="47" description="Current demand of amplifier 39" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="i[40]" valueReference="48" description="Current demand of amplifier 40" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Current"/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[1]" valueReference="49" description="Quadrant (1..4) whose copy of coil 1 amplifier 1 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[2]" valueReference="50" description="Quadrant (1..4) whose copy of coil 2 amplifier 2 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[3]" valueReference="51" description="Quadrant (1..4) whose copy of coil 3 amplifier 3 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[4]" valueReference="52" description="Quadrant (1..4) whose copy of coil 4 amplifier 4 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[5]" valueReference="53" description="Quadrant (1..4) whose copy of coil 5 amplifier 5 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[6]" valueReference="54" description="Quadrant (1..4) whose copy of coil 6 amplifier 6 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[7]" valueReference="55" description="Quadrant (1..4) whose copy of coil 7 amplifier 7 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[8]" valueReference="56" description="Quadrant (1..4) whose copy of coil 8 amplifier 8 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[9]" valueReference="57" description="Quadrant (1..4) whose copy of coil 9 amplifier 9 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[10]" valueReference="58" description="Quadrant (1..4) whose copy of coil 10 amplifier 10 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[11]" valueReference="59" description="Quadrant (1..4) whose copy of coil 11 amplifier 11 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[12]" valueReference="60" description="Quadrant (1..4) whose copy of coil 12 amplifier 12 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[13]" valueReference="61" description="Quadrant (1..4) whose copy of coil 13 amplifier 13 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[14]" valueReference="62" description="Quadrant (1..4) whose copy of coil 14 amplifier 14 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[15]" valueReference="63" description="Quadrant (1..4) whose copy of coil 15 amplifier 15 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[16]" valueReference="64" description="Quadrant (1..4) whose copy of coil 16 amplifier 16 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[17]" valueReference="65" description="Quadrant (1..4) whose copy of coil 17 amplifier 17 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[18]" valueReference="66" description="Quadrant (1..4) whose copy of coil 18 amplifier 18 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[19]" valueReference="67" description="Quadrant (1..4) whose copy of coil 19 amplifier 19 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[20]" valueReference="68" description="Quadrant (1..4) whose copy of coil 20 amplifier 20 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[21]" valueReference="69" description="Quadrant (1..4) whose copy of coil 21 amplifier 21 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[22]" valueReference="70" description="Quadrant (1..4) whose copy of coil 22 amplifier 22 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[23]" valueReference="71" description="Quadrant (1..4) whose copy of coil 23 amplifier 23 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[24]" valueReference="72" description="Quadrant (1..4) whose copy of coil 24 amplifier 24 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[25]" valueReference="73" description="Quadrant (1..4) whose copy of coil 25 amplifier 25 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[26]" valueReference="74" description="Quadrant (1..4) whose copy of coil 26 amplifier 26 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[27]" valueReference="75" description="Quadrant (1..4) whose copy of coil 27 amplifier 27 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[28]" valueReference="76" description="Quadrant (1..4) whose copy of coil 28 amplifier 28 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[29]" valueReference="77" description="Quadrant (1..4) whose copy of coil 29 amplifier 29 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[30]" valueReference="78" description="Quadrant (1..4) whose copy of coil 30 amplifier 30 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[31]" valueReference="79" description="Quadrant (1..4) whose copy of coil 31 amplifier 31 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[32]" valueReference="80" description="Quadrant (1..4) whose copy of coil 32 amplifier 32 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[33]" valueReference="81" description="Quadrant (1..4) whose copy of coil 33 amplifier 33 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[34]" valueReference="82" description="Quadrant (1..4) whose copy of coil 34 amplifier 34 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[35]" valueReference="83" description="Quadrant (1..4) whose copy of coil 35 amplifier 35 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[36]" valueReference="84" description="Quadrant (1..4) whose copy of coil 36 amplifier 36 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[37]" valueReference="85" description="Quadrant (1..4) whose copy of coil 37 amplifier 37 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[38]" valueReference="86" description="Quadrant (1..4) whose copy of coil 38 amplifier 38 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[39]" valueReference="87" description="Quadrant (1..4) whose copy of coil 39 amplifier 39 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="sel[40]" valueReference="88" description="Quadrant (1..4) whose copy of coil 40 amplifier 40 drives" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="qhat[1]" valueReference="89" description="Estimated pose: x" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Length"/>
+    </ScalarVariable>
+    <ScalarVariable name="qhat[2]" valueReference="90" description="Estimated pose: y" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Length"/>
+    </ScalarVariable>
+    <ScalarVariable name="qhat[3]" valueReference="91" description="Estimated pose: z" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Length"/>
+    </ScalarVariable>
+    <ScalarVariable name="qhat[4]" valueReference="92" description="Estimated pose: rotation chi about x" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Angle"/>
+    </ScalarVariable>
+    <ScalarVariable name="qhat[5]" valueReference="93" description="Estimated pose: rotation psi about y" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Angle"/>
+    </ScalarVariable>
+    <ScalarVariable name="qhat[6]" valueReference="94" description="Estimated pose: rotation zeta about z" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Angle"/>
+    </ScalarVariable>
+    <ScalarVariable name="r[1]" valueReference="95" description="Reference pose: x" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Length"/>
+    </ScalarVariable>
+    <ScalarVariable name="r[2]" valueReference="96" description="Reference pose: y" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Length"/>
+    </ScalarVariable>
+    <ScalarVariable name="r[3]" valueReference="97" description="Reference pose: z" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Length"/>
+    </ScalarVariable>
+    <ScalarVariable name="r[4]" valueReference="98" description="Reference pose: rotation chi about x" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Angle"/>
+    </ScalarVariable>
+    <ScalarVariable name="r[5]" valueReference="99" description="Reference pose: rotation psi about y" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Angle"/>
+    </ScalarVariable>
+    <ScalarVariable name="r[6]" valueReference="100" description="Reference pose: rotation zeta about z" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Angle"/>
+    </ScalarVariable>
+    <ScalarVariable name="What[1]" valueReference="101" description="Wrench demand W-hat: Fx" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Force"/>
+    </ScalarVariable>
+    <ScalarVariable name="What[2]" valueReference="102" description="Wrench demand W-hat: Fy" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Force"/>
+    </ScalarVariable>
+    <ScalarVariable name="What[3]" valueReference="103" description="Wrench demand W-hat: Fz" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Force"/>
+    </ScalarVariable>
+    <ScalarVariable name="What[4]" valueReference="104" description="Wrench demand W-hat: torque about x" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Torque"/>
+    </ScalarVariable>
+    <ScalarVariable name="What[5]" valueReference="105" description="Wrench demand W-hat: torque about y" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Torque"/>
+    </ScalarVariable>
+    <ScalarVariable name="What[6]" valueReference="106" description="Wrench demand W-hat: torque about z" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Torque"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ffhat[1]" valueReference="107" description="Modal force demand F-hat_f of flexible mode 1" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalForce"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ffhat[2]" valueReference="108" description="Modal force demand F-hat_f of flexible mode 2" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalForce"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ffhat[3]" valueReference="109" description="Modal force demand F-hat_f of flexible mode 3" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalForce"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ffhat[4]" valueReference="110" description="Modal force demand F-hat_f of flexible mode 4" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalForce"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ffhat[5]" valueReference="111" description="Modal force demand F-hat_f of flexible mode 5" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalForce"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ffhat[6]" valueReference="112" description="Modal force demand F-hat_f of flexible mode 6" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalForce"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ffhat[7]" valueReference="113" description="Modal force demand F-hat_f of flexible mode 7" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalForce"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ffhat[8]" valueReference="114" description="Modal force demand F-hat_f of flexible mode 8" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalForce"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ffhat[9]" valueReference="115" description="Modal force demand F-hat_f of flexible mode 9" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalForce"/>
+    </ScalarVariable>
+    <ScalarVariable name="commutation" valueReference="116" description="Commutation: 1 rigid-body, eqs. (5)-(6); 2 overactuated, eqs. (10)-(12)" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="2"/>
+    </ScalarVariable>
+    <ScalarVariable name="nf_ctrl" valueReference="117" description="Number of flexible modes controlled by the overactuated commutation (S_f)" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="4"/>
+    </ScalarVariable>
+    <ScalarVariable name="ff_oa" valueReference="118" description="Overactuation feedforward -Gamma_d(q) i_d of eq. (13) on" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="dist_amp" valueReference="119" description="Disturbance current amplitude" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Current" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dist_freq" valueReference="120" description="Disturbance current frequency" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Frequency" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dist_coil" valueReference="121" description="Amplifier carrying the disturbance, taken out of the commutation (0: none)" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="bandwidth" valueReference="122" description="Crossover frequency of the feedback loops" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Frequency" start="9.5"/>
+    </ScalarVariable>
+    <ScalarVariable name="x_ref" valueReference="123" description="Set-point x (start of the move)" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Length" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="y_ref" valueReference="124" description="Set-point y" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Length" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="z_ref" valueReference="125" description="Set-point z of the centre of mass" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Length" start="0.0078"/>
+    </ScalarVariable>
+    <ScalarVariable name="traj_dx" valueReference="126" description="Length of the x move of the fourth-order trajectory (0: standstill)" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Length" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_max" valueReference="127" description="Trajectory velocity bound" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Velocity" start="0.05"/>
+    </ScalarVariable>
+    <ScalarVariable name="a_max" valueReference="128" description="Trajectory acceleration bound" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Acceleration" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="j_max" valueReference="129" description="Trajectory jerk bound" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Jerk" start="50"/>
+    </ScalarVariable>
+    <ScalarVariable name="s_max" valueReference="130" description="Trajectory snap bound" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Snap" start="5000"/>
+    </ScalarVariable>
+    <ScalarVariable name="t_move" valueReference="131" description="Start time of the move" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Time" start="0.5"/>
+    </ScalarVariable>
+    <ScalarVariable name="config" valueReference="132" description="JSON/TOML file overriding any default (empty: defaults)" causality="parameter" variability="fixed" initial="exact">
+      <String start=""/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="10"/>
+      <Unknown index="11"/>
+      <Unknown index="12"/>
+      <Unknown index="13"/>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+      <Unknown index="19"/>
+      <Unknown index="20"/>
+      <Unknown index="21"/>
+      <Unknown index="22"/>
+      <Unknown index="23"/>
+      <Unknown index="24"/>
+      <Unknown index="25"/>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+      <Unknown index="28"/>
+      <Unknown index="29"/>
+      <Unknown index="30"/>
+      <Unknown index="31"/>
+      <Unknown index="32"/>
+      <Unknown index="33"/>
+      <Unknown index="34"/>
+      <Unknown index="35"/>
+      <Unknown index="36"/>
+      <Unknown index="37"/>
+      <Unknown index="38"/>
+      <Unknown index="39"/>
+      <Unknown index="40"/>
+      <Unknown index="41"/>
+      <Unknown index="42"/>
+      <Unknown index="43"/>
+      <Unknown index="44"/>
+      <Unknown index="45"/>
+      <Unknown index="46"/>
+      <Unknown index="47"/>
+      <Unknown index="48"/>
+      <Unknown index="49"/>
+      <Unknown index="50"/>
+      <Unknown index="51"/>
+      <Unknown index="52"/>
+      <Unknown index="53"/>
+      <Unknown index="54"/>
+      <Unknown index="55"/>
+      <Unknown index="56"/>
+      <Unknown index="57"/>
+      <Unknown index="58"/>
+      <Unknown index="59"/>
+      <Unknown index="60"/>
+      <Unknown index="61"/>
+      <Unknown index="62"/>
+      <Unknown index="63"/>
+      <Unknown index="64"/>
+      <Unknown index="65"/>
+      <Unknown index="66"/>
+      <Unknown index="67"/>
+      <Unknown index="68"/>
+      <Unknown index="69"/>
+      <Unknown index="70"/>
+      <Unknown index="71"/>
+      <Unknown index="72"/>
+      <Unknown index="73"/>
+      <Unknown index="74"/>
+      <Unknown index="75"/>
+      <Unknown index="76"/>
+      <Unknown index="77"/>
+      <Unknown index="78"/>
+      <Unknown index="79"/>
+      <Unknown index="80"/>
+      <Unknown index="81"/>
+      <Unknown index="82"/>
+      <Unknown index="83"/>
+      <Unknown index="84"/>
+      <Unknown index="85"/>
+      <Unknown index="86"/>
+      <Unknown index="87"/>
+      <Unknown index="88"/>
+      <Unknown index="89"/>
+      <Unknown index="90"/>
+      <Unknown index="91"/>
+      <Unknown index="92"/>
+      <Unknown index="93"/>
+      <Unknown index="94"/>
+      <Unknown index="95"/>
+      <Unknown index="96"/>
+      <Unknown index="97"/>
+      <Unknown index="98"/>
+      <Unknown index="99"/>
+      <Unknown index="100"/>
+      <Unknown index="101"/>
+      <Unknown index="102"/>
+      <Unknown index="103"/>
+      <Unknown index="104"/>
+      <Unknown index="105"/>
+      <Unknown index="106"/>
+      <Unknown index="107"/>
+      <Unknown index="108"/>
+      <Unknown index="109"/>
+      <Unknown index="110"/>
+      <Unknown index="111"/>
+      <Unknown index="112"/>
+      <Unknown index="113"/>
+      <Unknown index="114"/>
+      <Unknown index="115"/>
+      <Unknown index="116"/>
+    </Outputs>
+    <Derivatives/>
+    <InitialUnknowns>
+      <Unknown index="10"/>
+      <Unknown index="11"/>
+      <Unknown index="12"/>
+      <Unknown index="13"/>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+      <Unknown index="19"/>
+      <Unknown index="20"/>
+      <Unknown index="21"/>
+      <Unknown index="22"/>
+      <Unknown index="23"/>
+      <Unknown index="24"/>
+      <Unknown index="25"/>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+      <Unknown index="28"/>
+      <Unknown index="29"/>
+      <Unknown index="30"/>
+      <Unknown index="31"/>
+      <Unknown index="32"/>
+      <Unknown index="33"/>
+      <Unknown index="34"/>
+      <Unknown index="35"/>
+      <Unknown index="36"/>
+      <Unknown index="37"/>
+      <Unknown index="38"/>
+      <Unknown index="39"/>
+      <Unknown index="40"/>
+      <Unknown index="41"/>
+      <Unknown index="42"/>
+      <Unknown index="43"/>
+      <Unknown index="44"/>
+      <Unknown index="45"/>
+      <Unknown index="46"/>
+      <Unknown index="47"/>
+      <Unknown index="48"/>
+      <Unknown index="49"/>
+      <Unknown index="50"/>
+      <Unknown index="51"/>
+      <Unknown index="52"/>
+      <Unknown index="53"/>
+      <Unknown index="54"/>
+      <Unknown index="55"/>
+      <Unknown index="56"/>
+      <Unknown index="57"/>
+      <Unknown index="58"/>
+      <Unknown index="59"/>
+      <Unknown index="60"/>
+      <Unknown index="61"/>
+      <Unknown index="62"/>
+      <Unknown index="63"/>
+      <Unknown index="64"/>
+      <Unknown index="65"/>
+      <Unknown index="66"/>
+      <Unknown index="67"/>
+      <Unknown index="68"/>
+      <Unknown index="69"/>
+      <Unknown index="70"/>
+      <Unknown index="71"/>
+      <Unknown index="72"/>
+      <Unknown index="73"/>
+      <Unknown index="74"/>
+      <Unknown index="75"/>
+      <Unknown index="76"/>
+      <Unknown index="77"/>
+      <Unknown index="78"/>
+      <Unknown index="79"/>
+      <Unknown index="80"/>
+      <Unknown index="81"/>
+      <Unknown index="82"/>
+      <Unknown index="83"/>
+      <Unknown index="84"/>
+      <Unknown index="85"/>
+      <Unknown index="86"/>
+      <Unknown index="87"/>
+      <Unknown index="88"/>
+      <Unknown index="89"/>
+      <Unknown index="90"/>
+      <Unknown index="91"/>
+      <Unknown index="92"/>
+      <Unknown index="93"/>
+      <Unknown index="94"/>
+      <Unknown index="95"/>
+      <Unknown index="96"/>
+      <Unknown index="97"/>
+      <Unknown index="98"/>
+      <Unknown index="99"/>
+      <Unknown index="100"/>
+      <Unknown index="101"/>
+      <Unknown index="102"/>
+      <Unknown index="103"/>
+      <Unknown index="104"/>
+      <Unknown index="105"/>
+      <Unknown index="106"/>
+      <Unknown index="107"/>
+      <Unknown index="108"/>
+      <Unknown index="109"/>
+      <Unknown index="110"/>
+      <Unknown index="111"/>
+      <Unknown index="112"/>
+      <Unknown index="113"/>
+      <Unknown index="114"/>
+      <Unknown index="115"/>
+      <Unknown index="116"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
