@@ -1,14 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{9fb4c21f-1344-00c0-ad44-65a20764335c}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, overactuated commutation (Ts = 100 us). STATUS: interface only, outputs hold zero (control not yet implemented)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{36192c68-a7e7-b1da-2dab-c6cd1fb0e909}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, overactuated commutation (Ts = 100 us). STATUS: interface only, outputs hold zero (control not yet implemented)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
-  <LogCategories>
-    <Category name="logStatusWarning" description="Warnings (on unless switched off by fmi2SetDebugLogging)"/>
-    <Category name="logStatusError" description="Errors: every refused call and failed step says why (on unless switched off)"/>
-    <Category name="logStatusFatal" description="Fatal errors (on unless switched off)"/>
-    <Category name="logCalls" description="Every fmi2 function call with its arguments (debug; off unless loggingOn)"/>
-    <Category name="logProgress" description="Progress of long work (building coupling tables)"/>
-  </LogCategories>
-  <DefaultExperiment startTime="0" stopTime="1" stepSize="0.0001"/>
   <UnitDefinitions>
     <Unit name="m">
       <BaseUnit m="1"/>
@@ -83,6 +75,14 @@
       <Real quantity="Time" unit="s"/>
     </SimpleType>
   </TypeDefinitions>
+  <LogCategories>
+    <Category name="logStatusWarning" description="Warnings (on unless switched off by fmi2SetDebugLogging)"/>
+    <Category name="logStatusError" description="Errors: every refused call and failed step says why (on unless switched off)"/>
+    <Category name="logStatusFatal" description="Fatal errors (on unless switched off)"/>
+    <Category name="logCalls" description="Every fmi2 function call with its arguments (debug; off unless loggingOn)"/>
+    <Category name="logProgress" description="Progress of long work (building coupling tables)"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0" stopTime="1" stepSize="0.0001"/>
   <ModelVariables>
     <ScalarVariable name="y[1]" valueReference="0" description="Interferometer 1 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
       <Real declaredType="Length" start="0"/>
@@ -594,7 +594,6 @@
       <Unknown index="115"/>
       <Unknown index="116"/>
     </Outputs>
-    <Derivatives/>
     <InitialUnknowns>
       <Unknown index="10"/>
       <Unknown index="11"/>

@@ -1,14 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMPlant" guid="{b39d9c66-6a06-b630-302e-58ffcd0aec9e}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. STATUS: interface only, outputs hold their initial values (physics not yet implemented)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMPlant" guid="{d854db8f-8133-9db6-67de-3aff33a16e56}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. STATUS: interface only, outputs hold their initial values (physics not yet implemented)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
-  <LogCategories>
-    <Category name="logStatusWarning" description="Warnings (on unless switched off by fmi2SetDebugLogging)"/>
-    <Category name="logStatusError" description="Errors: every refused call and failed step says why (on unless switched off)"/>
-    <Category name="logStatusFatal" description="Fatal errors (on unless switched off)"/>
-    <Category name="logCalls" description="Every fmi2 function call with its arguments (debug; off unless loggingOn)"/>
-    <Category name="logProgress" description="Progress of long work (building coupling tables)"/>
-  </LogCategories>
-  <DefaultExperiment startTime="0" stopTime="1" stepSize="0.0001"/>
   <UnitDefinitions>
     <Unit name="A">
       <BaseUnit A="1"/>
@@ -57,6 +49,14 @@
       <Real quantity="Dimensionless" unit="1"/>
     </SimpleType>
   </TypeDefinitions>
+  <LogCategories>
+    <Category name="logStatusWarning" description="Warnings (on unless switched off by fmi2SetDebugLogging)"/>
+    <Category name="logStatusError" description="Errors: every refused call and failed step says why (on unless switched off)"/>
+    <Category name="logStatusFatal" description="Fatal errors (on unless switched off)"/>
+    <Category name="logCalls" description="Every fmi2 function call with its arguments (debug; off unless loggingOn)"/>
+    <Category name="logProgress" description="Progress of long work (building coupling tables)"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0" stopTime="1" stepSize="0.0001"/>
   <ModelVariables>
     <ScalarVariable name="i[1]" valueReference="0" description="Current of amplifier 1, held over the step" causality="input" variability="continuous">
       <Real declaredType="Current" start="0"/>
@@ -586,7 +586,6 @@
       <Unknown index="144"/>
       <Unknown index="145"/>
     </Outputs>
-    <Derivatives/>
     <InitialUnknowns>
       <Unknown index="81"/>
       <Unknown index="82"/>

@@ -198,10 +198,12 @@ pub unsafe fn instantiate<S: Slave>(
         }
         match c_str(fmu_guid) {
             Some(g) if g == inst.guid => {}
-            Some(g) => return refuse(format!(
+            Some(g) => {
+                return refuse(format!(
                 "GUID {g} does not match this FMU's {} (modelDescription.xml from another build?)",
                 inst.guid
-            )),
+            ))
+            }
             None => return refuse("fmuGUID is NULL".into()),
         }
         if functions.is_null() {

@@ -60,7 +60,16 @@ fn used_units(table: &Table) -> Vec<&'static Unit> {
     out
 }
 
-fn description_with_guid<S: Slave>(table: &Table, guid: &str) -> md::Fmi2ModelDescription {
+/// The description without its UnitDefinitions and TypeDefinitions, which come separately (see
+/// [`to_xml`]).
+fn description_with_guid<S: Slave>(
+    table: &Table,
+    guid: &str,
+) -> (
+    md::Fmi2ModelDescription,
+    md::UnitDefinitions,
+    md::TypeDefinitions,
+) {
     let info = S::info();
     let units_used = used_units(table);
     let unit_definitions = md::UnitDefinitions {
@@ -174,7 +183,7 @@ fn description_with_guid<S: Slave>(table: &Table, guid: &str) -> md::Fmi2ModelDe
         })
         .collect();
     categories.dedup_by(|a, b| a.name == b.name);
-    md::Fmi2ModelDescription {
+    let d = md::Fmi2ModelDescription {
         fmi_version: "2.0".into(),
         model_name: info.model_name.into(),
         guid: guid.into(),
@@ -205,8 +214,8 @@ fn description_with_guid<S: Slave>(table: &Table, guid: &str) -> md::Fmi2ModelDe
             tolerance: None,
             step_size: Some(info.default_step_size),
         }),
-        unit_definitions: Some(unit_definitions),
-        type_definitions: Some(type_definitions),
+        unit_definitions: None,
+        type_definitions: None,
         model_variables: md::ModelVariables { variables },
         model_structure: md::ModelStructure {
             outputs: md::Outputs { unknowns: outputs },
@@ -216,14 +225,36 @@ fn description_with_guid<S: Slave>(table: &Table, guid: &str) -> md::Fmi2ModelDe
             },
         },
         ..Default::default()
-    }
+    };
+    (d, unit_definitions, type_definitions)
 }
 
-fn to_xml(d: &md::Fmi2ModelDescription, table: &Table) -> String {
+fn to_xml(
+    parts: &(
+        md::Fmi2ModelDescription,
+        md::UnitDefinitions,
+        md::TypeDefinitions,
+    ),
+    table: &Table,
+) -> String {
     use fmi_schema::traits::FmiModelDescription;
-    let body = d
-        .serialize()
-        .unwrap_or_else(|e| format!("<!-- cannot serialise: {e} -->"));
+    use hard_xml::XmlWrite;
+    let fail = |e: &dyn std::fmt::Display| format!("<!-- cannot serialise: {e} -->");
+    // fmi-schema 0.8 writes UnitDefinitions and TypeDefinitions after LogCategories and
+    // DefaultExperiment, but the FMI 2.0 schema wants them right after CoSimulation: write the
+    // description without them, then insert them (written by fmi-schema too) where they belong.
+    let (d, units, types) = parts;
+    let mut body = d.serialize().unwrap_or_else(|e| fail(&e));
+    let mut insert = String::new();
+    if !units.units.is_empty() {
+        insert.push_str(&units.to_string().unwrap_or_else(|e| fail(&e)));
+    }
+    if !types.types.is_empty() {
+        insert.push_str(&types.to_string().unwrap_or_else(|e| fail(&e)));
+    }
+    if let Some(pos) = body.find("<LogCategories") {
+        body.insert_str(pos, &insert);
+    }
     // fmi-schema's String element has no `start` attribute, but FMI 2.0 requires one on a
     // parameter with initial="exact": add it to exactly those elements, in order.
     let mut out = String::with_capacity(body.len() + 1024);
@@ -240,6 +271,8 @@ fn to_xml(d: &md::Fmi2ModelDescription, table: &Table) -> String {
         rest = &rest[pos + "<String/>".len()..];
     }
     out.push_str(rest);
+    // An empty <Derivatives/> is not valid against the schema (Unknown has minOccurs 1).
+    let out = out.replace("<Derivatives/>", "");
     pretty(&format!(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{out}\n"
     ))

@@ -74,16 +74,17 @@ impl Context {
             return;
         };
         let cat = CString::new(self.categories[category]).unwrap_or_default();
-        let msg = CString::new(message.replace('\0', "?")).unwrap_or_default();
-        // SAFETY: the master's logger, called with a "%s" format and one C string argument, as
-        // the standard's variadic signature requires.
+        // The message is the format string (FMI 2.0: masters format it like printf), with every
+        // '%' doubled so that it prints as written. No variadic arguments are passed, so a
+        // master that prints `message` without formatting still shows the text.
+        let msg = CString::new(message.replace('\0', "?").replace('%', "%%")).unwrap_or_default();
+        // SAFETY: the master's logger, called with a format that has no conversions.
         unsafe {
             logger(
                 self.callbacks.componentEnvironment,
                 self.instance_name.as_ptr(),
                 status,
                 cat.as_ptr(),
-                c"%s".as_ptr(),
                 msg.as_ptr(),
             );
         }

@@ -56,8 +56,8 @@ impl fmi2StatusKind {
     pub const TERMINATED: fmi2StatusKind = fmi2StatusKind(3);
 }
 
-/// `fmi2CallbackLogger`: variadic, called with the format `"%s"` and the message as its only
-/// argument so that a `%` in a message can never be read as a conversion.
+/// `fmi2CallbackLogger`: variadic in C. The layer passes the message as the format, with `%`
+/// doubled, and no further arguments (see [`crate::instance::Context`]).
 pub type fmi2CallbackLogger = Option<
     unsafe extern "C" fn(
         fmi2ComponentEnvironment,

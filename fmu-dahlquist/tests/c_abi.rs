@@ -12,19 +12,19 @@ use std::sync::Mutex;
 type Log = Mutex<Vec<(i32, String, String)>>;
 
 /// The logger as the master sees it. C's logger is variadic; stable Rust cannot define a
-/// variadic function, so this takes the one argument our layer always passes (format "%s" and
-/// one string). On x86-64 System V a variadic call passes these exactly like a plain call.
+/// variadic function, so this takes the fixed arguments only (the layer passes no variadic
+/// ones; on x86-64 System V a variadic call passes them exactly like a plain call). The layer
+/// doubles '%' in the format; a printf-like master prints it single again.
 unsafe extern "C" fn logger(
     env: *mut c_void,
     _name: fmi2String,
     status: fmi2Status,
     category: fmi2String,
-    _fmt: fmi2String,
-    msg: *const c_char,
+    fmt: fmi2String,
 ) {
     let log = &*(env as *const Log);
     let cat = CStr::from_ptr(category).to_string_lossy().into_owned();
-    let m = CStr::from_ptr(msg).to_string_lossy().into_owned();
+    let m = CStr::from_ptr(fmt).to_string_lossy().replace("%%", "%");
     log.lock().unwrap().push((status as i32, cat, m));
 }
 
@@ -568,7 +568,12 @@ fn parameters_set_in_initialization_mode_reach_the_model() {
         let mut s: fmi2String = std::ptr::null();
         assert_eq!(fmu::fmi2GetString(f.c, &LABEL, 1, &mut s), OK);
         assert_eq!(CStr::from_ptr(s).to_str().unwrap(), "dahlquist");
-        assert_eq!(CStr::from_ptr(fmu::fmi2GetTypesPlatform()).to_str().unwrap(), "default");
+        assert_eq!(
+            CStr::from_ptr(fmu::fmi2GetTypesPlatform())
+                .to_str()
+                .unwrap(),
+            "default"
+        );
         assert_eq!(
             CStr::from_ptr(fmu::fmi2GetVersion()).to_str().unwrap(),
             "2.0"
