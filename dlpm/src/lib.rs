@@ -8,3 +8,4 @@
 //! plate's centre of mass. Pose q_r = [x y z χ ψ ζ] (4): metres and (small) radians.
 
 pub mod rng;
+pub mod trajectory;
