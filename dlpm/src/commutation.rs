@@ -11,25 +11,26 @@
 //! (5)–(6) is (10)–(12) without modal rows, so one solver serves both. It never forms an
 //! inverse: the rows of Γ̂ are first scaled to unit 2-norm (D Γ̂; the constraint set, hence
 //! the minimum-norm solution, does not change, but forces in N/A, torques in N·m/A and modal
-//! forces become comparable for the rank decision), then (D Γ̂)ᵀ = Q R by Householder QR
-//! (faer), and i = Q R^{-⊤} D d by one triangular solve and one application of Q.
+//! forces become comparable for the rank decision), then (D Γ̂)ᵀ = Q R by Householder QR,
+//! and i = Q R^{-⊤} D d by one triangular solve and one application of Q. The QR is our own
+//! unblocked kernel: for 39 × 10, faer's general blocked QR took about 10 µs and its SVD of
+//! the 10 × 10 R about 24 µs on the test machine, against a budget of 10 µs for the whole
+//! controller step.
+//!
 //! The singular values of D Γ̂ are those of the small r × r factor R; their extremes decide
-//! the rank condition (11): rank deficient when σ_min ≤ `rcond_min`·σ_max. Then the currents
-//! are the minimum-norm least-squares solution of D(Γ̂ i − d) from the SVD of R (singular
-//! values below the threshold dropped), and the status says so.
+//! the rank condition (11): rank deficient when σ_min ≤ `rcond_min`·σ_max. Every solve
+//! estimates σ_min (inverse iteration) and σ_max (power iteration) on R, warm-started from
+//! the previous solve; when the estimated ratio comes within a factor 1000 of the threshold,
+//! faer's SVD of R gives the exact values and decides. When (11) fails the currents are the
+//! minimum-norm least-squares solution of D(Γ̂ i − d) from that SVD (singular values below
+//! the threshold dropped), and the status says so.
 //!
 //! All memory is allocated in [`MinNormSolver::new`]; a solve allocates nothing.
 //! Units: currents in A; Γ̂ rows in N/A, N·m/A and modal force per ampere.
 
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::householder::{
-    apply_block_householder_sequence_on_the_left_in_place_scratch,
-    apply_block_householder_sequence_on_the_left_in_place_with_conj,
-};
-use faer::linalg::qr::no_pivoting::factor::{qr_in_place, qr_in_place_scratch};
+use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::svd::{svd, svd_scratch, ComputeSvdVectors};
-use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
-use faer::{Conj, Mat, MatRef, Par};
+use faer::{Mat, MatRef, Par};
 
 /// Number of rigid-body rows n_r of Γ̂_ext (force and torque).
 pub const N_RIGID: usize = 6;
@@ -60,29 +61,35 @@ pub struct MinNormSolver {
     max_cols: usize,
     /// σ_min/σ_max threshold of the rank condition (11).
     pub rcond_min: f64,
-    block_size: usize,
-    /// (D Γ̂)ᵀ of the active coils, overwritten by its QR factors (max_cols × max_rows).
-    at: Mat<f64>,
-    /// Householder block factors.
-    hh: Mat<f64>,
+    /// A = (D Γ̂)ᵀ of the active coils, column-major with leading dimension `max_cols`
+    /// (column k = scaled row k of Γ̂); overwritten by R (on and above the diagonal).
+    a: Vec<f64>,
+    /// Householder vectors u_k (column-major, leading dimension `max_cols`, entries k..n).
+    house: Vec<f64>,
+    /// β_k of H_k = I − β_k u_k u_kᵀ.
+    beta: Vec<f64>,
     /// Row scales D (1/‖row‖).
     scale: Vec<f64>,
     /// Column of Γ̂ for each active coil.
     active: Vec<usize>,
-    /// Right-hand side: r entries, then the n-vector Q acts on.
-    work_n: Mat<f64>,
-    /// R (r × r, zero below the diagonal) and its SVD.
-    r: Mat<f64>,
+    /// n-vector that Q acts on.
+    work_n: Vec<f64>,
+    /// r-vectors: iteration vectors (kept between solves as warm starts) and scratch.
+    x_min: Vec<f64>,
+    x_max: Vec<f64>,
+    tmp_r: Vec<f64>,
+    tmp_r2: Vec<f64>,
+    /// Exact SVD of R, only when the estimates come near the threshold.
+    r_mat: Mat<f64>,
     s: Mat<f64>,
     u: Mat<f64>,
     v: Mat<f64>,
-    tmp_r: Vec<f64>,
     mem: MemBuffer,
 }
 
 impl Clone for MinNormSolver {
-    /// A fresh workspace of the same capacity and threshold (the buffers hold no state
-    /// between solves).
+    /// A fresh workspace of the same capacity and threshold (the buffers hold nothing but
+    /// warm starts between solves).
     fn clone(&self) -> Self {
         let mut c = MinNormSolver::new(self.max_rows, self.max_cols);
         c.rcond_min = self.rcond_min;
@@ -100,53 +107,57 @@ impl std::fmt::Debug for MinNormSolver {
     }
 }
 
+/// Estimates within this factor of the threshold trigger the exact SVD.
+const EXACT_SVD_MARGIN: f64 = 1e3;
+
+/// Cap of the power iterations. Warm-started they stop after a few (relative change
+/// ≤ 1e-9); a cold start on a matrix whose two smallest singular values are close can need
+/// a hundred.
+const MAX_ITER: usize = 300;
+
 impl MinNormSolver {
     /// Workspace for up to `max_rows` rows (6 + n_f^I) and `max_cols` coils (40).
     pub fn new(max_rows: usize, max_cols: usize) -> MinNormSolver {
         let max_rows = max_rows.max(1);
         let max_cols = max_cols.max(max_rows);
-        let block_size = faer::linalg::qr::no_pivoting::factor::recommended_block_size::<f64>(
-            max_cols, max_rows,
+        let req = svd_scratch::<f64>(
+            max_rows,
+            max_rows,
+            ComputeSvdVectors::Full,
+            ComputeSvdVectors::Full,
+            Par::Seq,
+            Default::default(),
         )
-        .max(1);
-        let par = Par::Seq;
-        let req = StackReq::any_of(&[
-            qr_in_place_scratch::<f64>(max_cols, max_rows, block_size, par, Default::default()),
-            apply_block_householder_sequence_on_the_left_in_place_scratch::<f64>(
-                max_cols, block_size, 1,
-            ),
-            svd_scratch::<f64>(
-                max_rows,
-                max_rows,
-                ComputeSvdVectors::Full,
-                ComputeSvdVectors::Full,
-                par,
-                Default::default(),
-            ),
-            svd_scratch::<f64>(
-                max_rows,
-                max_rows,
-                ComputeSvdVectors::No,
-                ComputeSvdVectors::No,
-                par,
-                Default::default(),
-            ),
-        ]);
+        .or(svd_scratch::<f64>(
+            max_rows,
+            max_rows,
+            ComputeSvdVectors::No,
+            ComputeSvdVectors::No,
+            Par::Seq,
+            Default::default(),
+        ));
+        // Start vectors of the power iterations: not orthogonal to anything in particular.
+        let start: Vec<f64> = (0..max_rows)
+            .map(|k| 1.0 + 0.37 * ((k * 7919) % 13) as f64)
+            .collect();
         MinNormSolver {
             max_rows,
             max_cols,
             rcond_min: RCOND_MIN_DEFAULT,
-            block_size,
-            at: Mat::zeros(max_cols, max_rows),
-            hh: Mat::zeros(block_size, max_rows),
+            a: vec![0.0; max_cols * max_rows],
+            house: vec![0.0; max_cols * max_rows],
+            beta: vec![0.0; max_rows],
             scale: vec![0.0; max_rows],
             active: vec![0; max_cols],
-            work_n: Mat::zeros(max_cols, 1),
-            r: Mat::zeros(max_rows, max_rows),
+            work_n: vec![0.0; max_cols],
+            x_min: start.clone(),
+            x_max: start,
+            tmp_r: vec![0.0; max_rows],
+            tmp_r2: vec![0.0; max_rows],
+            r_mat: Mat::zeros(max_rows, max_rows),
             s: Mat::zeros(max_rows, 1),
             u: Mat::zeros(max_rows, max_rows),
             v: Mat::zeros(max_rows, max_rows),
-            tmp_r: vec![0.0; max_rows],
             mem: MemBuffer::new(req),
         }
     }
@@ -209,11 +220,14 @@ impl MinNormSolver {
             return Err("commutation: demand: expected finite values, got NaN or ∞".into());
         }
 
-        // Row scaling and transposed copy of the active columns.
+        // A = (D Γ̂)ᵀ: column k is row k of Γ̂ over the active coils, scaled to unit norm.
+        let ld = self.max_cols;
         for k in 0..r {
+            let col = &mut self.a[k * ld..k * ld + na];
             let mut ss = 0.0;
-            for &c in &self.active[..na] {
+            for (dst, &c) in col.iter_mut().zip(&self.active[..na]) {
                 let g = gamma[(k, c)];
+                *dst = g;
                 ss += g * g;
             }
             if !ss.is_finite() {
@@ -221,86 +235,40 @@ impl MinNormSolver {
                     "commutation: Γ̂ row {k}: expected finite entries, got NaN or ∞"
                 ));
             }
-            self.scale[k] = if ss > 0.0 { 1.0 / ss.sqrt() } else { 1.0 };
-        }
-        for (j, &c) in self.active[..na].iter().enumerate() {
-            for k in 0..r {
-                self.at[(j, k)] = gamma[(k, c)] * self.scale[k];
-            }
+            let s = if ss > 0.0 { 1.0 / ss.sqrt() } else { 1.0 };
+            self.scale[k] = s;
+            col.iter_mut().for_each(|g| *g *= s);
         }
 
-        let par = Par::Seq;
-        let bs = self.block_size.min(r);
-        {
-            let stack = MemStack::new(&mut self.mem);
-            qr_in_place(
-                self.at.as_mut().submatrix_mut(0, 0, na, r),
-                self.hh.as_mut().submatrix_mut(0, 0, bs, r),
-                par,
-                stack,
-                Default::default(),
-            );
+        householder_qr(&mut self.a, &mut self.house, &mut self.beta, ld, na, r);
+
+        // Extreme singular values of R (= those of D Γ̂): σ_max ≥ 1 because every row has
+        // unit norm, so the estimate is floored there.
+        let (smin_est, smax_est) = self.sigma_estimates(r);
+        let smax_est = smax_est.max(1.0);
+        let mut sigma_min = smin_est;
+        let mut sigma_max = smax_est;
+        let mut deficient = false;
+        if !(smin_est > EXACT_SVD_MARGIN * self.rcond_min * smax_est) {
+            self.exact_svd(r, false)?;
+            sigma_max = self.s[(0, 0)];
+            sigma_min = self.s[(r - 1, 0)];
+            deficient = !(sigma_min > self.rcond_min * sigma_max);
         }
 
-        // Singular values of R = those of D Γ̂.
-        for j in 0..r {
-            for i in 0..r {
-                self.r[(i, j)] = if i <= j { self.at[(i, j)] } else { 0.0 };
-            }
-        }
-        {
-            let stack = MemStack::new(&mut self.mem);
-            let rr = self.r.as_ref().submatrix(0, 0, r, r);
-            let s = self.s.as_mut().submatrix_mut(0, 0, r, 1);
-            svd(
-                rr,
-                s.col_mut(0).as_diagonal_mut(),
-                None,
-                None,
-                par,
-                stack,
-                Default::default(),
-            )
-            .map_err(|e| format!("commutation: SVD of R did not converge: {e:?}"))?;
-        }
-        let sigma_max = self.s[(0, 0)];
-        let sigma_min = self.s[(r - 1, 0)];
-        let deficient = !(sigma_min > self.rcond_min * sigma_max);
-
-        // Scaled demand into the top of the n-vector.
-        for v in self.work_n.as_mut().col_mut(0).iter_mut() {
-            *v = 0.0;
-        }
+        self.work_n[..na].iter_mut().for_each(|v| *v = 0.0);
         let mut rank = r;
         if !deficient {
+            // Rᵀ y = D d, then i = Q [y; 0].
             for k in 0..r {
-                self.work_n[(k, 0)] = demand[k] * self.scale[k];
+                self.tmp_r[k] = demand[k] * self.scale[k];
             }
-            // Rᵀ y = D d (Rᵀ is the lower triangle of the transposed factor).
-            let rt = self.at.as_ref().submatrix(0, 0, r, r).transpose();
-            solve_lower_triangular_in_place(
-                rt,
-                self.work_n.as_mut().submatrix_mut(0, 0, r, 1),
-                par,
-            );
+            solve_rt(&self.a, ld, r, &mut self.tmp_r);
+            self.work_n[..r].copy_from_slice(&self.tmp_r[..r]);
         } else {
             // Minimum-norm least squares: R = U Σ Vᵀ, D Γ̂ = V Σ Uᵀ Qᵀ, so
             // i = Q U Σ⁺ Vᵀ D d, with σ ≤ rcond_min·σ_max treated as zero.
-            {
-                let stack = MemStack::new(&mut self.mem);
-                let rr = self.r.as_ref().submatrix(0, 0, r, r);
-                let s = self.s.as_mut().submatrix_mut(0, 0, r, 1);
-                svd(
-                    rr,
-                    s.col_mut(0).as_diagonal_mut(),
-                    Some(self.u.as_mut().submatrix_mut(0, 0, r, r)),
-                    Some(self.v.as_mut().submatrix_mut(0, 0, r, r)),
-                    par,
-                    stack,
-                    Default::default(),
-                )
-                .map_err(|e| format!("commutation: SVD of R did not converge: {e:?}"))?;
-            }
+            self.exact_svd(r, true)?;
             let cut = self.rcond_min * sigma_max;
             rank = 0;
             for m in 0..r {
@@ -320,23 +288,13 @@ impl MinNormSolver {
                 for m in 0..r {
                     y += self.u[(k, m)] * self.tmp_r[m];
                 }
-                self.work_n[(k, 0)] = y;
+                self.work_n[k] = y;
             }
         }
-        {
-            let stack = MemStack::new(&mut self.mem);
-            apply_block_householder_sequence_on_the_left_in_place_with_conj(
-                self.at.as_ref().submatrix(0, 0, na, r),
-                self.hh.as_ref().submatrix(0, 0, bs, r),
-                Conj::No,
-                self.work_n.as_mut().submatrix_mut(0, 0, na, 1),
-                par,
-                stack,
-            );
-        }
+        apply_q(&self.house, &self.beta, ld, na, r, &mut self.work_n[..na]);
         currents.iter_mut().for_each(|c| *c = 0.0);
         for (j, &c) in self.active[..na].iter().enumerate() {
-            currents[c] = self.work_n[(j, 0)];
+            currents[c] = self.work_n[j];
         }
         Ok(SolveStatus {
             rank_deficient: deficient,
@@ -344,6 +302,220 @@ impl MinNormSolver {
             sigma_max,
             rank,
         })
+    }
+
+    /// σ_min by inverse iteration and σ_max by power iteration on RᵀR, warm-started from
+    /// the previous solve's vectors (the pose moves little between samples). The inverse
+    /// iteration's estimate 1/‖R⁻ᵀx‖ is an upper bound of σ_min that converges from above;
+    /// it converges fastest exactly when σ_min is far below the next singular value, i.e.
+    /// when the rank condition is in danger.
+    fn sigma_estimates(&mut self, r: usize) -> (f64, f64) {
+        let ld = self.max_cols;
+        // σ_min
+        let x = &mut self.x_min[..r];
+        normalise(x);
+        let mut est = f64::INFINITY;
+        for _ in 0..MAX_ITER {
+            self.tmp_r[..r].copy_from_slice(x);
+            let ok = solve_rt(&self.a, ld, r, &mut self.tmp_r);
+            let ny = norm(&self.tmp_r[..r]);
+            if !ok || !ny.is_finite() || ny == 0.0 {
+                est = 0.0;
+                break;
+            }
+            let new = 1.0 / ny;
+            solve_r(&self.a, ld, r, &mut self.tmp_r);
+            x.copy_from_slice(&self.tmp_r[..r]);
+            if !normalise(x) {
+                est = 0.0;
+                break;
+            }
+            let done = (est - new).abs() <= 1e-9 * new;
+            est = new;
+            if done {
+                break;
+            }
+        }
+        if est == 0.0 || !est.is_finite() {
+            // Restart from the fixed vector next time.
+            for (k, v) in x.iter_mut().enumerate() {
+                *v = 1.0 + 0.37 * ((k * 7919) % 13) as f64;
+            }
+        }
+        // σ_max
+        let x = &mut self.x_max[..r];
+        normalise(x);
+        let mut smax = 0.0;
+        for _ in 0..MAX_ITER {
+            mul_r(&self.a, ld, r, x, &mut self.tmp_r2);
+            mul_rt(&self.a, ld, r, &self.tmp_r2, &mut self.tmp_r);
+            let new = norm(&self.tmp_r2[..r]);
+            x.copy_from_slice(&self.tmp_r[..r]);
+            if !normalise(x) {
+                break;
+            }
+            let done = (smax - new).abs() <= 1e-9 * new;
+            smax = new;
+            if done {
+                break;
+            }
+        }
+        (est, smax)
+    }
+
+    /// Singular values (and with `vectors`, U and V) of R, by faer's SVD.
+    fn exact_svd(&mut self, r: usize, vectors: bool) -> Result<(), String> {
+        let ld = self.max_cols;
+        for j in 0..r {
+            for i in 0..r {
+                self.r_mat[(i, j)] = if i <= j { self.a[j * ld + i] } else { 0.0 };
+            }
+        }
+        let stack = MemStack::new(&mut self.mem);
+        let rr = self.r_mat.as_ref().submatrix(0, 0, r, r);
+        let s = self.s.as_mut().submatrix_mut(0, 0, r, 1);
+        let (u, v) = if vectors {
+            (
+                Some(self.u.as_mut().submatrix_mut(0, 0, r, r)),
+                Some(self.v.as_mut().submatrix_mut(0, 0, r, r)),
+            )
+        } else {
+            (None, None)
+        };
+        svd(
+            rr,
+            s.col_mut(0).as_diagonal_mut(),
+            u,
+            v,
+            Par::Seq,
+            stack,
+            Default::default(),
+        )
+        .map_err(|e| format!("commutation: SVD of R did not converge: {e:?}"))
+    }
+}
+
+fn norm(x: &[f64]) -> f64 {
+    x.iter().map(|v| v * v).sum::<f64>().sqrt()
+}
+
+/// Scales `x` to unit norm; false when it is zero or not finite.
+fn normalise(x: &mut [f64]) -> bool {
+    let n = norm(x);
+    if n > 0.0 && n.is_finite() {
+        x.iter_mut().for_each(|v| *v /= n);
+        true
+    } else {
+        false
+    }
+}
+
+/// Householder QR of the n × r column-major `a` (leading dimension `ld`, n ≥ r) in place:
+/// R on and above the diagonal, u_k in `house` (entries k..n of column k) and β_k, with
+/// Q = H_0 ⋯ H_{r−1}, H_k = I − β_k u_k u_kᵀ. Unblocked: for 39 × 10 this is several times
+/// faster than faer's general blocked kernel (measured, docs/controller.md).
+fn householder_qr(
+    a: &mut [f64],
+    house: &mut [f64],
+    beta: &mut [f64],
+    ld: usize,
+    n: usize,
+    r: usize,
+) {
+    for k in 0..r {
+        let (head, tail) = a.split_at_mut((k + 1) * ld);
+        let colk = &mut head[k * ld..k * ld + n];
+        let x0 = colk[k];
+        let sigma: f64 = colk[k + 1..].iter().map(|v| v * v).sum();
+        let u = &mut house[k * ld..k * ld + n];
+        if sigma == 0.0 && x0 >= 0.0 {
+            // Already upper triangular in this column: H_k = I.
+            beta[k] = 0.0;
+            u[k..n].iter_mut().for_each(|v| *v = 0.0);
+            continue;
+        }
+        let nx = (x0 * x0 + sigma).sqrt();
+        let alpha = if x0 >= 0.0 { -nx } else { nx };
+        u[k] = x0 - alpha;
+        u[k + 1..n].copy_from_slice(&colk[k + 1..n]);
+        // uᵀu = 2α(α − x0), so 2/(uᵀu) = 1/(α(α − x0)).
+        let b = 1.0 / (alpha * (alpha - x0));
+        beta[k] = b;
+        colk[k] = alpha;
+        colk[k + 1..n].iter_mut().for_each(|v| *v = 0.0);
+        for j in k + 1..r {
+            let colj = &mut tail[(j - k - 1) * ld..(j - k - 1) * ld + n];
+            let w: f64 = u[k..n].iter().zip(&colj[k..n]).map(|(p, q)| p * q).sum();
+            let f = b * w;
+            for (c, p) in colj[k..n].iter_mut().zip(&u[k..n]) {
+                *c -= f * p;
+            }
+        }
+    }
+}
+
+/// y ← Q y = H_0 ⋯ H_{r−1} y for the n-vector y.
+fn apply_q(house: &[f64], beta: &[f64], ld: usize, n: usize, r: usize, y: &mut [f64]) {
+    for k in (0..r).rev() {
+        let u = &house[k * ld + k..k * ld + n];
+        let w: f64 = u.iter().zip(&y[k..n]).map(|(p, q)| p * q).sum();
+        let f = beta[k] * w;
+        for (c, p) in y[k..n].iter_mut().zip(u) {
+            *c -= f * p;
+        }
+    }
+}
+
+/// Solves Rᵀ y = b in place (forward substitution; R_{ij} = a[j·ld + i], i ≤ j). False if a
+/// diagonal entry is zero.
+fn solve_rt(a: &[f64], ld: usize, r: usize, b: &mut [f64]) -> bool {
+    for i in 0..r {
+        let col = &a[i * ld..i * ld + i + 1];
+        let mut s = b[i];
+        for k in 0..i {
+            s -= col[k] * b[k];
+        }
+        if col[i] == 0.0 {
+            return false;
+        }
+        b[i] = s / col[i];
+    }
+    true
+}
+
+/// Solves R y = b in place (back substitution).
+fn solve_r(a: &[f64], ld: usize, r: usize, b: &mut [f64]) -> bool {
+    for i in (0..r).rev() {
+        let d = a[i * ld + i];
+        if d == 0.0 {
+            return false;
+        }
+        let yi = b[i] / d;
+        b[i] = yi;
+        let col = &a[i * ld..i * ld + i];
+        for k in 0..i {
+            b[k] -= col[k] * yi;
+        }
+    }
+    true
+}
+
+/// out = R x.
+fn mul_r(a: &[f64], ld: usize, r: usize, x: &[f64], out: &mut [f64]) {
+    out[..r].iter_mut().for_each(|v| *v = 0.0);
+    for j in 0..r {
+        let col = &a[j * ld..j * ld + j + 1];
+        for i in 0..=j {
+            out[i] += col[i] * x[j];
+        }
+    }
+}
+
+/// out = Rᵀ x.
+fn mul_rt(a: &[f64], ld: usize, r: usize, x: &[f64], out: &mut [f64]) {
+    for j in 0..r {
+        let col = &a[j * ld..j * ld + j + 1];
+        out[j] = col.iter().zip(&x[..=j]).map(|(p, q)| p * q).sum();
     }
 }
 
@@ -579,22 +751,70 @@ mod tests {
         assert_eq!(i[17], 0.0);
     }
 
+    /// The rank decision (11) sits exactly at σ_min/σ_max = rcond_min: just above it the
+    /// demand is met exactly, just below it the status is deficient.
     #[test]
-    fn well_conditioned_sigma_min_matches_svd() {
-        let mut rng = Rng::new(2);
-        let mut solver = MinNormSolver::new(10, 40);
-        let gamma = random_gamma(&mut rng, 10, 40);
-        let d = vec![1.0; 10];
-        let mut i = vec![0.0; 40];
-        let st = solver.solve(gamma.as_ref(), None, &d, &mut i).unwrap();
+    fn rank_decision_switches_at_the_threshold() {
+        let mut rng = Rng::new(21);
+        let mut gamma = random_gamma(&mut rng, 10, 40);
+        for c in 0..40 {
+            gamma[(9, c)] = 0.3 * gamma[(1, c)] + 0.7 * gamma[(8, c)] + 1e-7 * rng.normal();
+        }
         let mut g = to_na(gamma.as_ref());
         for r in 0..10 {
             let s = 1.0 / g.row(r).norm();
             g.row_mut(r).scale_mut(s);
         }
-        let sv = g.svd(false, false).singular_values;
-        assert!((st.sigma_min - sv.min()).abs() < 1e-12);
-        assert!((st.sigma_max - sv.max()).abs() < 1e-12);
+        let sv = g.transpose().svd(false, false).singular_values;
+        let ratio = sv.min() / sv.max();
+        assert!(ratio > 1e-9 && ratio < 1e-5, "{ratio}");
+        let d: Vec<f64> = (0..10).map(|_| rng.normal()).collect();
+        let mut i = vec![0.0; 40];
+        let mut solver = MinNormSolver::new(10, 40);
+        solver.rcond_min = 0.99 * ratio;
+        let st = solver.solve(gamma.as_ref(), None, &d, &mut i).unwrap();
+        assert!(!st.rank_deficient);
+        assert!(residual_rel(gamma.as_ref(), &i, &d) < 1e-6);
+        assert!((st.sigma_min / sv.min() - 1.0).abs() < 1e-6);
+        solver.rcond_min = 1.01 * ratio;
+        let st = solver.solve(gamma.as_ref(), None, &d, &mut i).unwrap();
+        assert!(st.rank_deficient);
+        assert_eq!(st.rank, 9);
+    }
+
+    /// Without the exact SVD: the iterative σ estimates agree with nalgebra's SVD, from a
+    /// cold start and along a sequence of slowly changing Γ̂ (warm starts).
+    #[test]
+    fn well_conditioned_sigma_estimates_match_svd() {
+        let mut rng = Rng::new(2);
+        let mut solver = MinNormSolver::new(10, 40);
+        let base = random_gamma(&mut rng, 10, 40);
+        let drift = random_gamma(&mut rng, 10, 40);
+        let d = vec![1.0; 10];
+        let mut i = vec![0.0; 40];
+        let mut worst: f64 = 0.0;
+        for step in 0..20 {
+            let t = step as f64 * 0.01;
+            let gamma = Mat::from_fn(10, 40, |r, c| base[(r, c)] + t * drift[(r, c)]);
+            let st = solver.solve(gamma.as_ref(), Some(4), &d, &mut i).unwrap();
+            let cols: Vec<usize> = (0..40).filter(|&c| c != 4).collect();
+            let mut g = DMatrix::from_fn(10, 39, |r, j| gamma[(r, cols[j])]);
+            for r in 0..10 {
+                let s = 1.0 / g.row(r).norm();
+                g.row_mut(r).scale_mut(s);
+            }
+            let sv = g.transpose().svd(false, false).singular_values;
+            // Upper bound of σ_min, lower bound of σ_max (up to rounding).
+            assert!(st.sigma_min >= sv.min() * (1.0 - 1e-12));
+            assert!(st.sigma_max <= sv.max() * (1.0 + 1e-12));
+            worst = worst
+                .max((st.sigma_min / sv.min() - 1.0).abs())
+                .max((st.sigma_max / sv.max() - 1.0).abs());
+        }
+        assert!(
+            worst < 1e-6,
+            "worst relative error of the σ estimates {worst}"
+        );
     }
 
     #[test]

@@ -5,7 +5,11 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "dlpm", version, about = "Double layer planar motor: geometry, forces, modes, coupling, controller")]
+#[command(
+    name = "dlpm",
+    version,
+    about = "Double layer planar motor: geometry, forces, modes, coupling, controller"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -15,6 +19,8 @@ struct Cli {
 enum Command {
     /// Print the version of the physics library.
     Version,
+    /// Per-DOF feedback design: plant gain, continuous controller, discrete SOS.
+    Controller(dlpm::cli_controller::ControllerArgs),
 }
 
 fn main() -> ExitCode {
@@ -24,6 +30,7 @@ fn main() -> ExitCode {
             println!("dlpm {}", env!("CARGO_PKG_VERSION"));
             Ok(())
         }
+        Command::Controller(args) => dlpm::cli_controller::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
