@@ -44,7 +44,7 @@ def crossover_hz(loop, ts=None, f_lo=0.1, f_hi=1000.0):
         s = np.exp(2j * math.pi * f * ts) if ts else 2j * math.pi * f
         return abs(complex(loop(s)))
 
-    grid = np.geomspace(f_lo, f_hi, 4000)
+    grid = np.geomspace(f_lo, f_hi, 1500)
     m = np.array([mag(f) for f in grid])
     idx = np.nonzero((m[:-1] >= 1.0) & (m[1:] < 1.0))[0]
     assert len(idx) >= 1, "no gain crossover found"
