@@ -28,6 +28,9 @@
 //! All memory is allocated in [`MinNormSolver::new`]; a solve allocates nothing.
 //! Units: currents in A; Γ̂ rows in N/A, N·m/A and modal force per ampere.
 
+// Index loops over several small arrays at once read like the formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::svd::{svd, svd_scratch, ComputeSvdVectors};
 use faer::{Mat, MatRef, Par};
@@ -249,11 +252,13 @@ impl MinNormSolver {
         let mut sigma_min = smin_est;
         let mut sigma_max = smax_est;
         let mut deficient = false;
-        if !(smin_est > EXACT_SVD_MARGIN * self.rcond_min * smax_est) {
+        let suspicious =
+            smin_est.is_nan() || smin_est <= EXACT_SVD_MARGIN * self.rcond_min * smax_est;
+        if suspicious {
             self.exact_svd(r, false)?;
             sigma_max = self.s[(0, 0)];
             sigma_min = self.s[(r - 1, 0)];
-            deficient = !(sigma_min > self.rcond_min * sigma_max);
+            deficient = sigma_min.is_nan() || sigma_min <= self.rcond_min * sigma_max;
         }
 
         self.work_n[..na].iter_mut().for_each(|v| *v = 0.0);
