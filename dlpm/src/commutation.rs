@@ -400,6 +400,29 @@ impl MinNormSolver {
     }
 }
 
+/// Dot product with four independent partial sums, so that the compiler can keep them in
+/// SIMD lanes (a single running sum is a serial dependency chain); the QR's cost is mostly
+/// these 30-element dot products.
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 4];
+    let mut ca = a.chunks_exact(4);
+    let mut cb = b.chunks_exact(4);
+    for (p, q) in (&mut ca).zip(&mut cb) {
+        acc[0] += p[0] * q[0];
+        acc[1] += p[1] * q[1];
+        acc[2] += p[2] * q[2];
+        acc[3] += p[3] * q[3];
+    }
+    let mut tail = 0.0;
+    for (p, q) in ca.remainder().iter().zip(cb.remainder()) {
+        tail += p * q;
+    }
+    (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
+}
+
 fn norm(x: &[f64]) -> f64 {
     x.iter().map(|v| v * v).sum::<f64>().sqrt()
 }
@@ -431,7 +454,7 @@ fn householder_qr(
         let (head, tail) = a.split_at_mut((k + 1) * ld);
         let colk = &mut head[k * ld..k * ld + n];
         let x0 = colk[k];
-        let sigma: f64 = colk[k + 1..].iter().map(|v| v * v).sum();
+        let sigma = dot(&colk[k + 1..n], &colk[k + 1..n]);
         let u = &mut house[k * ld..k * ld + n];
         if sigma == 0.0 && x0 >= 0.0 {
             // Already upper triangular in this column: H_k = I.
@@ -450,7 +473,7 @@ fn householder_qr(
         colk[k + 1..n].iter_mut().for_each(|v| *v = 0.0);
         for j in k + 1..r {
             let colj = &mut tail[(j - k - 1) * ld..(j - k - 1) * ld + n];
-            let w: f64 = u[k..n].iter().zip(&colj[k..n]).map(|(p, q)| p * q).sum();
+            let w = dot(&u[k..n], &colj[k..n]);
             let f = b * w;
             for (c, p) in colj[k..n].iter_mut().zip(&u[k..n]) {
                 *c -= f * p;
@@ -463,7 +486,7 @@ fn householder_qr(
 fn apply_q(house: &[f64], beta: &[f64], ld: usize, n: usize, r: usize, y: &mut [f64]) {
     for k in (0..r).rev() {
         let u = &house[k * ld + k..k * ld + n];
-        let w: f64 = u.iter().zip(&y[k..n]).map(|(p, q)| p * q).sum();
+        let w = dot(u, &y[k..n]);
         let f = beta[k] * w;
         for (c, p) in y[k..n].iter_mut().zip(u) {
             *c -= f * p;
