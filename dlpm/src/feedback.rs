@@ -634,6 +634,46 @@ mod tests {
         assert!(v.abs() < 1e-2);
     }
 
+    /// Max |r − x| (m) following the motion experiment's move in x on the ZOH rigid body with
+    /// one sample of computational delay, with or without the m·r̈ feedforward.
+    fn tracking_error_of_motion_experiment(with_feedforward: bool) -> f64 {
+        use crate::trajectory::{Bounds, Profile, MOTION_EXPERIMENT_DX_M};
+        let spec = ControllerSpec::default();
+        let mut fb = Feedback::new(&spec).unwrap();
+        let ts = spec.ts_s;
+        let m = spec.mass_kg;
+        let p = Profile::plan(MOTION_EXPERIMENT_DX_M, &Bounds::MOTION_EXPERIMENT, ts).unwrap();
+        let (mut x, mut v, mut f_applied) = (0.0f64, 0.0f64, 0.0f64);
+        let mut worst: f64 = 0.0;
+        for k in 0..p.duration_samples() + 5000 {
+            let r = p.at_sample(k);
+            worst = worst.max((r.pos - x).abs());
+            let acc = if with_feedforward { r.acc } else { 0.0 };
+            let w = fb.wrench_demand(
+                &[r.pos, 0.0, 0.0, 0.0, 0.0, 0.0],
+                &[x, 0.0, 0.0, 0.0, 0.0, 0.0],
+                &[acc, 0.0, 0.0, 0.0, 0.0, 0.0],
+            );
+            x += v * ts + f_applied * ts * ts / (2.0 * m);
+            v += f_applied * ts / m;
+            f_applied = w[0];
+        }
+        worst
+    }
+
+    #[test]
+    fn acceleration_feedforward_makes_tracking_error_small() {
+        let with = tracking_error_of_motion_experiment(true);
+        let without = tracking_error_of_motion_experiment(false);
+        // Without feedforward the loop must push m·â = 8.8 N through its stiffness
+        // (~m ω_c² = 3.1e4 N/m): a few hundred µm. With it only the one-sample delay and the
+        // hold remain, m·ĵ·1.5T_s = 0.05 N: about a µm.
+        eprintln!("tracking error with {with:e} m, without {without:e} m");
+        assert!(without > 1e-4, "without feedforward {without}");
+        assert!(with < 5e-6, "with feedforward {with}");
+        assert!(with < without / 50.0);
+    }
+
     #[test]
     fn reset_clears_the_integrator() {
         let spec = ControllerSpec::default();
