@@ -9,21 +9,25 @@
 //!   coil taken out of the commutation.
 //!
 //! (5)–(6) is (10)–(12) without modal rows, so one solver serves both. It never forms an
-//! inverse: the rows of Γ̂ are first scaled to unit 2-norm (D Γ̂; the constraint set, hence
+//! inverse. The rows of Γ̂ are first scaled to unit 2-norm (D Γ̂; the constraint set, hence
 //! the minimum-norm solution, does not change, but forces in N/A, torques in N·m/A and modal
-//! forces become comparable for the rank decision), then (D Γ̂)ᵀ = Q R by Householder QR,
-//! and i = Q R^{-⊤} D d by one triangular solve and one application of Q. The QR is our own
-//! unblocked kernel: for 39 × 10, faer's general blocked QR took about 10 µs and its SVD of
-//! the 10 × 10 R about 24 µs on the test machine, against a budget of 10 µs for the whole
-//! controller step.
+//! forces become comparable for the rank decision). Then:
 //!
-//! The singular values of D Γ̂ are those of the small r × r factor R; their extremes decide
-//! the rank condition (11): rank deficient when σ_min ≤ `rcond_min`·σ_max. Every solve
-//! estimates σ_min (inverse iteration) and σ_max (power iteration) on R, warm-started from
-//! the previous solve; when the estimated ratio comes within a factor 1000 of the threshold,
-//! faer's SVD of R gives the exact values and decides. When (11) fails the currents are the
-//! minimum-norm least-squares solution of D(Γ̂ i − d) from that SVD (singular values below
-//! the threshold dropped), and the status says so.
+//! - fast path, every sample: Cholesky G = (DΓ̂)(DΓ̂)ᵀ = RᵀR, i = (DΓ̂)ᵀ R⁻¹R⁻ᵀ D d (two
+//!   triangular solves). Singular values of D Γ̂ are those of R; σ_min is estimated by inverse
+//!   iteration and σ_max by power iteration on R, warm-started from the previous solve.
+//!   Squaring the condition number is harmless here: the path is only taken when the
+//!   estimated σ_min/σ_max exceeds 1000·`rcond_min` (1e-3 by default), where the relative
+//!   error of the currents is about ε·(σ_max/σ_min)² < 1e-9.
+//! - otherwise: Householder QR (D Γ̂)ᵀ = Q R (no squaring), and faer's SVD of the r × r R
+//!   gives the exact σ and decides the rank condition (11): deficient when
+//!   σ_min ≤ `rcond_min`·σ_max. If it holds, i = Q R⁻ᵀ D d; if not, the currents are the
+//!   minimum-norm least-squares solution of D(Γ̂ i − d) from that SVD (singular values below
+//!   the threshold dropped), and the status says so.
+//!
+//! The kernels are our own, not faer's: for 39 × 10, faer's general blocked QR took about
+//! 10 µs and its SVD of the 10 × 10 R about 24 µs on the test machine, against a budget of
+//! 10 µs for the whole controller step; faer's SVD remains for the rare exact path.
 //!
 //! All memory is allocated in [`MinNormSolver::new`]; a solve allocates nothing.
 //! Units: currents in A; Γ̂ rows in N/A, N·m/A and modal force per ampere.
@@ -77,6 +81,8 @@ pub struct MinNormSolver {
     active: Vec<usize>,
     /// n-vector that Q acts on.
     work_n: Vec<f64>,
+    /// Cholesky factor R of the Gram matrix (upper, leading dimension `max_rows`).
+    gram: Vec<f64>,
     /// r-vectors: iteration vectors (kept between solves as warm starts) and scratch.
     x_min: Vec<f64>,
     x_max: Vec<f64>,
@@ -153,6 +159,7 @@ impl MinNormSolver {
             scale: vec![0.0; max_rows],
             active: vec![0; max_cols],
             work_n: vec![0.0; max_cols],
+            gram: vec![0.0; max_rows * max_rows],
             x_min: start.clone(),
             x_max: start,
             tmp_r: vec![0.0; max_rows],
@@ -243,23 +250,57 @@ impl MinNormSolver {
             col.iter_mut().for_each(|g| *g *= s);
         }
 
-        householder_qr(&mut self.a, &mut self.house, &mut self.beta, ld, na, r);
-
-        // Extreme singular values of R (= those of D Γ̂): σ_max ≥ 1 because every row has
-        // unit norm, so the estimate is floored there.
-        let (smin_est, smax_est) = self.sigma_estimates(r);
+        // Fast path: Cholesky of the Gram matrix G = (DΓ̂)(DΓ̂)ᵀ = RᵀR. Its R has the same
+        // singular values as D Γ̂ to a relative accuracy of about ε(σ_max/σ_min)², below 1e-9
+        // wherever the estimates keep clear of the suspicious band (σ_min/σ_max > 1e-3).
+        let chol_ok = gram_cholesky(&self.a, ld, na, r, &mut self.gram, self.max_rows);
+        let (smin_est, smax_est) = if chol_ok {
+            sigma_estimates(
+                &self.gram,
+                self.max_rows,
+                r,
+                &mut self.x_min,
+                &mut self.x_max,
+                &mut self.tmp_r,
+                &mut self.tmp_r2,
+            )
+        } else {
+            (0.0, 1.0)
+        };
+        // σ_max ≥ 1 because every row has unit norm, so the estimate is floored there.
         let smax_est = smax_est.max(1.0);
-        let mut sigma_min = smin_est;
-        let mut sigma_max = smax_est;
-        let mut deficient = false;
         let suspicious =
             smin_est.is_nan() || smin_est <= EXACT_SVD_MARGIN * self.rcond_min * smax_est;
-        if suspicious {
-            self.exact_svd(r, false)?;
-            sigma_max = self.s[(0, 0)];
-            sigma_min = self.s[(r - 1, 0)];
-            deficient = sigma_min.is_nan() || sigma_min <= self.rcond_min * sigma_max;
+        if !suspicious {
+            // RᵀR y = D d, i = (DΓ̂)ᵀ y.
+            for k in 0..r {
+                self.tmp_r[k] = demand[k] * self.scale[k];
+            }
+            solve_rt(&self.gram, self.max_rows, r, &mut self.tmp_r);
+            solve_r(&self.gram, self.max_rows, r, &mut self.tmp_r);
+            currents.iter_mut().for_each(|c| *c = 0.0);
+            for k in 0..r {
+                let y = self.tmp_r[k];
+                let col = &self.a[k * ld..k * ld + na];
+                for (&c, &g) in self.active[..na].iter().zip(col) {
+                    currents[c] += g * y;
+                }
+            }
+            return Ok(SolveStatus {
+                rank_deficient: false,
+                sigma_min: smin_est,
+                sigma_max: smax_est,
+                rank: r,
+            });
         }
+
+        // Near or past the rank limit: Householder QR (D Γ̂)ᵀ = Q R, which does not square
+        // the condition number, and the exact SVD of R decides (11).
+        householder_qr(&mut self.a, &mut self.house, &mut self.beta, ld, na, r);
+        self.exact_svd(r, false)?;
+        let sigma_max = self.s[(0, 0)];
+        let sigma_min = self.s[(r - 1, 0)];
+        let deficient = sigma_min.is_nan() || sigma_min <= self.rcond_min * sigma_max;
 
         self.work_n[..na].iter_mut().for_each(|v| *v = 0.0);
         let mut rank = r;
@@ -309,65 +350,6 @@ impl MinNormSolver {
         })
     }
 
-    /// σ_min by inverse iteration and σ_max by power iteration on RᵀR, warm-started from
-    /// the previous solve's vectors (the pose moves little between samples). The inverse
-    /// iteration's estimate 1/‖R⁻ᵀx‖ is an upper bound of σ_min that converges from above;
-    /// it converges fastest exactly when σ_min is far below the next singular value, i.e.
-    /// when the rank condition is in danger.
-    fn sigma_estimates(&mut self, r: usize) -> (f64, f64) {
-        let ld = self.max_cols;
-        // σ_min
-        let x = &mut self.x_min[..r];
-        normalise(x);
-        let mut est = f64::INFINITY;
-        for _ in 0..MAX_ITER {
-            self.tmp_r[..r].copy_from_slice(x);
-            let ok = solve_rt(&self.a, ld, r, &mut self.tmp_r);
-            let ny = norm(&self.tmp_r[..r]);
-            if !ok || !ny.is_finite() || ny == 0.0 {
-                est = 0.0;
-                break;
-            }
-            let new = 1.0 / ny;
-            solve_r(&self.a, ld, r, &mut self.tmp_r);
-            x.copy_from_slice(&self.tmp_r[..r]);
-            if !normalise(x) {
-                est = 0.0;
-                break;
-            }
-            let done = (est - new).abs() <= 1e-9 * new;
-            est = new;
-            if done {
-                break;
-            }
-        }
-        if est == 0.0 || !est.is_finite() {
-            // Restart from the fixed vector next time.
-            for (k, v) in x.iter_mut().enumerate() {
-                *v = 1.0 + 0.37 * ((k * 7919) % 13) as f64;
-            }
-        }
-        // σ_max
-        let x = &mut self.x_max[..r];
-        normalise(x);
-        let mut smax = 0.0;
-        for _ in 0..MAX_ITER {
-            mul_r(&self.a, ld, r, x, &mut self.tmp_r2);
-            mul_rt(&self.a, ld, r, &self.tmp_r2, &mut self.tmp_r);
-            let new = norm(&self.tmp_r2[..r]);
-            x.copy_from_slice(&self.tmp_r[..r]);
-            if !normalise(x) {
-                break;
-            }
-            let done = (smax - new).abs() <= 1e-9 * new;
-            smax = new;
-            if done {
-                break;
-            }
-        }
-        (est, smax)
-    }
-
     /// Singular values (and with `vectors`, U and V) of R, by faer's SVD.
     fn exact_svd(&mut self, r: usize, vectors: bool) -> Result<(), String> {
         let ld = self.max_cols;
@@ -398,6 +380,95 @@ impl MinNormSolver {
         )
         .map_err(|e| format!("commutation: SVD of R did not converge: {e:?}"))
     }
+}
+
+/// σ_min by inverse iteration and σ_max by power iteration on RᵀR (R upper triangular,
+/// `rb[j·ld + i]`, i ≤ j), warm-started from `x_min`, `x_max` (the previous solve's vectors:
+/// the pose moves little between samples). The inverse iteration's estimate 1/‖R⁻ᵀx‖ is an
+/// upper bound of σ_min that converges from above, fastest exactly when σ_min is far below the
+/// next singular value, i.e. when the rank condition is in danger.
+fn sigma_estimates(
+    rb: &[f64],
+    ld: usize,
+    r: usize,
+    x_min: &mut [f64],
+    x_max: &mut [f64],
+    tmp: &mut [f64],
+    tmp2: &mut [f64],
+) -> (f64, f64) {
+    // σ_min
+    let x = &mut x_min[..r];
+    normalise(x);
+    let mut est = f64::INFINITY;
+    for _ in 0..MAX_ITER {
+        tmp[..r].copy_from_slice(x);
+        let ok = solve_rt(rb, ld, r, tmp);
+        let ny = norm(&tmp[..r]);
+        if !ok || !ny.is_finite() || ny == 0.0 {
+            est = 0.0;
+            break;
+        }
+        let new = 1.0 / ny;
+        solve_r(rb, ld, r, tmp);
+        x.copy_from_slice(&tmp[..r]);
+        if !normalise(x) {
+            est = 0.0;
+            break;
+        }
+        let done = (est - new).abs() <= 1e-9 * new;
+        est = new;
+        if done {
+            break;
+        }
+    }
+    if est == 0.0 || !est.is_finite() {
+        // Restart from the fixed vector next time.
+        for (k, v) in x.iter_mut().enumerate() {
+            *v = 1.0 + 0.37 * ((k * 7919) % 13) as f64;
+        }
+    }
+    // σ_max
+    let x = &mut x_max[..r];
+    normalise(x);
+    let mut smax = 0.0;
+    for _ in 0..MAX_ITER {
+        mul_r(rb, ld, r, x, tmp2);
+        mul_rt(rb, ld, r, tmp2, tmp);
+        let new = norm(&tmp2[..r]);
+        x.copy_from_slice(&tmp[..r]);
+        if !normalise(x) {
+            break;
+        }
+        let done = (smax - new).abs() <= 1e-9 * new;
+        smax = new;
+        if done {
+            break;
+        }
+    }
+    (est, smax)
+}
+
+/// Cholesky factor of G = AᵀA for the n × r column-major `a` (its columns are the scaled
+/// rows of Γ̂), written as the upper triangular R with RᵀR = G into `rb` (leading dimension
+/// `ldr`). False when a pivot is not positive and finite (numerically singular G).
+fn gram_cholesky(a: &[f64], ld: usize, n: usize, r: usize, rb: &mut [f64], ldr: usize) -> bool {
+    for j in 0..r {
+        let aj = &a[j * ld..j * ld + n];
+        for i in 0..=j {
+            let g = dot(&a[i * ld..i * ld + n], aj);
+            // R_ij = (G_ij − Σ_{k<i} R_ki R_kj) / R_ii, R_jj = sqrt(G_jj − Σ_{k<j} R_kj²).
+            let s = g - dot(&rb[i * ldr..i * ldr + i], &rb[j * ldr..j * ldr + i]);
+            if i < j {
+                rb[j * ldr + i] = s / rb[i * ldr + i];
+            } else {
+                if !(s.is_finite() && s > 0.0) {
+                    return false;
+                }
+                rb[j * ldr + j] = s.sqrt();
+            }
+        }
+    }
+    true
 }
 
 /// Dot product with four independent partial sums, so that the compiler can keep them in
@@ -679,8 +750,20 @@ mod tests {
 
     #[test]
     fn overactuated_currents_deliver_the_demand_and_are_minimum_norm() {
-        let mut rng = Rng::new(6);
+        check_minimum_norm(MinNormSolver::new(10, 40));
+    }
+
+    /// The same through the QR + SVD path: a threshold so high that every (well-conditioned,
+    /// σ ratio ≈ 0.1–0.5) matrix lands in the band where the exact SVD decides.
+    #[test]
+    fn qr_path_currents_deliver_the_demand_and_are_minimum_norm() {
         let mut solver = MinNormSolver::new(10, 40);
+        solver.rcond_min = 1e-2;
+        check_minimum_norm(solver);
+    }
+
+    fn check_minimum_norm(mut solver: MinNormSolver) {
+        let mut rng = Rng::new(6);
         let mut currents = vec![0.0; 40];
         for trial in 0..50 {
             let nf = trial % 5; // 0..4 modal rows: includes the rigid-body case.
