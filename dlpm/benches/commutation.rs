@@ -37,6 +37,24 @@ fn bench(c: &mut Criterion) {
         })
     });
 
+    // Worst case, near the rank limit: QR + faer SVD of R decide (11) every sample (forced
+    // here by a threshold that puts this well-conditioned Γ̂ in the exact band).
+    let mut exact = MinNormSolver::new(10, 40);
+    exact.rcond_min = 1e-2;
+    c.bench_function("overactuated_solve_near_rank_limit_exact_svd", |b| {
+        b.iter(|| {
+            let st = overactuated(
+                &mut exact,
+                black_box(gamma.as_ref()),
+                Some(7),
+                &demand,
+                &mut currents,
+            )
+            .unwrap();
+            black_box((st, &currents));
+        })
+    });
+
     let spec = ControllerSpec::default();
     let mut fb = Feedback::new(&spec).unwrap();
     let r = [1e-3, 2e-3, 1e-3, 1e-5, 2e-5, 3e-5];

@@ -231,15 +231,27 @@ impl MinNormSolver {
         }
 
         // A = (D Γ̂)ᵀ: column k is row k of Γ̂ over the active coils, scaled to unit norm.
+        // Read Γ̂ column by column (contiguous in a column-major faer matrix): element-wise
+        // indexing of a MatRef cost about as much as the whole factorisation.
         let ld = self.max_cols;
+        for (j, &c) in self.active[..na].iter().enumerate() {
+            let col = gamma.col(c);
+            match col.try_as_col_major() {
+                Some(cm) => {
+                    for (k, &g) in cm.as_slice().iter().enumerate() {
+                        self.a[k * ld + j] = g;
+                    }
+                }
+                None => {
+                    for k in 0..r {
+                        self.a[k * ld + j] = gamma[(k, c)];
+                    }
+                }
+            }
+        }
         for k in 0..r {
             let col = &mut self.a[k * ld..k * ld + na];
-            let mut ss = 0.0;
-            for (dst, &c) in col.iter_mut().zip(&self.active[..na]) {
-                let g = gamma[(k, c)];
-                *dst = g;
-                ss += g * g;
-            }
+            let ss = dot(col, col);
             if !ss.is_finite() {
                 return Err(format!(
                     "commutation: Γ̂ row {k}: expected finite entries, got NaN or ∞"
