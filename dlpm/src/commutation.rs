@@ -874,6 +874,33 @@ mod tests {
         assert_eq!(i[17], 0.0);
     }
 
+    /// A mode no coil can drive (all-zero modal row) fails (11): flagged with σ_min = 0 and
+    /// rank 9, and the least-squares currents still deliver every other row exactly.
+    #[test]
+    fn unreachable_mode_is_flagged_and_the_rest_still_delivered() {
+        let mut rng = Rng::new(8);
+        let mut gamma = random_gamma(&mut rng, 10, 40);
+        for c in 0..40 {
+            gamma[(8, c)] = 0.0;
+        }
+        let d: Vec<f64> = (0..10).map(|_| rng.normal()).collect();
+        let mut i = vec![0.0; 40];
+        let mut solver = MinNormSolver::new(10, 40);
+        let st = solver.solve(gamma.as_ref(), Some(0), &d, &mut i).unwrap();
+        assert!(st.rank_deficient);
+        assert_eq!(st.rank, 9);
+        assert!(st.sigma_min.abs() < 1e-14, "{}", st.sigma_min);
+        let g = to_na(gamma.as_ref());
+        let delivered = g * nalgebra::DVector::from_column_slice(&i);
+        for k in (0..10).filter(|&k| k != 8) {
+            assert!(
+                (delivered[k] - d[k]).abs() < 1e-9 * d[k].abs().max(1.0),
+                "row {k}"
+            );
+        }
+        assert_eq!(delivered[8], 0.0);
+    }
+
     /// The rank decision (11) sits exactly at σ_min/σ_max = rcond_min: just above it the
     /// demand is met exactly, just below it the status is deficient.
     #[test]
