@@ -34,6 +34,11 @@ pub const TS_S: f64 = 1e-4;
 /// Standard gravity g (m/s²) used by the gravity compensation.
 pub const GRAVITY_M_PER_S2: f64 = 9.80665;
 
+/// How far ahead (in samples) the feedforward should evaluate the reference acceleration:
+/// one sample of computational delay plus half a sample of zero-order hold. Add the current
+/// loop's time constant 1/(2π f_amp) (32 µs for 5 kHz, DESIGN.md §3.7) when it is modelled.
+pub const FEEDFORWARD_LEAD_SAMPLES: f64 = 1.5;
+
 /// Names of the six rigid-body DOFs in pose order q_r = [x y z χ ψ ζ] (4): rx, ry, rz are
 /// the small rotations χ, ψ, ζ about x, y, z.
 pub const DOF_NAMES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
@@ -636,7 +641,7 @@ mod tests {
 
     /// Max |r − x| (m) following the motion experiment's move in x on the ZOH rigid body with
     /// one sample of computational delay, with or without the m·r̈ feedforward.
-    fn tracking_error_of_motion_experiment(with_feedforward: bool) -> f64 {
+    fn tracking_error_of_motion_experiment(with_feedforward: bool, lead_samples: f64) -> f64 {
         use crate::trajectory::{Bounds, Profile, MOTION_EXPERIMENT_DX_M};
         let spec = ControllerSpec::default();
         let mut fb = Feedback::new(&spec).unwrap();
@@ -648,7 +653,11 @@ mod tests {
         for k in 0..p.duration_samples() + 5000 {
             let r = p.at_sample(k);
             worst = worst.max((r.pos - x).abs());
-            let acc = if with_feedforward { r.acc } else { 0.0 };
+            let acc = if with_feedforward {
+                p.at((k as f64 + lead_samples) * ts).acc
+            } else {
+                0.0
+            };
             let w = fb.wrench_demand(
                 &[r.pos, 0.0, 0.0, 0.0, 0.0, 0.0],
                 &[x, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -663,8 +672,8 @@ mod tests {
 
     #[test]
     fn acceleration_feedforward_makes_tracking_error_small() {
-        let with = tracking_error_of_motion_experiment(true);
-        let without = tracking_error_of_motion_experiment(false);
+        let with = tracking_error_of_motion_experiment(true, 0.0);
+        let without = tracking_error_of_motion_experiment(false, 0.0);
         // Without feedforward the loop must push m·â = 8.8 N through its stiffness
         // (~m ω_c² = 3.1e4 N/m): a few hundred µm. With it only the one-sample delay and the
         // hold remain, m·ĵ·1.5T_s = 0.05 N: about a µm.
@@ -672,6 +681,17 @@ mod tests {
         assert!(without > 1e-4, "without feedforward {without}");
         assert!(with < 5e-6, "with feedforward {with}");
         assert!(with < without / 50.0);
+    }
+
+    /// Evaluating r̈ `FEEDFORWARD_LEAD_SAMPLES` ahead compensates the computational delay
+    /// (1 sample) and the hold (½ sample): the tracking error drops to the sub-nm level.
+    #[test]
+    fn feedforward_lead_compensates_delay_and_hold() {
+        let lead = tracking_error_of_motion_experiment(true, FEEDFORWARD_LEAD_SAMPLES);
+        let plain = tracking_error_of_motion_experiment(true, 0.0);
+        eprintln!("tracking error with lead {lead:e} m, without lead {plain:e} m");
+        assert!(lead < 1e-9, "{lead}");
+        assert!(lead < plain / 100.0);
     }
 
     #[test]
