@@ -379,6 +379,48 @@ impl Profile {
     }
 }
 
+/// A move placed in time and space: at rest at `start_m` until `t_start_s`, then the profile
+/// (the FMU's `traj_dx`, `t_move` parameters and a set-point as start).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Move {
+    pub start_m: f64,
+    pub t_start_s: f64,
+    pub profile: Profile,
+}
+
+impl Move {
+    pub fn new(
+        start_m: f64,
+        dx_m: f64,
+        t_start_s: f64,
+        bounds: &Bounds,
+        ts_s: f64,
+    ) -> Result<Move, String> {
+        if !start_m.is_finite() {
+            return Err(format!(
+                "trajectory start_m: expected finite, got {start_m}"
+            ));
+        }
+        if !(t_start_s.is_finite() && t_start_s >= 0.0) {
+            return Err(format!(
+                "trajectory t_start_s: expected finite ≥ 0, got {t_start_s}"
+            ));
+        }
+        Ok(Move {
+            start_m,
+            t_start_s,
+            profile: Profile::plan(dx_m, bounds, ts_s)?,
+        })
+    }
+
+    /// Reference at absolute time `t` (s).
+    pub fn at(&self, t: f64) -> Reference {
+        let mut r = self.profile.at(t - self.t_start_s);
+        r.pos += self.start_m;
+        r
+    }
+}
+
 /// Exact propagation of [x, v, a, j] over `dt` with constant snap.
 fn propagate(st: [f64; 4], snap: f64, dt: f64) -> [f64; 4] {
     let [x, v, a, j] = st;
@@ -567,6 +609,19 @@ mod tests {
         // Not grossly slower than the unrounded profile: at most one sample per segment.
         let fine = Profile::plan(0.25, &b, 1e-7).unwrap();
         assert!(p.duration_s() <= fine.duration_s() + 15.0 * ts);
+    }
+
+    #[test]
+    fn placed_move_starts_at_its_time_and_position() {
+        let m = Move::new(0.02, -0.05, 1.0, &Bounds::MOTION_EXPERIMENT, TS).unwrap();
+        assert_eq!(m.at(0.5).pos, 0.02);
+        assert_eq!(m.at(1.0).pos, 0.02);
+        assert!(m.at(1.0 + 1e-3).vel < 0.0);
+        let end = 1.0 + m.profile.duration_s();
+        assert!((m.at(end + 1.0).pos - (0.02 - 0.05)).abs() < 1e-15);
+        assert!(Move::new(0.0, 0.1, -1.0, &Bounds::MOTION_EXPERIMENT, TS)
+            .unwrap_err()
+            .contains("t_start_s"));
     }
 
     #[test]
