@@ -380,7 +380,8 @@ impl Profile {
 }
 
 /// A move placed in time and space: at rest at `start_m` until `t_start_s`, then the profile
-/// (the FMU's `traj_dx`, `t_move` parameters and a set-point as start).
+/// (the FMU's `traj_dx`, `t_move` parameters and a set-point as start). Keep `t_start_s` a
+/// whole number of samples so that the segment boundaries stay on samples.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Move {
     pub start_m: f64,
