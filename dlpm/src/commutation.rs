@@ -290,13 +290,18 @@ impl MinNormSolver {
             }
             solve_rt(&self.gram, self.max_rows, r, &mut self.tmp_r);
             solve_r(&self.gram, self.max_rows, r, &mut self.tmp_r);
-            currents.iter_mut().for_each(|c| *c = 0.0);
+            // Contiguous axpys into the active-coil vector, then one scatter.
+            let w = &mut self.work_n[..na];
+            w.iter_mut().for_each(|v| *v = 0.0);
             for k in 0..r {
                 let y = self.tmp_r[k];
-                let col = &self.a[k * ld..k * ld + na];
-                for (&c, &g) in self.active[..na].iter().zip(col) {
-                    currents[c] += g * y;
+                for (v, &g) in w.iter_mut().zip(&self.a[k * ld..k * ld + na]) {
+                    *v += g * y;
                 }
+            }
+            currents.iter_mut().for_each(|c| *c = 0.0);
+            for (&c, &v) in self.active[..na].iter().zip(w.iter()) {
+                currents[c] = v;
             }
             return Ok(SolveStatus {
                 rank_deficient: false,
