@@ -7,21 +7,36 @@ use dlpm::rng::Rng;
 use dlpm::trajectory::{Bounds, Profile};
 use faer::Mat;
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+// Per thread, so that the test harness's own threads (which allocate now and then while the
+// test runs) are not counted. Const-initialised thread locals without destructors do not
+// allocate themselves.
+thread_local! {
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    let _ = ARMED.try_with(|armed| {
+        if armed.get() {
+            let _ = ALLOCS.try_with(|n| n.set(n.get() + 1));
+        }
+    });
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -45,7 +60,7 @@ fn commutation_feedback_and_trajectory_steps_do_not_allocate() {
     let mut currents = vec![0.0; 40];
     let mut demand = [0.0; 10];
 
-    let before = ALLOCS.load(Ordering::SeqCst);
+    ARMED.with(|a| a.set(true));
     let mut flagged = 0;
     for k in 0..200u64 {
         let t = k as f64 * 1e-3;
@@ -85,7 +100,8 @@ fn commutation_feedback_and_trajectory_steps_do_not_allocate() {
         .unwrap();
         flagged += st.rank_deficient as usize;
     }
-    let after = ALLOCS.load(Ordering::SeqCst);
+    ARMED.with(|a| a.set(false));
+    let allocations = ALLOCS.with(|n| n.get());
     assert_eq!(flagged, 200);
-    assert_eq!(after - before, 0, "allocations in the hot path");
+    assert_eq!(allocations, 0, "allocations in the hot path");
 }
