@@ -19,6 +19,8 @@ struct Cli {
 enum Command {
     /// Print the version of the physics library.
     Version,
+    /// Per-DOF feedback design: plant gain, continuous controller, discrete SOS.
+    Controller(dlpm::cli_controller::ControllerArgs),
 }
 
 fn main() -> ExitCode {
@@ -28,6 +30,7 @@ fn main() -> ExitCode {
             println!("dlpm {}", env!("CARGO_PKG_VERSION"));
             Ok(())
         }
+        Command::Controller(args) => dlpm::cli_controller::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
