@@ -7,4 +7,5 @@
 //! Frames: stator/coil frame C (z up, top of the coil array at z = 0); plate frame T at the
 //! plate's centre of mass. Pose q_r = [x y z χ ψ ζ] (4): metres and (small) radians.
 
+pub mod geometry;
 pub mod rng;

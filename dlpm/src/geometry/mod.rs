@@ -1,0 +1,183 @@
+//! Geometry of the DLPM as plain data (serde): the magnet plate (§3.1), the coil array with
+//! its multiplexer and switching rule (§3.2), the stroke, and the rigid pose q_r of eq. (4).
+//!
+//! Frames: stator frame C (z up, top of the coil array at z = 0); plate frame T (origin at the
+//! plate's centre of mass, axes parallel to C at zero rotation). The configuration of the plate
+//! is written in a *build frame* B (origin at the centre of the magnet lattice, z = 0 at the
+//! magnets' bottom faces) because that is how a drawing gives it; the centre of mass is computed
+//! from volumes and densities and everything the rest of the code uses is in T (= B − com_B).
+
+pub mod coil_array;
+pub mod magnet_plate;
+pub mod stroke;
+
+pub use coil_array::{Axis, Coil, CoilArray, CoilArrayDesign, Layer};
+pub use magnet_plate::{Body, HalbachDesign, Magnet, MagnetKind, MagnetPlate, MassProperties};
+pub use stroke::Stroke;
+
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Rigid pose q_r = [x y z χ ψ ζ] of eq. (4): position of the plate's centre of mass in the
+/// stator frame (m) and rotations about x, y, z (rad).
+///
+/// Rotation convention: R = Rz(ζ)·Ry(ψ)·Rx(χ) (rotations about the fixed stator axes, x first);
+/// for the small angles of the DLPM every convention agrees to first order.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    pub x_m: f64,
+    pub y_m: f64,
+    pub z_m: f64,
+    pub rx_rad: f64,
+    pub ry_rad: f64,
+    pub rz_rad: f64,
+}
+
+impl Pose {
+    /// Pose from [x, y, z, χ, ψ, ζ] (m, m, m, rad, rad, rad).
+    pub fn from_array(q: [f64; 6]) -> Self {
+        Pose {
+            x_m: q[0],
+            y_m: q[1],
+            z_m: q[2],
+            rx_rad: q[3],
+            ry_rad: q[4],
+            rz_rad: q[5],
+        }
+    }
+
+    pub fn to_array(&self) -> [f64; 6] {
+        [
+            self.x_m,
+            self.y_m,
+            self.z_m,
+            self.rx_rad,
+            self.ry_rad,
+            self.rz_rad,
+        ]
+    }
+
+    /// Parses "x,y,z,rx,ry,rz" (SI units); every entry must be a finite number.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+        if parts.len() != 6 {
+            return Err(format!(
+                "pose: expected 6 comma-separated numbers x,y,z,rx,ry,rz (m, rad), got {} in {text:?}",
+                parts.len()
+            ));
+        }
+        let names = ["x", "y", "z", "rx", "ry", "rz"];
+        let mut q = [0.0; 6];
+        for (k, p) in parts.iter().enumerate() {
+            let v: f64 = p
+                .parse()
+                .map_err(|_| format!("pose.{}: expected a number, got {p:?}", names[k]))?;
+            if !v.is_finite() {
+                return Err(format!(
+                    "pose.{}: expected a finite number, got {v}",
+                    names[k]
+                ));
+            }
+            q[k] = v;
+        }
+        Ok(Pose::from_array(q))
+    }
+
+    /// Translation of the centre of mass in the stator frame (m).
+    pub fn translation(&self) -> Vector3<f64> {
+        Vector3::new(self.x_m, self.y_m, self.z_m)
+    }
+
+    /// R = Rz(ζ)·Ry(ψ)·Rx(χ): maps plate-frame vectors to stator-frame vectors.
+    pub fn rotation(&self) -> Matrix3<f64> {
+        let (sx, cx) = self.rx_rad.sin_cos();
+        let (sy, cy) = self.ry_rad.sin_cos();
+        let (sz, cz) = self.rz_rad.sin_cos();
+        let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, cx, -sx, 0.0, sx, cx);
+        let ry = Matrix3::new(cy, 0.0, sy, 0.0, 1.0, 0.0, -sy, 0.0, cy);
+        let rz = Matrix3::new(cz, -sz, 0.0, sz, cz, 0.0, 0.0, 0.0, 1.0);
+        rz * ry * rx
+    }
+
+    /// Maps a point from the plate frame T to the stator frame C (m).
+    pub fn to_stator(&self, p_plate: &Vector3<f64>) -> Vector3<f64> {
+        self.rotation() * p_plate + self.translation()
+    }
+}
+
+/// Rotation by `angle_rad` about z.
+pub fn rot_z(angle_rad: f64) -> Matrix3<f64> {
+    let (s, c) = angle_rad.sin_cos();
+    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// The whole electromagnetic geometry: plate, coils and stroke.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Geometry {
+    pub plate: MagnetPlate,
+    pub coils: CoilArray,
+    pub stroke: Stroke,
+}
+
+impl Default for Geometry {
+    fn default() -> Self {
+        Geometry::reference()
+    }
+}
+
+impl Geometry {
+    /// The DLPM reference design (`/work/briefs/reference-numbers.md`, DESIGN.md §3.1–3.2).
+    pub fn reference() -> Self {
+        Geometry {
+            plate: MagnetPlate::reference(),
+            coils: CoilArray::reference(),
+            stroke: Stroke::reference(),
+        }
+    }
+
+    /// Checks every field; the message names the first bad one.
+    pub fn validate(&self) -> Result<(), String> {
+        self.plate.validate()?;
+        self.coils.validate()?;
+        self.stroke.validate()?;
+        Ok(())
+    }
+
+    /// Reads a JSON or TOML file (by extension; unknown keys are rejected) and validates it.
+    pub fn from_file(path: &std::path::Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("geometry file {}: {e}", path.display()))?;
+        let is_toml = path.extension().is_some_and(|e| e == "toml");
+        let g: Geometry = if is_toml {
+            toml::from_str(&text).map_err(|e| format!("geometry file {}: {e}", path.display()))?
+        } else {
+            serde_json::from_str(&text)
+                .map_err(|e| format!("geometry file {}: {e}", path.display()))?
+        };
+        g.validate()?;
+        Ok(g)
+    }
+
+    /// Pose of nominal levitation at stator position (x, y): magnets' bottom faces
+    /// `stroke.nominal_gap_m` above the coils, no rotation.
+    pub fn nominal_pose(&self, x_m: f64, y_m: f64) -> Pose {
+        let com = self.plate.mass_properties().com_build_m;
+        Pose::from_array([x_m, y_m, self.stroke.nominal_gap_m + com.z, 0.0, 0.0, 0.0])
+    }
+}
+
+/// Rejects NaN/inf and values not > 0, naming the field.
+pub(crate) fn check_positive(name: &str, v: f64) -> Result<(), String> {
+    if !v.is_finite() || v <= 0.0 {
+        return Err(format!("{name}: expected a finite value > 0, got {v}"));
+    }
+    Ok(())
+}
+
+pub(crate) fn check_finite(name: &str, v: f64) -> Result<(), String> {
+    if !v.is_finite() {
+        return Err(format!("{name}: expected a finite value, got {v}"));
+    }
+    Ok(())
+}
