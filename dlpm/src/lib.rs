@@ -7,6 +7,7 @@
 //! Frames: stator/coil frame C (z up, top of the coil array at z = 0); plate frame T at the
 //! plate's centre of mass. Pose q_r = [x y z χ ψ ζ] (4): metres and (small) radians.
 
+pub mod cli_em;
 pub mod field;
 pub mod force;
 pub mod geometry;

@@ -19,6 +19,43 @@ struct Cli {
 enum Command {
     /// Print the version of the physics library.
     Version,
+    /// Magnet plate (plate frame), coils (stator frame), mass properties and active coils.
+    Geometry {
+        /// Pose x,y,z,rx,ry,rz (m, rad); default: nominal levitation at x = y = 0.
+        #[arg(long, allow_hyphen_values = true)]
+        pose: Option<String>,
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        em: dlpm::cli_em::EmArgs,
+    },
+    /// Force per ampere of one coil on every magnet, and the wrench about the centre of mass.
+    Force {
+        #[arg(long, allow_hyphen_values = true)]
+        pose: String,
+        /// Coil id 1..160.
+        #[arg(long)]
+        coil: usize,
+        /// Use the direct (reference) model (the only one implemented here).
+        #[arg(long)]
+        direct: bool,
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        em: dlpm::cli_em::EmArgs,
+    },
+    /// Coupling maps: `--rank-map` checks rank(M^r) = 6 with any coil removed over the stroke.
+    Coupling {
+        #[arg(long)]
+        rank_map: bool,
+        /// Grid points per axis in x and y (n² poses).
+        #[arg(long, default_value_t = 10)]
+        grid: usize,
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        em: dlpm::cli_em::EmArgs,
+    },
 }
 
 fn main() -> ExitCode {
@@ -27,6 +64,28 @@ fn main() -> ExitCode {
         Command::Version => {
             println!("dlpm {}", env!("CARGO_PKG_VERSION"));
             Ok(())
+        }
+        Command::Geometry { pose, json, em } => {
+            dlpm::cli_em::geometry(&em, pose.as_deref(), json).map(|s| println!("{s}"))
+        }
+        Command::Force {
+            pose,
+            coil,
+            direct: _,
+            json,
+            em,
+        } => dlpm::cli_em::force(&em, &pose, coil, json).map(|s| println!("{s}")),
+        Command::Coupling {
+            rank_map,
+            grid,
+            json,
+            em,
+        } => {
+            if rank_map {
+                dlpm::cli_em::rank_map(&em, grid, json).map(|s| println!("{s}"))
+            } else {
+                Err("coupling: expected --rank-map (the only map implemented so far)".into())
+            }
         }
     };
     match result {

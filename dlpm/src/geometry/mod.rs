@@ -181,3 +181,56 @@ pub(crate) fn check_finite(name: &str, v: f64) -> Result<(), String> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write_tmp(name: &str, text: &str) -> std::path::PathBuf {
+        let p = std::env::temp_dir().join(format!("dlpm-geom-{}-{name}", std::process::id()));
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn geometry_round_trips_through_json_and_toml_files() {
+        let g = Geometry::reference();
+        let pj = write_tmp("g.json", &serde_json::to_string(&g).unwrap());
+        assert_eq!(Geometry::from_file(&pj).unwrap(), g);
+        let pt = write_tmp("g.toml", &toml::to_string(&g).unwrap());
+        assert_eq!(Geometry::from_file(&pt).unwrap(), g);
+    }
+
+    #[test]
+    fn unknown_keys_and_bad_values_in_a_file_are_rejected_naming_the_field() {
+        let mut v = serde_json::to_value(Geometry::reference()).unwrap();
+        v["stroke"]["max_gap_mm"] = serde_json::json!(3.0);
+        let e = Geometry::from_file(&write_tmp("u.json", &v.to_string())).unwrap_err();
+        assert!(e.contains("max_gap_mm"), "{e}");
+        let mut v = serde_json::to_value(Geometry::reference()).unwrap();
+        v["coils"]["coils"][4]["height_m"] = serde_json::json!(0.0);
+        let e = Geometry::from_file(&write_tmp("b.json", &v.to_string())).unwrap_err();
+        assert!(e.contains("coils.coils[4].height_m"), "{e}");
+    }
+
+    #[test]
+    fn pose_parsing_rejects_nan_and_wrong_length() {
+        assert!(Pose::parse("0,0,nan,0,0,0").unwrap_err().contains("pose.z"));
+        assert!(Pose::parse("0,0,0").unwrap_err().contains("expected 6"));
+        let p = Pose::parse("0.1, -0.2, 0.008, 1e-3, 0, 0").unwrap();
+        assert_eq!(p.to_array(), [0.1, -0.2, 0.008, 1e-3, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn rotation_is_rz_ry_rx_and_orthonormal() {
+        let p = Pose::from_array([0.0, 0.0, 0.0, 0.01, -0.02, 0.03]);
+        let r = p.rotation();
+        assert!((r * r.transpose() - Matrix3::identity()).norm() < 1e-14);
+        // small angles: R ≈ I + skew(θ)
+        assert!(
+            (r[(2, 1)] - 0.01).abs() < 1e-3
+                && (r[(0, 2)] + 0.02).abs() < 1e-3
+                && (r[(1, 0)] - 0.03).abs() < 1e-3
+        );
+    }
+}
