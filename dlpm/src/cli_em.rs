@@ -165,12 +165,14 @@ pub fn force(args: &EmArgs, pose: &str, coil_id: usize, as_json: bool) -> Result
         .clone();
     let model = DirectModel::new(&g, Quadrature::with_order(args.order))?;
     let (f, w) = model.coil_forces(&pose, &coil)?;
+    let evaluations = model.count_evaluations(&model.place(&pose), &[coil_id]);
     if as_json {
         let per: Vec<Value> = f.iter().map(v3).collect();
         let out = json!({
             "pose": pose.to_array(),
             "coil": coil_id,
             "quadrature_order": args.order,
+            "field_evaluations": evaluations,
             "per_magnet_N_per_A": per,
             "wrench_per_A": w,
         });
