@@ -84,26 +84,29 @@ fn b_z_polarised(p: &Vector3<f64>, half: &Vector3<f64>, jz: f64) -> Vector3<f64>
     for (k, &z) in zs.iter().enumerate() {
         let sk = if k == 0 { 1.0 } else { -1.0 };
         let z2 = z * z;
-        for (i, &x) in xs.iter().enumerate() {
-            let x2 = x * x;
-            for (jj, &y) in ys.iter().enumerate() {
-                let y2 = y * y;
+        for (jj, &y) in ys.iter().enumerate() {
+            let y2 = y * y;
+            // the two x corners of this (y, z) pair: X = x + a (sign +) and x − a (sign −)
+            let mut t = [0.0f64; 2];
+            for (i, &x) in xs.iter().enumerate() {
+                let x2 = x * x;
                 let r = (x2 + y2 + z2).sqrt();
-                let positive = (i + jj + k) % 2 == 0; // sign s_X s_Y s_face = +1
                 let a = y_plus_r(y, r, x2 + z2);
                 let bb = y_plus_r(x, r, y2 + z2);
-                if positive {
+                if (i + jj + k) % 2 == 0 {
+                    // sign s_X s_Y s_face = +1
                     lx_num *= a;
                     ly_num *= bb;
                 } else {
                     lx_den *= a;
                     ly_den *= bb;
                 }
-                if z != 0.0 {
-                    let s = if (i + jj) % 2 == 0 { sk } else { -sk };
-                    at += s * (x * y / (z * r)).atan();
-                }
+                t[i] = if z != 0.0 { x * y / (z * r) } else { 0.0 };
             }
+            // arctan A − arctan B = atan2(A − B, 1 + AB) exactly (both in (−π/2, π/2)):
+            // one atan2 per pair of corners instead of two arctan.
+            let s = if jj == 0 { sk } else { -sk };
+            at += s * (t[0] - t[1]).atan2(1.0 + t[0] * t[1]);
         }
     }
     let k = jz / (4.0 * std::f64::consts::PI);

@@ -450,6 +450,13 @@ fn quad_box_distance(quad: &[[f64; 2]; 4], lo: [f64; 2], hi: [f64; 2]) -> f64 {
     d
 }
 
+/// Zeroes components below 1e-12 of the largest: a Halbach magnet polarised along its own x
+/// axis then costs one field evaluation, not two (the 45° rotation leaves ~1e-17 T in y).
+fn clean_small(v: Vector3<f64>) -> Vector3<f64> {
+    let tol = 1e-12 * v.amax();
+    v.map(|c| if c.abs() <= tol { 0.0 } else { c })
+}
+
 /// All magnets of the plate at one pose. Cheap to build (281 small transforms).
 #[derive(Clone, Debug)]
 pub struct PlacedPlate {
@@ -526,7 +533,7 @@ impl DirectModel {
                     center_m: center,
                     rot,
                     half_m: half,
-                    j_own_t: own.transpose() * Vector3::from(m.polarization_t),
+                    j_own_t: clean_small(own.transpose() * Vector3::from(m.polarization_t)),
                     lever_m: lever,
                     z_min_m: center.z - half.z - r_xy * tilt,
                     footprint_m: [
