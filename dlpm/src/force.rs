@@ -1207,4 +1207,19 @@ mod tests {
             "levitation needs {peak} A"
         );
     }
+
+    #[test]
+    fn direct_model_is_shareable_between_threads_and_gives_identical_results() {
+        fn assert_send_sync<T: Send + Sync>() {}
+        assert_send_sync::<DirectModel>();
+        assert_send_sync::<PlacedPlate>();
+        let g = Geometry::reference();
+        let m = model(Quadrature::with_order(1));
+        let pose = g.nominal_pose(0.02, 0.01);
+        let plate = m.place(&pose);
+        let ids = g.coils.active_coils(&pose);
+        let a = m.magnet_force_matrix(&plate, &ids, 1).unwrap();
+        let b = m.magnet_force_matrix(&plate, &ids, 4).unwrap();
+        assert_eq!(a, b);
+    }
 }
