@@ -18,6 +18,10 @@ pub struct EmArgs {
     /// Worker threads for M^M (0: all available cores).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// `geometry` only: print the full configuration (the `--config` schema, build frame) as
+    /// JSON instead of the summary.
+    #[arg(long)]
+    pub print_config: bool,
 }
 
 impl EmArgs {
@@ -62,6 +66,9 @@ fn pose_or_nominal(g: &Geometry, pose: Option<&str>) -> Result<Pose, String> {
 /// (stator frame) and the active coils at the pose (default: nominal levitation at x = y = 0).
 pub fn geometry(args: &EmArgs, pose: Option<&str>, as_json: bool) -> Result<String, String> {
     let g = args.geometry()?;
+    if args.print_config {
+        return serde_json::to_string_pretty(&g).map_err(|e| e.to_string());
+    }
     let pose = pose_or_nominal(&g, pose)?;
     let mp = g.plate.mass_properties();
     let r = pose.rotation();
