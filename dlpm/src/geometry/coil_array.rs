@@ -203,7 +203,7 @@ pub struct CoilArray {
     /// Number of amplifiers n_c (40): the number of active coils.
     pub n_amplifiers: usize,
     /// Peak current an amplifier can deliver (A). 10 A is a typical linear power amplifier for
-    /// 200-turn coils of this size (≈ 2 Ω, ≈ 1 mH); levitation needs ≈ 2 A, see the docs.
+    /// 200-turn coils of this size (≈ 2.5 Ω); levitation needs ≈ 2 A, see the docs.
     pub amplifier_limit_a: f64,
     /// Sorted by id; `coils[id − 1].id == id`.
     pub coils: Vec<Coil>,
