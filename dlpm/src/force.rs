@@ -401,6 +401,8 @@ pub struct PlacedMagnet {
     /// can move the true outline beyond them (m): the distance test subtracts that margin.
     footprint_m: [[f64; 2]; 4],
     tilt_margin_m: f64,
+    /// Radius of a vertical cylinder about the centre containing the magnet (m).
+    r_xy_m: f64,
 }
 
 /// Distance (m) between the convex quadrilateral `quad` and the axis-aligned rectangle
@@ -455,6 +457,25 @@ fn quad_box_distance(quad: &[[f64; 2]; 4], lo: [f64; 2], hi: [f64; 2]) -> f64 {
 fn clean_small(v: Vector3<f64>) -> Vector3<f64> {
     let tol = 1e-12 * v.amax();
     v.map(|c| if c.abs() <= tol { 0.0 } else { c })
+}
+
+/// Distance (m) between a placed magnet and a coil segment (coil centre `c`), a lower bound
+/// of the true distance: vertical gap to the magnet's lowest point combined with the x–y
+/// distance of its footprint. The cheap bounding-circle bound is tried first: when it already
+/// selects the far rule the exact footprint distance (≥ it) would too.
+fn segment_distance(m: &PlacedMagnet, seg: &Segment, c: &Vector3<f64>, q: &Quadrature) -> f64 {
+    let (lo, hi) = (seg.lo + c, seg.hi + c);
+    let dz = (m.z_min_m - hi.z).max(0.0);
+    let ex = (lo.x - m.center_m.x).max(m.center_m.x - hi.x).max(0.0);
+    let ey = (lo.y - m.center_m.y).max(m.center_m.y - hi.y).max(0.0);
+    let circle = ((ex * ex + ey * ey).sqrt() - m.r_xy_m).max(0.0);
+    let d_circle = (dz * dz + circle * circle).sqrt();
+    if d_circle >= q.far_factor * (seg.hi - seg.lo).max() {
+        return d_circle;
+    }
+    let dxy =
+        (quad_box_distance(&m.footprint_m, [lo.x, lo.y], [hi.x, hi.y]) - m.tilt_margin_m).max(0.0);
+    (dz * dz + dxy * dxy).sqrt()
 }
 
 /// All magnets of the plate at one pose. Cheap to build (281 small transforms).
@@ -543,6 +564,7 @@ impl DirectModel {
                         corner(-1.0, 1.0),
                     ],
                     tilt_margin_m: (r_xy + half.z) * tilt,
+                    r_xy_m: r_xy + (r_xy + half.z) * tilt,
                 }
             })
             .collect();
@@ -584,12 +606,7 @@ impl DirectModel {
             let rt = m.rot.transpose();
             let mut f_coil_own = Vector3::zeros();
             for seg in &tpl.segments {
-                let (lo, hi) = (seg.lo + c, seg.hi + c);
-                let dz = (m.z_min_m - hi.z).max(0.0);
-                let dxy = (quad_box_distance(&m.footprint_m, [lo.x, lo.y], [hi.x, hi.y])
-                    - m.tilt_margin_m)
-                    .max(0.0);
-                let level = seg.level(q, (dz * dz + dxy * dxy).sqrt());
+                let level = seg.level(q, segment_distance(m, seg, &c, q));
                 // In the magnet's own axes: the field formula needs no rotation per point.
                 let off = rt * (c - m.center_m);
                 for qp in &seg.rules[level] {
@@ -617,12 +634,8 @@ impl DirectModel {
             let c = Vector3::from(coil.center_m);
             for m in &plate.magnets {
                 for seg in &tpl.segments {
-                    let (lo, hi) = (seg.lo + c, seg.hi + c);
-                    let dz = (m.z_min_m - hi.z).max(0.0);
-                    let dxy = (quad_box_distance(&m.footprint_m, [lo.x, lo.y], [hi.x, hi.y])
-                        - m.tilt_margin_m)
-                        .max(0.0);
-                    n += seg.rules[seg.level(&self.quadrature, (dz * dz + dxy * dxy).sqrt())].len();
+                    let d = segment_distance(m, seg, &c, &self.quadrature);
+                    n += seg.rules[seg.level(&self.quadrature, d)].len();
                 }
             }
         }
