@@ -26,7 +26,7 @@
 //! `&self` and its own output buffers, so it can be called from many threads at once.
 
 use crate::field::cuboid_b;
-use crate::geometry::{Coil, Geometry, Pose};
+use crate::geometry::{Coil, Geometry, Layer, Pose};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 /// Parameters of the quadrature of ∫ J × B dV over a coil.
@@ -493,6 +493,8 @@ pub struct DirectModel {
     /// Magnet centres p_j in the plate frame (m).
     magnet_centers_plate_m: Vec<Vector3<f64>>,
     templates: Vec<CoilTemplate>,
+    /// The plate at the identity pose (centre of mass at the origin), for `relative_forces`.
+    plate_at_origin: PlacedPlate,
 }
 
 impl DirectModel {
@@ -506,12 +508,18 @@ impl DirectModel {
                 templates.push(CoilTemplate::new(c, &quadrature));
             }
         }
-        Ok(DirectModel {
+        let mut model = DirectModel {
             magnet_centers_plate_m: geometry.plate.magnet_centers_plate_m(),
             geometry: geometry.clone(),
             quadrature,
             templates,
-        })
+            plate_at_origin: PlacedPlate {
+                pose: Pose::from_array([0.0; 6]),
+                magnets: Vec::new(),
+            },
+        };
+        model.plate_at_origin = model.place(&Pose::from_array([0.0; 6]));
+        Ok(model)
     }
 
     pub fn geometry(&self) -> &Geometry {
@@ -618,6 +626,34 @@ impl DirectModel {
             *f = -(m.rot * f_coil_own);
         }
         Ok(())
+    }
+
+    /// A coil of `layer` (the first in the array) to move around: all coils of a layer share
+    /// one shape in the reference design (issue 5 tabulates per coil type).
+    pub fn layer_coil(&self, layer: Layer) -> Result<Coil, String> {
+        self.geometry
+            .coils
+            .coils
+            .iter()
+            .find(|c| c.layer == layer)
+            .cloned()
+            .ok_or_else(|| format!("coils: no coil in layer {}", layer.name()))
+    }
+
+    /// Forces per ampere on every magnet (into `out`) and the wrench about the centre of mass
+    /// of a `layer` coil whose centre is at `offset_m` from the plate's centre of mass (stator
+    /// axes, plate at zero rotation): the coupling as a function of the coil's relative
+    /// position only, which is what the interpolation tables of issue 5 sample.
+    pub fn relative_forces(
+        &self,
+        layer: Layer,
+        offset_m: &Vector3<f64>,
+        out: &mut [Vector3<f64>],
+    ) -> Result<[f64; 6], String> {
+        let mut coil = self.layer_coil(layer)?;
+        coil.center_m = [offset_m.x, offset_m.y, offset_m.z];
+        self.forces_on_magnets(&self.plate_at_origin, &coil, out)?;
+        Ok(Self::wrench(&self.plate_at_origin, out))
     }
 
     /// Number of field evaluations (quadrature points × magnets) behind M^M for these coils:
@@ -1234,5 +1270,26 @@ mod tests {
         let a = m.magnet_force_matrix(&plate, &ids, 1).unwrap();
         let b = m.magnet_force_matrix(&plate, &ids, 4).unwrap();
         assert_eq!(a, b);
+    }
+
+    #[test]
+    fn relative_forces_depend_only_on_the_coil_position_relative_to_the_plate() {
+        let g = Geometry::reference();
+        let m = model(Quadrature::with_order(2));
+        let pose = Pose::from_array([0.041, -0.067, g.nominal_pose(0.0, 0.0).z_m, 0.0, 0.0, 0.0]);
+        for id in [9usize, 30] {
+            let coil = g.coils.coil(id).unwrap();
+            let (f, w) = m.coil_forces(&pose, coil).unwrap();
+            let offset = Vector3::from(coil.center_m) - pose.translation();
+            let mut fr = vec![Vector3::zeros(); m.n_magnets()];
+            let wr = m.relative_forces(coil.layer, &offset, &mut fr).unwrap();
+            for k in 0..6 {
+                assert!(
+                    (w[k] - wr[k]).abs() < 1e-9 * (1.0 + w[k].abs()),
+                    "coil {id} wrench {k}"
+                );
+            }
+            assert!(f.iter().zip(&fr).all(|(a, b)| (a - b).norm() < 1e-9));
+        }
     }
 }

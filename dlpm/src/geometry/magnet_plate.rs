@@ -353,6 +353,24 @@ impl MagnetPlate {
         }
     }
 
+    /// Lowest z (m, stator frame) of any magnet at `pose`: the air gap to the coils' top
+    /// surface (z = 0); ≤ 0 means contact (§3.6). The magnets are the plate's lowest parts.
+    pub fn lowest_point_z_m(&self, pose: &super::Pose) -> f64 {
+        let com = self.mass_properties().com_build_m;
+        let (r, t) = (pose.rotation(), pose.translation());
+        let mut z_min = f64::INFINITY;
+        for m in &self.magnets {
+            let (own, c) = (m.rotation(), Vector3::from(m.center_m) - com);
+            for k in 0..8 {
+                let s = |b: usize| if k & (1 << b) == 0 { -0.5 } else { 0.5 };
+                let corner = c + own
+                    * Vector3::new(s(0) * m.size_m[0], s(1) * m.size_m[1], s(2) * m.size_m[2]);
+                z_min = z_min.min((r * corner + t).z);
+            }
+        }
+        z_min
+    }
+
     /// Magnet centres in the plate frame T (origin at the centre of mass, m).
     pub fn magnet_centers_plate_m(&self) -> Vec<Vector3<f64>> {
         let com = self.mass_properties().com_build_m;
@@ -595,5 +613,18 @@ mod tests {
         p.magnets[5].polarization_t[0] = f64::NAN;
         let e = p.validate().unwrap_err();
         assert!(e.contains("plate.magnets[5].polarization_t[0]"), "{e}");
+    }
+
+    #[test]
+    fn lowest_point_is_the_nominal_gap_and_drops_with_tilt_by_the_lever_arm() {
+        let g = crate::geometry::Geometry::reference();
+        let p = g.nominal_pose(0.05, -0.02);
+        assert!((g.plate.lowest_point_z_m(&p) - 0.001).abs() < 1e-12);
+        let mut tilted = p;
+        tilted.rx_rad = 1e-3;
+        // the farthest magnet corner in y is at 175 mm (overhanging Halbach corner) from the
+        // lattice centre, minus the 2.81 mm centre-of-mass offset on the −y side
+        let drop = 0.001 - g.plate.lowest_point_z_m(&tilted);
+        assert!(drop > 1e-3 * 0.17 && drop < 1e-3 * 0.18, "{drop}");
     }
 }
