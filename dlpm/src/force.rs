@@ -922,6 +922,10 @@ mod tests {
         DirectModel::new(&Geometry::reference(), q).unwrap()
     }
 
+    fn model_of(g: &Geometry) -> DirectModel {
+        DirectModel::new(g, Quadrature::default()).unwrap()
+    }
+
     /// Random poses in the stroke, and a coil under the plate for each.
     fn random_cases(n: usize, seed: u64) -> Vec<(Pose, usize)> {
         let g = Geometry::reference();
@@ -1291,5 +1295,52 @@ mod tests {
             }
             assert!(f.iter().zip(&fr).all(|(a, b)| (a - b).norm() < 1e-9));
         }
+    }
+
+    #[test]
+    fn halbach_array_field_is_strong_below_towards_the_stator_and_weak_above() {
+        // Compared with the same array with the Halbach magnets reversed (strong side up): the
+        // reference orientation must put more field below and less above.
+        let ratio_and_below = |flip: bool| {
+            let mut g = Geometry::reference();
+            if flip {
+                for mg in g
+                    .plate
+                    .magnets
+                    .iter_mut()
+                    .filter(|mg| mg.kind != crate::geometry::MagnetKind::Main)
+                {
+                    mg.polarization_t = mg.polarization_t.map(|v| -v);
+                }
+            }
+            let m = model_of(&g);
+            let pose = g.nominal_pose(0.0, 0.0);
+            let plate = m.place(&pose);
+            let field = |p: Vector3<f64>| {
+                plate.magnets.iter().fold(Vector3::zeros(), |acc, pm| {
+                    acc + pm.rot
+                        * cuboid_b(
+                            &(pm.rot.transpose() * (p - pm.center_m)),
+                            &pm.half_m,
+                            &pm.j_own_t,
+                        )
+                })
+            };
+            let z_bottom = pose.z_m - g.plate.mass_properties().com_build_m.z;
+            let (mut below, mut above) = (0.0, 0.0);
+            for k in 0..20 {
+                let (x, y) = (0.003 * k as f64 - 0.03, 0.0021 * k as f64 - 0.02);
+                below += field(Vector3::new(x, y, z_bottom - 0.001)).norm() / 20.0;
+                above += field(Vector3::new(x, y, z_bottom + 0.008)).norm() / 20.0;
+            }
+            (below, above)
+        };
+        let (b, a) = ratio_and_below(false);
+        let (bf, af) = ratio_and_below(true);
+        println!("mean |B| 1 mm below / above the magnets: reference {b:.3} / {a:.3} T, Halbach reversed {bf:.3} / {af:.3} T");
+        assert!(
+            b > 1.5 * a && b > 1.5 * bf && af > 1.5 * bf,
+            "reference {b}/{a}, reversed {bf}/{af}"
+        );
     }
 }
