@@ -199,18 +199,22 @@ mod tests {
         assert_eq!(Geometry::from_file(&pj).unwrap(), g);
         let pt = write_tmp("g.toml", &toml::to_string(&g).unwrap());
         assert_eq!(Geometry::from_file(&pt).unwrap(), g);
+        let _ = (std::fs::remove_file(pj), std::fs::remove_file(pt));
     }
 
     #[test]
     fn unknown_keys_and_bad_values_in_a_file_are_rejected_naming_the_field() {
         let mut v = serde_json::to_value(Geometry::reference()).unwrap();
         v["stroke"]["max_gap_mm"] = serde_json::json!(3.0);
-        let e = Geometry::from_file(&write_tmp("u.json", &v.to_string())).unwrap_err();
+        let pu = write_tmp("u.json", &v.to_string());
+        let e = Geometry::from_file(&pu).unwrap_err();
         assert!(e.contains("max_gap_mm"), "{e}");
         let mut v = serde_json::to_value(Geometry::reference()).unwrap();
         v["coils"]["coils"][4]["height_m"] = serde_json::json!(0.0);
-        let e = Geometry::from_file(&write_tmp("b.json", &v.to_string())).unwrap_err();
+        let pb = write_tmp("b.json", &v.to_string());
+        let e = Geometry::from_file(&pb).unwrap_err();
         assert!(e.contains("coils.coils[4].height_m"), "{e}");
+        let _ = (std::fs::remove_file(pu), std::fs::remove_file(pb));
     }
 
     #[test]
