@@ -10,5 +10,9 @@
 pub mod cli_controller;
 pub mod commutation;
 pub mod feedback;
+pub mod cli_em;
+pub mod field;
+pub mod force;
+pub mod geometry;
 pub mod rng;
 pub mod trajectory;
