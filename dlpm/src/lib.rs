@@ -7,4 +7,6 @@
 //! Frames: stator/coil frame C (z up, top of the coil array at z = 0); plate frame T at the
 //! plate's centre of mass. Pose q_r = [x y z χ ψ ζ] (4): metres and (small) radians.
 
+pub mod plate;
+pub mod rigid_body;
 pub mod rng;
