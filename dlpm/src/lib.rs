@@ -8,5 +8,6 @@
 //! plate's centre of mass. Pose q_r = [x y z χ ψ ζ] (4): metres and (small) radians.
 
 pub mod plate;
+pub mod propagation;
 pub mod rigid_body;
 pub mod rng;
