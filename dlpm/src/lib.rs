@@ -11,3 +11,4 @@ pub mod plate;
 pub mod propagation;
 pub mod rigid_body;
 pub mod rng;
+pub mod sensors;
