@@ -1,6 +1,8 @@
 //! `dlpm`: the physics of the double layer planar motor from the command line, without any
 //! FMI master. SI units throughout; `--json` prints machine-readable output.
 
+mod cli_modes;
+
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
@@ -15,6 +17,8 @@ struct Cli {
 enum Command {
     /// Print the version of the physics library.
     Version,
+    /// Flexible modes of the magnet plate: frequencies, damping, effective masses (eq. (3)).
+    Modes(cli_modes::ModesArgs),
 }
 
 fn main() -> ExitCode {
@@ -24,6 +28,7 @@ fn main() -> ExitCode {
             println!("dlpm {}", env!("CARGO_PKG_VERSION"));
             Ok(())
         }
+        Command::Modes(args) => cli_modes::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

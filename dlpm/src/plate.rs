@@ -477,6 +477,33 @@ pub fn legendre_normalised(p: usize, x: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     (v, d, dd)
 }
 
+/// Largest basis size p + 1 (basis_degree ≤ 30) and largest n_f, for stack buffers.
+const MAX_BASIS: usize = 31;
+/// Largest number of flexible modes.
+pub const MAX_MODES: usize = 64;
+
+/// Orthonormal Legendre values and first derivatives (times `scale`, i.e. d/dx = scale·d/dξ)
+/// into stack buffers, no allocation.
+fn legendre_into(p: usize, x: f64, scale: f64, out: &mut [[f64; MAX_BASIS]; 2]) {
+    let [v, d] = out;
+    v[0] = 1.0;
+    d[0] = 0.0;
+    if p >= 1 {
+        v[1] = x;
+        d[1] = 1.0;
+    }
+    for k in 1..p {
+        let kf = k as f64;
+        v[k + 1] = ((2.0 * kf + 1.0) * x * v[k] - kf * v[k - 1]) / (kf + 1.0);
+        d[k + 1] = d[k - 1] + (2.0 * kf + 1.0) * v[k];
+    }
+    for k in 0..=p {
+        let s = ((2 * k + 1) as f64 / 2.0).sqrt();
+        v[k] *= s;
+        d[k] *= s * scale;
+    }
+}
+
 /// Gauss–Legendre nodes and weights on [−1, 1] (n points, exact to degree 2n − 1).
 pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
     let mut x = vec![0.0; n];
@@ -1039,7 +1066,8 @@ pub struct PlateModel {
     /// Rigid-body properties from the same spec.
     pub rigid: RigidBody,
     grid: Grid,
-    /// Mode coefficients, mode k at [k·n_dof .. (k+1)·n_dof].
+    /// Mode coefficients with the mode index innermost: [field][m][n][k], so one pass over the
+    /// basis evaluates every mode at a point (vectorised, no allocation).
     coeffs: Vec<f64>,
     /// ω_k of the discrete model of this spec (with its modulus factor and corner mass),
     /// before updating, rad/s.
@@ -1135,9 +1163,9 @@ impl PlateModel {
             .collect();
         let n = disc.grid.n_dof();
         let mut coeffs = vec![0.0; n * nf];
-        for k in 0..nf {
-            for i in 0..n {
-                coeffs[k * n + i] = eig.phi[(i, k)];
+        for i in 0..n {
+            for k in 0..nf {
+                coeffs[i * nf + k] = eig.phi[(i, k)];
             }
         }
         Ok(PlateModel {
@@ -1205,14 +1233,83 @@ impl PlateModel {
     /// points beyond an edge (side mirrors) are carried by a rigid lever from the edge.
     /// `out` must have n_f entries.
     pub fn mode_displacements(&self, p: [f64; 3], out: &mut [[f64; 3]]) {
+        let mut c = [0.0; MAX_MODES];
+        for d in 0..3 {
+            self.mode_component(p, d, &mut c);
+            for (o, v) in out.iter_mut().zip(&c[..self.n_flexible()]) {
+                o[d] = *v;
+            }
+        }
+    }
+
+    /// One component (axis 0, 1, 2 = x, y, z) of every mode's displacement at body point p
+    /// (frame T): what an interferometer along that axis sees. `out` needs n_f entries. Same
+    /// kinematics as [`Self::mode_displacements`], but only the partial derivatives this
+    /// component needs: d_x = u0 − z w_x − θ_z s_y, d_y = v0 − z w_y + θ_z s_x,
+    /// d_z = w + w_x s_x + w_y s_y, θ_z = (∂v0/∂x − ∂u0/∂y)/2, (s_x, s_y) the offset beyond the
+    /// planform's edge.
+    pub fn mode_component(&self, p: [f64; 3], axis: usize, out: &mut [f64]) {
         let g = &self.grid;
         let xe = p[0].clamp(g.xc - g.half_a, g.xc + g.half_a);
         let ye = p[1].clamp(g.yc - g.half_b, g.yc + g.half_b);
-        let lv = lever(p[2], p[0] - xe, p[1] - ye);
-        let kin = self.kinematics_at(xe, ye);
-        for (k, o) in out.iter_mut().enumerate().take(self.n_flexible()) {
-            for d in 0..3 {
-                o[d] = (0..6).map(|j| lv[d][j] * kin[k][j]).sum();
+        let (sx, sy, z) = (p[0] - xe, p[1] - ye, p[2]);
+        let mut lx = [[0.0; MAX_BASIS]; 2];
+        let mut ly = [[0.0; MAX_BASIS]; 2];
+        legendre_into(g.p, g.xi(xe), 1.0 / g.half_a, &mut lx);
+        legendre_into(g.p, g.eta(ye), 1.0 / g.half_b, &mut ly);
+        let nf = self.n_flexible();
+        let out = &mut out[..nf];
+        out.iter_mut().for_each(|v| *v = 0.0);
+        // (field, x-derivative order, y-derivative order, factor)
+        let terms: [(usize, usize, usize, f64); 4] = match axis {
+            0 => [
+                (U, 0, 0, 1.0),
+                (W, 1, 0, -z),
+                (V, 1, 0, -0.5 * sy),
+                (U, 0, 1, 0.5 * sy),
+            ],
+            1 => [
+                (V, 0, 0, 1.0),
+                (W, 0, 1, -z),
+                (V, 1, 0, 0.5 * sx),
+                (U, 0, 1, -0.5 * sx),
+            ],
+            _ => [(W, 0, 0, 1.0), (W, 1, 0, sx), (W, 0, 1, sy), (W, 0, 0, 0.0)],
+        };
+        for (field, i, j, factor) in terms {
+            if factor != 0.0 {
+                self.accumulate(field, &lx[i], &ly[j], factor, out);
+            }
+        }
+    }
+
+    /// out[k] += factor · Σ_mn c_k[field][m][n]·px[m]·py[n] for every mode k, as two passes of
+    /// long contiguous AXPYs (first over m on rows of length (p+1)·n_f, then over n).
+    #[inline]
+    fn accumulate(
+        &self,
+        field: usize,
+        px: &[f64; MAX_BASIS],
+        py: &[f64; MAX_BASIS],
+        factor: f64,
+        out: &mut [f64],
+    ) {
+        let nb = self.grid.nb;
+        let nf = out.len();
+        let len = nb * nf;
+        let base = field * nb * len;
+        let mut t = [0.0; MAX_BASIS * MAX_MODES];
+        let t = &mut t[..len];
+        for (m, pxm) in px.iter().enumerate().take(nb) {
+            let row = &self.coeffs[base + m * len..base + (m + 1) * len];
+            for (tj, cj) in t.iter_mut().zip(row) {
+                *tj += pxm * cj;
+            }
+        }
+        for (n, tn) in t.chunks_exact(nf).enumerate() {
+            let b = factor * py[n];
+            for (o, v) in out.iter_mut().zip(tn) {
+                *o += b * v;
             }
         }
     }
@@ -1220,54 +1317,18 @@ impl PlateModel {
     /// Slopes (∂w/∂x, ∂w/∂y) of every flexible mode at planform point (x, y) of frame T, rad per
     /// unit modal coordinate.
     pub fn mode_slopes(&self, x: f64, y: f64, out: &mut [[f64; 2]]) {
-        let kin = self.kinematics_at(x, y);
-        for (k, o) in out.iter_mut().enumerate().take(self.n_flexible()) {
-            *o = [kin[k][3], kin[k][4]];
-        }
-    }
-
-    /// Per mode: g = [u0, v0, w, w_x, w_y, θ_z] at a planform point.
-    fn kinematics_at(&self, x: f64, y: f64) -> Vec<[f64; 6]> {
         let g = &self.grid;
-        let nb = g.nb;
-        let (vx, dx, _) = legendre_normalised(g.p, g.xi(x));
-        let (vy, dy, _) = legendre_normalised(g.p, g.eta(y));
-        let (sa, sb) = (1.0 / g.half_a, 1.0 / g.half_b);
-        let n = g.n_dof();
-        let mut out = Vec::with_capacity(self.n_flexible());
-        let mut t = vec![0.0; nb];
-        let mut td = vec![0.0; nb];
-        for k in 0..self.n_flexible() {
-            let c = &self.coeffs[k * n..(k + 1) * n];
-            // field f: value, d/dx, d/dy
-            let mut f = [[0.0; 3]; 3];
-            for (fi, fv) in f.iter_mut().enumerate() {
-                t.iter_mut().for_each(|v| *v = 0.0);
-                td.iter_mut().for_each(|v| *v = 0.0);
-                let cf = &c[fi * nb * nb..(fi + 1) * nb * nb];
-                for m in 0..nb {
-                    let row = &cf[m * nb..(m + 1) * nb];
-                    for nn in 0..nb {
-                        t[nn] += vx[m] * row[nn];
-                        td[nn] += dx[m] * row[nn];
-                    }
-                }
-                for nn in 0..nb {
-                    fv[0] += t[nn] * vy[nn];
-                    fv[1] += td[nn] * vy[nn] * sa;
-                    fv[2] += t[nn] * dy[nn] * sb;
-                }
-            }
-            out.push([
-                f[0][0],
-                f[1][0],
-                f[2][0],
-                f[2][1],
-                f[2][2],
-                0.5 * (f[1][1] - f[0][2]),
-            ]);
+        let mut lx = [[0.0; MAX_BASIS]; 2];
+        let mut ly = [[0.0; MAX_BASIS]; 2];
+        legendre_into(g.p, g.xi(x), 1.0 / g.half_a, &mut lx);
+        legendre_into(g.p, g.eta(y), 1.0 / g.half_b, &mut ly);
+        let nf = self.n_flexible();
+        let (mut wx, mut wy) = ([0.0; MAX_MODES], [0.0; MAX_MODES]);
+        self.accumulate(W, &lx[1], &ly[0], 1.0, &mut wx[..nf]);
+        self.accumulate(W, &lx[0], &ly[1], 1.0, &mut wy[..nf]);
+        for (k, o) in out.iter_mut().enumerate().take(nf) {
+            *o = [wx[k], wy[k]];
         }
-        out
     }
 
     /// Φ_f^I of (9): for points p_j (frame T, each with its own depth z_j, e.g. the magnet
@@ -1562,6 +1623,39 @@ mod tests {
             .modal_forces(&[[x, y, -0.01]], &[[1.0, 0.0, 0.0]])
             .unwrap();
         assert!((ff[2] - at1[2][0]).abs() < 1e-15);
+    }
+
+    #[test]
+    fn fast_mode_evaluation_equals_the_assembly_kinematics_inside_and_beyond_the_edges() {
+        let spec = PlateSpec {
+            basis_degree: 8,
+            ..PlateSpec::default()
+        };
+        let m = PlateModel::new(&spec).unwrap();
+        let nf = m.n_flexible();
+        let n = m.grid.n_dof();
+        let (x0, x1, y0, y1) = m.planform_t_m();
+        let pts = [
+            [0.03, -0.07, -0.005],
+            [x1 + 0.01, 0.02, 0.004],
+            [-0.1, y1 + 0.007, 0.0],
+            [x0, y0, 0.01],
+        ];
+        let mut fast = vec![[0.0; 3]; nf];
+        for p in pts {
+            m.mode_displacements(p, &mut fast);
+            let (rows, _) = point_rows(&m.grid, p);
+            for (k, fk) in fast.iter().enumerate() {
+                for d in 0..3 {
+                    let slow: f64 = (0..n).map(|i| rows[d][i] * m.coeffs[i * nf + k]).sum();
+                    assert!(
+                        (fk[d] - slow).abs() < 1e-12 * slow.abs().max(1e-3),
+                        "point {p:?} mode {k} axis {d}: {} vs {slow}",
+                        fk[d]
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -85,10 +85,23 @@ pub struct Sensors {
     y_mirror: Mirror,
     top: Mirror,
     rng: Rng,
-    buf: Vec<[f64; 3]>,
+    /// The 34 beams in reading order, each with the index of its mirror (0 = +x, 1 = +y,
+    /// 2 = top).
+    beams: Vec<(Beam, usize)>,
+    buf: Vec<f64>,
 }
 
-/// One beam: axis, a point on it (metrology frame) and its name for messages.
+/// Interface name of reading i (0-based): y[1..9] then zaux[1..25].
+fn beam_name(i: usize) -> String {
+    match i {
+        0..=2 => format!("y[{}] (x beam)", i + 1),
+        3..=5 => format!("y[{}] (y beam)", i + 1),
+        6..=8 => format!("y[{}] (z beam)", i + 1),
+        _ => format!("zaux[{}]", i - N_LIFM + 1),
+    }
+}
+
+/// One beam: axis and a point on it (metrology frame).
 #[derive(Clone, Copy, Debug)]
 struct Beam {
     axis: usize,
@@ -129,7 +142,55 @@ impl Sensors {
         };
         let (x0, x1, y0, y1) = model.planform_t_m();
         let (ztop, _) = model.top_and_bottom_z_t_m();
+        let l = &layout;
+        let mut beams = Vec::with_capacity(N_LIFM + N_AUX);
+        for p in &l.x_beams_yz_m {
+            beams.push((
+                Beam {
+                    axis: 0,
+                    origin: [0.0, p[0], p[1]],
+                },
+                0,
+            ));
+        }
+        for p in &l.y_beams_xz_m {
+            beams.push((
+                Beam {
+                    axis: 1,
+                    origin: [p[0], 0.0, p[1]],
+                },
+                1,
+            ));
+        }
+        for p in &l.z_beams_xy_m {
+            beams.push((
+                Beam {
+                    axis: 2,
+                    origin: [p[0], p[1], 0.0],
+                },
+                2,
+            ));
+        }
+        for k in 0..N_AUX {
+            beams.push((
+                Beam {
+                    axis: 2,
+                    origin: [l.aux_x_m[k % 5], l.aux_y_m[k / 5], 0.0],
+                },
+                2,
+            ));
+        }
+        for (i, (b, _)) in beams.iter().enumerate() {
+            if b.origin.iter().any(|v| !v.is_finite()) {
+                return Err(format!(
+                    "sensor layout: beam {} has a non-finite position {:?}",
+                    beam_name(i),
+                    b.origin
+                ));
+            }
+        }
         Ok(Sensors {
+            beams,
             x_mirror: side(MirrorFace::PlusX, "+x")?,
             y_mirror: side(MirrorFace::PlusY, "+y")?,
             top: Mirror {
@@ -141,54 +202,16 @@ impl Sensors {
             },
             layout,
             rng: Rng::new(seed),
-            buf: vec![[0.0; 3]; model.n_flexible()],
+            buf: vec![0.0; model.n_flexible()],
         })
     }
 
-    fn beams(&self) -> impl Iterator<Item = (Beam, Mirror, String)> + '_ {
-        let l = &self.layout;
-        let xs = l.x_beams_yz_m.iter().enumerate().map(move |(i, p)| {
-            (
-                Beam {
-                    axis: 0,
-                    origin: [0.0, p[0], p[1]],
-                },
-                self.x_mirror,
-                format!("y[{}] (x beam)", i + 1),
-            )
-        });
-        let ys = l.y_beams_xz_m.iter().enumerate().map(move |(i, p)| {
-            (
-                Beam {
-                    axis: 1,
-                    origin: [p[0], 0.0, p[1]],
-                },
-                self.y_mirror,
-                format!("y[{}] (y beam)", i + 4),
-            )
-        });
-        let zs = l.z_beams_xy_m.iter().enumerate().map(move |(i, p)| {
-            (
-                Beam {
-                    axis: 2,
-                    origin: [p[0], p[1], 0.0],
-                },
-                self.top,
-                format!("y[{}] (z beam)", i + 7),
-            )
-        });
-        let aux = (0..N_AUX).map(move |k| {
-            let (ix, iy) = (k % 5, k / 5);
-            (
-                Beam {
-                    axis: 2,
-                    origin: [l.aux_x_m[ix], l.aux_y_m[iy], 0.0],
-                },
-                self.top,
-                format!("zaux[{}]", k + 1),
-            )
-        });
-        xs.chain(ys).chain(zs).chain(aux)
+    fn mirror(&self, index: usize) -> &Mirror {
+        match index {
+            0 => &self.x_mirror,
+            1 => &self.y_mirror,
+            _ => &self.top,
+        }
     }
 
     /// Hit point of a beam on the rigidly moved mirror: (reading without deformation, hit
@@ -224,32 +247,27 @@ impl Sensors {
             ));
         }
         let mut values = [0.0; N_LIFM + N_AUX];
-        let beams: Vec<(Beam, Mirror, String)> = self.beams().collect();
-        for (i, (beam, mirror, name)) in beams.iter().enumerate() {
-            let (pb, rigid, cosine) = Self::rigid_hit(beam, mirror, q_r);
+        for (i, (beam, mi)) in self.beams.iter().enumerate() {
+            let mirror = *self.mirror(*mi);
+            let (pb, rigid, cosine) = Self::rigid_hit(beam, &mirror, q_r);
             let (u, v) = match mirror.axis {
                 0 => (pb[1], pb[2]),
                 1 => (pb[0], pb[2]),
                 _ => (pb[0], pb[1]),
             };
             let tol = 1e-12;
-            if u < mirror.lo[0] - tol
-                || u > mirror.hi[0] + tol
-                || v < mirror.lo[1] - tol
-                || v > mirror.hi[1] + tol
+            if !(u >= mirror.lo[0] - tol
+                && u <= mirror.hi[0] + tol
+                && v >= mirror.lo[1] - tol
+                && v <= mirror.hi[1] + tol)
             {
                 return Err(format!(
-                    "sensors: beam {name} misses the {} mirror at pose {:?} (hit at ({u:.4}, {v:.4}) m in the plate, mirror spans ({:.4}..{:.4}, {:.4}..{:.4}))",
-                    mirror.name, q_r, mirror.lo[0], mirror.hi[0], mirror.lo[1], mirror.hi[1]
+                    "sensors: beam {} misses the {} mirror at pose {:?} (hit at ({u:.4}, {v:.4}) m in the plate, mirror spans ({:.4}..{:.4}, {:.4}..{:.4}))",
+                    beam_name(i), mirror.name, q_r, mirror.lo[0], mirror.hi[0], mirror.lo[1], mirror.hi[1]
                 ));
             }
-            model.mode_displacements(pb, &mut self.buf);
-            let normal_shift: f64 = self
-                .buf
-                .iter()
-                .zip(q_f)
-                .map(|(d, q)| d[mirror.axis] * q)
-                .sum();
+            model.mode_component(pb, mirror.axis, &mut self.buf);
+            let normal_shift: f64 = self.buf.iter().zip(q_f).map(|(d, q)| d * q).sum();
             values[i] = rigid + normal_shift / cosine;
         }
         out.y.copy_from_slice(&values[..N_LIFM]);
@@ -303,11 +321,11 @@ impl Sensors {
     ) -> Result<Vec<Vec<f64>>, String> {
         let nf = model.n_flexible();
         let mut rows = Vec::with_capacity(N_LIFM + N_AUX);
-        let beams: Vec<(Beam, Mirror, String)> = self.beams().collect();
-        for (beam, mirror, _) in &beams {
-            let (pb, _, cosine) = Self::rigid_hit(beam, mirror, q_r);
-            model.mode_displacements(pb, &mut self.buf);
-            rows.push((0..nf).map(|k| self.buf[k][mirror.axis] / cosine).collect());
+        for (beam, mi) in &self.beams {
+            let mirror = *self.mirror(*mi);
+            let (pb, _, cosine) = Self::rigid_hit(beam, &mirror, q_r);
+            model.mode_component(pb, mirror.axis, &mut self.buf);
+            rows.push((0..nf).map(|k| self.buf[k] / cosine).collect());
         }
         Ok(rows)
     }
@@ -507,5 +525,48 @@ mod tests {
             .read_exact(model(), &q, &[0.0; 9], &mut Readings::default())
             .unwrap_err();
         assert!(e.contains("y[4]") && e.contains("+y mirror"), "{e}");
+    }
+}
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+    use crate::plate::PlateSpec;
+
+    /// Not a test of correctness: prints the cost of one full read (run with --ignored).
+    #[test]
+    #[ignore]
+    fn time_one_read() {
+        let m = PlateModel::new(&PlateSpec::default()).unwrap();
+        let mut s = Sensors::new(&m, SensorLayout::default(), 1).unwrap();
+        let (_, zb) = m.top_and_bottom_z_t_m();
+        let q = [0.01, 0.0, 0.001 - zb, 1e-5, 0.0, 0.0];
+        let qf = [1e-7; 9];
+        let mut r = Readings::default();
+        let n = 2000;
+        let t = std::time::Instant::now();
+        for _ in 0..n {
+            s.read(&m, &q, &qf, &mut r).unwrap();
+        }
+        println!(
+            "one read (9 + 25 beams): {:.2} us",
+            t.elapsed().as_secs_f64() / n as f64 * 1e6
+        );
+        let mut buf = [0.0; 9];
+        let t = std::time::Instant::now();
+        for i in 0..n {
+            for b in 0..34 {
+                m.mode_component(
+                    [0.001 * (b as f64) + 1e-9 * i as f64, 0.02, 0.01],
+                    2,
+                    &mut buf,
+                );
+            }
+        }
+        println!(
+            "34 mode_component z: {:.2} us ({})",
+            t.elapsed().as_secs_f64() / n as f64 * 1e6,
+            buf[0]
+        );
     }
 }

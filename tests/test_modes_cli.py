@@ -1,0 +1,54 @@
+"""`dlpm modes`: the plate's modal model through the CLI (issue 4).
+
+Claims: the JSON lists the flexible modes ascending with damping; the reference plate is
+updated to Table I; a homogeneous free square plate (--plate) reproduces the published frequency
+parameters (Gorman 1982 / Leissa 1969, nu = 0.3) within 1 %, with frequencies computed
+independently here from lambda; --shapes writes a real PNG; bad input is an error naming the field.
+"""
+import math
+import subprocess
+
+import pytest
+
+# Free square plate, nu = 0.3: lambda = omega a^2 sqrt(rho h / D) (Gorman 1982, Leissa 1969).
+PUBLISHED = [13.468, 19.596, 24.270, 34.801, 34.801, 61.093]
+
+
+def test_reference_plate_json_lists_table_i_frequencies_ascending(dlpm_json):
+    out = dlpm_json("modes")
+    modes = out["modes"]
+    assert [m["index"] for m in modes] == list(range(1, 10))
+    f = [m["frequency_hz"] for m in modes]
+    assert f == sorted(f)
+    for got, want in zip(f[:4], [226.5, 546.5, 698.5, 1050.0]):
+        assert got == pytest.approx(want, rel=1e-9)
+    assert all(0.0 < m["damping"] < 0.05 for m in modes)
+    assert 8.0 < out["rigid_body"]["mass_kg"] < 9.0
+
+
+def test_homogeneous_square_plate_matches_published_frequency_parameters(dlpm_json):
+    a, h, e, nu, rho = 0.5, 0.004, 70e9, 0.3, 2700.0
+    out = dlpm_json("modes", "--plate", f"{a},{a},{h},{e},{nu},{rho}")
+    d = e * h**3 / (12 * (1 - nu**2))
+    for mode, lam in zip(out["modes"], PUBLISHED):
+        f_published = lam / (a * a) * math.sqrt(d / (rho * h)) / (2 * math.pi)
+        assert mode["frequency_hz"] == pytest.approx(f_published, rel=0.01), mode
+    assert out["updating"] is None
+
+
+def test_shapes_writes_a_png(dlpm_bin, tmp_path):
+    png = tmp_path / "shapes.png"
+    subprocess.run([str(dlpm_bin), "modes", "--shapes", str(png)], check=True, capture_output=True)
+    data = png.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len(data) > 20_000  # four filled contour plots, not an empty canvas
+
+
+@pytest.mark.parametrize(
+    "arg, needle",
+    [("1,1,0.01,70e9,0.3", "expected 6"), ("1,1,-0.01,70e9,0.3,2700", "thickness_m"), ("1,1,0.01,x,0.3,2700", "E")],
+)
+def test_bad_plate_is_an_error_naming_the_field(dlpm_bin, arg, needle):
+    r = subprocess.run([str(dlpm_bin), "modes", "--plate", arg, "--json"], capture_output=True, text=True)
+    assert r.returncode != 0
+    assert needle in r.stderr
