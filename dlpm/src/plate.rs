@@ -1659,6 +1659,48 @@ mod tests {
     }
 
     #[test]
+    fn a_side_bar_of_plate_material_acts_like_a_wider_plate() {
+        // A 1 m × 1 m × 20 mm plate with a 30 mm bar of its own material along +x over its
+        // full height should behave almost like a 1.03 m × 1 m plate (the bar model lacks only
+        // the Poisson coupling across the bar); without the bar the frequencies are clearly off.
+        let (e, nu, rho, h, t) = (70e9, 0.3, 2700.0, 0.02, 0.03);
+        let freqs = |spec: &PlateSpec| PlateModel::new(spec).unwrap().frequencies_hz();
+        let mut plain = PlateSpec::homogeneous(1.0, 1.0, h, e, nu, rho);
+        plain.basis_degree = 10;
+        plain.n_flexible = 6;
+        let mut barred = plain.clone();
+        barred.side_mirrors.push(SideMirror {
+            face: MirrorFace::PlusX,
+            length_m: 1.0,
+            height_m: h,
+            thickness_m: t,
+            z_bottom_m: 0.0,
+            youngs_modulus_pa: e,
+            poisson_ratio: nu,
+            density_kg_m3: rho,
+        });
+        let wider = PlateSpec {
+            length_x_m: 1.0 + t,
+            ..plain.clone()
+        };
+        let (fp, fb, fw) = (freqs(&plain), freqs(&barred), freqs(&wider));
+        for k in 0..6 {
+            println!(
+                "mode {}: plain {:.3} Hz, plate + bar {:.3} Hz, wider plate {:.3} Hz",
+                k + 1,
+                fp[k],
+                fb[k],
+                fw[k]
+            );
+            assert!(
+                rel(fb[k], fw[k]) < 0.25 * rel(fp[k], fw[k]).max(2e-3),
+                "mode {}",
+                k + 1
+            );
+        }
+    }
+
+    #[test]
     fn corner_mass_and_modulus_error_survive_the_update() {
         let spec = PlateSpec {
             corner_mass_kg: 0.02,
@@ -1667,8 +1709,24 @@ mod tests {
         };
         let true_plate = PlateModel::new(&spec).unwrap();
         let f = true_plate.frequencies_hz();
-        println!("perturbed plant Hz {:?}", &f[..4]);
+        println!("perturbed plant Hz {:?}", &f[..6]);
+        // √1.03 = +1.5 %, less the 20 g mass-loading.
         assert!(rel(f[0], 226.5) > 0.005 && rel(f[0], 226.5) < 0.03);
+        // Shape change, as the modal assurance criterion on the top surface against the
+        // controller's (nominal) modes: isolated modes barely change, while the 20 g mass off
+        // the symmetry line rotates the near pair 4/5.
+        let nominal = updated_model();
+        let mac = |k: usize| {
+            let (_, _, a) = nominal.top_surface_grid(k, 21, 21);
+            let (_, _, b) = true_plate.top_surface_grid(k, 21, 21);
+            let ab: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+            let aa: f64 = a.iter().map(|x| x * x).sum();
+            let bb: f64 = b.iter().map(|x| x * x).sum();
+            ab * ab / (aa * bb)
+        };
+        let macs: Vec<f64> = (0..6).map(mac).collect();
+        println!("MAC(nominal, perturbed) modes 1-6: {macs:.4?}");
+        assert!(macs[..3].iter().all(|m| *m > 0.999));
     }
 
     #[test]
