@@ -7,7 +7,11 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "dlpm", version, about = "Double layer planar motor: geometry, forces, modes, coupling, controller")]
+#[command(
+    name = "dlpm",
+    version,
+    about = "Double layer planar motor: geometry, forces, modes, coupling, controller"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -1490,8 +1490,8 @@ mod tests {
 
     #[test]
     fn modes_are_mass_and_stiffness_orthogonal_and_rigid_modes_have_zero_energy() {
+        // The default basis (p = 12), with the corner mass breaking the diagonal symmetry.
         let spec = PlateSpec {
-            basis_degree: 8,
             corner_mass_kg: 0.02,
             ..PlateSpec::default()
         };

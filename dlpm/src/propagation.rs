@@ -221,6 +221,11 @@ impl Propagator {
                 modal_force.len()
             ));
         }
+        if wrench.iter().chain(modal_force).any(|v| !v.is_finite()) {
+            return Err(format!(
+                "propagator: expected finite inputs, got W = {wrench:?}, F_f = {modal_force:?}"
+            ));
+        }
         self.prepare(h)?;
         let acc = self.rigid.accelerations(wrench)?;
         rigid_step(&mut state.q_r, &mut state.qd_r, &acc, h);
@@ -378,5 +383,6 @@ mod tests {
         assert!((s.qd_r[0] - 0.1 / rb.mass_kg).abs() < 1e-15);
         assert!((s.qd_r[5] - 0.1 * 0.01 * i[(2, 2)]).abs() < 1e-15);
         assert!(p.step(&mut s, &w, &[0.0], -1.0).is_err());
+        assert!(p.step(&mut s, &w, &[f64::NAN], 1e-4).is_err());
     }
 }

@@ -246,6 +246,9 @@ impl Sensors {
                 q_f.len()
             ));
         }
+        if q_r.iter().chain(q_f).any(|v| !v.is_finite()) {
+            return Err(format!("sensors: expected a finite pose and modal coordinates, got q_r = {q_r:?}, q_f = {q_f:?}"));
+        }
         let mut values = [0.0; N_LIFM + N_AUX];
         for (i, (beam, mi)) in self.beams.iter().enumerate() {
             let mirror = *self.mirror(*mi);
@@ -273,6 +276,16 @@ impl Sensors {
         out.y.copy_from_slice(&values[..N_LIFM]);
         out.zaux.copy_from_slice(&values[N_LIFM..]);
         Ok(())
+    }
+
+    /// The noise generator (part of the plant's serialisable state).
+    pub fn rng(&self) -> &Rng {
+        &self.rng
+    }
+
+    /// Restores the noise generator (FMU set-state).
+    pub fn set_rng(&mut self, rng: Rng) {
+        self.rng = rng;
     }
 
     /// Readings with the seeded white noise added.
