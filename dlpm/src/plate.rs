@@ -1402,6 +1402,202 @@ impl PlateModel {
     }
 }
 
+/// The z deflection of every mode on the top surface as a bicubic Hermite table (node values w,
+/// ∂w/∂x, ∂w/∂y, ∂²w/∂x∂y from the exact polynomial modes): O(spacing⁴) accurate and about
+/// 16·n_f operations per point instead of (p+1)²·n_f, for fast interferometer reads.
+#[derive(Clone, Debug)]
+pub struct TopSurfaceTable {
+    x0: f64,
+    y0: f64,
+    dx: f64,
+    dy: f64,
+    nx: usize,
+    ny: usize,
+    nf: usize,
+    /// [(iy·nx + ix)·4·n_f + c·n_f + k], c = w, w_x·dx, w_y·dy, w_xy·dx·dy.
+    data: Vec<f64>,
+}
+
+impl TopSurfaceTable {
+    /// out[k] = w_k(x, y) (frame T), interpolated.
+    pub fn eval(&self, x: f64, y: f64, out: &mut [f64]) {
+        let fx = (x - self.x0) / self.dx;
+        let fy = (y - self.y0) / self.dy;
+        let ix = (fx.floor().max(0.0) as usize).min(self.nx - 2);
+        let iy = (fy.floor().max(0.0) as usize).min(self.ny - 2);
+        let (u, v) = (fx - ix as f64, fy - iy as f64);
+        let herm = |t: f64| {
+            let (t2, t3) = (t * t, t * t * t);
+            [
+                [2.0 * t3 - 3.0 * t2 + 1.0, t3 - 2.0 * t2 + t],
+                [-2.0 * t3 + 3.0 * t2, t3 - t2],
+            ]
+        };
+        let (hu, hv) = (herm(u), herm(v));
+        let nf = self.nf;
+        let out = &mut out[..nf];
+        out.iter_mut().for_each(|o| *o = 0.0);
+        for (b, hvb) in hv.iter().enumerate() {
+            for (a, hua) in hu.iter().enumerate() {
+                let node = ((iy + b) * self.nx + ix + a) * 4 * nf;
+                let wts = [
+                    hua[0] * hvb[0],
+                    hua[1] * hvb[0],
+                    hua[0] * hvb[1],
+                    hua[1] * hvb[1],
+                ];
+                for (c, wt) in wts.iter().enumerate() {
+                    let vals = &self.data[node + c * nf..node + (c + 1) * nf];
+                    for (o, val) in out.iter_mut().zip(vals) {
+                        *o += wt * val;
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl PlateModel {
+    /// Builds the [`TopSurfaceTable`] with nodes at most `spacing_m` apart over the planform.
+    pub fn top_surface_table(&self, spacing_m: f64) -> Result<TopSurfaceTable, String> {
+        let (x0, x1, y0, y1) = self.planform_t_m();
+        if !(spacing_m > 0.0 && spacing_m <= (x1 - x0).min(y1 - y0)) {
+            return Err(format!(
+                "top surface table spacing: expected in (0, plate size], got {spacing_m}"
+            ));
+        }
+        let nx = ((x1 - x0) / spacing_m).ceil() as usize + 1;
+        let ny = ((y1 - y0) / spacing_m).ceil() as usize + 1;
+        let (dx, dy) = ((x1 - x0) / (nx - 1) as f64, (y1 - y0) / (ny - 1) as f64);
+        let g = &self.grid;
+        let nf = self.n_flexible();
+        let mut data = vec![0.0; nx * ny * 4 * nf];
+        for iy in 0..ny {
+            for ix in 0..nx {
+                let (x, y) = (x0 + ix as f64 * dx, y0 + iy as f64 * dy);
+                let mut lx = [[0.0; MAX_BASIS]; 2];
+                let mut ly = [[0.0; MAX_BASIS]; 2];
+                legendre_into(g.p, g.xi(x), 1.0 / g.half_a, &mut lx);
+                legendre_into(g.p, g.eta(y), 1.0 / g.half_b, &mut ly);
+                let node = (iy * nx + ix) * 4 * nf;
+                let parts = [(0, 0, 1.0), (1, 0, dx), (0, 1, dy), (1, 1, dx * dy)];
+                for (c, (i, j, scale)) in parts.into_iter().enumerate() {
+                    self.accumulate(
+                        W,
+                        &lx[i],
+                        &ly[j],
+                        scale,
+                        &mut data[node + c * nf..node + (c + 1) * nf],
+                    );
+                }
+            }
+        }
+        Ok(TopSurfaceTable {
+            x0,
+            y0,
+            dx,
+            dy,
+            nx,
+            ny,
+            nf,
+            data,
+        })
+    }
+}
+
+/// The normal displacement of every mode on a side mirror over the +x (axis 0) or +y (axis 1)
+/// face as cubic Hermite tables along the face of f₁ = u0 (v0) and f₂ = ∂w/∂x (∂w/∂y) at the
+/// edge, so that d_axis = f₁ − z·f₂ (the lever adds nothing along the face normal).
+#[derive(Clone, Debug)]
+pub struct EdgeTable {
+    axis: usize,
+    s0: f64,
+    ds: f64,
+    n: usize,
+    nf: usize,
+    /// [(i·4 + c)·n_f + k], c = f₁, f₁'·ds, f₂, f₂'·ds.
+    data: Vec<f64>,
+}
+
+impl EdgeTable {
+    /// out[k] = displacement along the face normal at body point p (frame T).
+    pub fn eval(&self, p: [f64; 3], out: &mut [f64]) {
+        let along = if self.axis == 0 { p[1] } else { p[0] };
+        let f = (along - self.s0) / self.ds;
+        let i = (f.floor().max(0.0) as usize).min(self.n - 2);
+        let t = f - i as f64;
+        let (t2, t3) = (t * t, t * t * t);
+        let h = [
+            2.0 * t3 - 3.0 * t2 + 1.0,
+            t3 - 2.0 * t2 + t,
+            -2.0 * t3 + 3.0 * t2,
+            t3 - t2,
+        ];
+        let nf = self.nf;
+        let out = &mut out[..nf];
+        out.iter_mut().for_each(|o| *o = 0.0);
+        let z = p[2];
+        for (node, hv, hd) in [(i, h[0], h[1]), (i + 1, h[2], h[3])] {
+            let base = node * 4 * nf;
+            let wts = [hv, hd, -z * hv, -z * hd];
+            for (c, wt) in wts.iter().enumerate() {
+                let vals = &self.data[base + c * nf..base + (c + 1) * nf];
+                for (o, v) in out.iter_mut().zip(vals) {
+                    *o += wt * v;
+                }
+            }
+        }
+    }
+}
+
+impl PlateModel {
+    /// Builds the [`EdgeTable`] of the +x (axis 0) or +y (axis 1) edge, nodes ≤ `spacing_m`.
+    pub fn edge_table(&self, axis: usize, spacing_m: f64) -> Result<EdgeTable, String> {
+        let (x0, x1, y0, y1) = self.planform_t_m();
+        let (s0, s1) = if axis == 0 { (y0, y1) } else { (x0, x1) };
+        if axis > 1 || !(spacing_m > 0.0 && spacing_m <= s1 - s0) {
+            return Err(format!("edge table: expected axis 0 or 1 and spacing in (0, plate size], got {axis}, {spacing_m}"));
+        }
+        let n = ((s1 - s0) / spacing_m).ceil() as usize + 1;
+        let ds = (s1 - s0) / (n - 1) as f64;
+        let g = &self.grid;
+        let nf = self.n_flexible();
+        let mut data = vec![0.0; n * 4 * nf];
+        for i in 0..n {
+            let s = s0 + i as f64 * ds;
+            let (x, y) = if axis == 0 { (x1, s) } else { (s, y1) };
+            let mut lx = [[0.0; MAX_BASIS]; 2];
+            let mut ly = [[0.0; MAX_BASIS]; 2];
+            legendre_into(g.p, g.xi(x), 1.0 / g.half_a, &mut lx);
+            legendre_into(g.p, g.eta(y), 1.0 / g.half_b, &mut ly);
+            // (field, ∂x order, ∂y order, scale) of f₁, f₁', f₂, f₂' (derivatives along the face)
+            let parts: [(usize, usize, usize, f64); 4] = if axis == 0 {
+                [(U, 0, 0, 1.0), (U, 0, 1, ds), (W, 1, 0, 1.0), (W, 1, 1, ds)]
+            } else {
+                [(V, 0, 0, 1.0), (V, 1, 0, ds), (W, 0, 1, 1.0), (W, 1, 1, ds)]
+            };
+            let base = i * 4 * nf;
+            for (c, (f, a, b, scale)) in parts.into_iter().enumerate() {
+                self.accumulate(
+                    f,
+                    &lx[a],
+                    &ly[b],
+                    scale,
+                    &mut data[base + c * nf..base + (c + 1) * nf],
+                );
+            }
+        }
+        Ok(EdgeTable {
+            axis,
+            s0,
+            ds,
+            n,
+            nf,
+            data,
+        })
+    }
+}
+
 /// Frequency parameters λ_k = ω_k a² √(ρh/D) of the first flexible modes of a homogeneous free
 /// square plate of side a (Leissa's normalisation), from this Ritz model with degree p.
 pub fn square_plate_lambdas(nu: f64, degree: usize, count: usize) -> Result<Vec<f64>, String> {
@@ -1698,6 +1894,31 @@ mod tests {
                 k + 1
             );
         }
+    }
+
+    #[test]
+    fn top_surface_table_interpolates_the_modes_to_a_millionth() {
+        let m = updated_model();
+        let t = m.top_surface_table(0.004).unwrap();
+        let (x0, x1, y0, y1) = m.planform_t_m();
+        let (ztop, _) = m.top_and_bottom_z_t_m();
+        let nf = m.n_flexible();
+        let (mut fast, mut exact) = (vec![0.0; nf], vec![0.0; nf]);
+        let mut rng = crate::rng::Rng::new(3);
+        let mut worst: f64 = 0.0;
+        for _ in 0..500 {
+            let x = x0 + (x1 - x0) * rng.uniform();
+            let y = y0 + (y1 - y0) * rng.uniform();
+            t.eval(x, y, &mut fast);
+            m.mode_component([x, y, ztop], 2, &mut exact);
+            for k in 0..nf {
+                worst = worst.max((fast[k] - exact[k]).abs());
+            }
+        }
+        let (_, _, w) = m.top_surface_grid(8, 41, 41);
+        let scale = w.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        println!("table (4 mm) worst error / max|w| = {:.2e}", worst / scale);
+        assert!(worst < 1e-6 * scale);
     }
 
     #[test]

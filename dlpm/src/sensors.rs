@@ -14,10 +14,10 @@
 //!
 //! Units: m, rad. Pose q_r = [x y z χ ψ ζ] of frame T (centre of mass) in the metrology frame.
 
-use crate::plate::{MirrorFace, PlateModel};
+use crate::plate::{EdgeTable, MirrorFace, PlateModel, TopSurfaceTable};
 use crate::rigid_body::rotation;
 use crate::rng::Rng;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Number of main interferometers (3 x, 3 y, 3 z) and of auxiliary z beams.
@@ -40,6 +40,11 @@ pub struct SensorLayout {
     pub aux_y_m: [f64; 5],
     /// White measurement noise, m RMS, per reading.
     pub noise_rms_m: f64,
+    /// 0: every beam evaluates the polynomial modes exactly. > 0: beams use tables with this
+    /// node spacing instead, bicubic over the top surface and cubic along the side mirrors
+    /// (5 mm: ~1e-6 of the deflection, several times faster; `plate::TopSurfaceTable`,
+    /// `plate::EdgeTable`).
+    pub top_table_spacing_m: f64,
 }
 
 impl Default for SensorLayout {
@@ -55,6 +60,7 @@ impl Default for SensorLayout {
             aux_x_m: [-0.12, -0.06, 0.0, 0.06, 0.12],
             aux_y_m: [-0.12, -0.06, 0.0, 0.06, 0.12],
             noise_rms_m: 0.3e-9,
+            top_table_spacing_m: 0.0,
         }
     }
 }
@@ -88,6 +94,9 @@ pub struct Sensors {
     /// The 34 beams in reading order, each with the index of its mirror (0 = +x, 1 = +y,
     /// 2 = top).
     beams: Vec<(Beam, usize)>,
+    table: Option<TopSurfaceTable>,
+    /// Side-mirror tables (+x, +y) when `top_table_spacing_m` > 0.
+    edge_tables: Option<[EdgeTable; 2]>,
     buf: Vec<f64>,
 }
 
@@ -189,8 +198,27 @@ impl Sensors {
                 ));
             }
         }
+        let table = if layout.top_table_spacing_m > 0.0 {
+            Some(model.top_surface_table(layout.top_table_spacing_m)?)
+        } else if layout.top_table_spacing_m == 0.0 {
+            None
+        } else {
+            return Err(format!(
+                "sensor layout key top_table_spacing_m: expected >= 0, got {}",
+                layout.top_table_spacing_m
+            ));
+        };
+        let edge_tables = match &table {
+            Some(_) => Some([
+                model.edge_table(0, layout.top_table_spacing_m)?,
+                model.edge_table(1, layout.top_table_spacing_m)?,
+            ]),
+            None => None,
+        };
         Ok(Sensors {
             beams,
+            table,
+            edge_tables,
             x_mirror: side(MirrorFace::PlusX, "+x")?,
             y_mirror: side(MirrorFace::PlusY, "+y")?,
             top: Mirror {
@@ -216,8 +244,12 @@ impl Sensors {
 
     /// Hit point of a beam on the rigidly moved mirror: (reading without deformation, hit
     /// point in body frame T, cosine between mirror normal and beam).
-    fn rigid_hit(beam: &Beam, mirror: &Mirror, q_r: &[f64; 6]) -> ([f64; 3], f64, f64) {
-        let r = rotation(q_r[3], q_r[4], q_r[5]);
+    fn rigid_hit(
+        beam: &Beam,
+        mirror: &Mirror,
+        q_r: &[f64; 6],
+        r: &Matrix3<f64>,
+    ) -> ([f64; 3], f64, f64) {
         let t = Vector3::new(q_r[0], q_r[1], q_r[2]);
         let o = Vector3::from(beam.origin);
         let a = beam.axis;
@@ -249,10 +281,11 @@ impl Sensors {
         if q_r.iter().chain(q_f).any(|v| !v.is_finite()) {
             return Err(format!("sensors: expected a finite pose and modal coordinates, got q_r = {q_r:?}, q_f = {q_f:?}"));
         }
+        let rot = rotation(q_r[3], q_r[4], q_r[5]);
         let mut values = [0.0; N_LIFM + N_AUX];
         for (i, (beam, mi)) in self.beams.iter().enumerate() {
             let mirror = *self.mirror(*mi);
-            let (pb, rigid, cosine) = Self::rigid_hit(beam, &mirror, q_r);
+            let (pb, rigid, cosine) = Self::rigid_hit(beam, &mirror, q_r, &rot);
             let (u, v) = match mirror.axis {
                 0 => (pb[1], pb[2]),
                 1 => (pb[0], pb[2]),
@@ -269,7 +302,11 @@ impl Sensors {
                     beam_name(i), mirror.name, q_r, mirror.lo[0], mirror.hi[0], mirror.lo[1], mirror.hi[1]
                 ));
             }
-            model.mode_component(pb, mirror.axis, &mut self.buf);
+            match (&self.table, &self.edge_tables, mirror.axis) {
+                (Some(t), _, 2) => t.eval(pb[0], pb[1], &mut self.buf),
+                (_, Some(e), a) if a < 2 => e[a].eval(pb, &mut self.buf),
+                _ => model.mode_component(pb, mirror.axis, &mut self.buf),
+            }
             let normal_shift: f64 = self.buf.iter().zip(q_f).map(|(d, q)| d * q).sum();
             values[i] = rigid + normal_shift / cosine;
         }
@@ -333,10 +370,11 @@ impl Sensors {
         q_r: &[f64; 6],
     ) -> Result<Vec<Vec<f64>>, String> {
         let nf = model.n_flexible();
+        let rot = rotation(q_r[3], q_r[4], q_r[5]);
         let mut rows = Vec::with_capacity(N_LIFM + N_AUX);
         for (beam, mi) in &self.beams {
             let mirror = *self.mirror(*mi);
-            let (pb, _, cosine) = Self::rigid_hit(beam, &mirror, q_r);
+            let (pb, _, cosine) = Self::rigid_hit(beam, &mirror, q_r, &rot);
             model.mode_component(pb, mirror.axis, &mut self.buf);
             rows.push((0..nf).map(|k| self.buf[k] / cosine).collect());
         }
@@ -507,6 +545,27 @@ mod tests {
     }
 
     #[test]
+    fn tabulated_top_surface_reads_like_the_exact_modes() {
+        let mut exact = sensors();
+        let layout = SensorLayout {
+            noise_rms_m: 0.0,
+            top_table_spacing_m: 0.005,
+            ..SensorLayout::default()
+        };
+        let mut fast = Sensors::new(model(), layout, 1).unwrap();
+        let mut q = nominal();
+        q[0] = 0.013;
+        q[4] = 2e-5;
+        let qf = [3e-7, -2e-7, 1e-7, 5e-8, -4e-8, 2e-8, 1e-8, -1e-8, 5e-9];
+        let (mut a, mut b) = (Readings::default(), Readings::default());
+        exact.read_exact(model(), &q, &qf, &mut a).unwrap();
+        fast.read_exact(model(), &q, &qf, &mut b).unwrap();
+        for (x, y) in a.y.iter().zip(&b.y).chain(a.zaux.iter().zip(&b.zaux)) {
+            assert!((x - y).abs() < 1e-13, "{x} vs {y}");
+        }
+    }
+
+    #[test]
     fn noise_is_seeded_and_has_the_requested_rms() {
         let layout = SensorLayout::default();
         let mut a = Sensors::new(model(), layout.clone(), 42).unwrap();
@@ -565,21 +624,18 @@ mod timing {
             "one read (9 + 25 beams): {:.2} us",
             t.elapsed().as_secs_f64() / n as f64 * 1e6
         );
-        let mut buf = [0.0; 9];
+        let layout = SensorLayout {
+            top_table_spacing_m: 0.005,
+            ..SensorLayout::default()
+        };
+        let mut st = Sensors::new(&m, layout, 1).unwrap();
         let t = std::time::Instant::now();
-        for i in 0..n {
-            for b in 0..34 {
-                m.mode_component(
-                    [0.001 * (b as f64) + 1e-9 * i as f64, 0.02, 0.01],
-                    2,
-                    &mut buf,
-                );
-            }
+        for _ in 0..n {
+            st.read(&m, &q, &qf, &mut r).unwrap();
         }
         println!(
-            "34 mode_component z: {:.2} us ({})",
-            t.elapsed().as_secs_f64() / n as f64 * 1e6,
-            buf[0]
+            "one read with the 5 mm top-surface table: {:.2} us",
+            t.elapsed().as_secs_f64() / n as f64 * 1e6
         );
     }
 }
