@@ -1086,17 +1086,37 @@ impl PlateModel {
         let rigid = RigidBody::from_spec(spec)?;
         let disc = assemble(spec, &rigid);
         let nf = spec.n_flexible;
-        let eig = solve_eigen(&disc, nf)?;
+        let mut eig = solve_eigen(&disc, nf)?;
         let model_omega: Vec<f64> = eig.omega_sq.iter().map(|w2| w2.sqrt()).collect();
 
+        // The controller's (nominal) plate: the updating is computed on it, and a perturbed
+        // plate's modes take the sign of the nominal mode of the same index (dot product of
+        // their w coefficients, same planform basis), so plant and controller agree on the sign
+        // of q_f.
+        let nominal = spec.nominal();
+        let nominal_eig = if nominal == *spec {
+            None
+        } else {
+            let rb = RigidBody::from_spec(&nominal)?;
+            Some(solve_eigen(&assemble(&nominal, &rb), nf)?)
+        };
+        if let Some(ne) = &nominal_eig {
+            let nb2 = disc.grid.nb * disc.grid.nb;
+            for k in 0..nf {
+                let dot: f64 = (W * nb2..(W + 1) * nb2)
+                    .map(|i| eig.phi[(i, k)] * ne.phi[(i, k)])
+                    .sum();
+                if dot < 0.0 {
+                    for i in 0..eig.phi.nrows() {
+                        eig.phi[(i, k)] = -eig.phi[(i, k)];
+                    }
+                }
+            }
+        }
         let (omega, update) = if spec.updating.enabled {
-            let nominal = spec.nominal();
-            let nominal_omega = if nominal == *spec {
-                model_omega.clone()
-            } else {
-                let rb = RigidBody::from_spec(&nominal)?;
-                let e = solve_eigen(&assemble(&nominal, &rb), nf)?;
-                e.omega_sq.iter().map(|w2| w2.sqrt()).collect()
+            let nominal_omega: Vec<f64> = match &nominal_eig {
+                None => model_omega.clone(),
+                Some(e) => e.omega_sq.iter().map(|w2| w2.sqrt()).collect(),
             };
             let targets: Vec<f64> = spec
                 .updating
@@ -1948,6 +1968,16 @@ mod tests {
         let macs: Vec<f64> = (0..6).map(mac).collect();
         println!("MAC(nominal, perturbed) modes 1-6: {macs:.4?}");
         assert!(macs[..3].iter().all(|m| *m > 0.999));
+        // Same sign as the controller's mode: positive correlation on the top surface.
+        for k in 0..3 {
+            let (_, _, a) = nominal.top_surface_grid(k, 21, 21);
+            let (_, _, b) = true_plate.top_surface_grid(k, 21, 21);
+            assert!(
+                a.iter().zip(&b).map(|(x, y)| x * y).sum::<f64>() > 0.0,
+                "mode {} flipped",
+                k + 1
+            );
+        }
     }
 
     #[test]

@@ -40,8 +40,8 @@ pub struct SensorLayout {
     pub aux_y_m: [f64; 5],
     /// White measurement noise, m RMS, per reading.
     pub noise_rms_m: f64,
-    /// 0: every beam evaluates the polynomial modes exactly. > 0: beams use tables with this
-    /// node spacing instead, bicubic over the top surface and cubic along the side mirrors
+    /// 0: every beam evaluates the polynomial modes exactly. > 0 (default 5 mm): beams use
+    /// tables with this node spacing instead, bicubic over the top surface and cubic along the side mirrors
     /// (5 mm: ~1e-6 of the deflection, several times faster; `plate::TopSurfaceTable`,
     /// `plate::EdgeTable`).
     pub top_table_spacing_m: f64,
@@ -60,7 +60,7 @@ impl Default for SensorLayout {
             aux_x_m: [-0.12, -0.06, 0.0, 0.06, 0.12],
             aux_y_m: [-0.12, -0.06, 0.0, 0.06, 0.12],
             noise_rms_m: 0.3e-9,
-            top_table_spacing_m: 0.0,
+            top_table_spacing_m: 0.005,
         }
     }
 }
@@ -405,9 +405,11 @@ mod tests {
         [0.0, 0.0, 0.001 - zbot, 0.0, 0.0, 0.0]
     }
 
+    /// Noise-free, exact polynomial modes (no tables).
     fn sensors() -> Sensors {
         let layout = SensorLayout {
             noise_rms_m: 0.0,
+            top_table_spacing_m: 0.0,
             ..SensorLayout::default()
         };
         Sensors::new(model(), layout, 1).unwrap()
@@ -610,7 +612,11 @@ mod timing {
     #[ignore]
     fn time_one_read() {
         let m = PlateModel::new(&PlateSpec::default()).unwrap();
-        let mut s = Sensors::new(&m, SensorLayout::default(), 1).unwrap();
+        let exact = SensorLayout {
+            top_table_spacing_m: 0.0,
+            ..SensorLayout::default()
+        };
+        let mut s = Sensors::new(&m, exact, 1).unwrap();
         let (_, zb) = m.top_and_bottom_z_t_m();
         let q = [0.01, 0.0, 0.001 - zb, 1e-5, 0.0, 0.0];
         let qf = [1e-7; 9];
@@ -621,7 +627,7 @@ mod timing {
             s.read(&m, &q, &qf, &mut r).unwrap();
         }
         println!(
-            "one read (9 + 25 beams): {:.2} us",
+            "one exact read (9 + 25 beams, p = 12): {:.2} us",
             t.elapsed().as_secs_f64() / n as f64 * 1e6
         );
         let layout = SensorLayout {
