@@ -52,3 +52,21 @@ def test_bad_plate_is_an_error_naming_the_field(dlpm_bin, arg, needle):
     r = subprocess.run([str(dlpm_bin), "modes", "--plate", arg, "--json"], capture_output=True, text=True)
     assert r.returncode != 0
     assert needle in r.stderr
+
+
+def test_reference_plate_reports_the_near_pair_after_mode_4(dlpm_json):
+    out = dlpm_json("modes")
+    f = [m["frequency_hz"] for m in out["modes"]]
+    assert out["gap_mode4_to_mode5"] == pytest.approx(f[4] / f[3] - 1, rel=1e-9)
+    # The reference plate is symmetric about x = y: modes 4/5 stay a near pair (DESIGN.md §3.4).
+    assert [4, 5] in out["near_degenerate_pairs"]
+
+
+def test_bad_config_key_is_an_error_naming_it(dlpm_bin, tmp_path):
+    cfg = tmp_path / "plate.json"
+    cfg.write_text('{"damping_ratio": -0.1}')
+    r = subprocess.run([str(dlpm_bin), "modes", "--config", str(cfg)], capture_output=True, text=True)
+    assert r.returncode != 0 and "damping_ratio" in r.stderr and "-0.1" in r.stderr
+    cfg.write_text('{"dampingratio": 0.1}')
+    r = subprocess.run([str(dlpm_bin), "modes", "--config", str(cfg)], capture_output=True, text=True)
+    assert r.returncode != 0 and "dampingratio" in r.stderr

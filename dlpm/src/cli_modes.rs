@@ -135,6 +135,8 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
         },
         "updating": model.update,
         "relative_gap_after_mode": gaps,
+        // Last controlled (4, paper) → first uncontrolled mode, DESIGN.md §3.4.
+        "gap_mode4_to_mode5": gaps.get(3),
         "near_degenerate_pairs": near_pairs,
         "basis_degree": spec.basis_degree,
     });
