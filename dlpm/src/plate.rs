@@ -1652,7 +1652,7 @@ mod tests {
 
     #[test]
     fn free_square_plate_matches_leissa_gorman_to_1_percent_and_converges_from_above() {
-        let degrees = [4usize, 6, 8, 10, 12];
+        let degrees = [4usize, 6, 8, 10, 12, 14];
         let mut table = Vec::new();
         for &p in &degrees {
             table.push(square_plate_lambdas(0.3, p, 6).unwrap());
