@@ -1241,6 +1241,15 @@ impl PlateModel {
         (self.spec.stack_height_m() - zc, -zc)
     }
 
+    /// z in frame T of the mid-height of layer `index` (0 = magnets: the depth of the magnet
+    /// centres for Φ_f^I), m; None if there is no such layer.
+    pub fn layer_mid_z_t_m(&self, index: usize) -> Option<f64> {
+        let layers = &self.spec.layers;
+        let layer = layers.get(index)?;
+        let below: f64 = layers[..index].iter().map(|l| l.thickness_m).sum();
+        Some(below + 0.5 * layer.thickness_m - self.rigid.com_g_m[2])
+    }
+
     /// Converts a point of frame G (spec geometry: planform centre, bottom of magnets) to T.
     pub fn g_to_t(&self, p_g: [f64; 3]) -> [f64; 3] {
         let c = self.rigid.com_g_m;
@@ -1833,6 +1842,8 @@ mod tests {
             assert!((at1[k][1] - at0[k][1] - 0.01 * slopes[k][1]).abs() < 1e-12);
             assert_eq!(at1[k][2], at0[k][2]);
         }
+        let zm = m.layer_mid_z_t_m(0).unwrap();
+        assert!((zm - (0.0035 - m.rigid.com_g_m[2])).abs() < 1e-15 && zm < 0.0);
         let phi = m.phi_input(&[[x, y, -0.01]]);
         assert_eq!(phi[(0, 2)], at1[2][0]);
         let ff = m
