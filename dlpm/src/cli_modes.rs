@@ -9,6 +9,14 @@ use serde_json::json;
 use std::path::{Path, PathBuf};
 
 /// The script that draws the shapes; embedded so the binary works from any directory.
+/// Appends a line to the output text (printed at once, so a closed pipe is not a panic).
+macro_rules! say {
+    ($buf:expr, $($t:tt)*) => {{
+        use std::fmt::Write as _;
+        let _ = writeln!($buf, $($t)*);
+    }};
+}
+
 const PLOT_SCRIPT: &str = include_str!("../../python/plot_mode_shapes.py");
 
 #[derive(Args, Debug)]
@@ -77,6 +85,7 @@ fn effective_mass(model: &PlateModel, k: usize) -> (f64, [f64; 2]) {
 }
 
 pub fn run(args: &ModesArgs) -> Result<(), String> {
+    let mut text = String::new();
     let homogeneous = args.plate.is_some();
     let spec = match (&args.plate, &args.config) {
         (Some(_), Some(_)) => {
@@ -141,18 +150,21 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
         "basis_degree": spec.basis_degree,
     });
     if args.json {
-        println!(
+        say!(
+            text,
             "{}",
             serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
         );
     } else {
-        println!(
+        say!(
+            text,
             "{} plate, {} flexible modes (Ritz, Legendre degree {}):",
             if homogeneous { "homogeneous" } else { "magnet" },
             model.n_flexible(),
             spec.basis_degree
         );
-        println!(
+        say!(
+            text,
             "{:>5} {:>12} {:>9} {:>12} {:>10} {:>16}{}",
             "mode",
             "f [Hz]",
@@ -167,7 +179,8 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
             let l = lambda(model.omega_rad_s[k])
                 .map(|l| format!(" {l:>10.4}"))
                 .unwrap_or_default();
-            println!(
+            say!(
+                text,
                 "{:>5} {:>12.2} {:>9.4} {:>12.2} {:>10.3} {:>7.1}, {:>6.1}{l}",
                 k + 1,
                 fk,
@@ -178,7 +191,8 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
                 1e3 * at[1]
             );
         }
-        println!(
+        say!(
+            text,
             "rigid body: m = {:.4} kg, centre of mass (frame G) = ({:.2}, {:.2}, {:.2}) mm",
             rb.mass_kg,
             1e3 * rb.com_g_m[0],
@@ -186,12 +200,22 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
             1e3 * rb.com_g_m[2]
         );
         let i = rb.inertia_kg_m2;
-        println!(
+        say!(
+            text,
             "            I = [{:.5} {:.5} {:.5}; {:.5} {:.5} {:.5}; {:.5} {:.5} {:.5}] kg m^2",
-            i[0][0], i[0][1], i[0][2], i[1][0], i[1][1], i[1][2], i[2][0], i[2][1], i[2][2]
+            i[0][0],
+            i[0][1],
+            i[0][2],
+            i[1][0],
+            i[1][1],
+            i[1][2],
+            i[2][0],
+            i[2][1],
+            i[2][2]
         );
         if let Some(u) = &model.update {
-            println!(
+            say!(
+                text,
                 "updating: global stiffness factor {:.4}; per-mode factors {:?}",
                 u.stiffness_factor,
                 u.per_mode_factor
@@ -201,10 +225,10 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
             );
         }
         if gaps.len() >= 4 {
-            println!("gap mode 4 -> mode 5: {:.3} %", 100.0 * gaps[3]);
+            say!(text, "gap mode 4 -> mode 5: {:.3} %", 100.0 * gaps[3]);
         }
         for p in &near_pairs {
-            println!(
+            say!(text,
                 "warning: modes {} and {} are a near-degenerate pair (gap < {:.1} %): do not control one without the other",
                 p[0],
                 p[1],
@@ -215,10 +239,16 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
     if let Some(png) = &args.shapes {
         draw_shapes(&model, png)?;
         if !args.json {
-            println!("mode shapes written to {}", png.display());
+            say!(text, "mode shapes written to {}", png.display());
         }
     }
-    Ok(())
+    use std::io::Write as _;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(format!("writing the output: {e}"))
+        }
+        _ => Ok(()),
+    }
 }
 
 /// The Python interpreter with matplotlib: $DLPM_PYTHON, else ./.venv/bin/python, else the

@@ -1992,6 +1992,18 @@ mod tests {
     }
 
     #[test]
+    fn spec_round_trips_through_json_and_toml() {
+        let spec = PlateSpec::default();
+        let json = serde_json::to_string(&spec).unwrap();
+        assert_eq!(serde_json::from_str::<PlateSpec>(&json).unwrap(), spec);
+        let text = toml::to_string(&spec).unwrap();
+        assert_eq!(toml::from_str::<PlateSpec>(&text).unwrap(), spec);
+        let partial: PlateSpec = serde_json::from_str(r#"{"damping_ratio": 0.02}"#).unwrap();
+        assert_eq!(partial.damping_ratio, 0.02);
+        assert_eq!(partial.layers, spec.layers);
+    }
+
+    #[test]
     fn bad_spec_is_an_error_naming_the_key() {
         let mut spec = PlateSpec::default();
         spec.layers[1].thickness_m = -0.01;
