@@ -1652,12 +1652,15 @@ mod tests {
     }
 
     /// Free square plate, ν = 0.3: published frequency parameters λ = ωa²√(ρh/D) of the first six
-    /// flexible modes. Values: D. J. Gorman, "Free Vibration Analysis of Rectangular Plates",
-    /// Elsevier 1982 (superposition method), as tabulated in A. W. Leissa, "Vibration of Plates",
-    /// NASA SP-160 (1969), Table 4.88 / Leissa, J. Sound Vib. 31(3) 1973: 13.468, 19.596, 24.270,
-    /// 34.801 (double: the antisymmetric pair), 61.093. Leissa's 1973 Ritz upper bounds
-    /// (13.489, 19.789, 24.432, 35.024, 35.024, 61.526) lie within 1 % of these too.
+    /// flexible modes (modes 4 and 5 are the degenerate pair).
+    /// PUBLISHED: D. J. Gorman, "Free Vibration Analysis of Rectangular Plates", Elsevier 1982
+    /// (superposition method): 13.468, 19.596, 24.270, 34.801, 34.801, 61.093.
+    /// LEISSA_1973: A. W. Leissa, "The free vibration of rectangular plates", J. Sound Vib. 31(3),
+    /// 1973, 257–293, 36-term Ritz with beam functions (upper bounds): 13.489, 19.789, 24.432,
+    /// 35.024, 35.024, 61.526; the first five are also the reference of code_aster's validation
+    /// case SDLS01 (13.49, 19.79, 24.43, 35.02, 35.02).
     const PUBLISHED: [f64; 6] = [13.468, 19.596, 24.270, 34.801, 34.801, 61.093];
+    const LEISSA_1973: [f64; 6] = [13.489, 19.789, 24.432, 35.024, 35.024, 61.526];
 
     #[test]
     fn free_square_plate_matches_leissa_gorman_to_1_percent_and_converges_from_above() {
@@ -1668,7 +1671,7 @@ mod tests {
         }
         println!("free square plate, nu = 0.3: lambda = omega a^2 sqrt(rho h / D)");
         println!(
-            "{:>4} {}",
+            "{:>11} {}",
             "p",
             (1..=6)
                 .map(|k| format!("{:>10}", format!("mode {k}")))
@@ -1676,20 +1679,30 @@ mod tests {
         );
         for (p, row) in degrees.iter().zip(&table) {
             println!(
-                "{:>4} {}",
+                "{:>11} {}",
                 p,
                 row.iter().map(|l| format!("{l:>10.4}")).collect::<String>()
             );
         }
         println!(
-            "pub. {}",
+            "Gorman 1982 {}",
             PUBLISHED
                 .iter()
                 .map(|l| format!("{l:>10.3}"))
                 .collect::<String>()
         );
         let finest = table.last().unwrap();
+        println!(
+            "Leissa 1973 {}",
+            LEISSA_1973
+                .iter()
+                .map(|l| format!("{l:>10.3}"))
+                .collect::<String>()
+        );
         for k in 0..6 {
+            // Leissa's beam-function Ritz values are upper bounds up to 1 % high; ours, from a
+            // complete polynomial basis, must lie below them and within 1 %.
+            assert!(finest[k] < LEISSA_1973[k] && rel(finest[k], LEISSA_1973[k]) < 0.01);
             assert!(
                 rel(finest[k], PUBLISHED[k]) < 0.01,
                 "mode {}: {} vs {}",
