@@ -1241,6 +1241,55 @@ impl PlateModel {
         (self.spec.stack_height_m() - zc, -zc)
     }
 
+    /// Lowest point of the plate's underside in the stator/metrology frame at pose q_r with
+    /// modal coordinates q_f (DESIGN.md §3.6: contact when it reaches z = 0), m, and that point
+    /// in frame T. Checks the bottom corners of the planform and the outer bottom corners of the
+    /// side mirrors (exact rotation, flexible z deflection added): with rotations of ~1e-4 rad
+    /// the rigid part (~10 µm across the plate) dominates the flexible one (nm–µm), whose
+    /// extremes on a free plate sit at the corners for the low modes.
+    pub fn lowest_point_z_m(&self, q_r: &[f64; 6], q_f: &[f64]) -> (f64, [f64; 3]) {
+        let (x0, x1, y0, y1) = self.planform_t_m();
+        let (_, zbot) = self.top_and_bottom_z_t_m();
+        let mut pts = vec![
+            [x0, y0, zbot],
+            [x1, y0, zbot],
+            [x0, y1, zbot],
+            [x1, y1, zbot],
+        ];
+        for m in &self.spec.side_mirrors {
+            let (lo, hi) = m.offset_range_m(self.spec.length_x_m, self.spec.width_y_m);
+            let outer = if lo.abs() > hi.abs() { lo } else { hi };
+            let z = m.z_bottom_m - self.rigid.com_g_m[2];
+            let half = 0.5 * m.length_m;
+            let c = self.g_to_t([0.0, 0.0, 0.0]);
+            match m.face {
+                MirrorFace::PlusX | MirrorFace::MinusX => {
+                    let x = outer - self.rigid.com_g_m[0];
+                    pts.push([x, c[1] - half, z]);
+                    pts.push([x, c[1] + half, z]);
+                }
+                MirrorFace::PlusY | MirrorFace::MinusY => {
+                    let y = outer - self.rigid.com_g_m[1];
+                    pts.push([c[0] - half, y, z]);
+                    pts.push([c[0] + half, y, z]);
+                }
+            }
+        }
+        let r = crate::rigid_body::rotation(q_r[3], q_r[4], q_r[5]);
+        let mut w = [0.0; MAX_MODES];
+        let nf = self.n_flexible();
+        let mut best = (f64::INFINITY, pts[0]);
+        for p in pts {
+            self.mode_component(p, 2, &mut w);
+            let flex: f64 = w[..nf].iter().zip(q_f).map(|(a, b)| a * b).sum();
+            let z = q_r[2] + r[(2, 0)] * p[0] + r[(2, 1)] * p[1] + r[(2, 2)] * p[2] + flex;
+            if z < best.0 {
+                best = (z, p);
+            }
+        }
+        best
+    }
+
     /// z in frame T of the mid-height of layer `index` (0 = magnets: the depth of the magnet
     /// centres for Φ_f^I), m; None if there is no such layer.
     pub fn layer_mid_z_t_m(&self, index: usize) -> Option<f64> {
@@ -2002,6 +2051,31 @@ mod tests {
                 k + 1
             );
         }
+    }
+
+    #[test]
+    fn lowest_point_is_the_tilted_corner_and_the_gap_is_1_mm_when_level() {
+        let m = updated_model();
+        let (_, zbot) = m.top_and_bottom_z_t_m();
+        let level = [0.0, 0.0, 0.001 - zbot, 0.0, 0.0, 0.0];
+        let (z, _) = m.lowest_point_z_m(&level, &[0.0; 9]);
+        assert!((z - 0.001).abs() < 1e-15, "{z}");
+        // Tilt about y by ψ > 0: the +x side goes down; the +x side mirror's outer bottom edge
+        // (10 mm further out) is lowest.
+        let psi = 1e-3;
+        let tilted = [0.0, 0.0, 0.001 - zbot, 0.0, psi, 0.0];
+        let (z, p) = m.lowest_point_z_m(&tilted, &[0.0; 9]);
+        let (_, x1, _, _) = m.planform_t_m();
+        assert!((p[0] - (x1 + 0.010)).abs() < 1e-12, "{p:?}");
+        let expect = 0.001 - zbot - psi.sin() * p[0] + psi.cos() * zbot;
+        assert!((z - expect).abs() < 1e-15);
+        // A mode adds its corner deflection.
+        let mut qf = [0.0; 9];
+        qf[0] = 1e-6;
+        let (zf, pf) = m.lowest_point_z_m(&level, &qf);
+        let mut w = [0.0; 9];
+        m.mode_component(pf, 2, &mut w);
+        assert!(zf < 0.001 && (zf - (0.001 + 1e-6 * w[0])).abs() < 1e-15);
     }
 
     #[test]
