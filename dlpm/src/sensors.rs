@@ -86,7 +86,8 @@ struct Mirror {
 /// The interferometer system of one plate.
 #[derive(Clone, Debug)]
 pub struct Sensors {
-    pub layout: SensorLayout,
+    /// Fixed at construction (the beams and tables are derived from it).
+    layout: SensorLayout,
     x_mirror: Mirror,
     y_mirror: Mirror,
     top: Mirror,
@@ -313,6 +314,11 @@ impl Sensors {
         out.y.copy_from_slice(&values[..N_LIFM]);
         out.zaux.copy_from_slice(&values[N_LIFM..]);
         Ok(())
+    }
+
+    /// The beam layout this system was built with.
+    pub fn layout(&self) -> &SensorLayout {
+        &self.layout
     }
 
     /// The noise generator (part of the plant's serialisable state).
