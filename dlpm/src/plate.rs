@@ -1497,7 +1497,7 @@ pub struct TopSurfaceTable {
 }
 
 impl TopSurfaceTable {
-    /// out[k] = w_k(x, y) (frame T), interpolated.
+    /// `out[k]` = w_k(x, y) (frame T), interpolated.
     pub fn eval(&self, x: f64, y: f64, out: &mut [f64]) {
         let fx = (x - self.x0) / self.dx;
         let fy = (y - self.y0) / self.dy;
@@ -1598,7 +1598,7 @@ pub struct EdgeTable {
 }
 
 impl EdgeTable {
-    /// out[k] = displacement along the face normal at body point p (frame T).
+    /// `out[k]` = displacement along the face normal at body point p (frame T).
     pub fn eval(&self, p: [f64; 3], out: &mut [f64]) {
         let along = if self.axis == 0 { p[1] } else { p[0] };
         let f = (along - self.s0) / self.ds;

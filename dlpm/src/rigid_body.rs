@@ -165,7 +165,7 @@ impl RigidBody {
 
 /// Rotation matrix of the small-angle pose angles θ = [χ ψ ζ] (rad): the Cardan product
 /// R = R_z(ζ)·R_y(ψ)·R_x(χ). It is used where geometry must be exact (interferometer hit
-/// points); to first order it equals I + [θ]×, the linearisation of the dynamics.
+/// points); to first order it equals I + `[θ]×`, the linearisation of the dynamics.
 pub fn rotation(chi: f64, psi: f64, zeta: f64) -> Matrix3<f64> {
     let (sx, cx) = chi.sin_cos();
     let (sy, cy) = psi.sin_cos();
