@@ -1948,6 +1948,57 @@ mod tests {
     }
 
     #[test]
+    fn bimaterial_laminate_bends_like_a_plate_with_its_neutral_plane_stiffness() {
+        // Two bonded layers with equal ν behave exactly like a homogeneous plate of stiffness
+        // D* = Σ Q_i ∫(z − z_n)² dz about the neutral plane z_n = Σ E_i S_i / Σ E_i A_i. The
+        // densities are chosen so that the centre of mass (the model's reference plane) is far
+        // from the neutral plane: without the membrane–bending coupling B the frequencies would
+        // be off by tens of percent.
+        let (a, nu) = (1.0, 0.3);
+        let (h1, e1, r1) = (0.005, 70e9, 7800.0); // bottom
+        let (h2, e2, r2) = (0.005, 200e9, 2700.0); // top
+        let mut spec = PlateSpec::homogeneous(a, a, h1, e1, nu, r1);
+        spec.layers.push(Layer {
+            name: "top".into(),
+            thickness_m: h2,
+            youngs_modulus_pa: e2,
+            poisson_ratio: nu,
+            density_kg_m3: r2,
+            mass_fraction: 1.0,
+            stiffness_fraction: 1.0,
+        });
+        spec.basis_degree = 10;
+        spec.n_flexible = 6;
+        let model = PlateModel::new(&spec).unwrap();
+        let zn = (e1 * h1 * h1 / 2.0 + e2 * h2 * (h1 + h2 / 2.0)) / (e1 * h1 + e2 * h2);
+        let cube = |z0: f64, z1: f64| ((z1 - zn).powi(3) - (z0 - zn).powi(3)) / 3.0;
+        let d_star = (e1 * cube(0.0, h1) + e2 * cube(h1, h1 + h2)) / (1.0 - nu * nu);
+        let rho_h = r1 * h1 + r2 * h2;
+        let homogeneous = square_plate_lambdas(nu, 10, 6).unwrap();
+        let zc = model.rigid.com_g_m[2];
+        println!(
+            "neutral plane {:.3} mm, centre of mass {:.3} mm",
+            1e3 * zn,
+            1e3 * zc
+        );
+        assert!((zn - zc).abs() > 0.002);
+        for (k, w) in model.model_omega_rad_s.iter().enumerate() {
+            let lam = w * a * a * (rho_h / d_star).sqrt();
+            println!(
+                "mode {}: laminate {lam:.4}, homogeneous {:.4}",
+                k + 1,
+                homogeneous[k]
+            );
+            assert!(
+                rel(lam, homogeneous[k]) < 1e-3,
+                "mode {}: {lam} vs {}",
+                k + 1,
+                homogeneous[k]
+            );
+        }
+    }
+
+    #[test]
     fn a_side_bar_of_plate_material_acts_like_a_wider_plate() {
         // A 1 m × 1 m × 20 mm plate with a 30 mm bar of its own material along +x over its
         // full height should behave almost like a 1.03 m × 1 m plate (the bar model lacks only
