@@ -6,13 +6,16 @@
 //!
 //! Frames: stator/coil frame C (z up, top of the coil array at z = 0); plate frame T at the
 //! plate's centre of mass. Pose q_r = [x y z χ ψ ζ] (4): metres and (small) radians.
-
 pub mod cli_controller;
+pub mod cli_em;
 pub mod commutation;
 pub mod feedback;
-pub mod cli_em;
 pub mod field;
 pub mod force;
 pub mod geometry;
+pub mod plate;
+pub mod propagation;
+pub mod rigid_body;
 pub mod rng;
+pub mod sensors;
 pub mod trajectory;

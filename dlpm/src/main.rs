@@ -1,6 +1,8 @@
 //! `dlpm`: the physics of the double layer planar motor from the command line, without any
 //! FMI master. SI units throughout; `--json` prints machine-readable output.
 
+mod cli_modes;
+
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
@@ -58,6 +60,8 @@ enum Command {
         #[command(flatten)]
         em: dlpm::cli_em::EmArgs,
     },
+    /// Flexible modes of the magnet plate: frequencies, damping, effective masses (eq. (3)).
+    Modes(cli_modes::ModesArgs),
 }
 
 fn main() -> ExitCode {
@@ -90,6 +94,7 @@ fn main() -> ExitCode {
                 Err("coupling: expected --rank-map (the only map implemented so far)".into())
             }
         }
+        Command::Modes(args) => cli_modes::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

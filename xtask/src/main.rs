@@ -76,9 +76,13 @@ fn dist(release: bool, out_dir: &Path, with_test_model: bool) -> Result<Vec<Path
     build.arg("build");
     if release {
         build.arg("--release");
-    }
-    for f in FMUS {
-        build.args(["-p", f.package]);
+        for f in FMUS {
+            build.args(["-p", f.package]);
+        }
+    } else {
+        // The same package and feature selection as `cargo test --workspace`, so that the
+        // libraries it already built are reused instead of rebuilt with other features.
+        build.args(["--workspace", "--all-targets"]);
     }
     run(&mut build)?;
     let target = std::env::var("CARGO_TARGET_DIR")
