@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{36192c68-a7e7-b1da-2dab-c6cd1fb0e909}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, overactuated commutation (Ts = 100 us). STATUS: interface only, outputs hold zero (control not yet implemented)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{c69ca89f-974e-048c-c0e8-6e524888f6ba}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, overactuated commutation (Ts = 100 us). STATUS: interface only, outputs hold zero (control not yet implemented)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -459,8 +459,8 @@
     <ScalarVariable name="y_ref" valueReference="124" description="Set-point y" causality="parameter" variability="fixed" initial="exact">
       <Real declaredType="Length" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="z_ref" valueReference="125" description="Set-point z of the centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Length" start="0.0078"/>
+    <ScalarVariable name="z_ref" valueReference="125" description="Set-point z of the centre of mass (default: nominal levitation, 1 mm air gap)" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Length" start="0.00780866963139961"/>
     </ScalarVariable>
     <ScalarVariable name="traj_dx" valueReference="126" description="Length of the x move of the fourth-order trajectory (0: standstill)" causality="parameter" variability="fixed" initial="exact">
       <Real declaredType="Length" start="0"/>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMPlant" guid="{d854db8f-8133-9db6-67de-3aff33a16e56}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. STATUS: interface only, outputs hold their initial values (physics not yet implemented)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMPlant" guid="{e66cf52c-4515-083e-8540-a27d284f3e69}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. STATUS: interface only, outputs hold their initial values (physics not yet implemented)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="A">
@@ -500,7 +500,7 @@
       <Real declaredType="Length" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="z0" valueReference="147" description="Initial z of the centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Length" start="0.0078"/>
+      <Real declaredType="Length" start="0.00780866963139961"/>
     </ScalarVariable>
     <ScalarVariable name="seed" valueReference="148" description="Seed of the measurement noise and of the manufacturing scatter" causality="parameter" variability="fixed" initial="exact">
       <Integer start="1"/>

@@ -14,12 +14,11 @@ pub struct ControllerArgs {
     /// Target crossover frequency f_c (Hz).
     #[arg(long, default_value_t = 9.5, allow_negative_numbers = true)]
     pub bandwidth: f64,
-    /// Plate mass (kg); default: the ControllerSpec estimate (8.81 kg) until the geometry
-    /// module provides the computed value.
+    /// Plate mass (kg); default: computed by the geometry from volumes and densities.
     #[arg(long, allow_negative_numbers = true)]
     pub mass: Option<f64>,
-    /// Principal inertia about the centre of mass, IXX,IYY,IZZ (kg·m²); default: the
-    /// ControllerSpec estimate (0.0806,0.0806,0.1607).
+    /// Principal inertia about the centre of mass, IXX,IYY,IZZ (kg·m²); default: computed by
+    /// the geometry.
     #[arg(
         long,
         value_delimiter = ',',

@@ -86,16 +86,18 @@ pub struct ControllerSpec {
 }
 
 impl Default for ControllerSpec {
-    /// Mass and inertia are a stand-in until the geometry module provides them: the stack of
-    /// reference-numbers.md (magnets 7 mm with their real volume fraction, aluminium carrier
-    /// 8 mm, top mirror 3 mm, two side mirrors) as uniform cuboids, 8.81 kg, I_xx = I_yy =
-    /// 0.0806 kg·m², I_zz = 0.1607 kg·m² about the centre of mass.
+    /// Mass and principal inertias of the reference plate, computed by the geometry from its
+    /// volumes and densities (`geometry::MagnetPlate::mass_properties`).
     fn default() -> Self {
+        let mp = crate::geometry::Geometry::reference()
+            .plate
+            .mass_properties();
+        let i = mp.inertia_kg_m2;
         ControllerSpec {
             ts_s: TS_S,
             bandwidth_hz: 9.5,
-            mass_kg: 8.81,
-            inertia_kg_m2: [0.0806, 0.0806, 0.1607],
+            mass_kg: mp.mass_kg,
+            inertia_kg_m2: [i[(0, 0)], i[(1, 1)], i[(2, 2)]],
             shape: LoopShape::default(),
         }
     }

@@ -207,10 +207,14 @@ impl Slave for Controller {
             ),
             z_ref: t.real(
                 "z_ref",
-                Decl::parameter("Set-point z of the centre of mass")
-                    .unit("m")
-                    .range(0.0, 0.05),
-                7.8e-3,
+                Decl::parameter(
+                    "Set-point z of the centre of mass (default: nominal levitation, 1 mm air gap)",
+                )
+                .unit("m")
+                .range(0.0, 0.05),
+                dlpm::geometry::Geometry::reference()
+                    .nominal_pose(0.0, 0.0)
+                    .z_m,
             ),
             traj_dx: t.real(
                 "traj_dx",

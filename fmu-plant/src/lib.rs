@@ -34,6 +34,13 @@ const WRENCH_NAMES: [&str; 6] = [
     "torque about z",
 ];
 
+/// z of the centre of mass at nominal levitation of the reference geometry (m).
+pub fn nominal_z_m() -> f64 {
+    dlpm::geometry::Geometry::reference()
+        .nominal_pose(0.0, 0.0)
+        .z_m
+}
+
 pub struct Vars {
     pub i: RealArray,
     pub sel: IntegerArray,
@@ -96,9 +103,8 @@ impl Slave for Plant {
             gap: t.real("gap", Decl::output("Smallest air gap between the magnets and the coil array top").unit("m"), 0.0),
             x0: t.real("x0", Decl::parameter("Initial x of the centre of mass").unit("m").range(-0.2, 0.2), 0.0),
             y0: t.real("y0", Decl::parameter("Initial y of the centre of mass").unit("m").range(-0.2, 0.2), 0.0),
-            // Centre of mass at 1 mm air gap for the reference stack (magnets 7 mm, carrier 8 mm,
-            // top mirror 3 mm): provisional until the geometry computes it (issue 5).
-            z0: t.real("z0", Decl::parameter("Initial z of the centre of mass").unit("m").range(0.0, 0.05), 7.8e-3),
+            // Nominal levitation: the magnets' bottom faces at the design air gap (1 mm).
+            z0: t.real("z0", Decl::parameter("Initial z of the centre of mass").unit("m").range(0.0, 0.05), nominal_z_m()),
             seed: t.integer("seed", Decl::parameter("Seed of the measurement noise and of the manufacturing scatter"), 1),
             noise_lifm: t.real("noise_lifm", Decl::parameter("Interferometer white noise, RMS").unit("m").range(0.0, 1e-6), 0.3e-9),
             zeta: t.real("zeta", Decl::parameter("Modal damping ratio of the flexible modes").unit("1").range(0.0, 1.0), 0.01),

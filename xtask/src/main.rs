@@ -226,8 +226,8 @@ fn test() -> Result<(), String> {
         "warnings",
     ]))?;
     run(cargo().args(["test", "--workspace", "--quiet"]))?;
-    run(cargo().args(["build", "--quiet", "-p", "dlpm", "--bin", "dlpm"]))?;
-    // The optimised dev profile: the same code as a release, without a second full build.
+    // The optimised dev profile: the same code as a release, without a second full build. This
+    // also builds the `dlpm` CLI the Python tests call.
     let fmu_dir = root().join("target/fmu-test");
     dist(false, &fmu_dir, true)?;
     let py = venv()?;
