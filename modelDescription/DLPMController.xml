@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{c69ca89f-974e-048c-c0e8-6e524888f6ba}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, overactuated commutation (Ts = 100 us). STATUS: interface only, outputs hold zero (control not yet implemented)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{c96713e6-8aea-6bbc-0d88-412e0666008e}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, overactuated commutation (Ts = 100 us). STATUS: interface only, outputs hold zero (control not yet implemented)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -472,10 +472,10 @@
       <Real declaredType="Acceleration" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="j_max" valueReference="129" description="Trajectory jerk bound" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Jerk" start="50"/>
+      <Real declaredType="Jerk" start="40"/>
     </ScalarVariable>
     <ScalarVariable name="s_max" valueReference="130" description="Trajectory snap bound" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Snap" start="5000"/>
+      <Real declaredType="Snap" start="4000"/>
     </ScalarVariable>
     <ScalarVariable name="t_move" valueReference="131" description="Start time of the move" causality="parameter" variability="fixed" initial="exact">
       <Real declaredType="Time" start="0.5"/>

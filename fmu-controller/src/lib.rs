@@ -10,6 +10,9 @@ use fmi2::variables::{Boolean, Integer, IntegerArray, Real, RealArray, Str};
 use fmi2::{Context, Decl, ModelError, ModelInfo, Slave, TableBuilder, View};
 use serde::{Deserialize, Serialize};
 
+/// Default trajectory bounds: those of the motion experiment.
+const MOTION: dlpm::trajectory::Bounds = dlpm::trajectory::Bounds::MOTION_EXPERIMENT;
+
 const POSE_UNITS: [&str; 6] = ["m", "m", "m", "rad", "rad", "rad"];
 const POSE_NAMES: [&str; 6] = [
     "x",
@@ -230,28 +233,28 @@ impl Slave for Controller {
                 Decl::parameter("Trajectory velocity bound")
                     .unit("m/s")
                     .range(1e-6, 10.0),
-                0.05,
+                MOTION.v_max,
             ),
             a_max: t.real(
                 "a_max",
                 Decl::parameter("Trajectory acceleration bound")
                     .unit("m/s2")
                     .range(1e-6, 100.0),
-                1.0,
+                MOTION.a_max,
             ),
             j_max: t.real(
                 "j_max",
                 Decl::parameter("Trajectory jerk bound")
                     .unit("m/s3")
                     .range(1e-6, 1e5),
-                50.0,
+                MOTION.j_max,
             ),
             s_max: t.real(
                 "s_max",
                 Decl::parameter("Trajectory snap bound")
                     .unit("m/s4")
                     .range(1e-6, 1e8),
-                5000.0,
+                MOTION.s_max,
             ),
             t_move: t.real(
                 "t_move",
