@@ -19,3 +19,26 @@ pub mod rigid_body;
 pub mod rng;
 pub mod sensors;
 pub mod trajectory;
+
+/// FMI unit names of the pose q_r = [x y z χ ψ ζ], eq. (4).
+pub const POSE_UNITS: [&str; 6] = ["m", "m", "m", "rad", "rad", "rad"];
+/// Readable names of the pose components, eq. (4).
+pub const POSE_NAMES: [&str; 6] = [
+    "x",
+    "y",
+    "z",
+    "rotation chi about x",
+    "rotation psi about y",
+    "rotation zeta about z",
+];
+/// FMI unit names of the wrench W = [Fx Fy Fz τx τy τz], eq. (1).
+pub const WRENCH_UNITS: [&str; 6] = ["N", "N", "N", "N.m", "N.m", "N.m"];
+/// Readable names of the wrench components, eq. (1).
+pub const WRENCH_NAMES: [&str; 6] = [
+    "Fx",
+    "Fy",
+    "Fz",
+    "torque about x",
+    "torque about y",
+    "torque about z",
+];

@@ -13,24 +13,7 @@ use serde::{Deserialize, Serialize};
 /// Default trajectory bounds: those of the motion experiment.
 const MOTION: dlpm::trajectory::Bounds = dlpm::trajectory::Bounds::MOTION_EXPERIMENT;
 
-const POSE_UNITS: [&str; 6] = ["m", "m", "m", "rad", "rad", "rad"];
-const POSE_NAMES: [&str; 6] = [
-    "x",
-    "y",
-    "z",
-    "rotation chi about x",
-    "rotation psi about y",
-    "rotation zeta about z",
-];
-const WRENCH_UNITS: [&str; 6] = ["N", "N", "N", "N.m", "N.m", "N.m"];
-const WRENCH_NAMES: [&str; 6] = [
-    "Fx",
-    "Fy",
-    "Fz",
-    "torque about x",
-    "torque about y",
-    "torque about z",
-];
+use dlpm::{POSE_NAMES, POSE_UNITS, WRENCH_NAMES, WRENCH_UNITS};
 
 pub struct Vars {
     pub y: RealArray,

@@ -14,25 +14,7 @@ use serde::{Deserialize, Serialize};
 /// Amplifier current limit (A): inputs beyond it are refused by the layer.
 pub const CURRENT_LIMIT_A: f64 = 10.0;
 
-/// Units of the pose vector q_r = [x y z χ ψ ζ], eq. (4).
-const POSE_UNITS: [&str; 6] = ["m", "m", "m", "rad", "rad", "rad"];
-const POSE_NAMES: [&str; 6] = [
-    "x",
-    "y",
-    "z",
-    "rotation chi about x",
-    "rotation psi about y",
-    "rotation zeta about z",
-];
-const WRENCH_UNITS: [&str; 6] = ["N", "N", "N", "N.m", "N.m", "N.m"];
-const WRENCH_NAMES: [&str; 6] = [
-    "Fx",
-    "Fy",
-    "Fz",
-    "torque about x",
-    "torque about y",
-    "torque about z",
-];
+use dlpm::{POSE_NAMES, POSE_UNITS, WRENCH_NAMES, WRENCH_UNITS};
 
 /// z of the centre of mass at nominal levitation of the reference geometry (m).
 pub fn nominal_z_m() -> f64 {
