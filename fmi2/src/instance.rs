@@ -90,6 +90,39 @@ impl Context {
         }
     }
 
+    /// Where a file named by a parameter (such as `config`) is: an absolute path as given; a
+    /// relative one first in the FMU's unpacked `resources/` folder, then in the process's
+    /// working directory. The error names every place tried.
+    pub fn resolve_path(&self, name: &str) -> Result<PathBuf, String> {
+        let p = std::path::Path::new(name);
+        if p.is_absolute() {
+            return if p.exists() {
+                Ok(p.to_path_buf())
+            } else {
+                Err(format!("file {name} does not exist"))
+            };
+        }
+        let mut tried = vec![];
+        if let Some(res) = &self.resource_dir {
+            let c = res.join(p);
+            if c.exists() {
+                return Ok(c);
+            }
+            tried.push(c.display().to_string());
+        }
+        let cwd = std::env::current_dir()
+            .map_err(|e| format!("file {name}: no working directory ({e})"))?;
+        let c = cwd.join(p);
+        if c.exists() {
+            return Ok(c);
+        }
+        tried.push(c.display().to_string());
+        Err(format!(
+            "file {name} not found (looked in {})",
+            tried.join(" and ")
+        ))
+    }
+
     /// Log in a model-specific category (declared in [`crate::ModelInfo::log_categories`]);
     /// unknown names are ignored.
     pub fn log(&self, category: &str, message: &str) {
@@ -393,6 +426,57 @@ impl<S: Slave> Instance<S> {
         }
         postcard::from_bytes(payload)
             .map_err(|e| format!("serialised FMU state cannot be decoded: {e}"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ctx(resource_dir: Option<PathBuf>) -> Context {
+        let cb = fmi2CallbackFunctions {
+            logger: None,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        };
+        Context::new(
+            "t",
+            cb,
+            vec![
+                "logStatusWarning",
+                "logStatusError",
+                "logStatusFatal",
+                "logCalls",
+            ],
+            false,
+            resource_dir,
+        )
+    }
+
+    #[test]
+    fn relative_files_are_found_in_resources_first_then_the_working_directory() {
+        let dir = std::env::temp_dir().join(format!("fmi2-res-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("over.toml"), "x = 1").unwrap();
+        let c = ctx(Some(dir.clone()));
+        assert_eq!(c.resolve_path("over.toml").unwrap(), dir.join("over.toml"));
+        // Cargo runs tests in the crate folder, which has a Cargo.toml but resources/ has not.
+        assert!(c
+            .resolve_path("Cargo.toml")
+            .unwrap()
+            .ends_with("Cargo.toml"));
+        let e = c.resolve_path("missing.json").unwrap_err();
+        assert!(
+            e.contains("not found") && e.contains(&dir.display().to_string()),
+            "{e}"
+        );
+        assert!(ctx(None)
+            .resolve_path("/no/such/file")
+            .unwrap_err()
+            .contains("does not exist"));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
 
