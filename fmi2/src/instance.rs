@@ -429,6 +429,18 @@ impl<S: Slave> Instance<S> {
     }
 }
 
+/// Read a C string argument; `None` for a null pointer or invalid UTF-8.
+///
+/// # Safety
+/// `p` is null or points to a NUL-terminated string.
+pub(crate) unsafe fn c_str<'a>(p: fmi2String) -> Option<&'a str> {
+    if p.is_null() {
+        None
+    } else {
+        CStr::from_ptr(p).to_str().ok()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -477,17 +489,5 @@ mod tests {
             .unwrap_err()
             .contains("does not exist"));
         std::fs::remove_dir_all(&dir).unwrap();
-    }
-}
-
-/// Read a C string argument; `None` for a null pointer or invalid UTF-8.
-///
-/// # Safety
-/// `p` is null or points to a NUL-terminated string.
-pub(crate) unsafe fn c_str<'a>(p: fmi2String) -> Option<&'a str> {
-    if p.is_null() {
-        None
-    } else {
-        CStr::from_ptr(p).to_str().ok()
     }
 }
