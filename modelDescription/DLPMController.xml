@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{c96713e6-8aea-6bbc-0d88-412e0666008e}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, overactuated commutation (Ts = 100 us). STATUS: interface only, outputs hold zero (control not yet implemented)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{16e8da41-43f3-bc5a-5160-aa711ca6df44}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, overactuated commutation (Ts = 100 us). STATUS: interface only, outputs hold zero (control not yet implemented)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -35,6 +35,21 @@
     </Unit>
     <Unit name="s">
       <BaseUnit s="1"/>
+    </Unit>
+    <Unit name="kg">
+      <BaseUnit kg="1"/>
+    </Unit>
+    <Unit name="kg.m2">
+      <BaseUnit kg="1" m="2"/>
+    </Unit>
+    <Unit name="N/m">
+      <BaseUnit kg="1" s="-2"/>
+    </Unit>
+    <Unit name="N.s/m">
+      <BaseUnit kg="1" s="-1"/>
+    </Unit>
+    <Unit name="1">
+      <BaseUnit/>
     </Unit>
   </UnitDefinitions>
   <TypeDefinitions>
@@ -73,6 +88,21 @@
     </SimpleType>
     <SimpleType name="Time">
       <Real quantity="Time" unit="s"/>
+    </SimpleType>
+    <SimpleType name="Mass">
+      <Real quantity="Mass" unit="kg"/>
+    </SimpleType>
+    <SimpleType name="Inertia">
+      <Real quantity="Inertia" unit="kg.m2"/>
+    </SimpleType>
+    <SimpleType name="Stiffness">
+      <Real quantity="Stiffness" unit="N/m"/>
+    </SimpleType>
+    <SimpleType name="Damping">
+      <Real quantity="Damping" unit="N.s/m"/>
+    </SimpleType>
+    <SimpleType name="Dimensionless">
+      <Real quantity="Dimensionless" unit="1"/>
     </SimpleType>
   </TypeDefinitions>
   <LogCategories>
@@ -483,6 +513,150 @@
     <ScalarVariable name="config" valueReference="132" description="JSON/TOML file overriding any default (empty: defaults)" causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>
+    <ScalarVariable name="plant_gain[1]" valueReference="133" description="Mass or inertia used by the design of the x loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Mass"/>
+    </ScalarVariable>
+    <ScalarVariable name="plant_gain[2]" valueReference="134" description="Mass or inertia used by the design of the y loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Mass"/>
+    </ScalarVariable>
+    <ScalarVariable name="plant_gain[3]" valueReference="135" description="Mass or inertia used by the design of the z loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Mass"/>
+    </ScalarVariable>
+    <ScalarVariable name="plant_gain[4]" valueReference="136" description="Mass or inertia used by the design of the rotation chi about x loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Inertia"/>
+    </ScalarVariable>
+    <ScalarVariable name="plant_gain[5]" valueReference="137" description="Mass or inertia used by the design of the rotation psi about y loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Inertia"/>
+    </ScalarVariable>
+    <ScalarVariable name="plant_gain[6]" valueReference="138" description="Mass or inertia used by the design of the rotation zeta about z loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Inertia"/>
+    </ScalarVariable>
+    <ScalarVariable name="kp[1]" valueReference="139" description="Proportional gain of the x loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Stiffness"/>
+    </ScalarVariable>
+    <ScalarVariable name="kp[2]" valueReference="140" description="Proportional gain of the y loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Stiffness"/>
+    </ScalarVariable>
+    <ScalarVariable name="kp[3]" valueReference="141" description="Proportional gain of the z loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Stiffness"/>
+    </ScalarVariable>
+    <ScalarVariable name="kp[4]" valueReference="142" description="Proportional gain of the rotation chi about x loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="kp[5]" valueReference="143" description="Proportional gain of the rotation psi about y loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="kp[6]" valueReference="144" description="Proportional gain of the rotation zeta about z loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="ki[1]" valueReference="145" description="Integral gain of the x loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="ki[2]" valueReference="146" description="Integral gain of the y loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="ki[3]" valueReference="147" description="Integral gain of the z loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="ki[4]" valueReference="148" description="Integral gain of the rotation chi about x loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="ki[5]" valueReference="149" description="Integral gain of the rotation psi about y loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="ki[6]" valueReference="150" description="Integral gain of the rotation zeta about z loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="kd[1]" valueReference="151" description="Derivative gain of the x loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Damping"/>
+    </ScalarVariable>
+    <ScalarVariable name="kd[2]" valueReference="152" description="Derivative gain of the y loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Damping"/>
+    </ScalarVariable>
+    <ScalarVariable name="kd[3]" valueReference="153" description="Derivative gain of the z loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Damping"/>
+    </ScalarVariable>
+    <ScalarVariable name="kd[4]" valueReference="154" description="Derivative gain of the rotation chi about x loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="kd[5]" valueReference="155" description="Derivative gain of the rotation psi about y loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="kd[6]" valueReference="156" description="Derivative gain of the rotation zeta about z loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="f_p[1]" valueReference="157" description="Pole taming the derivative action of the x loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Frequency"/>
+    </ScalarVariable>
+    <ScalarVariable name="f_p[2]" valueReference="158" description="Pole taming the derivative action of the y loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Frequency"/>
+    </ScalarVariable>
+    <ScalarVariable name="f_p[3]" valueReference="159" description="Pole taming the derivative action of the z loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Frequency"/>
+    </ScalarVariable>
+    <ScalarVariable name="f_p[4]" valueReference="160" description="Pole taming the derivative action of the rotation chi about x loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Frequency"/>
+    </ScalarVariable>
+    <ScalarVariable name="f_p[5]" valueReference="161" description="Pole taming the derivative action of the rotation psi about y loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Frequency"/>
+    </ScalarVariable>
+    <ScalarVariable name="f_p[6]" valueReference="162" description="Pole taming the derivative action of the rotation zeta about z loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Frequency"/>
+    </ScalarVariable>
+    <ScalarVariable name="f_lp[1]" valueReference="163" description="Corner of the second-order low-pass of the x loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Frequency"/>
+    </ScalarVariable>
+    <ScalarVariable name="f_lp[2]" valueReference="164" description="Corner of the second-order low-pass of the y loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Frequency"/>
+    </ScalarVariable>
+    <ScalarVariable name="f_lp[3]" valueReference="165" description="Corner of the second-order low-pass of the z loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Frequency"/>
+    </ScalarVariable>
+    <ScalarVariable name="f_lp[4]" valueReference="166" description="Corner of the second-order low-pass of the rotation chi about x loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Frequency"/>
+    </ScalarVariable>
+    <ScalarVariable name="f_lp[5]" valueReference="167" description="Corner of the second-order low-pass of the rotation psi about y loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Frequency"/>
+    </ScalarVariable>
+    <ScalarVariable name="f_lp[6]" valueReference="168" description="Corner of the second-order low-pass of the rotation zeta about z loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Frequency"/>
+    </ScalarVariable>
+    <ScalarVariable name="zeta_lp[1]" valueReference="169" description="Damping ratio of the low-pass of the x loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Dimensionless"/>
+    </ScalarVariable>
+    <ScalarVariable name="zeta_lp[2]" valueReference="170" description="Damping ratio of the low-pass of the y loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Dimensionless"/>
+    </ScalarVariable>
+    <ScalarVariable name="zeta_lp[3]" valueReference="171" description="Damping ratio of the low-pass of the z loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Dimensionless"/>
+    </ScalarVariable>
+    <ScalarVariable name="zeta_lp[4]" valueReference="172" description="Damping ratio of the low-pass of the rotation chi about x loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Dimensionless"/>
+    </ScalarVariable>
+    <ScalarVariable name="zeta_lp[5]" valueReference="173" description="Damping ratio of the low-pass of the rotation psi about y loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Dimensionless"/>
+    </ScalarVariable>
+    <ScalarVariable name="zeta_lp[6]" valueReference="174" description="Damping ratio of the low-pass of the rotation zeta about z loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real declaredType="Dimensionless"/>
+    </ScalarVariable>
+    <ScalarVariable name="phase_margin[1]" valueReference="175" description="Phase margin (continuous design) of the x loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="phase_margin[2]" valueReference="176" description="Phase margin (continuous design) of the y loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="phase_margin[3]" valueReference="177" description="Phase margin (continuous design) of the z loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="phase_margin[4]" valueReference="178" description="Phase margin (continuous design) of the rotation chi about x loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="phase_margin[5]" valueReference="179" description="Phase margin (continuous design) of the rotation psi about y loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="phase_margin[6]" valueReference="180" description="Phase margin (continuous design) of the rotation zeta about z loop" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -702,6 +876,54 @@
       <Unknown index="114"/>
       <Unknown index="115"/>
       <Unknown index="116"/>
+      <Unknown index="134"/>
+      <Unknown index="135"/>
+      <Unknown index="136"/>
+      <Unknown index="137"/>
+      <Unknown index="138"/>
+      <Unknown index="139"/>
+      <Unknown index="140"/>
+      <Unknown index="141"/>
+      <Unknown index="142"/>
+      <Unknown index="143"/>
+      <Unknown index="144"/>
+      <Unknown index="145"/>
+      <Unknown index="146"/>
+      <Unknown index="147"/>
+      <Unknown index="148"/>
+      <Unknown index="149"/>
+      <Unknown index="150"/>
+      <Unknown index="151"/>
+      <Unknown index="152"/>
+      <Unknown index="153"/>
+      <Unknown index="154"/>
+      <Unknown index="155"/>
+      <Unknown index="156"/>
+      <Unknown index="157"/>
+      <Unknown index="158"/>
+      <Unknown index="159"/>
+      <Unknown index="160"/>
+      <Unknown index="161"/>
+      <Unknown index="162"/>
+      <Unknown index="163"/>
+      <Unknown index="164"/>
+      <Unknown index="165"/>
+      <Unknown index="166"/>
+      <Unknown index="167"/>
+      <Unknown index="168"/>
+      <Unknown index="169"/>
+      <Unknown index="170"/>
+      <Unknown index="171"/>
+      <Unknown index="172"/>
+      <Unknown index="173"/>
+      <Unknown index="174"/>
+      <Unknown index="175"/>
+      <Unknown index="176"/>
+      <Unknown index="177"/>
+      <Unknown index="178"/>
+      <Unknown index="179"/>
+      <Unknown index="180"/>
+      <Unknown index="181"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -3,8 +3,10 @@
 //!
 //! The interface is the contract of DESIGN.md §5 (names are fixed; add, don't rename).
 //!
-//! STATUS: interface only. The control (issue 6) has not landed: every output holds zero and
-//! the inputs are accepted but have no effect. The README says so too.
+//! STATUS: the feedback design is live (calculatedParameters `plant_gain`, `kp`, `ki`, `kd`,
+//! `f_p`, `f_lp`, `zeta_lp`, `phase_margin` per DOF, from `dlpm::feedback` for the `bandwidth`
+//! parameter and the geometry's mass properties). The control itself (issue 6) has not landed:
+//! every output holds zero and the inputs have no effect. The README says so too.
 
 use fmi2::variables::{Boolean, Integer, IntegerArray, Real, RealArray, Str};
 use fmi2::{Context, Decl, ModelError, ModelInfo, Slave, TableBuilder, View};
@@ -40,6 +42,111 @@ pub struct Vars {
     pub s_max: Real,
     pub t_move: Real,
     pub config: Str,
+    pub design: DesignVars,
+}
+
+/// The feedback design, per DOF in pose order, as FMI calculatedParameters: any tool can
+/// rebuild C(s) = (kp + ki/s + kd·s/(1 + s/(2π f_p)))·ω_lp²/(s² + 2ζ_lp ω_lp s + ω_lp²) from them.
+pub struct DesignVars {
+    pub plant_gain: RealArray,
+    pub kp: RealArray,
+    pub ki: RealArray,
+    pub kd: RealArray,
+    pub f_p: RealArray,
+    pub f_lp: RealArray,
+    pub zeta_lp: RealArray,
+    pub phase_margin: RealArray,
+}
+
+const TRANSLATION: [bool; 6] = [true, true, true, false, false, false];
+
+impl DesignVars {
+    fn declare(t: &mut TableBuilder) -> Self {
+        let per_dof = |what: &str, tr: &'static str, rot: &'static str| {
+            let what = what.to_string();
+            move |k: usize| {
+                Decl::calculated(&format!("{what} of the {} loop", POSE_NAMES[k]))
+                    .unit(if TRANSLATION[k] { tr } else { rot })
+            }
+        };
+        DesignVars {
+            plant_gain: t.real_array_with(
+                "plant_gain",
+                6,
+                per_dof("Mass or inertia used by the design", "kg", "kg.m2"),
+                |_| 0.0,
+            ),
+            kp: t.real_array_with(
+                "kp",
+                6,
+                per_dof("Proportional gain", "N/m", "N.m/rad"),
+                |_| 0.0,
+            ),
+            ki: t.real_array_with(
+                "ki",
+                6,
+                per_dof("Integral gain", "N/(m.s)", "N.m/(rad.s)"),
+                |_| 0.0,
+            ),
+            kd: t.real_array_with(
+                "kd",
+                6,
+                per_dof("Derivative gain", "N.s/m", "N.m.s/rad"),
+                |_| 0.0,
+            ),
+            f_p: t.real_array_with(
+                "f_p",
+                6,
+                per_dof("Pole taming the derivative action", "Hz", "Hz"),
+                |_| 0.0,
+            ),
+            f_lp: t.real_array_with(
+                "f_lp",
+                6,
+                per_dof("Corner of the second-order low-pass", "Hz", "Hz"),
+                |_| 0.0,
+            ),
+            zeta_lp: t.real_array_with(
+                "zeta_lp",
+                6,
+                per_dof("Damping ratio of the low-pass", "1", "1"),
+                |_| 0.0,
+            ),
+            phase_margin: t.real_array_with(
+                "phase_margin",
+                6,
+                per_dof("Phase margin (continuous design)", "deg", "deg"),
+                |_| 0.0,
+            ),
+        }
+    }
+
+    /// Design the six loops for the crossover in `bandwidth` and write the calculated parameters.
+    fn write(&self, view: &mut View, bandwidth: Real) -> Result<(), ModelError> {
+        let spec = dlpm::feedback::ControllerSpec {
+            bandwidth_hz: view.real(bandwidth),
+            ..Default::default()
+        };
+        let designs = spec
+            .design()
+            .map_err(|e| ModelError::error(format!("bandwidth = {} Hz: {e}", spec.bandwidth_hz)))?;
+        let fields: [(RealArray, fn(&dlpm::feedback::DofDesign) -> f64); 8] = [
+            (self.plant_gain, |d| d.inertia),
+            (self.kp, |d| d.kp),
+            (self.ki, |d| d.ki),
+            (self.kd, |d| d.kd),
+            (self.f_p, |d| d.f_p_hz),
+            (self.f_lp, |d| d.f_lp_hz),
+            (self.zeta_lp, |d| d.zeta_lp),
+            (self.phase_margin, |d| d.phase_margin_deg),
+        ];
+        for (handle, get) in fields {
+            for (x, d) in view.reals_mut(handle).iter_mut().zip(designs.iter()) {
+                *x = get(d);
+            }
+        }
+        Ok(())
+    }
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -251,6 +358,7 @@ impl Slave for Controller {
                 Decl::parameter("JSON/TOML file overriding any default (empty: defaults)"),
                 "",
             ),
+            design: DesignVars::declare(t),
         }
     }
 
@@ -261,6 +369,7 @@ impl Slave for Controller {
                 view.string(v.config)
             )));
         }
+        v.design.write(view, v.bandwidth)?;
         Ok(Controller {
             state: State { samples: 0 },
         })
