@@ -58,6 +58,9 @@ pub struct DesignVars {
     pub phase_margin: RealArray,
 }
 
+/// Reads one design figure of a DOF.
+type DesignField = fn(&dlpm::feedback::DofDesign) -> f64;
+
 const TRANSLATION: [bool; 6] = [true, true, true, false, false, false];
 
 impl DesignVars {
@@ -130,7 +133,7 @@ impl DesignVars {
         let designs = spec
             .design()
             .map_err(|e| ModelError::error(format!("bandwidth = {} Hz: {e}", spec.bandwidth_hz)))?;
-        let fields: [(RealArray, fn(&dlpm::feedback::DofDesign) -> f64); 8] = [
+        let fields: [(RealArray, DesignField); 8] = [
             (self.plant_gain, |d| d.inertia),
             (self.kp, |d| d.kp),
             (self.ki, |d| d.ki),
