@@ -321,6 +321,17 @@ impl Sensors {
         &self.layout
     }
 
+    /// Offsets c of the three mirror planes p_T[axis] = c in the plate frame T (m): the +x side
+    /// mirror (x = c), the +y side mirror (y = c) and the top mirror (z = c). With `layout` this
+    /// is the whole rigid geometry of the readings (used by `estimation` to invert it).
+    pub fn mirror_plane_offsets_m(&self) -> [f64; 3] {
+        [
+            self.x_mirror.offset_m,
+            self.y_mirror.offset_m,
+            self.top.offset_m,
+        ]
+    }
+
     /// The noise generator (part of the plant's serialisable state).
     pub fn rng(&self) -> &Rng {
         &self.rng
