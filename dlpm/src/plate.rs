@@ -32,6 +32,7 @@
 //! bottom face) and T (origin at the centre of mass, parallel to G); all public evaluation
 //! points are in T.
 
+use crate::geometry::{Body, Geometry, MagnetPlate};
 use crate::rigid_body::RigidBody;
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_upper_triangular_in_place,
@@ -150,76 +151,223 @@ pub struct PlateSpec {
     pub n_flexible: usize,
     /// Highest Legendre degree p per direction of the Ritz basis (3·(p+1)² unknowns).
     pub basis_degree: usize,
+    /// Mass properties (frame G, without the corner mass) of the discrete plate this spec was
+    /// derived from (`geometry::MagnetPlate::mass_properties`: rotated magnet blocks, carrier,
+    /// mirrors), set by [`PlateSpec::from_magnet_plate`]. When present it is the plant's rigid
+    /// body (plus the corner mass) instead of the smeared layers'; the layers still give the
+    /// Ritz mass matrix of the flexible modes. `null` in a file = use the layers.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub discrete_rigid_body: Option<RigidBody>,
 }
 
 /// Fill fraction of the reference magnet array (85 main magnets 0.7τ_n × 0.7τ_n and 196 Halbach
-/// magnets 0.3τ_n × 0.7τ_n, τ_n = √2·25 mm) over the 325 mm × 325 mm planform.
+/// magnets 0.3τ_n × 0.7τ_n, τ_n = √2·25 mm) over the 325 mm × 325 mm planform, from the
+/// reference geometry (`PlateSpec::from_magnet_plate`).
 pub fn reference_magnet_fill_fraction() -> f64 {
-    let tau_n = 2f64.sqrt() * 0.025;
-    let area = (85.0 * 0.49 + 196.0 * 0.21) * tau_n * tau_n;
-    area / (0.325 * 0.325)
+    PlateSpec::default().layers[0].mass_fraction
 }
 
-impl Default for PlateSpec {
-    fn default() -> Self {
-        let glass = |face| SideMirror {
-            face,
-            length_m: 0.325,
-            height_m: 0.018,
-            thickness_m: 0.010,
-            z_bottom_m: 0.0,
-            youngs_modulus_pa: 90e9,
-            poisson_ratio: 0.24,
-            density_kg_m3: 2530.0,
+/// Young's modulus of sintered NdFeB, Pa (the geometry has no elastic data for the magnets).
+pub const MAGNET_YOUNGS_MODULUS_PA: f64 = 160e9;
+/// Poisson's ratio of sintered NdFeB.
+pub const MAGNET_POISSON_RATIO: f64 = 0.24;
+/// Fraction of solid NdFeB's stiffness the bonded magnet layer carries: blocks bonded at their
+/// sides by glue joints, an assumed quarter; the remaining uncertainty is what the updating's
+/// global stiffness factor absorbs (reported by `dlpm modes`).
+pub const MAGNET_LAYER_STIFFNESS_FRACTION: f64 = 0.25;
+
+/// Origin of the plate model's frame G in the geometry's build frame B, m: the centre of the
+/// carrier's planform in x, y and the magnets' bottom face in z (the lowest magnet bottom).
+pub fn plate_frame_origin_b_m(plate: &MagnetPlate) -> Result<[f64; 3], String> {
+    let z0 = plate
+        .magnets
+        .iter()
+        .map(|m| m.center_m[2] - 0.5 * m.size_m[2])
+        .fold(f64::INFINITY, f64::min);
+    if !z0.is_finite() {
+        return Err("plate.magnets: expected at least one magnet, got 0".into());
+    }
+    Ok([plate.carrier.center_m[0], plate.carrier.center_m[1], z0])
+}
+
+/// Length tolerance of the layered-section checks of `from_magnet_plate`, m.
+const LAYER_TOL_M: f64 = 1e-9;
+
+fn near(key: &str, got: f64, expected: f64, what: &str) -> Result<(), String> {
+    if (got - expected).abs() <= LAYER_TOL_M {
+        Ok(())
+    } else {
+        Err(format!(
+            "{key}: expected {expected} m ({what}) for the layered plate model, got {got} m"
+        ))
+    }
+}
+
+impl PlateSpec {
+    /// The plate model of a magnet-plate geometry: planform = carrier, layers = magnets
+    /// (thickness = block height, density and fill fraction = total magnet mass / volume and
+    /// volume / (planform × height)), carrier and top mirror (thickness, E, ν, ρ), side mirrors
+    /// from the geometry's bars, and the discrete body's mass properties as the rigid body.
+    /// Kept from this module (the geometry lacks them): the magnets' E, ν and stiffness fraction,
+    /// updating, damping, n_f, basis degree, corner mass. Errors if the geometry is not a layered
+    /// stack (magnets of one height on one plane under the carrier, top mirror on the carrier
+    /// with its planform, side mirrors bonded to and centred on a face), naming the field.
+    pub fn from_magnet_plate(plate: &MagnetPlate) -> Result<Self, String> {
+        plate.validate()?;
+        let o = plate_frame_origin_b_m(plate)?;
+        let (c, t) = (&plate.carrier, &plate.top_mirror);
+        let h = plate.magnets[0].size_m[2];
+        for (k, m) in plate.magnets.iter().enumerate() {
+            near(
+                &format!("plate.magnets[{k}].size_m[2]"),
+                m.size_m[2],
+                h,
+                "the height of magnet 0",
+            )?;
+            near(
+                &format!("plate.magnets[{k}].center_m[2]"),
+                m.center_m[2],
+                o[2] + 0.5 * h,
+                "all magnets on one plane",
+            )?;
+        }
+        near(
+            "plate.carrier.center_m[2]",
+            c.center_m[2] - 0.5 * c.size_m[2],
+            o[2] + h,
+            "carrier bottom on the magnets' top",
+        )?;
+        near(
+            "plate.top_mirror.center_m[2]",
+            t.center_m[2] - 0.5 * t.size_m[2],
+            c.center_m[2] + 0.5 * c.size_m[2],
+            "top mirror bottom on the carrier's top",
+        )?;
+        for a in 0..2 {
+            near(
+                &format!("plate.top_mirror.center_m[{a}]"),
+                t.center_m[a],
+                c.center_m[a],
+                "centred on the carrier",
+            )?;
+            near(
+                &format!("plate.top_mirror.size_m[{a}]"),
+                t.size_m[a],
+                c.size_m[a],
+                "the carrier's planform",
+            )?;
+        }
+        let (a, b) = (c.size_m[0], c.size_m[1]);
+        let (magnet_mass, magnet_volume) = plate.magnet_mass_and_volume();
+        let fill = magnet_volume / (a * b * h);
+        if fill > 1.0 + 1e-12 {
+            return Err(format!(
+                "plate.magnets: expected a total volume <= planform × height ({} m³), got {} m³",
+                a * b * h,
+                magnet_volume
+            ));
+        }
+        let layer = |name: &str, body: &Body| Layer {
+            name: name.into(),
+            thickness_m: body.size_m[2],
+            youngs_modulus_pa: body.youngs_modulus_pa,
+            poisson_ratio: body.poisson_ratio,
+            density_kg_m3: body.density_kg_m3,
+            mass_fraction: 1.0,
+            stiffness_fraction: 1.0,
         };
-        PlateSpec {
-            length_x_m: 0.325,
-            width_y_m: 0.325,
-            layers: vec![
-                Layer {
-                    name: "magnets".into(),
-                    thickness_m: 0.007,
-                    // Sintered NdFeB.
-                    youngs_modulus_pa: 160e9,
-                    poisson_ratio: 0.24,
-                    density_kg_m3: 7500.0,
-                    mass_fraction: reference_magnet_fill_fraction(),
-                    // Blocks bonded at their sides by glue joints: an assumed quarter of solid
-                    // NdFeB's stiffness; the remaining uncertainty is what the updating's
-                    // global stiffness factor absorbs (reported by `dlpm modes`).
-                    stiffness_fraction: 0.25,
-                },
-                Layer {
-                    name: "aluminium carrier".into(),
-                    thickness_m: 0.008,
-                    youngs_modulus_pa: 70e9,
-                    poisson_ratio: 0.33,
-                    density_kg_m3: 2700.0,
-                    mass_fraction: 1.0,
-                    stiffness_fraction: 1.0,
-                },
-                Layer {
-                    name: "top mirror".into(),
-                    thickness_m: 0.003,
-                    youngs_modulus_pa: 90e9,
-                    poisson_ratio: 0.24,
-                    density_kg_m3: 2530.0,
-                    mass_fraction: 1.0,
-                    stiffness_fraction: 1.0,
-                },
-            ],
-            side_mirrors: vec![glass(MirrorFace::PlusX), glass(MirrorFace::PlusY)],
+        let layers = vec![
+            Layer {
+                name: "magnets".into(),
+                thickness_m: h,
+                youngs_modulus_pa: MAGNET_YOUNGS_MODULUS_PA,
+                poisson_ratio: MAGNET_POISSON_RATIO,
+                density_kg_m3: magnet_mass / magnet_volume,
+                mass_fraction: fill.min(1.0),
+                stiffness_fraction: MAGNET_LAYER_STIFFNESS_FRACTION,
+            },
+            layer("aluminium carrier", c),
+            layer("top mirror", t),
+        ];
+        let mut side_mirrors = Vec::new();
+        for (i, m) in plate.side_mirrors.iter().enumerate() {
+            let key = format!("plate.side_mirrors[{i}] ({})", m.name);
+            let (x, y) = (m.center_m[0] - c.center_m[0], m.center_m[1] - c.center_m[1]);
+            let (sx, sy) = (m.size_m[0], m.size_m[1]);
+            let tol = LAYER_TOL_M;
+            let (face, length, thickness, along) = if (x.abs() - 0.5 * sx - 0.5 * a).abs() <= tol {
+                let f = if x > 0.0 {
+                    MirrorFace::PlusX
+                } else {
+                    MirrorFace::MinusX
+                };
+                (f, sy, sx, y)
+            } else if (y.abs() - 0.5 * sy - 0.5 * b).abs() <= tol {
+                let f = if y > 0.0 {
+                    MirrorFace::PlusY
+                } else {
+                    MirrorFace::MinusY
+                };
+                (f, sx, sy, x)
+            } else {
+                return Err(format!(
+                    "{key}.center_m: expected a bar bonded to a face of the carrier (inner face \
+                     at x or y = ±{} m from its centre), got centre offset ({x}, {y}) m",
+                    0.5 * a
+                ));
+            };
+            near(
+                &format!("{key}.center_m"),
+                along,
+                0.0,
+                "centred on its face",
+            )?;
+            side_mirrors.push(SideMirror {
+                face,
+                length_m: length,
+                height_m: m.size_m[2],
+                thickness_m: thickness,
+                z_bottom_m: m.center_m[2] - 0.5 * m.size_m[2] - o[2],
+                youngs_modulus_pa: m.youngs_modulus_pa,
+                poisson_ratio: m.poisson_ratio,
+                density_kg_m3: m.density_kg_m3,
+            });
+        }
+        let stack_top = h + c.size_m[2] + t.size_m[2];
+        let spec = PlateSpec {
+            length_x_m: a,
+            width_y_m: b,
+            layers,
+            side_mirrors,
             corner_mass_kg: 0.0,
             // Near the (−x, −y) corner on the top face, deliberately off the x = y diagonal (the
             // reference plate's symmetry line) so that it can rotate near-degenerate pairs.
-            corner_mass_position_g_m: [-0.150, -0.130, 0.018],
+            corner_mass_position_g_m: [-0.150, -0.130, stack_top],
             modulus_factor: 1.0,
             updating: Updating::default(),
             damping_ratio: 0.015,
             damping_ratio_per_mode: Vec::new(),
             n_flexible: 9,
             basis_degree: 12,
-        }
+            discrete_rigid_body: Some(RigidBody::from_geometry(plate)?),
+        };
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    /// [`PlateSpec::from_magnet_plate`] of the geometry's plate.
+    pub fn from_geometry(geometry: &Geometry) -> Result<Self, String> {
+        Self::from_magnet_plate(&geometry.plate)
+    }
+}
+
+impl Default for PlateSpec {
+    /// The reference plate: `from_geometry(&Geometry::reference())`.
+    fn default() -> Self {
+        // The reference geometry is a constant of this crate and a layered stack (test
+        // `default_spec_is_the_reference_geometrys`), so this cannot fail on user input.
+        PlateSpec::from_magnet_plate(&MagnetPlate::reference())
+            .expect("the reference magnet plate is a layered stack")
     }
 }
 
@@ -264,6 +412,7 @@ impl PlateSpec {
                 enabled: false,
                 ..Updating::default()
             },
+            discrete_rigid_body: None,
             ..PlateSpec::default()
         }
     }
@@ -1063,7 +1212,9 @@ pub struct UpdateReport {
 #[derive(Clone, Debug)]
 pub struct PlateModel {
     pub spec: PlateSpec,
-    /// Rigid-body properties from the same spec.
+    /// Rigid-body properties: `RigidBody::from_spec`, i.e. the discrete magnet plate's
+    /// (`geometry::MagnetPlate::mass_properties`) when the spec came from the geometry (the
+    /// default), plus the corner mass. Its centre of mass is the origin of frame T.
     pub rigid: RigidBody,
     grid: Grid,
     /// Mode coefficients with the mode index innermost: [field][m][n][k], so one pass over the
@@ -1836,7 +1987,9 @@ mod tests {
             corner_mass_kg: 0.02,
             ..PlateSpec::default()
         };
-        let rb = RigidBody::from_spec(&spec).unwrap();
+        // The smeared body (the discrete one differs by the magnets' overhang, see
+        // `default_rigid_body_is_the_discrete_magnet_plates_and_the_ritz_one_is_smeared`).
+        let rb = RigidBody::smeared(&spec).unwrap();
         let d = assemble(&spec, &rb);
         let rmr = d.rigid.transpose() * (&d.m * &d.rigid);
         let m6 = rb.mass_matrix();
@@ -1850,6 +2003,107 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn default_spec_is_the_reference_geometrys_with_the_design_numbers() {
+        let spec = PlateSpec::default();
+        assert_eq!(
+            spec,
+            PlateSpec::from_geometry(&crate::geometry::Geometry::reference()).unwrap()
+        );
+        // The numbers the layered model had as constants before it read them from the geometry.
+        let tau_n = 2f64.sqrt() * 0.025;
+        let fill = (85.0 * 0.49 + 196.0 * 0.21) * tau_n * tau_n / (0.325 * 0.325);
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-3);
+        assert!(close(spec.length_x_m, 0.325) && close(spec.width_y_m, 0.325));
+        let want = [
+            (0.007, 7500.0, fill),
+            (0.008, 2700.0, 1.0),
+            (0.003, 2530.0, 1.0),
+        ];
+        for (l, (t, rho, f)) in spec.layers.iter().zip(want) {
+            assert!(
+                close(l.thickness_m, t) && close(l.density_kg_m3, rho) && close(l.mass_fraction, f),
+                "{l:?}"
+            );
+        }
+        assert_eq!(spec.side_mirrors.len(), 2);
+        let faces: Vec<MirrorFace> = spec.side_mirrors.iter().map(|m| m.face).collect();
+        assert_eq!(faces, [MirrorFace::PlusX, MirrorFace::PlusY]);
+        for m in &spec.side_mirrors {
+            assert!(close(m.length_m, 0.325) && close(m.height_m, 0.018));
+            assert!(close(m.thickness_m, 0.010) && m.z_bottom_m.abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn default_rigid_body_is_the_discrete_magnet_plates_and_the_ritz_one_is_smeared() {
+        let mp = crate::geometry::Geometry::reference()
+            .plate
+            .mass_properties();
+        let model = PlateModel::new(&PlateSpec {
+            basis_degree: 6,
+            ..PlateSpec::default()
+        })
+        .unwrap();
+        let rb = &model.rigid;
+        assert!((rb.mass_kg - mp.mass_kg).abs() <= 1e-12 * mp.mass_kg);
+        let dc = (nalgebra::Vector3::from(rb.com_g_m) - mp.com_build_m).norm();
+        assert!(dc <= 1e-12 * mp.com_build_m.norm(), "com {dc}");
+        let scale = mp.inertia_kg_m2.abs().max();
+        assert!(
+            (rb.inertia() - mp.inertia_kg_m2).abs().max() <= 1e-12 * scale,
+            "{:?} vs {}",
+            rb.inertia_kg_m2,
+            mp.inertia_kg_m2
+        );
+        // The smeared body (= the Ritz model's rigid mass matrix): same mass and centre of
+        // mass, I_x = I_y smaller because the rotated edge magnets overhang the carrier.
+        let sm = RigidBody::smeared(&model.spec).unwrap();
+        let (id, is) = (rb.inertia(), sm.inertia());
+        println!(
+            "discrete I diag {:.5} {:.5} {:.5}, smeared {:.5} {:.5} {:.5} kg m^2",
+            id[(0, 0)],
+            id[(1, 1)],
+            id[(2, 2)],
+            is[(0, 0)],
+            is[(1, 1)],
+            is[(2, 2)]
+        );
+        assert!((sm.mass_kg - rb.mass_kg).abs() < 1e-12 * rb.mass_kg);
+        let dcs = nalgebra::Vector3::from(sm.com_g_m) - nalgebra::Vector3::from(rb.com_g_m);
+        assert!(dcs.norm() < 1e-12, "com {dcs:?}");
+        let r = is[(0, 0)] / id[(0, 0)];
+        assert!(r > 0.93 && r < 0.97, "I_x smeared / discrete {r}");
+    }
+
+    #[test]
+    fn a_spec_whose_layers_disagree_with_its_discrete_body_is_rejected_and_null_uses_layers() {
+        let mut spec = PlateSpec::default();
+        spec.layers[1].thickness_m = 0.009;
+        let e = PlateModel::new(&spec).unwrap_err();
+        assert!(e.contains("discrete_rigid_body"), "{e}");
+        let v: PlateSpec = serde_json::from_str(
+            r#"{"layers": [{"name": "al", "thickness_m": 0.01, "youngs_modulus_pa": 7e10,
+                "poisson_ratio": 0.33, "density_kg_m3": 2700, "mass_fraction": 1,
+                "stiffness_fraction": 1}], "side_mirrors": [], "discrete_rigid_body": null}"#,
+        )
+        .unwrap();
+        let rb = RigidBody::from_spec(&v).unwrap();
+        assert!((rb.mass_kg - 0.325 * 0.325 * 0.01 * 2700.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_geometry_that_is_not_a_layered_stack_is_rejected_naming_the_field() {
+        let mut g = crate::geometry::Geometry::reference();
+        g.plate.top_mirror.center_m[2] += 0.001;
+        let e = PlateSpec::from_geometry(&g).unwrap_err();
+        assert!(e.contains("plate.top_mirror.center_m[2]"), "{e}");
+        let mut g = crate::geometry::Geometry::reference();
+        g.plate.side_mirrors[1].center_m[0] = 0.01;
+        let e = PlateSpec::from_geometry(&g).unwrap_err();
+        assert!(e.contains("plate.side_mirrors[1]"), "{e}");
     }
 
     fn updated_model() -> PlateModel {

@@ -1,30 +1,36 @@
 //! Rigid-body mechanics of the magnet plate (DESIGN.md §3.4; paper (3)–(4) and the
 //! substitution Φ_r^T F_M = diag(1/m, 1/m, 1/m, 1/I_x, 1/I_y, 1/I_z) W below Table I).
 //!
-//! Mass, centre of mass and inertia tensor come from the same [`PlateSpec`] as the flexible
-//! model (volumes × densities of the layers, side mirrors and corner point mass), never from
-//! constants. The equations of motion are the linear small-angle ones:
-//! m·ẍ = F + m·g, I·θ̈ = τ (about the centre of mass, axes of frame T), θ = [χ ψ ζ].
+//! Mass, centre of mass and inertia tensor come from the discrete magnet-plate geometry
+//! (`geometry::MagnetPlate::mass_properties`: 281 rotated magnet blocks, carrier, top and side
+//! mirrors) whenever the [`PlateSpec`] was derived from it (`PlateSpec::from_magnet_plate`, which
+//! `PlateSpec::default()` is), plus the spec's corner point mass. A spec without that
+//! (`PlateSpec::homogeneous`, or `discrete_rigid_body: null` in a file) uses the smeared layers'
+//! volumes × densities instead ([`RigidBody::smeared`]). Both sum their parts with the one
+//! parallel-axis implementation, `geometry::magnet_plate::combine_parts`. The equations of motion
+//! are the linear small-angle ones: m·ẍ = F + m·g, I·θ̈ = τ (about the centre of mass, axes of
+//! frame T), θ = [χ ψ ζ].
 //!
 //! Frames: G is the geometric frame of the spec (origin at the centre of the carrier's
-//! planform, z = 0 at the bottom face of the magnets); T is parallel to G with its origin at the
-//! centre of mass, so r_T = r_G − c_G. Units: kg, m, kg·m².
+//! planform, z = 0 at the bottom face of the magnets; for the reference geometry it coincides
+//! with the build frame B); T is parallel to G with its origin at the centre of mass, so
+//! r_T = r_G − c_G. Units: kg, m, kg·m².
 
-use crate::plate::{MirrorFace, PlateSpec};
+use crate::geometry::magnet_plate::{combine_parts, cuboid_inertia, MassProperties};
+use crate::geometry::MagnetPlate;
+use crate::plate::{plate_frame_origin_b_m, MirrorFace, PlateSpec};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Standard gravity used for the plate's weight, m/s² (acting along −z of the stator frame).
 pub const GRAVITY_M_PER_S2: f64 = 9.80665;
 
-/// One homogeneous box (or point) of the plate body, in frame G.
-#[derive(Clone, Copy, Debug)]
-struct MassPart {
-    mass_kg: f64,
-    centre_g_m: Vector3<f64>,
-    /// Edge lengths of the box; zero for a point mass.
-    size_m: Vector3<f64>,
-}
+/// A spec's smeared layers must reproduce the mass of the discrete body it carries to this
+/// relative tolerance (`from_magnet_plate` makes them equal by construction)...
+const CONSISTENT_MASS_REL: f64 = 1e-9;
+/// ...and its centre of mass to this distance, m (scattered magnets move the discrete centre of
+/// mass by µm; an edited layer or mirror moves it by mm).
+const CONSISTENT_COM_M: f64 = 1e-4;
 
 /// Rigid-body properties of the plate, about its centre of mass in the axes of frame T.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -38,17 +44,22 @@ pub struct RigidBody {
     pub inertia_kg_m2: [[f64; 3]; 3],
 }
 
-fn parts(spec: &PlateSpec) -> Vec<MassPart> {
+type Part = (f64, Vector3<f64>, Matrix3<f64>);
+
+/// The smeared body's parts in frame G: layers as full-planform boxes of density × fill
+/// fraction, side mirrors as boxes; the corner point mass is added separately.
+fn smeared_parts(spec: &PlateSpec) -> Vec<Part> {
     let mut out = Vec::new();
     let (a, b) = (spec.length_x_m, spec.width_y_m);
     let mut z0 = 0.0;
     for layer in &spec.layers {
         let m = a * b * layer.thickness_m * layer.density_kg_m3 * layer.mass_fraction;
-        out.push(MassPart {
-            mass_kg: m,
-            centre_g_m: Vector3::new(0.0, 0.0, z0 + 0.5 * layer.thickness_m),
-            size_m: Vector3::new(a, b, layer.thickness_m),
-        });
+        let size = [a, b, layer.thickness_m];
+        out.push((
+            m,
+            Vector3::new(0.0, 0.0, z0 + 0.5 * layer.thickness_m),
+            cuboid_inertia(m, &size),
+        ));
         z0 += layer.thickness_m;
     }
     for mirror in &spec.side_mirrors {
@@ -59,69 +70,105 @@ fn parts(spec: &PlateSpec) -> Vec<MassPart> {
         let (centre, size) = match mirror.face {
             MirrorFace::PlusX | MirrorFace::MinusX => (
                 Vector3::new(sc, 0.0, zc),
-                Vector3::new(mirror.thickness_m, mirror.length_m, mirror.height_m),
+                [mirror.thickness_m, mirror.length_m, mirror.height_m],
             ),
             MirrorFace::PlusY | MirrorFace::MinusY => (
                 Vector3::new(0.0, sc, zc),
-                Vector3::new(mirror.length_m, mirror.thickness_m, mirror.height_m),
+                [mirror.length_m, mirror.thickness_m, mirror.height_m],
             ),
         };
-        out.push(MassPart {
-            mass_kg: m,
-            centre_g_m: centre,
-            size_m: size,
-        });
-    }
-    if spec.corner_mass_kg > 0.0 {
-        let p = spec.corner_mass_position_g_m;
-        out.push(MassPart {
-            mass_kg: spec.corner_mass_kg,
-            centre_g_m: Vector3::new(p[0], p[1], p[2]),
-            size_m: Vector3::zeros(),
-        });
+        out.push((m, centre, cuboid_inertia(m, &size)));
     }
     out
 }
 
+fn corner_part(spec: &PlateSpec) -> Option<Part> {
+    (spec.corner_mass_kg > 0.0).then(|| {
+        (
+            spec.corner_mass_kg,
+            Vector3::from(spec.corner_mass_position_g_m),
+            Matrix3::zeros(),
+        )
+    })
+}
+
 impl RigidBody {
-    /// Mass properties from the spec's volumes and densities (the magnet layer counts with its
-    /// fill fraction, `Layer::mass_fraction`).
+    /// The plant's rigid body: the spec's discrete body (`discrete_rigid_body`, from the
+    /// magnet-plate geometry) if it has one, else the smeared layers ([`RigidBody::smeared`]);
+    /// in both cases plus the corner point mass. Errors if the spec's layers and mirrors do not
+    /// reproduce the discrete body's mass (relative 1e-9) and centre of mass (0.1 mm), i.e.
+    /// when a file edited the layers but kept the reference plate's discrete body.
     pub fn from_spec(spec: &PlateSpec) -> Result<Self, String> {
         spec.validate()?;
-        let ps = parts(spec);
-        let mass: f64 = ps.iter().map(|p| p.mass_kg).sum();
-        if mass <= 0.0 {
+        let Some(d) = &spec.discrete_rigid_body else {
+            return Self::smeared(spec);
+        };
+        let s = combine_parts(&smeared_parts(spec));
+        let dcom = Vector3::from(d.com_g_m);
+        let (dm, dc) = (
+            (s.mass_kg - d.mass_kg).abs() / d.mass_kg,
+            (s.com_build_m - dcom).norm(),
+        );
+        if !(d.mass_kg > 0.0 && dm <= CONSISTENT_MASS_REL && dc <= CONSISTENT_COM_M) {
             return Err(format!(
-                "plate spec: expected a positive total mass, got {mass} kg"
+                "plate spec key discrete_rigid_body: expected the mass ({} kg) and centre of \
+                 mass ({:?} m) of the layers and side mirrors, got {} kg at {:?} m (build the \
+                 spec with PlateSpec::from_magnet_plate, or set discrete_rigid_body to null to \
+                 use the layers)",
+                s.mass_kg,
+                [s.com_build_m.x, s.com_build_m.y, s.com_build_m.z],
+                d.mass_kg,
+                d.com_g_m
             ));
         }
-        let com = ps
-            .iter()
-            .fold(Vector3::zeros(), |acc, p| acc + p.centre_g_m * p.mass_kg)
-            / mass;
-        let mut inertia = Matrix3::zeros();
-        for p in &ps {
-            let s = p.size_m;
-            let own = Matrix3::from_diagonal(&Vector3::new(
-                s.y * s.y + s.z * s.z,
-                s.x * s.x + s.z * s.z,
-                s.x * s.x + s.y * s.y,
-            )) * (p.mass_kg / 12.0);
-            let r = p.centre_g_m - com;
-            let shift = (Matrix3::identity() * r.dot(&r) - r * r.transpose()) * p.mass_kg;
-            inertia += own + shift;
+        let mut parts = vec![(d.mass_kg, dcom, d.inertia())];
+        parts.extend(corner_part(spec));
+        Self::from_parts(&parts)
+    }
+
+    /// Mass properties of the smeared model: layer volumes × densities × fill fractions
+    /// (`Layer::mass_fraction`), side mirrors and the corner mass. This is exactly the rigid
+    /// part of the Ritz mass matrix (test `ritz_rigid_mass_matrix_equals_volumes_times_densities`);
+    /// for the reference plate it has the discrete body's mass and centre of mass but I_x, I_y
+    /// 4.7 % lower, because the 45°-rotated edge magnets overhang the carrier by up to 12.5 mm.
+    pub fn smeared(spec: &PlateSpec) -> Result<Self, String> {
+        spec.validate()?;
+        let mut parts = smeared_parts(spec);
+        parts.extend(corner_part(spec));
+        Self::from_parts(&parts)
+    }
+
+    /// Mass properties of the discrete magnet plate (`MagnetPlate::mass_properties`), centre of
+    /// mass expressed in the plate model's frame G ([`plate_frame_origin_b_m`]).
+    pub fn from_geometry(plate: &MagnetPlate) -> Result<Self, String> {
+        plate.validate()?;
+        let origin = Vector3::from(plate_frame_origin_b_m(plate)?);
+        let mp = plate.mass_properties();
+        Self::from_mass_properties(&mp, &origin)
+    }
+
+    fn from_mass_properties(
+        mp: &MassProperties,
+        origin_b_m: &Vector3<f64>,
+    ) -> Result<Self, String> {
+        if !(mp.mass_kg > 0.0 && mp.mass_kg.is_finite()) {
+            return Err(format!(
+                "plate: expected a positive total mass, got {} kg",
+                mp.mass_kg
+            ));
         }
-        let mut i = [[0.0; 3]; 3];
-        for (r, row) in i.iter_mut().enumerate() {
-            for (c, v) in row.iter_mut().enumerate() {
-                *v = inertia[(r, c)];
-            }
-        }
+        let c = mp.com_build_m - origin_b_m;
         Ok(RigidBody {
-            mass_kg: mass,
-            com_g_m: [com.x, com.y, com.z],
-            inertia_kg_m2: i,
+            mass_kg: mp.mass_kg,
+            com_g_m: [c.x, c.y, c.z],
+            inertia_kg_m2: std::array::from_fn(|r| {
+                std::array::from_fn(|k| mp.inertia_kg_m2[(r, k)])
+            }),
         })
+    }
+
+    fn from_parts(parts: &[Part]) -> Result<Self, String> {
+        Self::from_mass_properties(&combine_parts(parts), &Vector3::zeros())
     }
 
     /// Inertia tensor as a nalgebra matrix, kg·m².

@@ -299,9 +299,31 @@ pub struct MassProperties {
 }
 
 /// Inertia of a homogeneous cuboid of mass m and edges (a, b, c) about its centre, own axes.
-fn cuboid_inertia(m: f64, s: &[f64; 3]) -> Matrix3<f64> {
+pub fn cuboid_inertia(m: f64, s: &[f64; 3]) -> Matrix3<f64> {
     let (a2, b2, c2) = (s[0] * s[0], s[1] * s[1], s[2] * s[2]);
     Matrix3::from_diagonal(&Vector3::new(b2 + c2, a2 + c2, a2 + b2)) * (m / 12.0)
+}
+
+/// Mass, centre of mass and inertia about it of rigid parts given as (mass kg, centre m,
+/// inertia about the part's own centre in the common axes kg·m²): the parallel-axis theorem
+/// I = Σ I_k + m_k·(|d_k|²·1 − d_k·d_kᵀ), d_k = c_k − c. The one implementation of this sum:
+/// `rigid_body::RigidBody` uses it too. The centre is in the parts' frame.
+pub fn combine_parts(parts: &[(f64, Vector3<f64>, Matrix3<f64>)]) -> MassProperties {
+    let mass: f64 = parts.iter().map(|p| p.0).sum();
+    let com = parts
+        .iter()
+        .fold(Vector3::zeros(), |acc, p| acc + p.1 * p.0)
+        / mass;
+    let mut inertia = Matrix3::zeros();
+    for (m, c, i) in parts {
+        let d = c - com;
+        inertia += i + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * *m;
+    }
+    MassProperties {
+        mass_kg: mass,
+        com_build_m: com,
+        inertia_kg_m2: inertia,
+    }
 }
 
 impl MagnetPlate {
@@ -335,22 +357,16 @@ impl MagnetPlate {
 
     /// m, centre of mass and inertia tensor about it (parallel-axis theorem over all parts).
     pub fn mass_properties(&self) -> MassProperties {
-        let parts = self.parts();
-        let mass: f64 = parts.iter().map(|p| p.0).sum();
-        let com = parts
-            .iter()
-            .fold(Vector3::zeros(), |acc, p| acc + p.1 * p.0)
-            / mass;
-        let mut inertia = Matrix3::zeros();
-        for (m, c, i) in &parts {
-            let d = c - com;
-            inertia += i + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * *m;
-        }
-        MassProperties {
-            mass_kg: mass,
-            com_build_m: com,
-            inertia_kg_m2: inertia,
-        }
+        combine_parts(&self.parts())
+    }
+
+    /// Total mass (kg) and volume (m³) of the magnets alone: the smeared magnet layer of the
+    /// plate model (`PlateSpec::from_magnet_plate`) takes its density and fill fraction from
+    /// these.
+    pub fn magnet_mass_and_volume(&self) -> (f64, f64) {
+        self.magnets.iter().fold((0.0, 0.0), |(m, v), mag| {
+            (m + mag.volume_m3() * mag.density_kg_m3, v + mag.volume_m3())
+        })
     }
 
     /// Lowest z (m, stator frame) of any magnet at `pose`: the air gap to the coils' top
