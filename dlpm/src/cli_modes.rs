@@ -1,10 +1,16 @@
 //! `dlpm modes`: the plate's modal model (3) from the command line: flexible frequencies,
 //! damping ratios, effective masses, the Table I updating and the rigid body; `--plate` for a
 //! plain homogeneous free rectangular plate; `--shapes out.png` for a Fig. 4-like plot of the
-//! first four mode shapes (drawn by matplotlib through `python/plot_mode_shapes.py`).
+//! first four mode shapes (drawn by matplotlib through `python/plot_mode_shapes.py`);
+//! `--geometry g.json` for the plate model of a geometry file (`PlateSpec::from_geometry`).
+//! The rigid body printed is the plant's (`PlateModel::rigid`: the discrete magnet plate's
+//! mass properties by default), with the smeared layers' inertia (the Ritz model's rigid part)
+//! beside it.
 
 use clap::Args;
+use dlpm::geometry::Geometry;
 use dlpm::plate::{PlateModel, PlateSpec};
+use dlpm::rigid_body::RigidBody;
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -31,6 +37,10 @@ pub struct ModesArgs {
     /// JSON or TOML file overriding any key of the plate spec (`dlpm::plate::PlateSpec`).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    /// Geometry file (JSON/TOML, `dlpm::geometry::Geometry`) whose magnet plate gives the plate
+    /// model (planform, layers, mirrors, discrete rigid body); other keys at their defaults.
+    #[arg(long, value_name = "FILE")]
+    pub geometry: Option<PathBuf>,
     /// Draw the z deflection of the top surface of the first four modes (like Fig. 4) to a PNG.
     #[arg(long, value_name = "OUT.png")]
     pub shapes: Option<PathBuf>,
@@ -87,13 +97,22 @@ fn effective_mass(model: &PlateModel, k: usize) -> (f64, [f64; 2]) {
 pub fn run(args: &ModesArgs) -> Result<(), String> {
     let mut text = String::new();
     let homogeneous = args.plate.is_some();
-    let spec = match (&args.plate, &args.config) {
-        (Some(_), Some(_)) => {
-            return Err("--plate and --config: expected at most one of them, got both".into())
-        }
-        (Some(p), None) => parse_plate(p)?,
-        (None, Some(c)) => load_config(c)?,
-        (None, None) => PlateSpec::default(),
+    let given = [
+        args.plate.is_some(),
+        args.config.is_some(),
+        args.geometry.is_some(),
+    ];
+    if given.iter().filter(|g| **g).count() > 1 {
+        return Err("--plate, --config, --geometry: expected at most one of them, got more".into());
+    }
+    let spec = if let Some(p) = &args.plate {
+        parse_plate(p)?
+    } else if let Some(c) = &args.config {
+        load_config(c)?
+    } else if let Some(g) = &args.geometry {
+        PlateSpec::from_geometry(&Geometry::from_file(g)?)?
+    } else {
+        PlateSpec::default()
     };
     let model = PlateModel::new(&spec)?;
     let f = model.frequencies_hz();
@@ -126,6 +145,12 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
         })
         .collect();
     let rb = &model.rigid;
+    let rb_source = if spec.discrete_rigid_body.is_some() {
+        "discrete magnet plate (geometry)"
+    } else {
+        "smeared layers"
+    };
+    let smeared = RigidBody::smeared(&spec)?;
     let gaps: Vec<f64> = f.windows(2).map(|w| w[1] / w[0] - 1.0).collect();
     let tol = spec.updating.pair_tolerance;
     let near_pairs: Vec<[usize; 2]> = gaps
@@ -141,7 +166,11 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
             "mass_kg": rb.mass_kg,
             "com_g_m": rb.com_g_m,
             "inertia_kg_m2": rb.inertia_kg_m2,
+            "source": rb_source,
         },
+        // The smeared layers' body = the rigid part of the Ritz mass matrix of the flexible
+        // modes (differs from the discrete one by the magnets' overhang, docs/plate.md).
+        "ritz_rigid_body": smeared,
         "updating": model.update,
         "relative_gap_after_mode": gaps,
         // Last controlled (4, paper) → first uncontrolled mode, DESIGN.md §3.4.
@@ -193,7 +222,7 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
         }
         say!(
             text,
-            "rigid body: m = {:.4} kg, centre of mass (frame G) = ({:.2}, {:.2}, {:.2}) mm",
+            "rigid body ({rb_source}): m = {:.4} kg, centre of mass (frame G) = ({:.2}, {:.2}, {:.2}) mm",
             rb.mass_kg,
             1e3 * rb.com_g_m[0],
             1e3 * rb.com_g_m[1],
@@ -212,6 +241,15 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
             i[2][0],
             i[2][1],
             i[2][2]
+        );
+        let si = smeared.inertia_kg_m2;
+        say!(
+            text,
+            "smeared layers (Ritz rigid part): m = {:.4} kg, I diag = ({:.5}, {:.5}, {:.5}) kg m^2",
+            smeared.mass_kg,
+            si[0][0],
+            si[1][1],
+            si[2][2]
         );
         if let Some(u) = &model.update {
             say!(
