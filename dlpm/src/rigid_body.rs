@@ -130,7 +130,7 @@ impl RigidBody {
     /// (`Layer::mass_fraction`), side mirrors and the corner mass. This is exactly the rigid
     /// part of the Ritz mass matrix (test `ritz_rigid_mass_matrix_equals_volumes_times_densities`);
     /// for the reference plate it has the discrete body's mass and centre of mass but I_x, I_y
-    /// 4.7 % lower, because the 45°-rotated edge magnets overhang the carrier by up to 12.5 mm.
+    /// 4.8 % lower, because the 45°-rotated edge magnets overhang the carrier by up to 12.5 mm.
     pub fn smeared(spec: &PlateSpec) -> Result<Self, String> {
         spec.validate()?;
         let mut parts = smeared_parts(spec);
