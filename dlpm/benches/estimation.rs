@@ -4,7 +4,7 @@
 //! `estimate_warm_start`: the usual case, started from the previous sample's estimate (pose
 //! 0.1 mm, 10 µrad, 1 mrad away: one sample at 1 m/s, 0.1 rad/s, 10 rad/s) — 2–3 Gauss–Newton
 //! iterations. `estimate_cold_start`: from the zero pose at a far corner of the stroke (after a
-//! reset) — 4 iterations.
+//! reset) — 4 iterations. `readings_and_jacobian`: one model + Jacobian evaluation.
 //!
 //! Run: `cargo bench -p dlpm --bench estimation`.
 
@@ -42,6 +42,12 @@ fn bench(c: &mut Criterion) {
         q[4] - 1e-5,
         q[5] + 1e-3,
     ];
+    let it_warm = est.estimate_from(&r.y, &prev).map(|e| e.iterations);
+    let it_cold = est.estimate_from(&r.y, &[0.0; 6]).map(|e| e.iterations);
+    println!("iterations: warm {it_warm:?}, cold {it_cold:?}");
+    c.bench_function("readings_and_jacobian", |b| {
+        b.iter(|| black_box(est.readings_and_jacobian(black_box(&prev))))
+    });
     c.bench_function("estimate_warm_start", |b| {
         b.iter(|| black_box(est.estimate_from(black_box(&r.y), black_box(&prev))))
     });
