@@ -80,7 +80,8 @@ pub struct PoseEstimate {
     pub q_stator: [f64; 6],
     /// Gauss–Newton iterations taken.
     pub iterations: usize,
-    /// RMS of the 9 residuals y − h(q̂), m: ≈ noise (0.3 nm) plus the plate's unmodelled
+    /// RMS of the 9 residuals y − h(q), m, at the last linearisation point (within one
+    /// sub-tolerance step of q̂): ≈ noise (0.3 nm) plus the plate's unmodelled
     /// deformation as the rigid fit sees it.
     pub residual_rms_m: f64,
 }
@@ -287,8 +288,9 @@ impl Estimator {
                 .fold(0.0, f64::max);
             last_step = step;
             if step <= self.tolerance_m {
-                let h = self.rigid_readings(&q);
-                let ss: f64 = y.iter().zip(&h).map(|(a, b)| (a - b) * (a - b)).sum();
+                // Residual at the last linearisation point, one step (≤ tolerance) before q̂:
+                // saves a model evaluation and differs by ~|J|·tolerance.
+                let ss = res.norm_squared();
                 return Ok(PoseEstimate {
                     q_metrology: q,
                     q_stator: self.offset.to_stator(&q),
@@ -445,7 +447,8 @@ mod tests {
                 let (t, a) = err_m_rad(&e.q_metrology, &q);
                 worst_t = worst_t.max(t);
                 worst_r = worst_r.max(a);
-                assert!(e.residual_rms_m < 1e-15);
+                // Residual reported one sub-tolerance (1e-13 m) step before q̂.
+                assert!(e.residual_rms_m < 2e-13, "{}", e.residual_rms_m);
             }
             max_it_cold = max_it_cold.max(cold.iterations);
             max_it_warm = max_it_warm.max(warm.iterations);
