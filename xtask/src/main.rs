@@ -237,6 +237,8 @@ fn test() -> Result<(), String> {
         .env("DLPM_BIN", root().join("target/debug/dlpm"))
         .env("DLPM_DIST", &fmu_dir)
         .env("DLPM_ABI_DIR", root().join("target/fmi2-abi"))
+        // `dlpm modes --shapes` draws with this Python's matplotlib.
+        .env("DLPM_PYTHON", &py)
         .status()
         .map_err(|e| format!("cannot run pytest: {e}"))?;
     if !st.success() {
