@@ -609,23 +609,51 @@ impl DirectModel {
         }
         let tpl = self.template(coil)?;
         let c = Vector3::from(coil.center_m);
-        let q = &self.quadrature;
         for (m, f) in plate.magnets.iter().zip(out.iter_mut()) {
-            let rt = m.rot.transpose();
-            let mut f_coil_own = Vector3::zeros();
-            for seg in &tpl.segments {
-                let level = seg.level(q, segment_distance(m, seg, &c, q));
-                // In the magnet's own axes: the field formula needs no rotation per point.
-                let off = rt * (c - m.center_m);
-                for qp in &seg.rules[level] {
-                    let p = rt * qp.p + off;
-                    let b = cuboid_b(&p, &m.half_m, &m.j_own_t);
-                    f_coil_own += (rt * qp.e).cross(&b);
-                }
-            }
-            *f = -(m.rot * f_coil_own);
+            *f = self.force_on_placed_magnet(tpl, m, &c);
         }
         Ok(())
+    }
+
+    /// Force per ampere (N/A) on magnet `index` of `plate` alone from `coil`: one entry of
+    /// `forces_on_magnets` (same rule, same numbers) at 1/n_M of its cost, for the pair tables
+    /// of `crate::coupling`.
+    pub fn force_on_magnet(
+        &self,
+        plate: &PlacedPlate,
+        index: usize,
+        coil: &Coil,
+    ) -> Result<Vector3<f64>, String> {
+        let m = plate.magnets.get(index).ok_or_else(|| {
+            format!(
+                "force_on_magnet index: expected < {}, got {index}",
+                plate.magnets.len()
+            )
+        })?;
+        let tpl = self.template(coil)?;
+        Ok(self.force_on_placed_magnet(tpl, m, &Vector3::from(coil.center_m)))
+    }
+
+    fn force_on_placed_magnet(
+        &self,
+        tpl: &CoilTemplate,
+        m: &PlacedMagnet,
+        c: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        let q = &self.quadrature;
+        let rt = m.rot.transpose();
+        let mut f_coil_own = Vector3::zeros();
+        for seg in &tpl.segments {
+            let level = seg.level(q, segment_distance(m, seg, c, q));
+            // In the magnet's own axes: the field formula needs no rotation per point.
+            let off = rt * (c - m.center_m);
+            for qp in &seg.rules[level] {
+                let p = rt * qp.p + off;
+                let b = cuboid_b(&p, &m.half_m, &m.j_own_t);
+                f_coil_own += (rt * qp.e).cross(&b);
+            }
+        }
+        -(m.rot * f_coil_own)
     }
 
     /// A coil of `layer` (the first in the array) to move around: all coils of a layer share

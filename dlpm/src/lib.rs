@@ -9,6 +9,7 @@
 pub mod cli_controller;
 pub mod cli_em;
 pub mod commutation;
+pub mod coupling;
 pub mod feedback;
 pub mod field;
 pub mod force;

@@ -1,0 +1,894 @@
+//! Coupling tables (issue 5, DESIGN.md §3.3): per coil type (top layer, bottom layer), the
+//! wrench per ampere of eq. (2) (one column of M^r = T·M^M) and the modal force per ampere of
+//! eq. (9) (one column of Φ_f^Iᵀ M^M), as functions of the coil centre's position
+//! Δ = (Δx, Δy, Δz) relative to the plate's centre of mass (plate frame T, zero rotation).
+//!
+//! Build. The force on one magnet depends only on its type (size, 45° orientation, axis of
+//! polarisation: main ±z, Halbach ±û, ±v̂) and on the relative position d = c − p_j; it is
+//! linear in the polarisation, so a −z magnet sees minus the +z force. The table grid spacing
+//! divides the magnet lattice (τ_p/10 = 2.5 mm for τ_p = 25 mm) and every magnet of a type sits
+//! on the same sub-lattice, so at every table node c the offsets c − p_j of all 281 magnets are
+//! nodes of a per-type pair lattice. The pair lattice is evaluated with the direct model
+//! (`DirectModel::force_on_magnet`, the rule of `forces_on_magnets`), then each table node is
+//! the exact sum Σ_j s_j f_t(c − p_j): no interaction range is truncated and no pair value is
+//! interpolated, so the nodes equal the direct model to rounding. Torques use the lever arms
+//! p_j (eq. (2)), modal forces the rows of Φ_f^I at the magnet centres (eq. (9)).
+//!
+//! Interpolation: cubic Hermite per axis with node derivatives from central differences
+//! (one-sided second-order differences at the ends), tensor product in x, y, z: C¹ across cells,
+//! error O(h³).
+//!
+//! Cache: postcard payload framed by magic, key, length and an FNV-1a checksum, written to a
+//! temporary file and renamed, so that a concurrent writer or a truncated file is never read as
+//! valid; a bad file is rebuilt.
+
+use crate::force::DirectModel;
+use crate::geometry::{Geometry, Layer, Pose};
+use crate::plate::PlateModel;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Number of wrench outputs [Fx Fy Fz τx τy τz] (N/A, N·m/A).
+pub const N_WRENCH: usize = 6;
+/// Cache file format version: bump when the table layout or the build changes.
+const FORMAT_VERSION: u64 = 1;
+const MAGIC: &[u8; 8] = b"DLPMCPL1";
+
+/// Grid of the tables. The xy spacing must divide the magnet lattice (`build` checks it).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TableSpec {
+    /// Node spacing in Δx and Δy, m (default τ_p/10 = 2.5 mm: 20 nodes per 50 mm period).
+    pub spacing_xy_m: f64,
+    /// Node spacing in Δz, m.
+    pub spacing_z_m: f64,
+    /// Half range of Δx and Δy, m; `None`: the active-coil window (half a quadrant) widened
+    /// by the yaw limit, so that every active coil at every pose of the stroke is inside.
+    pub xy_half_range_m: Option<f64>,
+    /// Gap range (m) of the table; `None`: the stroke's [min, max] gap widened by the height
+    /// change that the tilt limits make at the window's edge.
+    pub gap_range_m: Option<[f64; 2]>,
+}
+
+impl Default for TableSpec {
+    fn default() -> Self {
+        TableSpec {
+            spacing_xy_m: 0.0025,
+            spacing_z_m: 0.0005,
+            xy_half_range_m: None,
+            gap_range_m: None,
+        }
+    }
+}
+
+/// Regular 3-D grid: node (i, j, k) at (x0 + i·hx, y0 + j·hy, z0 + k·hz), m.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Grid3 {
+    pub origin_m: [f64; 3],
+    pub spacing_m: [f64; 3],
+    pub n: [usize; 3],
+}
+
+impl Grid3 {
+    pub fn upper_m(&self, axis: usize) -> f64 {
+        self.origin_m[axis] + self.spacing_m[axis] * (self.n[axis] - 1) as f64
+    }
+    pub fn n_nodes(&self) -> usize {
+        self.n[0] * self.n[1] * self.n[2]
+    }
+}
+
+/// One coil type's table: outputs [Fx Fy Fz τx τy τz F_f1 … F_fnf] per ampere at every node,
+/// node-major (x fastest, then y, then z), outputs innermost; stored as f32 (7 significant
+/// digits, far below the 0.2 % budget) to halve the size.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CouplingTable {
+    pub layer: Layer,
+    pub grid: Grid3,
+    pub n_out: usize,
+    pub values: Vec<f32>,
+    /// max |output| over the nodes (N/A, N·m/A), the "peak" of each output.
+    pub peak: Vec<f64>,
+}
+
+/// Hermite weights on the 4-node window starting at `start` for coordinate u (in cells).
+#[inline]
+fn axis_weights(u: f64, n: usize) -> (usize, [f64; 4]) {
+    let i = (u.floor() as isize).clamp(0, n as isize - 2) as usize;
+    let t = u - i as f64;
+    let (t2, t3) = (t * t, t * t * t);
+    let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
+    let h10 = t3 - 2.0 * t2 + t;
+    let h01 = -2.0 * t3 + 3.0 * t2;
+    let h11 = t3 - t2;
+    let start = i.saturating_sub(1).min(n - 4);
+    let mut w = [0.0; 4];
+    w[i - start] += h00;
+    w[i + 1 - start] += h01;
+    // h·f'(k) as a stencil on the window
+    let deriv = |k: usize, coef: f64, w: &mut [f64; 4]| {
+        if k == 0 {
+            w[0] += coef * -1.5;
+            w[1] += coef * 2.0;
+            w[2] += coef * -0.5;
+        } else if k == n - 1 {
+            w[k - start] += coef * 1.5;
+            w[k - 1 - start] += coef * -2.0;
+            w[k - 2 - start] += coef * 0.5;
+        } else {
+            w[k + 1 - start] += coef * 0.5;
+            w[k - 1 - start] += coef * -0.5;
+        }
+    };
+    deriv(i, h10, &mut w);
+    deriv(i + 1, h11, &mut w);
+    (start, w)
+}
+
+impl CouplingTable {
+    /// Outputs per ampere at Δ (m, plate frame), written into `out` (length n_out). Err when Δ
+    /// is outside the grid (beyond a 1e-9 m tolerance), naming the axis.
+    pub fn eval(&self, delta_m: &[f64; 3], out: &mut [f64]) -> Result<(), String> {
+        if out.len() != self.n_out {
+            return Err(format!(
+                "coupling eval out: expected length {}, got {}",
+                self.n_out,
+                out.len()
+            ));
+        }
+        let g = &self.grid;
+        let mut starts = [0usize; 3];
+        let mut ws = [[0.0; 4]; 3];
+        for a in 0..3 {
+            let x = delta_m[a];
+            if !(x >= g.origin_m[a] - 1e-9 && x <= g.upper_m(a) + 1e-9) {
+                return Err(format!(
+                    "coupling table ({}) Δ{}: expected in [{}, {}] m, got {x}",
+                    self.layer.name(),
+                    ["x", "y", "z"][a],
+                    g.origin_m[a],
+                    g.upper_m(a)
+                ));
+            }
+            let u = (x - g.origin_m[a]) / g.spacing_m[a];
+            (starts[a], ws[a]) = axis_weights(u, g.n[a]);
+        }
+        out.iter_mut().for_each(|o| *o = 0.0);
+        let no = self.n_out;
+        for (kz, wz) in ws[2].iter().enumerate() {
+            for (ky, wy) in ws[1].iter().enumerate() {
+                let wzy = wz * wy;
+                let row = ((starts[2] + kz) * g.n[1] + starts[1] + ky) * g.n[0] + starts[0];
+                for (kx, wx) in ws[0].iter().enumerate() {
+                    let w = wzy * wx;
+                    let v = &self.values[(row + kx) * no..(row + kx + 1) * no];
+                    for (o, vi) in out.iter_mut().zip(v) {
+                        *o += w * *vi as f64;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Both coil types' tables and the key of everything they depend on.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CouplingTables {
+    pub key: u64,
+    pub n_flexible: usize,
+    pub top: CouplingTable,
+    pub bottom: CouplingTable,
+}
+
+/// FNV-1a, 64 bit: the cache key and the payload checksum (not cryptographic; it detects
+/// truncation and corruption, and distinguishes configurations).
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// Hash of everything the tables depend on: geometry, plate spec, quadrature, table spec,
+/// format version.
+pub fn table_key(model: &DirectModel, plate: &PlateModel, spec: &TableSpec) -> Result<u64, String> {
+    let g = serde_json::to_string(model.geometry()).map_err(|e| format!("geometry: {e}"))?;
+    let p = serde_json::to_string(&plate.spec).map_err(|e| format!("plate spec: {e}"))?;
+    let t = serde_json::to_string(spec).map_err(|e| format!("table spec: {e}"))?;
+    let text = format!("v{FORMAT_VERSION}|{g}|{p}|{:?}|{t}", model.quadrature());
+    Ok(fnv1a64(text.as_bytes()))
+}
+
+/// A group of magnets with the same shape, orientation, height and polarisation axis.
+struct MagnetType {
+    rep: usize,
+    /// (magnet index, lattice offset (m_x, m_y) from the representative in cells, scale s_j).
+    members: Vec<(usize, [i64; 2], f64)>,
+}
+
+fn group_magnets(geometry: &Geometry, h: f64) -> Result<Vec<MagnetType>, String> {
+    let mags = &geometry.plate.magnets;
+    let mut types: Vec<MagnetType> = Vec::new();
+    for (j, m) in mags.iter().enumerate() {
+        let pj = Vector3::from(m.polarization_t);
+        let mut placed = false;
+        for t in types.iter_mut() {
+            let r = &mags[t.rep];
+            let pr = Vector3::from(r.polarization_t);
+            let same_shape = r.size_m == m.size_m
+                && r.rotation_z_deg == m.rotation_z_deg
+                && r.center_m[2] == m.center_m[2];
+            let parallel = pj.cross(&pr).norm() <= 1e-9 * pr.norm_squared();
+            if !(same_shape && parallel) {
+                continue;
+            }
+            let mut off = [0i64; 2];
+            for a in 0..2 {
+                let c = (m.center_m[a] - r.center_m[a]) / h;
+                if (c - c.round()).abs() > 1e-6 {
+                    return Err(format!(
+                        "coupling spacing_xy_m: magnet {j} is {} m from magnet {} along {}, \
+                         not a multiple of the spacing {h} m (the pair lattice needs one)",
+                        m.center_m[a] - r.center_m[a],
+                        t.rep,
+                        ["x", "y"][a]
+                    ));
+                }
+                off[a] = c.round() as i64;
+            }
+            t.members.push((j, off, pj.dot(&pr) / pr.norm_squared()));
+            placed = true;
+            break;
+        }
+        if !placed {
+            types.push(MagnetType {
+                rep: j,
+                members: vec![(j, [0, 0], 1.0)],
+            });
+        }
+    }
+    Ok(types)
+}
+
+/// Runs `work(i)` for i in 0..n on `threads` threads; the calling thread logs progress.
+fn parallel_for<T: Send>(
+    n: usize,
+    threads: usize,
+    log: &dyn Fn(&str),
+    what: &str,
+    work: &(dyn Fn(usize) -> Result<T, String> + Sync),
+) -> Result<Vec<T>, String> {
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let results: Vec<Result<Vec<(usize, T)>, String>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads.max(1))
+            .map(|_| {
+                s.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        if i >= n {
+                            break;
+                        }
+                        mine.push((i, work(i)?));
+                        done.fetch_add(1, Ordering::Relaxed);
+                    }
+                    Ok(mine)
+                })
+            })
+            .collect();
+        let mut last = 0;
+        while handles.iter().any(|h| !h.is_finished()) {
+            std::thread::sleep(std::time::Duration::from_millis(50));
+            let d = done.load(Ordering::Relaxed);
+            if d * 10 / n.max(1) > last * 10 / n.max(1) {
+                log(&format!("{what}: {d}/{n}"));
+                last = d;
+            }
+        }
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err("worker thread panicked".into()))
+            })
+            .collect()
+    });
+    let mut out: Vec<Option<T>> = (0..n).map(|_| None).collect();
+    for r in results {
+        for (i, v) in r? {
+            out[i] = Some(v);
+        }
+    }
+    out.into_iter()
+        .enumerate()
+        .map(|(i, v)| v.ok_or_else(|| format!("{what}: item {i} not computed")))
+        .collect()
+}
+
+/// Grid of one layer from the spec and the geometry.
+pub fn layer_grid(model: &DirectModel, spec: &TableSpec, layer: Layer) -> Result<Grid3, String> {
+    let g = model.geometry();
+    let check = |name: &str, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(format!(
+                "coupling {name}: expected a finite value > 0, got {v}"
+            ))
+        }
+    };
+    check("spacing_xy_m", spec.spacing_xy_m)?;
+    check("spacing_z_m", spec.spacing_z_m)?;
+    let d = &g.coils.design;
+    let window =
+        0.5 * (d.n_across as f64 * d.pitch_across_m).max(d.n_along as f64 * d.pitch_along_m);
+    let half = match spec.xy_half_range_m {
+        Some(v) => {
+            check("xy_half_range_m", v)?;
+            v
+        }
+        None => window * (1.0 + g.stroke.max_rz_rad) + 1e-6,
+    };
+    let [gap_lo, gap_hi] = match spec.gap_range_m {
+        Some(r) => {
+            if !(r[0].is_finite() && r[1].is_finite() && r[0] > 0.0 && r[1] > r[0]) {
+                return Err(format!(
+                    "coupling gap_range_m: expected 0 < lo < hi, got [{}, {}]",
+                    r[0], r[1]
+                ));
+            }
+            r
+        }
+        None => {
+            let tilt = 2.0 * g.stroke.max_tilt_rad * window;
+            [
+                (g.stroke.min_gap_m - tilt).max(1e-4),
+                g.stroke.max_gap_m + tilt,
+            ]
+        }
+    };
+    let h = spec.spacing_xy_m;
+    let n_half = (half / h).ceil() as usize;
+    let nz = (((gap_hi - gap_lo) / spec.spacing_z_m).ceil() as usize + 1).max(4);
+    let coil_z = model.layer_coil(layer)?.center_m[2];
+    let com_z = g.plate.mass_properties().com_build_m.z;
+    // Δz = coil_z − (gap + com height): the lowest node is the largest gap
+    let z0 = coil_z - com_z - (gap_lo + (nz - 1) as f64 * spec.spacing_z_m);
+    let n_xy = 2 * n_half + 1;
+    if n_xy < 4 {
+        return Err(format!(
+            "coupling xy_half_range_m: expected ≥ 1.5 spacings, got {half}"
+        ));
+    }
+    Ok(Grid3 {
+        origin_m: [-(n_half as f64) * h, -(n_half as f64) * h, z0],
+        spacing_m: [h, h, spec.spacing_z_m],
+        n: [n_xy, n_xy, nz],
+    })
+}
+
+/// Magnet centres (frame T of the geometry) and Φ_f^I rows (frame T of the plate model; the
+/// geometry's build frame B and the plate spec's frame G are the same frame) per magnet.
+fn magnet_data(model: &DirectModel, plate: &PlateModel) -> (Vec<Vector3<f64>>, Vec<Vec<[f64; 3]>>) {
+    let g = model.geometry();
+    let com = g.plate.mass_properties().com_build_m;
+    let centers = g.plate.magnet_centers_plate_m();
+    let pts: Vec<[f64; 3]> = centers
+        .iter()
+        .map(|p| plate.g_to_t([p.x + com.x, p.y + com.y, p.z + com.z]))
+        .collect();
+    let phi = plate.phi_input(&pts);
+    let nf = plate.n_flexible();
+    let rows = (0..centers.len())
+        .map(|j| {
+            (0..nf)
+                .map(|k| [phi[(3 * j, k)], phi[(3 * j + 1, k)], phi[(3 * j + 2, k)]])
+                .collect()
+        })
+        .collect();
+    (centers, rows)
+}
+
+fn build_layer(
+    model: &DirectModel,
+    plate: &PlateModel,
+    spec: &TableSpec,
+    layer: Layer,
+    threads: usize,
+    log: &dyn Fn(&str),
+) -> Result<CouplingTable, String> {
+    let grid = layer_grid(model, spec, layer)?;
+    let h = spec.spacing_xy_m;
+    let types = group_magnets(model.geometry(), h)?;
+    let at_origin = model.place(&Pose::from_array([0.0; 6]));
+    let coil0 = model.layer_coil(layer)?;
+    let (centers, phi_rows) = magnet_data(model, plate);
+    let nf = plate.n_flexible();
+    let n_out = N_WRENCH + nf;
+    let [nx, ny, nz] = grid.n;
+
+    // Pair lattice of type t: index k ∈ [k_lo, k_hi] per axis covers i − m_j for every node i
+    // and member j; offset d = origin + k·h − p_rep.
+    struct Pair {
+        k_lo: [i64; 2],
+        nk: [usize; 2],
+    }
+    let pairs: Vec<Pair> = types
+        .iter()
+        .map(|t| {
+            let mut k_lo = [0i64; 2];
+            let mut nk = [0usize; 2];
+            for a in 0..2 {
+                let mmax = t.members.iter().map(|m| m.1[a]).max().unwrap_or(0);
+                let mmin = t.members.iter().map(|m| m.1[a]).min().unwrap_or(0);
+                k_lo[a] = -mmax;
+                nk[a] = (grid.n[a] as i64 - 1 - mmin - k_lo[a] + 1) as usize;
+            }
+            Pair { k_lo, nk }
+        })
+        .collect();
+    let n_pair: usize = pairs.iter().map(|p| p.nk[0] * p.nk[1] * nz).sum();
+    log(&format!(
+        "coupling {}: {} magnet types, {} pair evaluations, {} table nodes",
+        layer.name(),
+        types.len(),
+        n_pair,
+        grid.n_nodes()
+    ));
+    // rows of the pair lattices: (type, z, ky)
+    let mut rows: Vec<(usize, usize, usize)> = Vec::new();
+    for (t, p) in pairs.iter().enumerate() {
+        for iz in 0..nz {
+            rows.extend((0..p.nk[1]).map(|ky| (t, iz, ky)));
+        }
+    }
+    let pair_rows = parallel_for(
+        rows.len(),
+        threads,
+        log,
+        &format!("coupling {} pair rows", layer.name()),
+        &|r| {
+            let (t, iz, ky) = rows[r];
+            let rep = types[t].rep;
+            let p = centers[rep];
+            let dy = grid.origin_m[1] + (pairs[t].k_lo[1] + ky as i64) as f64 * h - p.y;
+            let z = grid.origin_m[2] + iz as f64 * grid.spacing_m[2];
+            let mut coil = coil0.clone();
+            (0..pairs[t].nk[0])
+                .map(|kx| {
+                    let dx = grid.origin_m[0] + (pairs[t].k_lo[0] + kx as i64) as f64 * h - p.x;
+                    // the coil at offset d from the representative magnet's centre
+                    coil.center_m = [p.x + dx, p.y + dy, z];
+                    model.force_on_magnet(&at_origin, rep, &coil)
+                })
+                .collect::<Result<Vec<_>, String>>()
+        },
+    )?;
+    // pair lattice lookup: row index of (t, iz, ky)
+    let mut row_base = vec![0usize; types.len()];
+    for t in 1..types.len() {
+        row_base[t] = row_base[t - 1] + nz * pairs[t - 1].nk[1];
+    }
+    let pair = |t: usize, iz: usize, kx: i64, ky: i64| -> Vector3<f64> {
+        let (ux, uy) = (
+            (kx - pairs[t].k_lo[0]) as usize,
+            (ky - pairs[t].k_lo[1]) as usize,
+        );
+        pair_rows[row_base[t] + iz * pairs[t].nk[1] + uy][ux]
+    };
+
+    // Assembly: every node is the exact sum over the magnets.
+    let members: Vec<(usize, usize, [i64; 2], f64)> = types
+        .iter()
+        .enumerate()
+        .flat_map(|(t, ty)| ty.members.iter().map(move |m| (t, m.0, m.1, m.2)))
+        .collect();
+    let node_rows = parallel_for(
+        ny * nz,
+        threads,
+        log,
+        &format!("coupling {} assembly", layer.name()),
+        &|r| {
+            let (iy, iz) = (r % ny, r / ny);
+            let mut row = vec![0f32; nx * n_out];
+            let mut acc = vec![0.0; n_out];
+            for ix in 0..nx {
+                acc.iter_mut().for_each(|a| *a = 0.0);
+                for &(t, j, m, s) in &members {
+                    let f = s * pair(t, iz, ix as i64 - m[0], iy as i64 - m[1]);
+                    let tq = centers[j].cross(&f);
+                    acc[0] += f.x;
+                    acc[1] += f.y;
+                    acc[2] += f.z;
+                    acc[3] += tq.x;
+                    acc[4] += tq.y;
+                    acc[5] += tq.z;
+                    for (k, ph) in phi_rows[j].iter().enumerate() {
+                        acc[N_WRENCH + k] += ph[0] * f.x + ph[1] * f.y + ph[2] * f.z;
+                    }
+                }
+                for (o, a) in row[ix * n_out..(ix + 1) * n_out].iter_mut().zip(&acc) {
+                    *o = *a as f32;
+                }
+            }
+            Ok(row)
+        },
+    )?;
+    let values: Vec<f32> = node_rows.into_iter().flatten().collect();
+    let mut peak = vec![0.0f64; n_out];
+    for node in values.chunks(n_out) {
+        for (p, v) in peak.iter_mut().zip(node) {
+            *p = p.max((*v as f64).abs());
+        }
+    }
+    Ok(CouplingTable {
+        layer,
+        grid,
+        n_out,
+        values,
+        peak,
+    })
+}
+
+impl CouplingTables {
+    /// Builds both tables from the direct model and the plate's mode shapes on `threads`
+    /// threads, logging progress through `log`.
+    pub fn build(
+        model: &DirectModel,
+        plate: &PlateModel,
+        spec: &TableSpec,
+        threads: usize,
+        log: &dyn Fn(&str),
+    ) -> Result<Self, String> {
+        let key = table_key(model, plate, spec)?;
+        let top = build_layer(model, plate, spec, Layer::Top, threads, log)?;
+        let bottom = build_layer(model, plate, spec, Layer::Bottom, threads, log)?;
+        Ok(CouplingTables {
+            key,
+            n_flexible: plate.n_flexible(),
+            top,
+            bottom,
+        })
+    }
+
+    pub fn table(&self, layer: Layer) -> &CouplingTable {
+        match layer {
+            Layer::Top => &self.top,
+            Layer::Bottom => &self.bottom,
+        }
+    }
+
+    /// Outputs per ampere of a `layer` coil at Δ (m, plate frame): [W (6); F_f (n_f)].
+    pub fn eval(&self, layer: Layer, delta_m: &[f64; 3], out: &mut [f64]) -> Result<(), String> {
+        self.table(layer).eval(delta_m, out)
+    }
+
+    /// Cache file framing: magic, key, payload length, payload, checksum of the payload.
+    pub fn to_bytes(&self) -> Result<Vec<u8>, String> {
+        let payload = postcard::to_stdvec(self).map_err(|e| format!("coupling cache: {e}"))?;
+        let mut out = Vec::with_capacity(payload.len() + 32);
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&self.key.to_le_bytes());
+        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        out.extend_from_slice(&payload);
+        out.extend_from_slice(&fnv1a64(&payload).to_le_bytes());
+        Ok(out)
+    }
+
+    /// Parses a cache file; Err (with the reason) on a wrong magic, key, length or checksum.
+    pub fn from_bytes(bytes: &[u8], expected_key: u64) -> Result<Self, String> {
+        let u64_at = |o: usize| -> Result<u64, String> {
+            bytes
+                .get(o..o + 8)
+                .and_then(|s| s.try_into().ok())
+                .map(u64::from_le_bytes)
+                .ok_or_else(|| format!("coupling cache: truncated at byte {o} of {}", bytes.len()))
+        };
+        if bytes.get(..8) != Some(MAGIC.as_slice()) {
+            return Err("coupling cache: bad magic".into());
+        }
+        let key = u64_at(8)?;
+        if key != expected_key {
+            return Err(format!(
+                "coupling cache key: expected {expected_key:016x}, got {key:016x}"
+            ));
+        }
+        let len = u64_at(16)? as usize;
+        if bytes.len() != 24 + len + 8 {
+            return Err(format!(
+                "coupling cache length: expected {} bytes, got {}",
+                24 + len + 8,
+                bytes.len()
+            ));
+        }
+        let payload = &bytes[24..24 + len];
+        if u64_at(24 + len)? != fnv1a64(payload) {
+            return Err("coupling cache: checksum mismatch".into());
+        }
+        let t: CouplingTables =
+            postcard::from_bytes(payload).map_err(|e| format!("coupling cache payload: {e}"))?;
+        if t.key != expected_key {
+            return Err("coupling cache: payload key differs from the header".into());
+        }
+        for tab in [&t.top, &t.bottom] {
+            if tab.values.len() != tab.grid.n_nodes() * tab.n_out
+                || tab.n_out != N_WRENCH + t.n_flexible
+                || tab.grid.n.iter().any(|n| *n < 4)
+            {
+                return Err("coupling cache: inconsistent table dimensions".into());
+            }
+        }
+        Ok(t)
+    }
+
+    /// Cache path of a key in `dir`.
+    pub fn cache_path(dir: &Path, key: u64) -> PathBuf {
+        dir.join(format!("coupling-{key:016x}.bin"))
+    }
+
+    /// Writes atomically: a unique temporary file in `dir`, synced, then renamed over the
+    /// final name (a reader sees the old file, the new one, or none, never a partial file).
+    pub fn save(&self, dir: &Path) -> Result<PathBuf, String> {
+        use std::io::Write;
+        std::fs::create_dir_all(dir).map_err(|e| format!("coupling cache dir {dir:?}: {e}"))?;
+        let path = Self::cache_path(dir, self.key);
+        static COUNTER: AtomicUsize = AtomicUsize::new(0);
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_nanos())
+            .unwrap_or(0);
+        let tmp = dir.join(format!(
+            ".coupling-{:016x}.{}.{}.{}.tmp",
+            self.key,
+            std::process::id(),
+            nanos,
+            COUNTER.fetch_add(1, Ordering::Relaxed)
+        ));
+        let bytes = self.to_bytes()?;
+        let result = (|| {
+            let mut f = std::fs::File::create(&tmp)?;
+            f.write_all(&bytes)?;
+            f.sync_all()?;
+            std::fs::rename(&tmp, &path)
+        })();
+        if let Err(e) = result {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(format!("coupling cache write {path:?}: {e}"));
+        }
+        Ok(path)
+    }
+
+    /// Loads the cached tables of this configuration from `dir`, or builds (logging progress)
+    /// and saves them when the file is missing or bad (the reason is logged).
+    pub fn load_or_build(
+        dir: &Path,
+        model: &DirectModel,
+        plate: &PlateModel,
+        spec: &TableSpec,
+        threads: usize,
+        log: &dyn Fn(&str),
+    ) -> Result<Self, String> {
+        let key = table_key(model, plate, spec)?;
+        let path = Self::cache_path(dir, key);
+        match std::fs::read(&path) {
+            Ok(bytes) => match Self::from_bytes(&bytes, key) {
+                Ok(t) => {
+                    log(&format!("coupling tables loaded from {path:?}"));
+                    return Ok(t);
+                }
+                Err(e) => log(&format!("{e}: rebuilding {path:?}")),
+            },
+            Err(e) => log(&format!("coupling cache {path:?}: {e}: building")),
+        }
+        let t = Self::build(model, plate, spec, threads, log)?;
+        t.save(dir)?;
+        log(&format!("coupling tables saved to {path:?}"));
+        Ok(t)
+    }
+}
+
+/// Reference outputs from the direct model at Δ: [W; Φ_f^Iᵀ F_M] (the check of the tables).
+pub fn direct_outputs(
+    model: &DirectModel,
+    plate: &PlateModel,
+    layer: Layer,
+    delta_m: &[f64; 3],
+) -> Result<Vec<f64>, String> {
+    let (_, phi_rows) = magnet_data(model, plate);
+    let mut f = vec![Vector3::zeros(); model.n_magnets()];
+    let w = model.relative_forces(layer, &Vector3::from(*delta_m), &mut f)?;
+    let mut out = w.to_vec();
+    let nf = plate.n_flexible();
+    out.extend((0..nf).map(|k| {
+        f.iter()
+            .zip(&phi_rows)
+            .map(|(fj, ph)| ph[k][0] * fj.x + ph[k][1] * fj.y + ph[k][2] * fj.z)
+            .sum::<f64>()
+    }));
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::force::Quadrature;
+    use crate::plate::PlateSpec;
+    use crate::rng::Rng;
+
+    /// Worst |table − direct| / peak per output over `n` random Δ in the grid (a margin of half a
+    /// cell inside in x, y); returns (worst ratio per output, Δ of the overall worst).
+    fn compare(
+        model: &DirectModel,
+        plate: &PlateModel,
+        tables: &CouplingTables,
+        layer: Layer,
+        n: usize,
+        seed: u64,
+    ) -> Vec<f64> {
+        let tab = tables.table(layer);
+        let g = &tab.grid;
+        let mut rng = Rng::new(seed);
+        let mut worst = vec![0.0f64; tab.n_out];
+        let mut out = vec![0.0; tab.n_out];
+        for _ in 0..n {
+            let d: [f64; 3] = std::array::from_fn(|a| {
+                g.origin_m[a] + rng.uniform() * (g.upper_m(a) - g.origin_m[a])
+            });
+            tab.eval(&d, &mut out).unwrap();
+            let r = direct_outputs(model, plate, layer, &d).unwrap();
+            for o in 0..tab.n_out {
+                worst[o] = worst[o].max((out[o] - r[o]).abs() / tab.peak[o]);
+            }
+        }
+        worst
+    }
+
+    fn fmt(v: &[f64]) -> String {
+        v.iter()
+            .map(|x| format!("{x:.2e}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+
+    fn setup() -> (DirectModel, PlateModel) {
+        let g = Geometry::reference();
+        (
+            DirectModel::new(&g, Quadrature::default()).unwrap(),
+            PlateModel::new(&PlateSpec::default()).unwrap(),
+        )
+    }
+
+    /// Sub-range (|Δx|, |Δy| ≤ 25 mm, full gap range, the full-range spacing) so that the dev
+    /// profile test stays well under a minute; the full range is `full_range_tables_…` (ignored).
+    #[test]
+    fn tables_match_the_direct_model_within_0_2_percent_of_each_peak_at_200_random_positions() {
+        let (model, plate) = setup();
+        let spec = TableSpec {
+            xy_half_range_m: Some(0.025),
+            ..TableSpec::default()
+        };
+        let t0 = std::time::Instant::now();
+        let tables =
+            CouplingTables::build(&model, &plate, &spec, 2, &|s| eprintln!("{s}")).unwrap();
+        eprintln!("build {:.1} s", t0.elapsed().as_secs_f64());
+        for (layer, seed) in [(Layer::Top, 1), (Layer::Bottom, 2)] {
+            let worst = compare(&model, &plate, &tables, layer, 100, seed);
+            let max = worst.iter().cloned().fold(0.0, f64::max);
+            println!(
+                "{} worst error / peak per output: {}; max {max:.2e}",
+                layer.name(),
+                fmt(&worst)
+            );
+            assert!(max < 2e-3, "{}: {max}", layer.name());
+        }
+    }
+
+    #[test]
+    fn nodes_equal_the_direct_model_exactly() {
+        let (model, plate) = setup();
+        let spec = TableSpec {
+            xy_half_range_m: Some(0.005),
+            gap_range_m: Some([0.001, 0.0025]),
+            ..TableSpec::default()
+        };
+        let tables = CouplingTables::build(&model, &plate, &spec, 2, &|_| {}).unwrap();
+        let tab = &tables.top;
+        let g = &tab.grid;
+        let mut out = vec![0.0; tab.n_out];
+        for (i, j, k) in [(0, 0, 0), (1, 2, 3), (2, 1, 1)] {
+            let d = [
+                g.origin_m[0] + i as f64 * g.spacing_m[0],
+                g.origin_m[1] + j as f64 * g.spacing_m[1],
+                g.origin_m[2] + k as f64 * g.spacing_m[2],
+            ];
+            tab.eval(&d, &mut out).unwrap();
+            let r = direct_outputs(&model, &plate, Layer::Top, &d).unwrap();
+            for o in 0..tab.n_out {
+                assert!(
+                    (out[o] - r[o]).abs() <= 1e-6 * tab.peak[o] + 1e-12,
+                    "{o}: {} {}",
+                    out[o],
+                    r[o]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_truncated_or_corrupted_cache_is_rejected_and_rebuilt() {
+        let (model, plate) = setup();
+        let spec = TableSpec {
+            xy_half_range_m: Some(0.005),
+            gap_range_m: Some([0.001, 0.0025]),
+            ..TableSpec::default()
+        };
+        let dir = std::env::temp_dir().join(format!("dlpm-coupling-test-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let t = CouplingTables::load_or_build(&dir, &model, &plate, &spec, 2, &|_| {}).unwrap();
+        let path = CouplingTables::cache_path(&dir, t.key);
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(CouplingTables::from_bytes(&bytes, t.key).unwrap(), t);
+        assert!(CouplingTables::from_bytes(&bytes[..bytes.len() - 1], t.key).is_err());
+        let mut bad = bytes.clone();
+        bad[100] ^= 1;
+        assert!(CouplingTables::from_bytes(&bad, t.key).is_err());
+        assert!(CouplingTables::from_bytes(&bytes, t.key ^ 1).is_err());
+        std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
+        let log = std::sync::Mutex::new(String::new());
+        let t2 = CouplingTables::load_or_build(&dir, &model, &plate, &spec, 2, &|s| {
+            log.lock().unwrap().push_str(s)
+        })
+        .unwrap();
+        assert_eq!(t2, t);
+        assert!(log.lock().unwrap().contains("rebuilding"));
+        let t3 = CouplingTables::load_or_build(&dir, &model, &plate, &spec, 2, &|_| {}).unwrap();
+        assert_eq!(t3, t);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// Full range, full gap range: build time, size, interpolation time and the worst errors at
+    /// 200 random positions per layer. `cargo test -p dlpm --lib full_range -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn full_range_tables_match_the_direct_model_within_0_2_percent() {
+        let (model, plate) = setup();
+        let spec = TableSpec::default();
+        let t0 = std::time::Instant::now();
+        let tables =
+            CouplingTables::build(&model, &plate, &spec, 2, &|s| eprintln!("{s}")).unwrap();
+        println!("build {:.1} s", t0.elapsed().as_secs_f64());
+        let bytes = tables.to_bytes().unwrap();
+        println!("size {} bytes; grid {:?}", bytes.len(), tables.top.grid);
+        let mut out = vec![0.0; tables.top.n_out];
+        let n = 200_000;
+        let t1 = std::time::Instant::now();
+        let mut s = 0.0;
+        for i in 0..n {
+            let x = -0.17 + 0.34 * (i as f64 / n as f64);
+            let d = [x, 0.3 * x, tables.top.grid.origin_m[2] + 0.001];
+            tables.eval(Layer::Top, &d, &mut out).unwrap();
+            s += out[2];
+        }
+        println!(
+            "eval {:.0} ns per coil ({s:.3})",
+            t1.elapsed().as_nanos() as f64 / n as f64
+        );
+        for (layer, seed) in [(Layer::Top, 11), (Layer::Bottom, 12)] {
+            let worst = compare(&model, &plate, &tables, layer, 200, seed);
+            let max = worst.iter().cloned().fold(0.0, f64::max);
+            println!("{} peaks {}", layer.name(), fmt(&tables.table(layer).peak));
+            println!(
+                "{} worst error / peak: {}; max {max:.2e}",
+                layer.name(),
+                fmt(&worst)
+            );
+            assert!(max < 2e-3);
+        }
+    }
+}
