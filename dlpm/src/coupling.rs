@@ -40,7 +40,7 @@ const MAGIC: &[u8; 8] = b"DLPMCPL1";
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TableSpec {
-    /// Node spacing in Δx and Δy, m (default τ_p/10 = 2.5 mm: 20 nodes per 50 mm period).
+    /// Node spacing in Δx and Δy, m (default τ_p/12 = 2.083 mm: 24 nodes per 50 mm period).
     pub spacing_xy_m: f64,
     /// Node spacing in Δz, m.
     pub spacing_z_m: f64,
@@ -55,8 +55,8 @@ pub struct TableSpec {
 impl Default for TableSpec {
     fn default() -> Self {
         TableSpec {
-            spacing_xy_m: 0.0025,
-            spacing_z_m: 0.0005,
+            spacing_xy_m: 0.025 / 12.0,
+            spacing_z_m: 0.0004,
             xy_half_range_m: None,
             gap_range_m: None,
         }
@@ -395,7 +395,7 @@ fn magnet_data(model: &DirectModel, plate: &PlateModel) -> (Vec<Vector3<f64>>, V
     (centers, rows)
 }
 
-fn build_layer(
+pub fn build_layer(
     model: &DirectModel,
     plate: &PlateModel,
     spec: &TableSpec,
@@ -764,29 +764,34 @@ mod tests {
         )
     }
 
-    /// Sub-range (|Δx|, |Δy| ≤ 25 mm, full gap range, the full-range spacing) so that the dev
-    /// profile test stays well under a minute; the full range is `full_range_tables_…` (ignored).
+    /// Top layer (the harder one: 1 mm below the magnets), sub-range |Δx|, |Δy| ≤ 12.5 mm (the
+    /// sums still span the whole plate) and the stroke's gap range 0.5–3 mm, at the default
+    /// spacing, so that the dev-profile test stays under a minute; the full range and both layers
+    /// are `full_range_tables_…` (ignored).
     #[test]
     fn tables_match_the_direct_model_within_0_2_percent_of_each_peak_at_200_random_positions() {
         let (model, plate) = setup();
         let spec = TableSpec {
-            xy_half_range_m: Some(0.025),
+            xy_half_range_m: Some(0.0125),
+            gap_range_m: Some([0.0005, 0.003]),
             ..TableSpec::default()
         };
         let t0 = std::time::Instant::now();
-        let tables =
-            CouplingTables::build(&model, &plate, &spec, 2, &|s| eprintln!("{s}")).unwrap();
+        let top = build_layer(&model, &plate, &spec, Layer::Top, 2, &|s| eprintln!("{s}")).unwrap();
         eprintln!("build {:.1} s", t0.elapsed().as_secs_f64());
-        for (layer, seed) in [(Layer::Top, 1), (Layer::Bottom, 2)] {
-            let worst = compare(&model, &plate, &tables, layer, 100, seed);
-            let max = worst.iter().cloned().fold(0.0, f64::max);
-            println!(
-                "{} worst error / peak per output: {}; max {max:.2e}",
-                layer.name(),
-                fmt(&worst)
-            );
-            assert!(max < 2e-3, "{}: {max}", layer.name());
-        }
+        let tables = CouplingTables {
+            key: 0,
+            n_flexible: plate.n_flexible(),
+            bottom: top.clone(),
+            top,
+        };
+        let worst = compare(&model, &plate, &tables, Layer::Top, 200, 1);
+        let max = worst.iter().cloned().fold(0.0, f64::max);
+        println!(
+            "top worst error / peak per output: {}; max {max:.2e}",
+            fmt(&worst)
+        );
+        assert!(max < 2e-3, "{max}");
     }
 
     #[test]
