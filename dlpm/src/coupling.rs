@@ -797,9 +797,11 @@ mod tests {
     #[test]
     fn nodes_equal_the_direct_model_exactly() {
         let (model, plate) = setup();
+        // coarse and small: these tests check exactness at nodes and the cache, not accuracy
         let spec = TableSpec {
-            xy_half_range_m: Some(0.005),
-            gap_range_m: Some([0.001, 0.0025]),
+            spacing_xy_m: 0.025 / 6.0,
+            xy_half_range_m: Some(0.0085),
+            gap_range_m: Some([0.001, 0.0022]),
             ..TableSpec::default()
         };
         let tables = CouplingTables::build(&model, &plate, &spec, 2, &|_| {}).unwrap();
@@ -828,9 +830,11 @@ mod tests {
     #[test]
     fn a_truncated_or_corrupted_cache_is_rejected_and_rebuilt() {
         let (model, plate) = setup();
+        // coarse and small: these tests check exactness at nodes and the cache, not accuracy
         let spec = TableSpec {
-            xy_half_range_m: Some(0.005),
-            gap_range_m: Some([0.001, 0.0025]),
+            spacing_xy_m: 0.025 / 6.0,
+            xy_half_range_m: Some(0.0085),
+            gap_range_m: Some([0.001, 0.0022]),
             ..TableSpec::default()
         };
         let dir = std::env::temp_dir().join(format!("dlpm-coupling-test-{}", std::process::id()));
