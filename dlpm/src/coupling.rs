@@ -155,22 +155,29 @@ impl CouplingTable {
             let u = (x - g.origin_m[a]) / g.spacing_m[a];
             (starts[a], ws[a]) = axis_weights(u, g.n[a]);
         }
+        self.accumulate(&starts, &ws, out);
+        Ok(())
+    }
+}
+
+impl CouplingTable {
+    fn accumulate(&self, starts: &[usize; 3], ws: &[[f64; 4]; 3], out: &mut [f64]) {
+        let (g, no) = (&self.grid, self.n_out);
         out.iter_mut().for_each(|o| *o = 0.0);
-        let no = self.n_out;
         for (kz, wz) in ws[2].iter().enumerate() {
             for (ky, wy) in ws[1].iter().enumerate() {
                 let wzy = wz * wy;
                 let row = ((starts[2] + kz) * g.n[1] + starts[1] + ky) * g.n[0] + starts[0];
-                for (kx, wx) in ws[0].iter().enumerate() {
+                // the 4 x-nodes of a row are contiguous: one slice, no per-node bounds checks
+                let block = &self.values[row * no..(row + 4) * no];
+                for (node, wx) in block.chunks_exact(no).zip(&ws[0]) {
                     let w = wzy * wx;
-                    let v = &self.values[(row + kx) * no..(row + kx + 1) * no];
-                    for (o, vi) in out.iter_mut().zip(v) {
+                    for (o, vi) in out.iter_mut().zip(node) {
                         *o += w * *vi as f64;
                     }
                 }
             }
         }
-        Ok(())
     }
 }
 
@@ -808,6 +815,23 @@ mod tests {
         let tab = &tables.top;
         let g = &tab.grid;
         let mut out = vec![0.0; tab.n_out];
+        let t0 = std::time::Instant::now();
+        let n = 100_000;
+        let mut acc = 0.0;
+        for i in 0..n {
+            let u = i as f64 / n as f64;
+            let d = [
+                g.origin_m[0] + u * (g.upper_m(0) - g.origin_m[0]),
+                g.origin_m[1] + (1.0 - u) * (g.upper_m(1) - g.origin_m[1]),
+                g.origin_m[2] + 0.5 * u * (g.upper_m(2) - g.origin_m[2]),
+            ];
+            tab.eval(&d, &mut out).unwrap();
+            acc += out[2];
+        }
+        println!(
+            "eval {:.0} ns per coil ({acc:.3e})",
+            t0.elapsed().as_nanos() as f64 / n as f64
+        );
         for (i, j, k) in [(0, 0, 0), (1, 2, 3), (2, 1, 1)] {
             let d = [
                 g.origin_m[0] + i as f64 * g.spacing_m[0],
