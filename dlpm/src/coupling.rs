@@ -924,4 +924,73 @@ mod tests {
             assert!(max < 2e-3);
         }
     }
+
+    /// The error of neglecting the coil's orientation relative to the plate: the direct model at
+    /// rotated poses (|χ|, |ψ| = 1 mrad, |ζ| = 10 mrad) vs [R·F; R·τ; F_f] from the table at
+    /// Δ = Rᵀ(c − t). `cargo test -p dlpm --lib coupling::tests::rotation -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn rotation_neglect_error_is_below_0_3_percent_for_1_mrad_tilt_and_below_5_percent_for_10_mrad_yaw(
+    ) {
+        let (model, plate) = setup();
+        let spec = TableSpec {
+            xy_half_range_m: Some(0.0125),
+            gap_range_m: Some([0.0005, 0.003]),
+            ..TableSpec::default()
+        };
+        let tab = build_layer(&model, &plate, &spec, Layer::Top, 2, &|_| {}).unwrap();
+        let (_, phi_rows) = magnet_data(&model, &plate);
+        let coil = model.layer_coil(Layer::Top).unwrap();
+        let c = Vector3::from(coil.center_m);
+        let com_z = model.geometry().plate.mass_properties().com_build_m.z;
+        for rot in [
+            [1e-3, 0.0, 0.0],
+            [0.0, 1e-3, 0.0],
+            [0.0, 0.0, 10e-3],
+            [1e-3, -1e-3, 10e-3],
+        ] {
+            let mut worst = vec![0.0f64; tab.n_out];
+            for d0 in [[0.004, -0.003], [-0.008, 0.006], [0.0, 0.0]] {
+                let pose = Pose::from_array([
+                    c.x - d0[0],
+                    c.y - d0[1],
+                    0.0015 + com_z,
+                    rot[0],
+                    rot[1],
+                    rot[2],
+                ]);
+                let r = pose.rotation();
+                let delta = r.transpose() * (c - pose.translation());
+                let mut out = vec![0.0; tab.n_out];
+                tab.eval(&[delta.x, delta.y, delta.z], &mut out).unwrap();
+                let f_t = r * Vector3::new(out[0], out[1], out[2]);
+                let tq_t = r * Vector3::new(out[3], out[4], out[5]);
+                let (f, w) = model.coil_forces(&pose, &coil).unwrap();
+                let mut direct = w.to_vec();
+                for k in 0..plate.n_flexible() {
+                    direct.push(
+                        f.iter()
+                            .zip(&phi_rows)
+                            .map(|(fj, ph)| {
+                                let fp = r.transpose() * fj;
+                                ph[k][0] * fp.x + ph[k][1] * fp.y + ph[k][2] * fp.z
+                            })
+                            .sum::<f64>(),
+                    );
+                }
+                let mut table = vec![f_t.x, f_t.y, f_t.z, tq_t.x, tq_t.y, tq_t.z];
+                table.extend_from_slice(&out[6..]);
+                for o in 0..tab.n_out {
+                    worst[o] = worst[o].max((table[o] - direct[o]).abs() / tab.peak[o]);
+                }
+            }
+            let max = worst.iter().cloned().fold(0.0, f64::max);
+            println!(
+                "rotation {rot:?}: worst / peak {}; max {max:.2e}",
+                fmt(&worst)
+            );
+            let bound = if rot[2] == 0.0 { 3e-3 } else { 5e-2 };
+            assert!(max < bound, "{rot:?}: {max} ≥ {bound}");
+        }
+    }
 }
