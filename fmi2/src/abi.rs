@@ -894,23 +894,47 @@ pub unsafe fn cancel_step<S: Slave>(c: fmi2Component) -> fmi2Status {
     call::<S>(c, Func::CancelStep, |_| fmi2Status::fmi2OK)
 }
 
+/// Shared body of the `fmi2Get*Status` functions. Each defines at most one status kind
+/// (`defined`, answered by `answer`); any other kind is `fmi2Discard` with a message saying why.
+unsafe fn status<S: Slave, T>(
+    c: fmi2Component,
+    func: Func,
+    kind: fmi2StatusKind,
+    value: *mut T,
+    defined: Option<fmi2StatusKind>,
+    answer: impl FnOnce(&Instance<S>) -> T,
+    why: &str,
+) -> fmi2Status {
+    call::<S>(c, func, |inst| {
+        if value.is_null() {
+            return inst.fail(func, "value is NULL");
+        }
+        if Some(kind) == defined {
+            *value = answer(inst);
+            fmi2Status::fmi2OK
+        } else {
+            inst.ctx
+                .error(&format!("{}: status kind {}: {why}", func.name(), kind.0));
+            fmi2Status::fmi2Discard
+        }
+    })
+}
+
 pub unsafe fn get_status<S: Slave>(
     c: fmi2Component,
     kind: fmi2StatusKind,
     value: *mut fmi2Status,
 ) -> fmi2Status {
-    call::<S>(c, Func::GetStatus, |inst| {
-        if value.is_null() {
-            return inst.fail(Func::GetStatus, "value is NULL");
-        }
-        if kind == fmi2StatusKind::DO_STEP_STATUS {
-            *value = inst.last_step_status;
-            fmi2Status::fmi2OK
-        } else {
-            inst.ctx.error(&format!("fmi2GetStatus: status kind {} is not defined for fmi2GetStatus (only fmi2DoStepStatus = 0)", kind.0));
-            fmi2Status::fmi2Discard
-        }
-    })
+    let defined = Some(fmi2StatusKind::DO_STEP_STATUS);
+    status::<S, _>(
+        c,
+        Func::GetStatus,
+        kind,
+        value,
+        defined,
+        |i| i.last_step_status,
+        "only fmi2DoStepStatus = 0 is defined here",
+    )
 }
 
 pub unsafe fn get_real_status<S: Slave>(
@@ -918,18 +942,16 @@ pub unsafe fn get_real_status<S: Slave>(
     kind: fmi2StatusKind,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    call::<S>(c, Func::GetRealStatus, |inst| {
-        if value.is_null() {
-            return inst.fail(Func::GetRealStatus, "value is NULL");
-        }
-        if kind == fmi2StatusKind::LAST_SUCCESSFUL_TIME {
-            *value = inst.time;
-            fmi2Status::fmi2OK
-        } else {
-            inst.ctx.error(&format!("fmi2GetRealStatus: status kind {} is not defined for Real (only fmi2LastSuccessfulTime = 2)", kind.0));
-            fmi2Status::fmi2Discard
-        }
-    })
+    let defined = Some(fmi2StatusKind::LAST_SUCCESSFUL_TIME);
+    status::<S, _>(
+        c,
+        Func::GetRealStatus,
+        kind,
+        value,
+        defined,
+        |i| i.time,
+        "only fmi2LastSuccessfulTime = 2 is defined for Real",
+    )
 }
 
 pub unsafe fn get_integer_status<S: Slave>(
@@ -937,16 +959,15 @@ pub unsafe fn get_integer_status<S: Slave>(
     kind: fmi2StatusKind,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
-    call::<S>(c, Func::GetIntegerStatus, |inst| {
-        if value.is_null() {
-            return inst.fail(Func::GetIntegerStatus, "value is NULL");
-        }
-        inst.ctx.error(&format!(
-            "fmi2GetIntegerStatus: status kind {}: FMI 2.0 defines no Integer status",
-            kind.0
-        ));
-        fmi2Status::fmi2Discard
-    })
+    status::<S, _>(
+        c,
+        Func::GetIntegerStatus,
+        kind,
+        value,
+        None,
+        |_| 0,
+        "FMI 2.0 defines no Integer status",
+    )
 }
 
 pub unsafe fn get_boolean_status<S: Slave>(
@@ -954,19 +975,17 @@ pub unsafe fn get_boolean_status<S: Slave>(
     kind: fmi2StatusKind,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    call::<S>(c, Func::GetBooleanStatus, |inst| {
-        if value.is_null() {
-            return inst.fail(Func::GetBooleanStatus, "value is NULL");
-        }
-        if kind == fmi2StatusKind::TERMINATED {
-            // The slave never asks the master to stop: failures are reported as errors instead.
-            *value = fmi2False;
-            fmi2Status::fmi2OK
-        } else {
-            inst.ctx.error(&format!("fmi2GetBooleanStatus: status kind {} is not defined for Boolean (only fmi2Terminated = 3)", kind.0));
-            fmi2Status::fmi2Discard
-        }
-    })
+    // The slave never asks the master to stop: failures are reported as errors instead.
+    let defined = Some(fmi2StatusKind::TERMINATED);
+    status::<S, _>(
+        c,
+        Func::GetBooleanStatus,
+        kind,
+        value,
+        defined,
+        |_| fmi2False,
+        "only fmi2Terminated = 3 is defined for Boolean",
+    )
 }
 
 pub unsafe fn get_string_status<S: Slave>(
@@ -974,14 +993,14 @@ pub unsafe fn get_string_status<S: Slave>(
     kind: fmi2StatusKind,
     value: *mut fmi2String,
 ) -> fmi2Status {
-    call::<S>(c, Func::GetStringStatus, |inst| {
-        if value.is_null() {
-            return inst.fail(Func::GetStringStatus, "value is NULL");
-        }
-        inst.ctx.error(&format!(
-            "fmi2GetStringStatus: status kind {}: no asynchronous step is ever pending in this FMU",
-            kind.0
-        ));
-        fmi2Status::fmi2Discard
-    })
+    let why = "no asynchronous step is ever pending in this FMU";
+    status::<S, _>(
+        c,
+        Func::GetStringStatus,
+        kind,
+        value,
+        None,
+        |_| std::ptr::null(),
+        why,
+    )
 }

@@ -235,6 +235,14 @@ impl Decl {
     }
 }
 
+/// `decl` for element k of an array, with `{k}` in its description replaced by k + 1.
+fn numbered(decl: Decl) -> impl Fn(usize) -> Decl {
+    move |k| Decl {
+        description: decl.description.replace("{k}", &(k + 1).to_string()),
+        ..decl.clone()
+    }
+}
+
 /// Builds the table; each call declares one variable or array and returns its handle.
 #[derive(Default)]
 pub struct TableBuilder {
@@ -308,6 +316,28 @@ impl TableBuilder {
             Some(Value::String(start.into())),
         ))
     }
+    /// `name[1..=len]` in consecutive value references, element k (0-based) declared by
+    /// `decl(k)` with start value `start(k)`.
+    fn array(
+        &mut self,
+        name: &str,
+        len: usize,
+        vtype: VarType,
+        decl: impl Fn(usize) -> Decl,
+        start: impl Fn(usize) -> Value,
+    ) -> usize {
+        let first = self.vars.len();
+        for k in 0..len {
+            self.push(
+                format!("{name}[{}]", k + 1),
+                vtype,
+                &decl(k),
+                Some(start(k)),
+            );
+        }
+        first
+    }
+
     /// `name[1..=len]`, start value `start(k)` for 0-based k; `{k}` in the description is
     /// replaced by the 1-based index.
     pub fn real_array(
@@ -317,19 +347,9 @@ impl TableBuilder {
         decl: Decl,
         start: impl Fn(usize) -> f64,
     ) -> RealArray {
-        let first = self.vars.len();
-        for k in 0..len {
-            let mut d = decl.clone();
-            d.description = decl.description.replace("{k}", &(k + 1).to_string());
-            self.push(
-                format!("{name}[{}]", k + 1),
-                VarType::Real,
-                &d,
-                Some(Value::Real(start(k))),
-            );
-        }
-        RealArray { first, len }
+        self.real_array_with(name, len, numbered(decl), start)
     }
+
     /// Like [`TableBuilder::real_array`] with a declaration per element (mixed units, as in a
     /// pose [x y z χ ψ ζ]).
     pub fn real_array_with(
@@ -339,17 +359,11 @@ impl TableBuilder {
         decl: impl Fn(usize) -> Decl,
         start: impl Fn(usize) -> f64,
     ) -> RealArray {
-        let first = self.vars.len();
-        for k in 0..len {
-            self.push(
-                format!("{name}[{}]", k + 1),
-                VarType::Real,
-                &decl(k),
-                Some(Value::Real(start(k))),
-            );
-        }
+        let first = self.array(name, len, VarType::Real, decl, |k| Value::Real(start(k)));
         RealArray { first, len }
     }
+
+    /// Integer counterpart of [`TableBuilder::real_array`].
     pub fn integer_array(
         &mut self,
         name: &str,
@@ -357,17 +371,9 @@ impl TableBuilder {
         decl: Decl,
         start: impl Fn(usize) -> i32,
     ) -> IntegerArray {
-        let first = self.vars.len();
-        for k in 0..len {
-            let mut d = decl.clone();
-            d.description = decl.description.replace("{k}", &(k + 1).to_string());
-            self.push(
-                format!("{name}[{}]", k + 1),
-                VarType::Integer,
-                &d,
-                Some(Value::Integer(start(k))),
-            );
-        }
+        let first = self.array(name, len, VarType::Integer, numbered(decl), |k| {
+            Value::Integer(start(k))
+        });
         IntegerArray { first, len }
     }
 
