@@ -17,9 +17,57 @@
 //!
 //! Switching (§3.2): amplifier k drives the copy of coil k in quadrant `sel[k]` (1..4).
 
-use crate::coupling::{CouplingTables, N_WRENCH};
+use crate::coupling::{table_key, CouplingTables, TableSpec, N_WRENCH};
+use crate::force::DirectModel;
 use crate::geometry::{CoilArray, Layer, Pose};
+use crate::plate::PlateModel;
 use nalgebra::Vector3;
+use std::path::{Path, PathBuf};
+
+/// Environment variable naming the directory where tables are cached when they are not
+/// shipped (`cargo xtask` points it at `target/dlpm-cache`).
+pub const CACHE_DIR_ENV: &str = "DLPM_CACHE_DIR";
+
+/// Where tables that are not shipped are built and kept: `$DLPM_CACHE_DIR`, else
+/// `$XDG_CACHE_HOME/dlpm`, else `$HOME/.cache/dlpm`, else the system temporary directory.
+pub fn cache_dir() -> PathBuf {
+    let var = |k: &str| {
+        std::env::var_os(k)
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from)
+    };
+    var(CACHE_DIR_ENV)
+        .or_else(|| var("XDG_CACHE_HOME").map(|d| d.join("dlpm")))
+        .or_else(|| var("HOME").map(|d| d.join(".cache").join("dlpm")))
+        .unwrap_or_else(|| std::env::temp_dir().join("dlpm-cache"))
+}
+
+/// The tables of this configuration: loaded from `shipped` (an FMU's resources directory)
+/// when its file for this key is there and valid, else loaded from or built into
+/// [`cache_dir`] (progress through `log`; a default build takes about 90 s on 2 threads).
+pub fn load_tables(
+    shipped: Option<&Path>,
+    model: &DirectModel,
+    plate: &PlateModel,
+    spec: &TableSpec,
+    threads: usize,
+    log: &dyn Fn(&str),
+) -> Result<CouplingTables, String> {
+    let key = table_key(model, plate, spec)?;
+    if let Some(dir) = shipped {
+        let path = CouplingTables::cache_path(dir, key);
+        if let Ok(bytes) = std::fs::read(&path) {
+            match CouplingTables::from_bytes(&bytes, key) {
+                Ok(t) => {
+                    log(&format!("coupling tables loaded from {}", path.display()));
+                    return Ok(t);
+                }
+                Err(e) => log(&format!("shipped coupling tables {}: {e}", path.display())),
+            }
+        }
+    }
+    CouplingTables::load_or_build(&cache_dir(), model, plate, spec, threads, log)
+}
 
 /// Evaluates Γ(q) for a given coil selection. Holds the multiplexer map and nothing that
 /// changes with time, so one value serves every sample.
