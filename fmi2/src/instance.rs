@@ -90,6 +90,11 @@ impl Context {
         }
     }
 
+    /// The FMU's unpacked `resources/` folder, when the master gave a usable location.
+    pub fn resource_dir(&self) -> Option<&std::path::Path> {
+        self.resource_dir.as_deref()
+    }
+
     /// Where a file named by a parameter (such as `config`) is: an absolute path as given; a
     /// relative one first in the FMU's unpacked `resources/` folder, then in the process's
     /// working directory. The error names every place tried.
