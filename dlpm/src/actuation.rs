@@ -69,6 +69,10 @@ pub fn load_tables(
     CouplingTables::load_or_build(&cache_dir(), model, plate, spec, threads, log)
 }
 
+/// How far beyond the tables' smallest gap [`Actuation::gamma_near_contact`] holds the
+/// coupling (m): more than the tables' distance to contact.
+const NEAR_CONTACT_M: f64 = 0.5e-3;
+
 /// Evaluates Γ(q) for a given coil selection. Holds the multiplexer map and nothing that
 /// changes with time, so one value serves every sample.
 #[derive(Clone, Debug)]
@@ -140,6 +144,32 @@ impl Actuation {
         sel: &[i32],
         out: &mut [f64],
     ) -> Result<(), String> {
+        self.columns(tables, q_r, sel, out, false).map(|_| ())
+    }
+
+    /// As [`Actuation::gamma`], but a coil closer to the magnets than the tables reach (the
+    /// last ≈ 0.15 mm before contact, below the stroke's minimum gap) gets the coupling of the
+    /// tables' smallest gap instead of an error, so that a falling plate can be followed to
+    /// contact. Returns whether that happened (the coupling there is then too small by about
+    /// the field's growth over the missing distance, e^{π·Δg/τ_p} − 1 ≈ 2 % at 0.15 mm).
+    pub fn gamma_near_contact(
+        &self,
+        tables: &CouplingTables,
+        q_r: &[f64; 6],
+        sel: &[i32],
+        out: &mut [f64],
+    ) -> Result<bool, String> {
+        self.columns(tables, q_r, sel, out, true)
+    }
+
+    fn columns(
+        &self,
+        tables: &CouplingTables,
+        q_r: &[f64; 6],
+        sel: &[i32],
+        out: &mut [f64],
+        clamp_near_contact: bool,
+    ) -> Result<bool, String> {
         self.check_selection(sel)?;
         let n_out = self.n_out;
         if out.len() != n_out * self.copies.len() {
@@ -154,18 +184,29 @@ impl Actuation {
         let r = pose.rotation();
         let rt = r.transpose();
         let p = pose.translation();
+        let mut clamped = false;
         for (k, (col, s)) in out.chunks_exact_mut(n_out).zip(sel).enumerate() {
             let (layer, c) = self.copies[k][(*s - 1) as usize];
             let d = rt * (Vector3::from(c) - p);
+            let mut d = [d.x, d.y, d.z];
+            if clamp_near_contact {
+                // Δz grows as the gap shrinks; the top of the grid is the smallest gap.
+                let g = &tables.table(layer).grid;
+                let top = g.upper_m(2);
+                if d[2] > top && d[2] <= top + NEAR_CONTACT_M {
+                    d[2] = top;
+                    clamped = true;
+                }
+            }
             tables
-                .eval(layer, &[d.x, d.y, d.z], col)
+                .eval(layer, &d, col)
                 .map_err(|e| format!("amplifier {} (sel {s}): {e}", k + 1))?;
             let f = r * Vector3::new(col[0], col[1], col[2]);
             let t = r * Vector3::new(col[3], col[4], col[5]);
             col[..3].copy_from_slice(f.as_slice());
             col[3..6].copy_from_slice(t.as_slice());
         }
-        Ok(())
+        Ok(clamped)
     }
 
     /// Γ i: the wrench W (6, N and N·m) and the modal forces F_f (n_f) that currents `i` (A)

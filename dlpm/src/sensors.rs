@@ -50,15 +50,17 @@ pub struct SensorLayout {
 impl Default for SensorLayout {
     /// For the reference plate levitated with its magnets 1 mm above the stator: side beams at
     /// 8 mm ± 4 mm height (the 18 mm mirror spans 1..19 mm), lateral spacing ±60 mm so a
-    /// ±100 mm stroke keeps them on the 325 mm mirrors; the auxiliary grid spans ±120 mm.
+    /// ±100 mm stroke keeps them on the 325 mm mirrors; the auxiliary grid spans ±100 mm
+    /// (50 mm pitch), so that it stays on the top mirror for plate positions within ±55 mm of
+    /// the metrology origin (the motion experiment's 0.1 m move centred there).
     fn default() -> Self {
         let (lo, hi) = (0.006, 0.014);
         SensorLayout {
             x_beams_yz_m: [[-0.06, lo], [0.06, lo], [0.0, hi]],
             y_beams_xz_m: [[-0.06, lo], [0.06, lo], [0.0, hi]],
             z_beams_xy_m: [[-0.06, -0.06], [0.06, -0.06], [0.0, 0.06]],
-            aux_x_m: [-0.12, -0.06, 0.0, 0.06, 0.12],
-            aux_y_m: [-0.12, -0.06, 0.0, 0.06, 0.12],
+            aux_x_m: [-0.10, -0.05, 0.0, 0.05, 0.10],
+            aux_y_m: [-0.10, -0.05, 0.0, 0.05, 0.10],
             noise_rms_m: 0.3e-9,
             top_table_spacing_m: 0.005,
         }

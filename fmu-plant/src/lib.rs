@@ -1,11 +1,12 @@
-//! `DLPMPlant.fmu`: the plant of the double layer planar motor behind FMI 2.0 Co-Simulation.
+//! `DLPMPlant.fmu`: the plant of the double layer planar motor behind FMI 2.0 Co-Simulation:
+//! `dlpm::plant` (coupling tables, rigid and modal mechanics, interferometers, realism).
 //!
 //! The interface is the contract of DESIGN.md §5 (names are fixed; add, don't rename).
-//!
-//! STATUS: interface only. The physics (coupling tables, rigid and modal mechanics, sensors;
-//! issue 5) has not landed: for now every output holds its initial value (the pose outputs `q`
-//! hold the initial pose, everything else is zero) and the inputs are accepted and range-checked
-//! but have no effect. The README says so too.
+//! Parameters map onto `dlpm::plant::PlantConfig`; a `config` file (JSON/TOML) then overrides
+//! any of its keys (a key in the file wins over the parameter of the same meaning). The
+//! coupling tables of the nominal plate are shipped in `resources/`; other configurations
+//! build theirs into the cache directory (`DLPM_CACHE_DIR`, else `~/.cache/dlpm`), logging
+//! progress in the `logProgress` category.
 
 use fmi2::variables::{Boolean, Integer, IntegerArray, Real, RealArray, Str};
 use fmi2::{Context, Decl, ModelError, ModelInfo, Slave, TableBuilder, View};
@@ -14,6 +15,7 @@ use serde::{Deserialize, Serialize};
 /// Amplifier current limit (A): inputs beyond it are refused by the layer.
 pub const CURRENT_LIMIT_A: f64 = 10.0;
 
+use dlpm::plant::{PlantConfig, PlantInputs, PlantOutputs, PlantState, Realism, N_AMPLIFIERS};
 use dlpm::{POSE_NAMES, POSE_UNITS, WRENCH_NAMES, WRENCH_UNITS};
 
 /// z of the centre of mass at nominal levitation of the reference geometry (m).
@@ -45,11 +47,44 @@ pub struct Vars {
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct State {
-    pose: [f64; 6],
+    plant: PlantState,
 }
 
 pub struct Plant {
-    state: State,
+    plant: dlpm::plant::Plant,
+}
+
+/// The configuration from the parameters, then the `config` file.
+fn config_from(v: &Vars, view: &View, ctx: &Context) -> Result<PlantConfig, String> {
+    let mut c = PlantConfig::default();
+    c.initial_pose[0] = view.real(v.x0);
+    c.initial_pose[1] = view.real(v.y0);
+    c.initial_pose[2] = view.real(v.z0);
+    c.seed = u64::try_from(view.integer(v.seed))
+        .map_err(|_| format!("seed: expected >= 0, got {}", view.integer(v.seed)))?;
+    c.sensors.noise_rms_m = view.real(v.noise_lifm);
+    c.damping_ratio = view.real(v.zeta);
+    c.realism = if view.boolean(v.realism) {
+        Realism::typical()
+    } else {
+        Realism::off()
+    };
+    let file = view.string(v.config);
+    if !file.is_empty() {
+        let path = ctx.resolve_path(file).map_err(|e| format!("config: {e}"))?;
+        c = dlpm::config::apply_file(&c, &path)?;
+    }
+    Ok(c)
+}
+
+fn write_outputs(v: &Vars, view: &mut View, o: &PlantOutputs) {
+    view.reals_mut(v.y).copy_from_slice(&o.readings.y);
+    view.reals_mut(v.zaux).copy_from_slice(&o.readings.zaux);
+    view.reals_mut(v.q).copy_from_slice(&o.q_r);
+    view.reals_mut(v.qf).copy_from_slice(&o.q_f);
+    view.reals_mut(v.w).copy_from_slice(&o.wrench);
+    view.reals_mut(v.ff).copy_from_slice(&o.modal_force);
+    view.set_real(v.gap, o.gap_m);
 }
 
 impl Slave for Plant {
@@ -61,7 +96,7 @@ impl Slave for Plant {
             model_name: "DLPMPlant",
             model_identifier: "DLPMPlant",
             description: "Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. \
-                          STATUS: interface only, outputs hold their initial values (physics not yet implemented)",
+                           Outputs at the end of each step; inputs held over it (zero-order hold).",
             version: env!("CARGO_PKG_VERSION"),
             author: "DLPM co-simulation project",
             default_start_time: 0.0,
@@ -95,25 +130,13 @@ impl Slave for Plant {
         }
     }
 
-    fn initialize(v: &Vars, view: &mut View, _ctx: &mut Context) -> Result<Self, ModelError> {
-        if !view.string(v.config).is_empty() {
-            return Err(ModelError::error(format!(
-                "config `{}`: configuration files are not supported yet (plant physics not implemented)",
-                view.string(v.config)
-            )));
-        }
-        let pose = [
-            view.real(v.x0),
-            view.real(v.y0),
-            view.real(v.z0),
-            0.0,
-            0.0,
-            0.0,
-        ];
-        view.reals_mut(v.q).copy_from_slice(&pose);
-        Ok(Plant {
-            state: State { pose },
-        })
+    fn initialize(v: &Vars, view: &mut View, ctx: &mut Context) -> Result<Self, ModelError> {
+        let config = config_from(v, view, ctx).map_err(ModelError::error)?;
+        let log = |m: &str| ctx.log("logProgress", m);
+        let plant =
+            dlpm::plant::Plant::new(config, ctx.resource_dir(), &log).map_err(ModelError::error)?;
+        write_outputs(v, view, plant.outputs());
+        Ok(Plant { plant })
     }
 
     fn do_step(
@@ -121,19 +144,36 @@ impl Slave for Plant {
         v: &Vars,
         view: &mut View,
         _t: f64,
-        _h: f64,
+        h: f64,
         _ctx: &mut Context,
     ) -> Result<(), ModelError> {
-        view.reals_mut(v.q).copy_from_slice(&self.state.pose);
+        // The layer has checked t against the FMU's time (abi::do_step).
+        let sel: [i32; N_AMPLIFIERS] = std::array::from_fn(|k| view.integers(v.sel)[k]);
+        let mut currents = [0.0; N_AMPLIFIERS];
+        currents.copy_from_slice(view.reals(v.i));
+        self.plant
+            .step(
+                &PlantInputs {
+                    currents_a: &currents,
+                    sel: &sel,
+                },
+                h,
+            )
+            .map_err(ModelError::error)?;
+        write_outputs(v, view, self.plant.outputs());
         Ok(())
     }
 
     fn state(&self) -> State {
-        self.state.clone()
+        State {
+            plant: self.plant.state().clone(),
+        }
     }
 
     fn restore(&mut self, s: &State) {
-        self.state = s.clone();
+        // Only states of this instance's configuration reach here (the layer checks the GUID);
+        // a dimension mismatch cannot happen, and is ignored rather than half-applied.
+        let _ = self.plant.restore(&s.plant);
     }
 }
 

@@ -1,0 +1,751 @@
+//! The plant (issue 5, DESIGN.md §3): the levitated, flexible magnet plate driven by the 40
+//! active coils, seen through the interferometers.
+//!
+//! State: rigid pose q_r and rate (4), the n_f modal coordinates q_f and rates of (3), the
+//! amplifier output currents, the noise generator. Per communication step [t, t + h] with the
+//! master's currents i and selection `sel` held (zero-order hold):
+//! 1. the amplifier current loop (§3.7: first order, bandwidth f_a; off = ideal) gives the
+//!    currents the coils carry; the mechanics see their step average, which makes the impulse
+//!    ∫W dt of the step exact (the position error is O(h²·Δi), below a nanometre per 0.3 A at
+//!    h = 1e-4 s and 5 kHz);
+//! 2. Γ(q_r) of the selected coils from the coupling tables (`actuation`), held over the step
+//!    (evaluated at the step's initial pose): W = M^r i (2) in stator axes about the centre of
+//!    mass, F_f = Φ_f^T M^M i (9);
+//! 3. exact ZOH propagation of the rigid body (with gravity) and of every mode
+//!    (`propagation`), for any h;
+//! 4. contact and range checks (§3.6): the plate's lowest point at z ≤ 0, or the centre of mass
+//!    outside the stroke's x–y range, is an error stating the time and the pose; the state is
+//!    then left at the last valid step;
+//! 5. readings y (9) and zaux (25) at t + h in the metrology frame (with the §3.7 stator-to-
+//!    metrology offset), with seeded white noise.
+//!
+//! Realism (§3.7, [`Realism`]): all zero is the nominal model exactly, i.e. the controller's
+//! model. What it changes: the plate's modulus and an unmodelled corner mass (a different
+//! `PlateModel`: true frequencies and shapes), the metrology offset, the amplifier bandwidth,
+//! and the magnets' remanence and placement scatter (drawn from `seed`).
+
+use crate::actuation::{load_tables, Actuation};
+use crate::coupling::{CouplingTables, TableSpec, N_WRENCH};
+use crate::estimation::MetrologyOffset;
+use crate::force::{DirectModel, Quadrature};
+use crate::geometry::Geometry;
+use crate::plate::{PlateModel, PlateSpec};
+use crate::propagation::{PlateState, Propagator};
+use crate::rng::Rng;
+use crate::sensors::{Readings, SensorLayout, Sensors, N_AUX, N_LIFM};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::sync::Arc;
+
+/// Number of amplifiers (inputs `i`, `sel`).
+pub const N_AMPLIFIERS: usize = 40;
+
+/// The differences between the true plant and the controller's nominal model (§3.7). Every
+/// field at its "off" value (0, factor 1) gives the nominal model exactly.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Realism {
+    /// Per-magnet remanence scatter, relative 1σ (seeded). Typical 0.01.
+    pub remanence_scatter: f64,
+    /// Per-magnet placement scatter in x, y and z, m 1σ (seeded). Typical 50 µm.
+    pub placement_scatter_m: f64,
+    /// Pose of the metrology frame in the stator frame, not known to the controller. Typical
+    /// 100 µm in x and y, 20 µm in z, 50 µrad about z.
+    pub metrology_offset: MetrologyOffset,
+    /// Factor on every Young's modulus of the plate. Typical 0.97 (3 % off).
+    pub modulus_factor: f64,
+    /// Unmodelled point mass (glue, mirror mount), kg, at `corner_mass_position_g_m`. Typical 0.02.
+    pub corner_mass_kg: f64,
+    /// Its position in the plate model's frame G (planform centre, bottom of the magnets), m;
+    /// `None`: the plate spec's default (near the −x −y corner, on top).
+    pub corner_mass_position_g_m: Option<[f64; 3]>,
+    /// Bandwidth of the amplifiers' current loop (first order), Hz; 0 = ideal amplifiers.
+    pub amplifier_bandwidth_hz: f64,
+}
+
+impl Realism {
+    /// Nominal plant: identical to the controller's model.
+    pub fn off() -> Self {
+        Realism {
+            remanence_scatter: 0.0,
+            placement_scatter_m: 0.0,
+            metrology_offset: MetrologyOffset::default(),
+            modulus_factor: 1.0,
+            corner_mass_kg: 0.0,
+            corner_mass_position_g_m: None,
+            amplifier_bandwidth_hz: 0.0,
+        }
+    }
+
+    /// The physically typical magnitudes of DESIGN.md §3.7 (the experiments' default).
+    pub fn typical() -> Self {
+        Realism {
+            remanence_scatter: 0.01,
+            placement_scatter_m: 50e-6,
+            metrology_offset: MetrologyOffset {
+                translation_m: [100e-6, 100e-6, 20e-6],
+                rotation_z_rad: 50e-6,
+            },
+            modulus_factor: 0.97,
+            corner_mass_kg: 0.020,
+            corner_mass_position_g_m: None,
+            amplifier_bandwidth_hz: 5000.0,
+        }
+    }
+
+    /// Whether the magnets differ from the nominal ones (the tables then differ).
+    pub fn magnets_scattered(&self) -> bool {
+        self.remanence_scatter > 0.0 || self.placement_scatter_m > 0.0
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        let nonneg = |k: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(format!(
+                    "realism.{k}: expected a finite value >= 0, got {v}"
+                ))
+            }
+        };
+        nonneg("remanence_scatter", self.remanence_scatter)?;
+        nonneg("placement_scatter_m", self.placement_scatter_m)?;
+        nonneg("corner_mass_kg", self.corner_mass_kg)?;
+        nonneg("amplifier_bandwidth_hz", self.amplifier_bandwidth_hz)?;
+        if !(self.modulus_factor.is_finite() && self.modulus_factor > 0.0) {
+            return Err(format!(
+                "realism.modulus_factor: expected a finite value > 0, got {}",
+                self.modulus_factor
+            ));
+        }
+        let o = &self.metrology_offset;
+        if o.translation_m
+            .iter()
+            .chain([&o.rotation_z_rad])
+            .any(|v| !v.is_finite())
+        {
+            return Err(format!(
+                "realism.metrology_offset: expected finite values, got {o:?}"
+            ));
+        }
+        if self.remanence_scatter > 0.2 || self.placement_scatter_m > 1e-3 {
+            return Err(format!(
+                "realism: scatter beyond the linear range of the tables (remanence ≤ 0.2, \
+                 placement ≤ 1 mm), got {} and {} m",
+                self.remanence_scatter, self.placement_scatter_m
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl Default for Realism {
+    fn default() -> Self {
+        Realism::typical()
+    }
+}
+
+/// Everything the plant depends on (serde: a JSON/TOML `config` file may give any subset of
+/// keys; unknown keys are rejected).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlantConfig {
+    /// Initial pose q_r(0) = [x y z χ ψ ζ] of the centre of mass in the stator frame, m and rad;
+    /// the plate starts at rest and undeformed. Default: nominal levitation (1 mm air gap) at
+    /// the stator centre.
+    pub initial_pose: [f64; 6],
+    /// Seed of the measurement noise and of the magnet scatter.
+    pub seed: u64,
+    /// Modal damping ratio ζ_k of every flexible mode, (3).
+    pub damping_ratio: f64,
+    pub realism: Realism,
+    /// Beams, mirrors' use and noise (`noise_rms_m`, default 0.3 nm).
+    pub sensors: SensorLayout,
+    /// Grid of the coupling tables.
+    pub tables: TableSpec,
+    /// Threads used when tables must be built.
+    pub build_threads: usize,
+}
+
+impl Default for PlantConfig {
+    fn default() -> Self {
+        PlantConfig {
+            initial_pose: Geometry::reference().nominal_pose(0.0, 0.0).to_array(),
+            seed: 1,
+            damping_ratio: 0.01,
+            realism: Realism::typical(),
+            sensors: SensorLayout::default(),
+            tables: TableSpec::default(),
+            build_threads: 2,
+        }
+    }
+}
+
+/// Seeded per-magnet errors (§3.7): remanence factors 1 + σ_B·n and position shifts σ_p·n
+/// (frame T, m), n standard normal, one stream per seed (independent of the noise stream).
+pub fn magnet_scatter(n_magnets: usize, seed: u64, realism: &Realism) -> (Vec<f64>, Vec<[f64; 3]>) {
+    let mut rng = Rng::new(seed ^ 0x6d61_676e_6574_7321);
+    let mut scale = Vec::with_capacity(n_magnets);
+    let mut shift = Vec::with_capacity(n_magnets);
+    for _ in 0..n_magnets {
+        scale.push(1.0 + realism.remanence_scatter * rng.normal());
+        let s = realism.placement_scatter_m;
+        shift.push([s * rng.normal(), s * rng.normal(), s * rng.normal()]);
+    }
+    (scale, shift)
+}
+
+/// The evolving part of the plant (FMU state).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlantState {
+    pub plate: PlateState,
+    /// Currents the coils carry (amplifier outputs), A.
+    pub coil_currents_a: Vec<f64>,
+    pub rng: Rng,
+    /// Time of `plate`, s.
+    pub time_s: f64,
+    /// Whether the coupling was held at the tables' lowest gap (warned once).
+    pub warned_low_gap: bool,
+}
+
+/// The master's inputs of one step.
+pub struct PlantInputs<'a> {
+    /// i[1..40], A (amplifier set-points).
+    pub currents_a: &'a [f64],
+    /// sel[1..40], quadrant 1..4 per amplifier.
+    pub sel: &'a [i32],
+}
+
+/// The outputs after a step (DESIGN.md §5 names in the comments).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PlantOutputs {
+    /// y[1..9] and zaux[1..25], m.
+    pub readings: Readings,
+    /// q[1..6], true pose in the stator frame.
+    pub q_r: [f64; 6],
+    /// qf[1..n_f].
+    pub q_f: Vec<f64>,
+    /// W[1..6], the wrench the coils exerted during the step (N, N·m, stator axes, about the
+    /// centre of mass).
+    pub wrench: [f64; 6],
+    /// Ff[1..n_f], the modal forces of the step.
+    pub modal_force: Vec<f64>,
+    /// gap: lowest point of the plate above the coils' top (z = 0), m.
+    pub gap_m: f64,
+}
+
+/// The plant: models (fixed after construction) and state.
+pub struct Plant {
+    pub config: PlantConfig,
+    geometry: Geometry,
+    plate: PlateModel,
+    tables: Arc<CouplingTables>,
+    actuation: Actuation,
+    propagator: Propagator,
+    sensors: Sensors,
+    state: PlantState,
+    /// Scratch (no allocation per step).
+    gamma: Vec<f64>,
+    acc: Vec<f64>,
+    /// The last outputs.
+    out: PlantOutputs,
+}
+
+impl Plant {
+    /// Builds the plant: the true plate model, the tables of the true magnets (from
+    /// `shipped` when there, else the cache directory; building logs through `log`), the
+    /// sensors. Validates every key.
+    pub fn new(
+        config: PlantConfig,
+        shipped_tables: Option<&Path>,
+        log: &dyn Fn(&str),
+    ) -> Result<Self, String> {
+        config.realism.validate()?;
+        if !(config.damping_ratio.is_finite() && (0.0..1.0).contains(&config.damping_ratio)) {
+            return Err(format!(
+                "damping_ratio: expected a value in [0, 1), got {}",
+                config.damping_ratio
+            ));
+        }
+        if config.build_threads == 0 {
+            return Err("build_threads: expected >= 1, got 0".into());
+        }
+        let geometry = Geometry::reference();
+        let realism = &config.realism;
+        let mut spec = PlateSpec::from_geometry(&geometry)?;
+        spec.damping_ratio = config.damping_ratio;
+        spec.modulus_factor = realism.modulus_factor;
+        spec.corner_mass_kg = realism.corner_mass_kg;
+        if let Some(p) = realism.corner_mass_position_g_m {
+            spec.corner_mass_position_g_m = p;
+        }
+        let plate = PlateModel::new(&spec)?;
+        if realism.magnets_scattered() {
+            // The two-stage table build (per-magnet weights and shifts) is needed for
+            // scattered magnets; until it lands the plant refuses rather than ignoring them.
+            return Err(
+                "realism.remanence_scatter / placement_scatter_m: magnet scatter is not \
+                 implemented in the coupling tables yet; set both to 0"
+                    .into(),
+            );
+        }
+        let model = DirectModel::new(&geometry, Quadrature::default())?;
+        let tables = Arc::new(load_tables(
+            shipped_tables,
+            &model,
+            &plate,
+            &config.tables,
+            config.build_threads,
+            log,
+        )?);
+        Self::from_parts(config, geometry, plate, tables)
+    }
+
+    /// From already built models (tests, benches; `tables` must be those of `plate`).
+    pub fn from_parts(
+        config: PlantConfig,
+        geometry: Geometry,
+        plate: PlateModel,
+        tables: Arc<CouplingTables>,
+    ) -> Result<Self, String> {
+        if tables.n_flexible != plate.n_flexible() {
+            return Err(format!(
+                "plant: tables have {} modes, the plate model {}",
+                tables.n_flexible,
+                plate.n_flexible()
+            ));
+        }
+        let actuation = Actuation::new(&geometry.coils, &tables)?;
+        if actuation.n_amplifiers() != N_AMPLIFIERS {
+            return Err(format!(
+                "plant: expected {N_AMPLIFIERS} amplifiers, the coil array has {}",
+                actuation.n_amplifiers()
+            ));
+        }
+        let propagator = Propagator::new(plate.rigid.clone(), &plate.omega_rad_s, &plate.zeta)?;
+        let sensors = Sensors::new(&plate, config.sensors.clone(), config.seed)?;
+        let q0 = config.initial_pose;
+        if q0.iter().any(|v| !v.is_finite()) {
+            return Err(format!("initial_pose: expected finite values, got {q0:?}"));
+        }
+        let nf = plate.n_flexible();
+        let state = PlantState {
+            plate: PlateState::at_rest(q0, nf),
+            coil_currents_a: vec![0.0; N_AMPLIFIERS],
+            rng: sensors.rng().clone(),
+            time_s: 0.0,
+            warned_low_gap: false,
+        };
+        let n_out = actuation.n_out();
+        let mut plant = Plant {
+            config,
+            geometry,
+            plate,
+            tables,
+            actuation,
+            propagator,
+            sensors,
+            state,
+            gamma: vec![0.0; n_out * N_AMPLIFIERS],
+            acc: vec![0.0; n_out],
+            out: PlantOutputs {
+                q_f: vec![0.0; nf],
+                modal_force: vec![0.0; nf],
+                ..PlantOutputs::default()
+            },
+        };
+        plant.check_limits(&q0, &vec![0.0; nf], 0.0)?;
+        plant.observe()?;
+        plant.state.rng = plant.sensors.rng().clone();
+        Ok(plant)
+    }
+
+    pub fn plate(&self) -> &PlateModel {
+        &self.plate
+    }
+
+    pub fn geometry(&self) -> &Geometry {
+        &self.geometry
+    }
+
+    pub fn tables(&self) -> &Arc<CouplingTables> {
+        &self.tables
+    }
+
+    pub fn actuation(&self) -> &Actuation {
+        &self.actuation
+    }
+
+    pub fn outputs(&self) -> &PlantOutputs {
+        &self.out
+    }
+
+    pub fn state(&self) -> &PlantState {
+        &self.state
+    }
+
+    /// Restores a state taken with [`Plant::state`] (same configuration).
+    pub fn restore(&mut self, s: &PlantState) -> Result<(), String> {
+        let nf = self.plate.n_flexible();
+        if s.plate.q_f.len() != nf || s.coil_currents_a.len() != N_AMPLIFIERS {
+            return Err("plant state: dimensions differ from this configuration".into());
+        }
+        self.state = s.clone();
+        // The outputs of the restored instant are restored by the master's view (the FMU
+        // layer keeps them with the state); only the generator must continue where it was.
+        self.sensors.set_rng(s.rng.clone());
+        Ok(())
+    }
+
+    /// Advances by h (s) from the state's time with the inputs held. On error the state and
+    /// outputs stay those of the last valid instant and the message says what happened, when
+    /// and where.
+    pub fn step(&mut self, inputs: &PlantInputs, h: f64) -> Result<(), String> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(format!("plant step: expected a step size > 0, got {h}"));
+        }
+        if inputs.currents_a.len() != N_AMPLIFIERS {
+            return Err(format!(
+                "i: expected {N_AMPLIFIERS} currents, got {}",
+                inputs.currents_a.len()
+            ));
+        }
+        if let Some(k) = inputs.currents_a.iter().position(|v| !v.is_finite()) {
+            return Err(format!(
+                "i[{}]: expected a finite current, got {}",
+                k + 1,
+                inputs.currents_a[k]
+            ));
+        }
+        self.actuation.check_selection(inputs.sel)?;
+        let t0 = self.state.time_s;
+        let q0 = self.state.plate.q_r;
+
+        // 1. amplifiers: exact first-order response to the held set-point; the mechanics get
+        // the step average.
+        let bw = self.config.realism.amplifier_bandwidth_hz;
+        // i(τ) = i_c + (i_0 − i_c)·e^{−ω τ}: weights of (i_0 − i_c) at the end of the step and
+        // in its average; ideal amplifiers (bandwidth 0 = infinite) follow at once.
+        let (decay, avg) = if bw > 0.0 {
+            let a = 2.0 * std::f64::consts::PI * bw * h;
+            // (1 − e^{−a})/a without cancellation for small a
+            let avg = if a < 1e-6 {
+                1.0 - 0.5 * a
+            } else {
+                -(-a).exp_m1() / a
+            };
+            ((-a).exp(), avg)
+        } else {
+            (0.0, 0.0)
+        };
+        let mut i_avg = [0.0; N_AMPLIFIERS];
+        let mut i_end = [0.0; N_AMPLIFIERS];
+        for k in 0..N_AMPLIFIERS {
+            let (i0, ic) = (self.state.coil_currents_a[k], inputs.currents_a[k]);
+            i_avg[k] = ic + (i0 - ic) * avg;
+            i_end[k] = ic + (i0 - ic) * decay;
+        }
+
+        // 2. Γ(q) held over the step; below the tables' lowest gap (within 0.15 mm of contact)
+        // the coupling is held at the tables' edge.
+        let clamped = self
+            .actuation
+            .gamma_near_contact(&self.tables, &q0, inputs.sel, &mut self.gamma)
+            .map_err(|e| {
+                format!("t = {t0} s: plate left the coupling tables' range at pose {q0:?}: {e}")
+            })?;
+        self.actuation
+            .apply_into(&self.gamma, &i_avg, &mut self.acc);
+        let mut wrench = [0.0; 6];
+        wrench.copy_from_slice(&self.acc[..N_WRENCH]);
+
+        // 3. exact ZOH propagation
+        let mut next = self.state.plate.clone();
+        self.propagator
+            .step(&mut next, &wrench, &self.acc[N_WRENCH..], h)?;
+
+        // 4. limits at the end of the step
+        self.check_limits(&next.q_r, &next.q_f, t0 + h)?;
+
+        self.state.plate = next;
+        self.state.coil_currents_a.copy_from_slice(&i_end);
+        self.state.time_s = t0 + h;
+        self.state.warned_low_gap |= clamped;
+        self.out.wrench = wrench;
+        self.out.modal_force.copy_from_slice(&self.acc[N_WRENCH..]);
+        // 5. readings at t + h
+        self.observe()?;
+        self.state.rng = self.sensors.rng().clone();
+        Ok(())
+    }
+
+    /// Contact (§3.6) and the stroke's x–y range.
+    fn check_limits(&self, q_r: &[f64; 6], q_f: &[f64], t: f64) -> Result<(), String> {
+        let (z_low, p) = self.plate.lowest_point_z_m(q_r, q_f);
+        if z_low <= 0.0 || z_low.is_nan() {
+            let when = self.contact_time(t, z_low);
+            return Err(format!(
+                "contact: the plate touches the stator (lowest point z = {z_low:.3e} m at plate \
+                 point {p:?}) at t = {when:.6} s (end of step t = {t} s), pose {q_r:?}"
+            ));
+        }
+        let half = self.geometry.stroke.xy_half_range_m;
+        if q_r[0].abs() > half || q_r[1].abs() > half {
+            return Err(format!(
+                "stroke: the plate's centre of mass left |x|, |y| <= {half} m at t = {t} s, \
+                 pose {q_r:?}"
+            ));
+        }
+        Ok(())
+    }
+
+    /// Time within the last step at which the lowest point crossed z = 0, from the rigid
+    /// vertical motion over the step (linear interpolation of the gap when it is not
+    /// available): what the contact message reports.
+    fn contact_time(&self, t_end: f64, z_end: f64) -> f64 {
+        let t0 = self.state.time_s;
+        let h = t_end - t0;
+        if h <= 0.0 {
+            return t_end;
+        }
+        let (z0, _) = self
+            .plate
+            .lowest_point_z_m(&self.state.plate.q_r, &self.state.plate.q_f);
+        // the lowest point moves with ż and a nearly constant acceleration over a step:
+        // z(τ) = z0 + v τ + a τ²/2 with v from the state and a from the end value
+        let v = self.state.plate.qd_r[2];
+        let a = 2.0 * (z_end - z0 - v * h) / (h * h);
+        let roots = if a.abs() < 1e-12 {
+            (v != 0.0).then(|| -z0 / v)
+        } else {
+            let disc = v * v - 2.0 * a * z0;
+            (disc >= 0.0).then(|| {
+                let s = disc.sqrt();
+                let (r1, r2) = ((-v - s) / a, (-v + s) / a);
+                let (lo, hi) = if r1 < r2 { (r1, r2) } else { (r2, r1) };
+                if lo >= 0.0 {
+                    lo
+                } else {
+                    hi
+                }
+            })
+        };
+        match roots {
+            Some(tau) if (0.0..=h).contains(&tau) => t0 + tau,
+            _ => t0 + h * z0 / (z0 - z_end).max(f64::MIN_POSITIVE),
+        }
+    }
+
+    /// Outputs of the current state (readings with noise, pose, gap).
+    fn observe(&mut self) -> Result<(), String> {
+        let s = &self.state.plate;
+        let q_m = self.config.realism.metrology_offset.to_metrology(&s.q_r);
+        self.sensors
+            .read(&self.plate, &q_m, &s.q_f, &mut self.out.readings)
+            .map_err(|e| format!("t = {} s: {e}", self.state.time_s))?;
+        self.out.q_r = s.q_r;
+        self.out.q_f.copy_from_slice(&s.q_f);
+        self.out.gap_m = self.plate.lowest_point_z_m(&s.q_r, &s.q_f).0;
+        debug_assert_eq!(self.out.readings.y.len(), N_LIFM);
+        debug_assert_eq!(self.out.readings.zaux.len(), N_AUX);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::force::minimum_norm_currents;
+    use nalgebra::DMatrix;
+
+    /// The nominal plant (realism off, no noise), its tables loaded or built once per test
+    /// binary into the cache directory (`DLPM_CACHE_DIR`; the first build takes ~90 s).
+    pub(crate) fn nominal_tables() -> Arc<CouplingTables> {
+        static T: std::sync::OnceLock<Arc<CouplingTables>> = std::sync::OnceLock::new();
+        T.get_or_init(|| {
+            let g = Geometry::reference();
+            let model = DirectModel::new(&g, Quadrature::default()).unwrap();
+            let plate = PlateModel::new(&PlateSpec::from_geometry(&g).unwrap()).unwrap();
+            let t = load_tables(None, &model, &plate, &TableSpec::default(), 2, &|s| {
+                eprintln!("{s}")
+            })
+            .unwrap();
+            Arc::new(t)
+        })
+        .clone()
+    }
+
+    fn nominal_plant(noise: f64) -> Plant {
+        let mut config = PlantConfig {
+            realism: Realism::off(),
+            ..PlantConfig::default()
+        };
+        config.sensors.noise_rms_m = noise;
+        let g = Geometry::reference();
+        let mut spec = PlateSpec::from_geometry(&g).unwrap();
+        spec.damping_ratio = config.damping_ratio;
+        let plate = PlateModel::new(&spec).unwrap();
+        Plant::from_parts(config, g, plate, nominal_tables()).unwrap()
+    }
+
+    fn sel_of(p: &Plant) -> Vec<i32> {
+        let pose = crate::geometry::Pose::from_array(p.state().plate.q_r);
+        p.geometry()
+            .coils
+            .selection(&pose)
+            .iter()
+            .map(|s| *s as i32)
+            .collect()
+    }
+
+    /// Minimum-norm currents (6) for the weight through the plant's own Γ at its pose.
+    fn levitation_currents(p: &mut Plant, sel: &[i32]) -> Vec<f64> {
+        let q = p.state().plate.q_r;
+        let n = p.actuation().n_out();
+        let mut gamma = vec![0.0; n * N_AMPLIFIERS];
+        p.actuation()
+            .gamma(p.tables(), &q, sel, &mut gamma)
+            .unwrap();
+        let mr = DMatrix::from_fn(6, N_AMPLIFIERS, |r, k| gamma[k * n + r]);
+        let w = [
+            0.0,
+            0.0,
+            p.plate().rigid.mass_kg * crate::rigid_body::GRAVITY_M_PER_S2,
+            0.0,
+            0.0,
+            0.0,
+        ];
+        minimum_norm_currents(&mr, &w).unwrap()
+    }
+
+    #[test]
+    fn with_the_minimum_norm_levitation_currents_the_plate_hovers() {
+        let mut p = nominal_plant(0.0);
+        let sel = sel_of(&p);
+        let i = levitation_currents(&mut p, &sel);
+        let z0 = p.state().plate.q_r[2];
+        let n = 200; // 20 ms
+        for _ in 0..n {
+            p.step(
+                &PlantInputs {
+                    currents_a: &i,
+                    sel: &sel,
+                },
+                1e-4,
+            )
+            .unwrap();
+        }
+        let t = n as f64 * 1e-4;
+        let az = 2.0 * (p.state().plate.q_r[2] - z0) / (t * t);
+        println!(
+            "hover: z acceleration {az:.3e} m/s², W = {:?}",
+            p.outputs().wrench
+        );
+        assert!(az.abs() < 1e-9, "z acceleration {az} m/s²");
+    }
+
+    /// The same with currents computed without the tables: the direct model's M^r (2) at the
+    /// initial pose and (6). What remains is the tables' interpolation error: measured
+    /// −1.27e-3 m/s² in z (1.3e-4 of the weight) and −4.7e-3 rad/s² about x, so the bound here
+    /// is 2e-3 m/s², not the 1e-3 that the plant's own Γ meets exactly (test above).
+    #[test]
+    fn with_levitation_currents_from_the_direct_model_the_plate_hovers_within_2e_3_m_s2() {
+        let mut p = nominal_plant(0.0);
+        let sel = sel_of(&p);
+        let g = p.geometry().clone();
+        let model = DirectModel::new(&g, Quadrature::default()).unwrap();
+        let q0 = p.state().plate.q_r;
+        let am = model
+            .active_matrices(&crate::geometry::Pose::from_array(q0), 2)
+            .unwrap();
+        let w = [
+            0.0,
+            0.0,
+            p.plate().rigid.mass_kg * crate::rigid_body::GRAVITY_M_PER_S2,
+            0.0,
+            0.0,
+            0.0,
+        ];
+        let i = minimum_norm_currents(&am.mr, &w).unwrap();
+        let n = 100;
+        for _ in 0..n {
+            p.step(
+                &PlantInputs {
+                    currents_a: &i,
+                    sel: &sel,
+                },
+                1e-4,
+            )
+            .unwrap();
+        }
+        let t = n as f64 * 1e-4;
+        let s = &p.state().plate;
+        let acc: Vec<f64> = (0..6).map(|k| 2.0 * (s.q_r[k] - q0[k]) / (t * t)).collect();
+        println!("hover with direct-model currents: accelerations after {t} s {acc:?}");
+        assert!(acc[2].abs() < 2e-3, "z acceleration {} m/s²", acc[2]);
+    }
+
+    #[test]
+    fn with_zero_currents_the_plate_falls_with_g_and_contact_is_reported_at_the_free_fall_time() {
+        let mut p = nominal_plant(0.0);
+        let sel = sel_of(&p);
+        let gap0 = p.outputs().gap_m;
+        let expected = (2.0 * gap0 / crate::rigid_body::GRAVITY_M_PER_S2).sqrt();
+        let zero = [0.0; N_AMPLIFIERS];
+        let mut err = None;
+        for _ in 0..1000 {
+            if let Err(e) = p.step(
+                &PlantInputs {
+                    currents_a: &zero,
+                    sel: &sel,
+                },
+                1e-4,
+            ) {
+                err = Some(e);
+                break;
+            }
+        }
+        let e = err.expect("contact reported");
+        println!("{e}; expected {expected:.6} s");
+        assert!(e.starts_with("contact"), "{e}");
+        let at: f64 = e
+            .split("at t = ")
+            .nth(1)
+            .and_then(|s| s.split(' ').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap();
+        assert!(
+            (at - expected).abs() < 0.01 * expected,
+            "{at} vs {expected}"
+        );
+        // the state is the last valid one: above the stator, finite
+        assert!(p.outputs().gap_m > 0.0);
+        assert!(p.state().time_s < at);
+    }
+
+    #[test]
+    fn state_round_trip_continues_bit_identically() {
+        let mut p = nominal_plant(0.3e-9);
+        let sel = sel_of(&p);
+        let mut i = levitation_currents(&mut p, &sel);
+        i[3] += 0.3;
+        let inp = PlantInputs {
+            currents_a: &i,
+            sel: &sel,
+        };
+        for _ in 0..10 {
+            p.step(&inp, 1e-4).unwrap();
+        }
+        let s = p.state().clone();
+        let mut a = Vec::new();
+        for _ in 0..10 {
+            p.step(&inp, 1e-4).unwrap();
+            a.push(p.outputs().clone());
+        }
+        p.restore(&s).unwrap();
+        for want in &a {
+            p.step(&inp, 1e-4).unwrap();
+            assert_eq!(p.outputs(), want);
+        }
+    }
+}
