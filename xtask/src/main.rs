@@ -94,18 +94,54 @@ fn dist(release: bool, out_dir: &Path, with_test_model: bool) -> Result<Vec<Path
     let abi_dir = target.join("fmi2-abi");
     std::fs::create_dir_all(&abi_dir)
         .map_err(|e| format!("cannot create {}: {e}", abi_dir.display()))?;
+    let tables = default_tables(&lib_dir)?;
     let mut written = vec![];
     for f in FMUS.iter().filter(|f| f.product || with_test_model) {
         let so = lib_dir.join(format!("lib{}.so", f.package.replace('-', "_")));
         let path = out_dir.join(format!("{}.fmu", f.id));
         let (xml, header) = generated_texts(&so)?;
-        write_fmu(&path, f, &so, &xml)?;
+        let extra = if f.product {
+            vec![tables.clone()]
+        } else {
+            vec![]
+        };
+        write_fmu(&path, f, &so, &xml, &extra)?;
         std::fs::write(abi_dir.join(format!("{}.h", f.id)), header)
             .map_err(|e| format!("cannot write ABI header: {e}"))?;
         eprintln!("xtask: wrote {}", path.display());
         written.push(path);
     }
     Ok(written)
+}
+
+/// Where `cargo xtask` keeps coupling tables (also given to the tests and FMUs as
+/// `DLPM_CACHE_DIR`).
+fn cache_dir() -> PathBuf {
+    root().join("target/dlpm-cache")
+}
+
+/// The default (nominal) coupling tables, built once by the `dlpm` CLI of this build into the
+/// cache directory (about 90 s the first time, then loaded), to ship in both FMUs' resources.
+fn default_tables(bin_dir: &Path) -> Result<PathBuf, String> {
+    let dlpm = bin_dir.join("dlpm");
+    let mut cmd = Command::new(&dlpm);
+    cmd.args(["coupling", "--build-tables"])
+        .arg(cache_dir())
+        .arg("--json");
+    eprintln!("xtask: running {cmd:?}");
+    let out = cmd
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .map_err(|e| format!("cannot start {}: {e}", dlpm.display()))?;
+    if !out.status.success() {
+        return Err(format!("{cmd:?} failed ({})", out.status));
+    }
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout)
+        .map_err(|e| format!("{cmd:?}: expected JSON on stdout: {e}"))?;
+    let path = v["path"]
+        .as_str()
+        .ok_or_else(|| format!("{cmd:?}: no \"path\" in {v}"))?;
+    Ok(PathBuf::from(path))
 }
 
 /// The model description and ABI header, asked from the built library itself.
@@ -128,7 +164,9 @@ fn generated_texts(so: &Path) -> Result<(String, String), String> {
     }
 }
 
-fn write_fmu(path: &Path, f: &Fmu, so: &Path, xml: &str) -> Result<(), String> {
+/// Writes the FMU: description, binary, the files of the crate's `resources/` folder and the
+/// generated `extra` files (resources too).
+fn write_fmu(path: &Path, f: &Fmu, so: &Path, xml: &str, extra: &[PathBuf]) -> Result<(), String> {
     use zip::write::SimpleFileOptions;
     let binary = std::fs::read(so).map_err(|e| format!("cannot read {}: {e}", so.display()))?;
     let file = std::fs::File::create(path)
@@ -146,13 +184,17 @@ fn write_fmu(path: &Path, f: &Fmu, so: &Path, xml: &str) -> Result<(), String> {
     zip.write_all(&binary).map_err(|e| err(&e))?;
     zip.add_directory("resources/", opts).map_err(|e| err(&e))?;
     let res = root().join(f.resources);
+    let mut entries: Vec<PathBuf> = vec![];
     if res.is_dir() {
-        let mut entries: Vec<_> = std::fs::read_dir(&res)
+        entries = std::fs::read_dir(&res)
             .map_err(|e| err(&e))?
             .filter_map(|e| e.ok())
             .map(|e| e.path())
             .collect();
         entries.sort();
+    }
+    entries.extend(extra.iter().cloned());
+    {
         for p in entries.into_iter().filter(|p| p.is_file()) {
             let name = p
                 .file_name()
@@ -225,7 +267,14 @@ fn test() -> Result<(), String> {
         "-D",
         "warnings",
     ]))?;
-    run(cargo().args(["test", "--workspace", "--quiet"]))?;
+    // The default coupling tables first (built once, ~90 s, then cached), so that the Rust
+    // tests that need them load instead of each building their own.
+    // (the same selection as `cargo test --workspace` and `dist --dev`: nothing is built twice)
+    run(cargo().args(["build", "--workspace", "--all-targets", "--quiet"]))?;
+    default_tables(&root().join("target/debug"))?;
+    run(cargo()
+        .args(["test", "--workspace", "--quiet"])
+        .env("DLPM_CACHE_DIR", cache_dir()))?;
     // The optimised dev profile: the same code as a release, without a second full build. This
     // also builds the `dlpm` CLI the Python tests call.
     let fmu_dir = root().join("target/fmu-test");
@@ -239,6 +288,7 @@ fn test() -> Result<(), String> {
         .env("DLPM_ABI_DIR", root().join("target/fmi2-abi"))
         // `dlpm modes --shapes` draws with this Python's matplotlib.
         .env("DLPM_PYTHON", &py)
+        .env("DLPM_CACHE_DIR", cache_dir())
         .status()
         .map_err(|e| format!("cannot run pytest: {e}"))?;
     if !st.success() {
