@@ -23,6 +23,7 @@ use crate::geometry::{CoilArray, Layer, Pose};
 use crate::plate::PlateModel;
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, Weak};
 
 /// Environment variable naming the directory where tables are cached when they are not
 /// shipped (`cargo xtask` points it at `target/dlpm-cache`).
@@ -42,8 +43,9 @@ pub fn cache_dir() -> PathBuf {
         .unwrap_or_else(|| std::env::temp_dir().join("dlpm-cache"))
 }
 
-/// The tables of this configuration: loaded from `shipped` (an FMU's resources directory)
-/// when its file for this key is there and valid, else loaded from or built into
+/// The tables of this configuration: shared with any live instance in this process that
+/// uses the same (tens of MB each, read-only), else loaded from `shipped` (an FMU's resources
+/// directory) when its file for this key is there and valid, else loaded from or built into
 /// [`cache_dir`] (progress through `log`; a default build takes about 90 s on 2 threads).
 pub fn load_tables(
     shipped: Option<&Path>,
@@ -52,8 +54,36 @@ pub fn load_tables(
     spec: &TableSpec,
     threads: usize,
     log: &dyn Fn(&str),
-) -> Result<CouplingTables, String> {
+) -> Result<Arc<CouplingTables>, String> {
+    static LIVE: Mutex<Vec<(u64, Weak<CouplingTables>)>> = Mutex::new(Vec::new());
     let key = table_key(model, plate, spec)?;
+    let find = || -> Option<Arc<CouplingTables>> {
+        let live = LIVE.lock().unwrap_or_else(|e| e.into_inner());
+        live.iter()
+            .find(|(k, _)| *k == key)
+            .and_then(|(_, w)| w.upgrade())
+    };
+    if let Some(t) = find() {
+        return Ok(t);
+    }
+    let t = Arc::new(read_or_build(
+        shipped, key, model, plate, spec, threads, log,
+    )?);
+    let mut live = LIVE.lock().unwrap_or_else(|e| e.into_inner());
+    live.retain(|(_, w)| w.strong_count() > 0);
+    live.push((key, Arc::downgrade(&t)));
+    Ok(t)
+}
+
+fn read_or_build(
+    shipped: Option<&Path>,
+    key: u64,
+    model: &DirectModel,
+    plate: &PlateModel,
+    spec: &TableSpec,
+    threads: usize,
+    log: &dyn Fn(&str),
+) -> Result<CouplingTables, String> {
     if let Some(dir) = shipped {
         let path = CouplingTables::cache_path(dir, key);
         if let Ok(bytes) = std::fs::read(&path) {

@@ -27,7 +27,8 @@ const PLOT_SCRIPT: &str = include_str!("../../python/plot_mode_shapes.py");
 
 #[derive(Args, Debug)]
 pub struct ModesArgs {
-    /// Print JSON: {"modes": [{"index", "frequency_hz", "damping", ...}], "rigid_body", ...}.
+    /// Print JSON: {"modes": [{"index", "frequency_hz", "damping", ..., "w_at_aux" (top-surface
+    /// z per unit modal coordinate at the 25 auxiliary beams, plate centred)}], "rigid_body", ...}.
     #[arg(long)]
     pub json: bool,
     /// A homogeneous free rectangular plate instead of the magnet plate (SI, no updating):
@@ -127,6 +128,21 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
             l.youngs_modulus_pa * l.thickness_m.powi(3) / (12.0 * (1.0 - l.poisson_ratio.powi(2)));
         Some(w * spec.length_x_m.powi(2) * (l.density_kg_m3 * l.thickness_m / d).sqrt())
     };
+    // Top-surface z deflection per unit modal coordinate at the default auxiliary grid, plate
+    // centred under it (centre of mass at the metrology origin, no rotation): zaux index
+    // 5·iy + ix, what the plant FMU's zaux[1..25] see of each mode.
+    let layout = dlpm::sensors::SensorLayout::default();
+    let (z_top, _) = model.top_and_bottom_z_t_m();
+    let mut buf = vec![0.0; dlpm::plate::MAX_MODES];
+    let mut at_aux = vec![vec![0.0; 25]; model.n_flexible()];
+    for (iy, y) in layout.aux_y_m.iter().enumerate() {
+        for (ix, x) in layout.aux_x_m.iter().enumerate() {
+            model.mode_component([*x, *y, z_top], 2, &mut buf);
+            for (k, a) in at_aux.iter_mut().enumerate() {
+                a[5 * iy + ix] = buf[k];
+            }
+        }
+    }
     let modes: Vec<serde_json::Value> = (0..model.n_flexible())
         .map(|k| {
             let (m_eff, at) = effective_mass(&model, k);
@@ -137,6 +153,7 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
                 "model_frequency_hz": model.model_omega_rad_s[k] / two_pi,
                 "effective_mass_kg": m_eff,
                 "effective_mass_at_t_m": at,
+                "w_at_aux": at_aux[k],
             });
             if let Some(l) = lambda(model.omega_rad_s[k]) {
                 v["frequency_parameter"] = json!(l);

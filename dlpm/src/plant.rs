@@ -290,14 +290,14 @@ impl Plant {
             );
         }
         let model = DirectModel::new(&geometry, Quadrature::default())?;
-        let tables = Arc::new(load_tables(
+        let tables = load_tables(
             shipped_tables,
             &model,
             &plate,
             &config.tables,
             config.build_threads,
             log,
-        )?);
+        )?;
         Self::from_parts(config, geometry, plate, tables)
     }
 
@@ -566,11 +566,10 @@ pub(crate) mod tests {
             let g = Geometry::reference();
             let model = DirectModel::new(&g, Quadrature::default()).unwrap();
             let plate = PlateModel::new(&PlateSpec::from_geometry(&g).unwrap()).unwrap();
-            let t = load_tables(None, &model, &plate, &TableSpec::default(), 2, &|s| {
+            load_tables(None, &model, &plate, &TableSpec::default(), 2, &|s| {
                 eprintln!("{s}")
             })
-            .unwrap();
-            Arc::new(t)
+            .unwrap()
         })
         .clone()
     }

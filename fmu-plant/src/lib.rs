@@ -25,6 +25,16 @@ pub fn nominal_z_m() -> f64 {
         .z_m
 }
 
+/// The switching (§3.2) at nominal levitation over the stator centre: quadrant per amplifier.
+pub fn nominal_selection() -> Vec<i32> {
+    let g = dlpm::geometry::Geometry::reference();
+    g.coils
+        .selection(&g.nominal_pose(0.0, 0.0))
+        .iter()
+        .map(|q| *q as i32)
+        .collect()
+}
+
 pub struct Vars {
     pub i: RealArray,
     pub sel: IntegerArray,
@@ -108,9 +118,11 @@ impl Slave for Plant {
 
     fn declare(t: &mut TableBuilder) -> Vars {
         let lim = CURRENT_LIMIT_A;
+        let sel0 = nominal_selection();
         Vars {
             i: t.real_array("i", 40, Decl::continuous_input("Current of amplifier {k}, held over the step").unit("A").range(-lim, lim), |_| 0.0),
-            sel: t.integer_array("sel", 40, Decl::input("Quadrant (1..4) whose copy of coil {k} amplifier {k} drives").range(1.0, 4.0), |_| 1),
+            // start: the switching of §3.2 at the default initial pose (stator centre)
+            sel: t.integer_array("sel", 40, Decl::input("Quadrant (1..4) whose copy of coil {k} amplifier {k} drives (the controller's switching output)").range(1.0, 4.0), |k| sel0[k]),
             y: t.real_array("y", 9, Decl::output("Interferometer {k} (1-3 along x, 4-6 along y, 7-9 along z), with noise").unit("m"), |_| 0.0),
             zaux: t.real_array("zaux", 25, Decl::output("Auxiliary z interferometer {k} of the 5x5 grid over the top mirror").unit("m"), |_| 0.0),
             q: t.real_array_with("q", 6, |k| Decl::output(&format!("True pose of the plate's centre of mass in the stator frame: {}", POSE_NAMES[k])).unit(POSE_UNITS[k]), |_| 0.0),
@@ -125,7 +137,7 @@ impl Slave for Plant {
             seed: t.integer("seed", Decl::parameter("Seed of the measurement noise and of the manufacturing scatter"), 1),
             noise_lifm: t.real("noise_lifm", Decl::parameter("Interferometer white noise, RMS").unit("m").range(0.0, 1e-6), 0.3e-9),
             zeta: t.real("zeta", Decl::parameter("Modal damping ratio of the flexible modes").unit("1").range(0.0, 1.0), 0.01),
-            realism: t.boolean("realism", Decl::parameter("Differences between plant and controller model on (DESIGN.md 3.7); false = nominal model"), true),
+            realism: t.boolean("realism", Decl::parameter("Differences between plant and controller model on (DESIGN.md 3.7: magnet scatter, metrology offset, plate modulus and corner mass, amplifier bandwidth); false = the nominal model, exactly the controller's"), false),
             config: t.string("config", Decl::parameter("JSON/TOML file overriding any default (empty: defaults)"), ""),
         }
     }
