@@ -32,7 +32,7 @@ use crate::geometry::Geometry;
 use crate::plate::{PlateModel, PlateSpec};
 use crate::propagation::{PlateState, Propagator};
 use crate::rng::Rng;
-use crate::sensors::{Readings, SensorLayout, Sensors, N_AUX, N_LIFM};
+use crate::sensors::{Readings, SensorLayout, Sensors};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::Arc;
@@ -354,8 +354,9 @@ impl Plant {
                 ..PlantOutputs::default()
             },
         };
-        plant.check_limits(&q0, &vec![0.0; nf], 0.0)?;
-        plant.observe()?;
+        let gap = plant.check_limits(&q0, &vec![0.0; nf], 0.0)?;
+        let s0 = plant.state.plate.clone();
+        plant.observe_state(&s0, gap)?;
         plant.state.rng = plant.sensors.rng().clone();
         Ok(plant)
     }
@@ -452,7 +453,11 @@ impl Plant {
             .actuation
             .gamma_near_contact(&self.tables, &q0, inputs.sel, &mut self.gamma)
             .map_err(|e| {
-                format!("t = {t0} s: plate left the coupling tables' range at pose {q0:?}: {e}")
+                format!(
+                    "t = {t0} s, pose {q0:?}: a selected coil is outside the coupling tables \
+                     (sel must pick, per amplifier, the copy nearest the plate, §3.2; or the \
+                     plate left the stroke): {e}"
+                )
             })?;
         self.actuation
             .apply_into(&self.gamma, &i_avg, &mut self.acc);
@@ -465,22 +470,23 @@ impl Plant {
             .step(&mut next, &wrench, &self.acc[N_WRENCH..], h)?;
 
         // 4. limits at the end of the step
-        self.check_limits(&next.q_r, &next.q_f, t0 + h)?;
+        let gap = self.check_limits(&next.q_r, &next.q_f, t0 + h)?;
 
+        // 5. readings at t + h (before committing: a beam off its mirror leaves all as it was)
+        self.observe_state(&next, gap)?;
         self.state.plate = next;
         self.state.coil_currents_a.copy_from_slice(&i_end);
         self.state.time_s = t0 + h;
         self.state.warned_low_gap |= clamped;
         self.out.wrench = wrench;
         self.out.modal_force.copy_from_slice(&self.acc[N_WRENCH..]);
-        // 5. readings at t + h
-        self.observe()?;
         self.state.rng = self.sensors.rng().clone();
         Ok(())
     }
 
     /// Contact (§3.6) and the stroke's x–y range.
-    fn check_limits(&self, q_r: &[f64; 6], q_f: &[f64], t: f64) -> Result<(), String> {
+    /// Returns the gap (lowest point's z, m).
+    fn check_limits(&self, q_r: &[f64; 6], q_f: &[f64], t: f64) -> Result<f64, String> {
         let (z_low, p) = self.plate.lowest_point_z_m(q_r, q_f);
         if z_low <= 0.0 || z_low.is_nan() {
             let when = self.contact_time(t, z_low);
@@ -496,7 +502,7 @@ impl Plant {
                  pose {q_r:?}"
             ));
         }
-        Ok(())
+        Ok(z_low)
     }
 
     /// Time within the last step at which the lowest point crossed z = 0, from the rigid
@@ -536,18 +542,16 @@ impl Plant {
         }
     }
 
-    /// Outputs of the current state (readings with noise, pose, gap).
-    fn observe(&mut self) -> Result<(), String> {
-        let s = &self.state.plate;
+    /// Outputs of plate state `s` (readings with noise, pose, gap). The readings are written
+    /// only when every beam hits its mirror.
+    fn observe_state(&mut self, s: &PlateState, gap_m: f64) -> Result<(), String> {
         let q_m = self.config.realism.metrology_offset.to_metrology(&s.q_r);
         self.sensors
             .read(&self.plate, &q_m, &s.q_f, &mut self.out.readings)
             .map_err(|e| format!("t = {} s: {e}", self.state.time_s))?;
         self.out.q_r = s.q_r;
         self.out.q_f.copy_from_slice(&s.q_f);
-        self.out.gap_m = self.plate.lowest_point_z_m(&s.q_r, &s.q_f).0;
-        debug_assert_eq!(self.out.readings.y.len(), N_LIFM);
-        debug_assert_eq!(self.out.readings.zaux.len(), N_AUX);
+        self.out.gap_m = gap_m;
         Ok(())
     }
 }
