@@ -71,7 +71,12 @@ fn cargo() -> Command {
 }
 
 /// Build the cdylibs and zip the FMUs into `out_dir`. Returns the FMU paths.
-fn dist(release: bool, out_dir: &Path, with_test_model: bool) -> Result<Vec<PathBuf>, String> {
+fn dist(
+    release: bool,
+    out_dir: &Path,
+    with_test_model: bool,
+    ship_tables: bool,
+) -> Result<Vec<PathBuf>, String> {
     let mut build = cargo();
     build.arg("build");
     if release {
@@ -94,17 +99,17 @@ fn dist(release: bool, out_dir: &Path, with_test_model: bool) -> Result<Vec<Path
     let abi_dir = target.join("fmi2-abi");
     std::fs::create_dir_all(&abi_dir)
         .map_err(|e| format!("cannot create {}: {e}", abi_dir.display()))?;
-    let tables = default_tables(&lib_dir)?;
+    let tables = if ship_tables {
+        vec![default_tables(&lib_dir)?]
+    } else {
+        vec![]
+    };
     let mut written = vec![];
     for f in FMUS.iter().filter(|f| f.product || with_test_model) {
         let so = lib_dir.join(format!("lib{}.so", f.package.replace('-', "_")));
         let path = out_dir.join(format!("{}.fmu", f.id));
         let (xml, header) = generated_texts(&so)?;
-        let extra = if f.product {
-            vec![tables.clone()]
-        } else {
-            vec![]
-        };
+        let extra = if f.product { tables.clone() } else { vec![] };
         write_fmu(&path, f, &so, &xml, &extra)?;
         std::fs::write(abi_dir.join(format!("{}.h", f.id)), header)
             .map_err(|e| format!("cannot write ABI header: {e}"))?;
@@ -214,7 +219,7 @@ fn model_descriptions() -> Result<(), String> {
     let dir = root().join("modelDescription");
     std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
     let fmu_dir = root().join("target/fmu-test");
-    dist(false, &fmu_dir, false)?;
+    dist(false, &fmu_dir, false, false)?;
     let lib_dir = std::env::var("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|_| root().join("target"))
@@ -278,7 +283,7 @@ fn test() -> Result<(), String> {
     // The optimised dev profile: the same code as a release, without a second full build. This
     // also builds the `dlpm` CLI the Python tests call.
     let fmu_dir = root().join("target/fmu-test");
-    dist(false, &fmu_dir, true)?;
+    dist(false, &fmu_dir, true, true)?;
     let py = venv()?;
     let st = Command::new(&py)
         .args(["-m", "pytest", "-q", "tests"])
@@ -304,6 +309,7 @@ fn main() -> ExitCode {
             !args.iter().any(|a| a == "--dev"),
             &root().join("dist"),
             false,
+            true,
         )
         .map(|_| ()),
         Some("model-descriptions") => model_descriptions(),
