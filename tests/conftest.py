@@ -40,3 +40,9 @@ def dlpm_json(dlpm_bin):
         return json.loads(out.stdout)
 
     return run
+
+
+# The master glue and the analysis (python/dlpm_cosim) are imported by the co-simulation tests.
+import sys  # noqa: E402
+
+sys.path.insert(0, str(REPO / "python"))

@@ -1,0 +1,49 @@
+"""Post-processing of the 25 auxiliary z interferometers, exactly as the paper's Section IV-B:
+per instant subtract the mean of the 25 signals, subtract a fitted plane (removes the rigid-body
+rotations), band-pass 100-1500 Hz, then the l2 measure e_l2 of eq. (14); the relative reduction
+of eq. (15) subtracts the Exp. 1 level (noise and inherent disturbances) from Exp. 2 and 3.
+
+The paper does not state the band-pass filter's type or order; here it is a 4th-order Butterworth
+band-pass applied forward and backward (zero phase, so a phase shift cannot move energy between
+experiments), as second-order sections.
+"""
+import numpy as np
+from scipy import signal
+
+BAND_HZ = (100.0, 1500.0)
+
+
+def remove_mean_and_plane(z, x, y):
+    """z: (N, 25) samples of the beams at positions x, y (25 each, m). Returns the residual
+    after a least-squares fit of a + b x + c y per instant (mean and plane in one fit: the mean
+    removal of the paper is the a term; with it the fit of the plane is the same)."""
+    a = np.column_stack([np.ones_like(x), x, y])
+    coef, *_ = np.linalg.lstsq(a, np.asarray(z).T, rcond=None)
+    return np.asarray(z) - (a @ coef).T
+
+
+def band_pass(z, fs, band=BAND_HZ, order=4):
+    sos = signal.butter(order, band, btype="bandpass", fs=fs, output="sos")
+    return signal.sosfiltfilt(sos, z, axis=0)
+
+
+def deformation(z, x, y, fs):
+    """The processed deformation signals (N, 25): mean and plane removed, band-passed."""
+    return band_pass(remove_mean_and_plane(z, x, y), fs)
+
+
+def e_l2(z, x, y, fs):
+    """Eq. (14): sqrt(sum_i ||y_i||^2 / (25 N)) of the processed signals, in the unit of z."""
+    d = deformation(z, x, y, fs)
+    n, m = d.shape
+    return float(np.sqrt(np.sum(d**2) / (m * n)))
+
+
+def relative_reduction_pct(e1, e2, e3):
+    """Eq. (15): |(e2 - e3) / (e2 - e1)| * 100 %."""
+    return float(abs((e2 - e3) / (e2 - e1)) * 100.0)
+
+
+def worst_case_map(z, x, y, fs):
+    """Per beam the largest |deformation| over the run (what Figs. 6 and 7 plot)."""
+    return np.max(np.abs(deformation(z, x, y, fs)), axis=0)
