@@ -222,6 +222,7 @@ def run(
     times = np.arange(n_steps + 1) * step
     error = None
     done = 0
+    completed = False
     t0 = time.perf_counter()
     try:
         for u, p in ((plant, plant_params or {}), (ctrl, controller_params or {})):
@@ -237,6 +238,7 @@ def run(
         plant.fmu.exitInitializationMode()
         p_y.get(0.0)
         c_y.set_from(p_y, 0.0)
+        completed = False
         ctrl.fmu.exitInitializationMode()
         do_p, do_c = plant.dll.fmi2DoStep, ctrl.dll.fmi2DoStep
         y_rec, i_rec = rec_block(rec, "y"), rec_block(rec, "i")
@@ -255,16 +257,21 @@ def run(
             # exchange (Jacobi: everything read above, at t_k)
             c_y.set_from(y_rec, t)
             p_i.set_from(i_rec, t)
-            p_sel.set_from(c_sel.get(t), t)
+            c_sel.get(t)
+            p_sel.set_from(c_sel, t)
             ctrl.check("fmi2DoStep", do_c(ctrl.c, ctypes.c_double(t), ctypes.c_double(step), 1), t)
             plant.check("fmi2DoStep", do_p(plant.c, ctypes.c_double(t), ctypes.c_double(step), 1), t)
             if progress and k % 1000 == 0:
                 progress(k, n_steps)
+        completed = True
     except FmuError as e:
         error = e
     finally:
         if writer:
-            writer.close(None if error is None else (times[max(done - 1, 0)], str(error)))
+            reason = None
+            if not completed:
+                reason = str(error) if error is not None else "interrupted (exception in the master)"
+            writer.close(None if reason is None else (float(times[max(done - 1, 0)]), reason))
         messages = {"plant": plant.messages, "controller": ctrl.messages}
         plant.close()
         ctrl.close()
