@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMPlant" guid="{076efbe6-3c04-104c-21ec-7e7e458d6b9d}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. Outputs at the end of each step; inputs held over it (zero-order hold)." author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMPlant" guid="{837e5ae4-c9da-cc36-f7ae-04c254847e84}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. Outputs at the end of each step; inputs held over it (zero-order hold)." author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="A">
@@ -178,124 +178,124 @@
     <ScalarVariable name="i[40]" valueReference="39" description="Current of amplifier 40, held over the step" causality="input" variability="continuous">
       <Real declaredType="Current" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[1]" valueReference="40" description="Quadrant (1..4) whose copy of coil 1 amplifier 1 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[1]" valueReference="40" description="Quadrant (1..4) whose copy of coil 1 amplifier 1 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[2]" valueReference="41" description="Quadrant (1..4) whose copy of coil 2 amplifier 2 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[2]" valueReference="41" description="Quadrant (1..4) whose copy of coil 2 amplifier 2 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[3]" valueReference="42" description="Quadrant (1..4) whose copy of coil 3 amplifier 3 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[3]" valueReference="42" description="Quadrant (1..4) whose copy of coil 3 amplifier 3 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="2"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[4]" valueReference="43" description="Quadrant (1..4) whose copy of coil 4 amplifier 4 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[4]" valueReference="43" description="Quadrant (1..4) whose copy of coil 4 amplifier 4 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="2"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[5]" valueReference="44" description="Quadrant (1..4) whose copy of coil 5 amplifier 5 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[5]" valueReference="44" description="Quadrant (1..4) whose copy of coil 5 amplifier 5 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[6]" valueReference="45" description="Quadrant (1..4) whose copy of coil 6 amplifier 6 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[6]" valueReference="45" description="Quadrant (1..4) whose copy of coil 6 amplifier 6 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[7]" valueReference="46" description="Quadrant (1..4) whose copy of coil 7 amplifier 7 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[7]" valueReference="46" description="Quadrant (1..4) whose copy of coil 7 amplifier 7 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="2"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[8]" valueReference="47" description="Quadrant (1..4) whose copy of coil 8 amplifier 8 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[8]" valueReference="47" description="Quadrant (1..4) whose copy of coil 8 amplifier 8 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="2"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[9]" valueReference="48" description="Quadrant (1..4) whose copy of coil 9 amplifier 9 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[9]" valueReference="48" description="Quadrant (1..4) whose copy of coil 9 amplifier 9 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[10]" valueReference="49" description="Quadrant (1..4) whose copy of coil 10 amplifier 10 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[10]" valueReference="49" description="Quadrant (1..4) whose copy of coil 10 amplifier 10 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[11]" valueReference="50" description="Quadrant (1..4) whose copy of coil 11 amplifier 11 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[11]" valueReference="50" description="Quadrant (1..4) whose copy of coil 11 amplifier 11 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="2"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[12]" valueReference="51" description="Quadrant (1..4) whose copy of coil 12 amplifier 12 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[12]" valueReference="51" description="Quadrant (1..4) whose copy of coil 12 amplifier 12 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="2"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[13]" valueReference="52" description="Quadrant (1..4) whose copy of coil 13 amplifier 13 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[13]" valueReference="52" description="Quadrant (1..4) whose copy of coil 13 amplifier 13 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="4"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[14]" valueReference="53" description="Quadrant (1..4) whose copy of coil 14 amplifier 14 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[14]" valueReference="53" description="Quadrant (1..4) whose copy of coil 14 amplifier 14 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="4"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[15]" valueReference="54" description="Quadrant (1..4) whose copy of coil 15 amplifier 15 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[15]" valueReference="54" description="Quadrant (1..4) whose copy of coil 15 amplifier 15 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="3"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[16]" valueReference="55" description="Quadrant (1..4) whose copy of coil 16 amplifier 16 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[16]" valueReference="55" description="Quadrant (1..4) whose copy of coil 16 amplifier 16 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="3"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[17]" valueReference="56" description="Quadrant (1..4) whose copy of coil 17 amplifier 17 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[17]" valueReference="56" description="Quadrant (1..4) whose copy of coil 17 amplifier 17 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="4"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[18]" valueReference="57" description="Quadrant (1..4) whose copy of coil 18 amplifier 18 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[18]" valueReference="57" description="Quadrant (1..4) whose copy of coil 18 amplifier 18 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="4"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[19]" valueReference="58" description="Quadrant (1..4) whose copy of coil 19 amplifier 19 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[19]" valueReference="58" description="Quadrant (1..4) whose copy of coil 19 amplifier 19 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="3"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[20]" valueReference="59" description="Quadrant (1..4) whose copy of coil 20 amplifier 20 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[20]" valueReference="59" description="Quadrant (1..4) whose copy of coil 20 amplifier 20 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="3"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[21]" valueReference="60" description="Quadrant (1..4) whose copy of coil 21 amplifier 21 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[21]" valueReference="60" description="Quadrant (1..4) whose copy of coil 21 amplifier 21 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[22]" valueReference="61" description="Quadrant (1..4) whose copy of coil 22 amplifier 22 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[22]" valueReference="61" description="Quadrant (1..4) whose copy of coil 22 amplifier 22 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[23]" valueReference="62" description="Quadrant (1..4) whose copy of coil 23 amplifier 23 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[23]" valueReference="62" description="Quadrant (1..4) whose copy of coil 23 amplifier 23 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="4"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[24]" valueReference="63" description="Quadrant (1..4) whose copy of coil 24 amplifier 24 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[24]" valueReference="63" description="Quadrant (1..4) whose copy of coil 24 amplifier 24 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="4"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[25]" valueReference="64" description="Quadrant (1..4) whose copy of coil 25 amplifier 25 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[25]" valueReference="64" description="Quadrant (1..4) whose copy of coil 25 amplifier 25 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[26]" valueReference="65" description="Quadrant (1..4) whose copy of coil 26 amplifier 26 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[26]" valueReference="65" description="Quadrant (1..4) whose copy of coil 26 amplifier 26 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[27]" valueReference="66" description="Quadrant (1..4) whose copy of coil 27 amplifier 27 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[27]" valueReference="66" description="Quadrant (1..4) whose copy of coil 27 amplifier 27 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="4"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[28]" valueReference="67" description="Quadrant (1..4) whose copy of coil 28 amplifier 28 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[28]" valueReference="67" description="Quadrant (1..4) whose copy of coil 28 amplifier 28 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="4"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[29]" valueReference="68" description="Quadrant (1..4) whose copy of coil 29 amplifier 29 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[29]" valueReference="68" description="Quadrant (1..4) whose copy of coil 29 amplifier 29 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[30]" valueReference="69" description="Quadrant (1..4) whose copy of coil 30 amplifier 30 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[30]" valueReference="69" description="Quadrant (1..4) whose copy of coil 30 amplifier 30 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[31]" valueReference="70" description="Quadrant (1..4) whose copy of coil 31 amplifier 31 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[31]" valueReference="70" description="Quadrant (1..4) whose copy of coil 31 amplifier 31 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="3"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[32]" valueReference="71" description="Quadrant (1..4) whose copy of coil 32 amplifier 32 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[32]" valueReference="71" description="Quadrant (1..4) whose copy of coil 32 amplifier 32 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="3"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[33]" valueReference="72" description="Quadrant (1..4) whose copy of coil 33 amplifier 33 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[33]" valueReference="72" description="Quadrant (1..4) whose copy of coil 33 amplifier 33 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="2"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[34]" valueReference="73" description="Quadrant (1..4) whose copy of coil 34 amplifier 34 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[34]" valueReference="73" description="Quadrant (1..4) whose copy of coil 34 amplifier 34 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="2"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[35]" valueReference="74" description="Quadrant (1..4) whose copy of coil 35 amplifier 35 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[35]" valueReference="74" description="Quadrant (1..4) whose copy of coil 35 amplifier 35 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="3"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[36]" valueReference="75" description="Quadrant (1..4) whose copy of coil 36 amplifier 36 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[36]" valueReference="75" description="Quadrant (1..4) whose copy of coil 36 amplifier 36 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="3"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[37]" valueReference="76" description="Quadrant (1..4) whose copy of coil 37 amplifier 37 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[37]" valueReference="76" description="Quadrant (1..4) whose copy of coil 37 amplifier 37 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="2"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[38]" valueReference="77" description="Quadrant (1..4) whose copy of coil 38 amplifier 38 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[38]" valueReference="77" description="Quadrant (1..4) whose copy of coil 38 amplifier 38 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="2"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[39]" valueReference="78" description="Quadrant (1..4) whose copy of coil 39 amplifier 39 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[39]" valueReference="78" description="Quadrant (1..4) whose copy of coil 39 amplifier 39 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="3"/>
     </ScalarVariable>
-    <ScalarVariable name="sel[40]" valueReference="79" description="Quadrant (1..4) whose copy of coil 40 amplifier 40 drives (the controller&apos;s switching output)" causality="input" variability="discrete">
+    <ScalarVariable name="sel[40]" valueReference="79" description="Quadrant (1..4) whose copy of coil 40 amplifier 40 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer start="3"/>
     </ScalarVariable>
     <ScalarVariable name="y[1]" valueReference="80" description="Interferometer 1 (1-3 along x, 4-6 along y, 7-9 along z), with noise" causality="output" variability="continuous" initial="calculated">

@@ -143,8 +143,9 @@ impl Actuation {
         self.n_out
     }
 
-    /// Checks a selection vector (quadrant 1..4 per amplifier), naming the first bad entry
-    /// with its 1-based interface name `sel[k]`.
+    /// Checks a selection vector (quadrant 1..4 per amplifier, or 0: amplifier disconnected,
+    /// its current drives no coil), naming the first bad entry with its 1-based interface name
+    /// `sel[k]`.
     pub fn check_selection(&self, sel: &[i32]) -> Result<(), String> {
         if sel.len() != self.copies.len() {
             return Err(format!(
@@ -153,9 +154,9 @@ impl Actuation {
                 sel.len()
             ));
         }
-        match sel.iter().position(|s| !(1..=4).contains(s)) {
+        match sel.iter().position(|s| !(0..=4).contains(s)) {
             Some(k) => Err(format!(
-                "sel[{}]: expected a quadrant 1..4, got {}",
+                "sel[{}]: expected a quadrant 1..4 (or 0: disconnected), got {}",
                 k + 1,
                 sel[k]
             )),
@@ -216,6 +217,10 @@ impl Actuation {
         let p = pose.translation();
         let mut clamped = false;
         for (k, (col, s)) in out.chunks_exact_mut(n_out).zip(sel).enumerate() {
+            if *s == 0 {
+                col.iter_mut().for_each(|v| *v = 0.0);
+                continue;
+            }
             let (layer, c) = self.copies[k][(*s - 1) as usize];
             let d = rt * (Vector3::from(c) - p);
             let mut d = [d.x, d.y, d.z];
@@ -372,6 +377,8 @@ mod tests {
         let act = Actuation::new(&g.coils, tables).unwrap();
         let mut sel = vec![1i32; 40];
         sel[12] = 5;
+        assert!(act.check_selection(&sel).unwrap_err().contains("sel[13]"));
+        sel[12] = -1;
         let e = act.check_selection(&sel).unwrap_err();
         assert!(e.contains("sel[13]"), "{e}");
         sel[12] = 1;

@@ -122,7 +122,7 @@ impl Slave for Plant {
         Vars {
             i: t.real_array("i", 40, Decl::continuous_input("Current of amplifier {k}, held over the step").unit("A").range(-lim, lim), |_| 0.0),
             // start: the switching of §3.2 at the default initial pose (stator centre)
-            sel: t.integer_array("sel", 40, Decl::input("Quadrant (1..4) whose copy of coil {k} amplifier {k} drives (the controller's switching output)").range(1.0, 4.0), |k| sel0[k]),
+            sel: t.integer_array("sel", 40, Decl::input("Quadrant (1..4) whose copy of coil {k} amplifier {k} drives (the controller's switching output); 0 = amplifier disconnected").range(0.0, 4.0), |k| sel0[k]),
             y: t.real_array("y", 9, Decl::output("Interferometer {k} (1-3 along x, 4-6 along y, 7-9 along z), with noise").unit("m"), |_| 0.0),
             zaux: t.real_array("zaux", 25, Decl::output("Auxiliary z interferometer {k} of the 5x5 grid over the top mirror").unit("m"), |_| 0.0),
             q: t.real_array_with("q", 6, |k| Decl::output(&format!("True pose of the plate's centre of mass in the stator frame: {}", POSE_NAMES[k])).unit(POSE_UNITS[k]), |_| 0.0),
