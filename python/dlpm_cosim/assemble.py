@@ -1,0 +1,154 @@
+"""The assembled system in the two standard packagings fmpy runs:
+
+- an SSP 1.0 file (`SystemStructure.ssd` + both FMUs under `resources/`), run by
+  `fmpy.ssp.simulation.simulate_ssp`. fmpy's SSP runner steps every component over
+  [t_k, t_k + h] with the connector values of t_k, then copies outputs to inputs (Jacobi): the
+  plant's currents are one sample old, as with `master.run`. Before the first exchange its
+  connectors hold 0, so during the first step the plant sees i = 0 and sel = 0 (amplifiers
+  disconnected): the plate falls freely for 100 us (0.05 um), then the loop takes over.
+- a container FMU (fmpy's `container_fmu`), one FMU that `fmpy simulate` runs. Its bundled
+  binary steps the components in order (parallelDoStep false) and applies the connections
+  after each step: the controller (first) sees y(t_k) and its new currents reach the plant
+  (second) within the same step, i.e. no sample of delay beyond the controller's own.
+
+Connections (DESIGN.md section 5): plant y[1..9] -> controller y[1..9]; controller i[1..40] ->
+plant i[1..40]; controller sel[1..40] -> plant sel[1..40].
+"""
+import pathlib
+import shutil
+import tempfile
+import zipfile
+from xml.sax.saxutils import quoteattr
+
+from fmpy import read_model_description
+
+N_Y, N_I = 9, 40
+
+
+def connections():
+    """(start element, start connector, end element, end connector, type)."""
+    out = [("plant", f"y[{k}]", "controller", f"y[{k}]", "Real") for k in range(1, N_Y + 1)]
+    out += [("controller", f"i[{k}]", "plant", f"i[{k}]", "Real") for k in range(1, N_I + 1)]
+    out += [("controller", f"sel[{k}]", "plant", f"sel[{k}]", "Integer") for k in range(1, N_I + 1)]
+    return out
+
+
+def ssd_text(stop_time=1.0):
+    conns = connections()
+    connectors = {"plant": [], "controller": []}
+    for a, ca, b, cb, typ in conns:
+        connectors[a].append((ca, "output", typ))
+        connectors[b].append((cb, "input", typ))
+    sources = {"plant": "resources/DLPMPlant.fmu", "controller": "resources/DLPMController.fmu"}
+    lines = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        '<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"',
+        '    xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="DLPM">',
+        '  <ssd:System name="DLPM" description="Double layer planar motor: plant and overactuated controller">',
+        "    <ssd:Elements>",
+    ]
+    # controller first: the order fmpy's runner steps them in (irrelevant for its Jacobi scheme)
+    for comp in ("controller", "plant"):
+        lines.append(
+            f'      <ssd:Component name="{comp}" type="application/x-fmu-sharedlibrary" source="{sources[comp]}">'
+        )
+        lines.append("        <ssd:Connectors>")
+        for name, kind, typ in connectors[comp]:
+            lines.append(f"          <ssd:Connector name={quoteattr(name)} kind=\"{kind}\"><ssc:{typ}/></ssd:Connector>")
+        lines.append("        </ssd:Connectors>")
+        lines.append("      </ssd:Component>")
+    lines.append("    </ssd:Elements>")
+    lines.append("    <ssd:Connections>")
+    for a, ca, b, cb, _ in conns:
+        lines.append(
+            f"      <ssd:Connection startElement=\"{a}\" startConnector={quoteattr(ca)} endElement=\"{b}\" endConnector={quoteattr(cb)}/>"
+        )
+    lines.append("    </ssd:Connections>")
+    lines.append("  </ssd:System>")
+    lines.append(f'  <ssd:DefaultExperiment startTime="0.0" stopTime="{stop_time}"/>')
+    lines.append("</ssd:SystemStructureDescription>")
+    return "\n".join(lines) + "\n"
+
+
+def make_ssp(dist_dir, out_path, stop_time=1.0):
+    """Writes the SSP file (zip: SystemStructure.ssd, resources/*.fmu). Returns its path."""
+    dist_dir, out_path = pathlib.Path(dist_dir), pathlib.Path(out_path)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(out_path, "w", zipfile.ZIP_STORED) as z:
+        z.writestr("SystemStructure.ssd", ssd_text(stop_time))
+        for name in ("DLPMPlant.fmu", "DLPMController.fmu"):
+            z.write(dist_dir / name, f"resources/{name}")
+    return out_path
+
+
+def make_container(dist_dir, out_path, exposed=None, parameters=None, step=1e-4):
+    """Writes a container FMU of the pair with fmpy's container_fmu. `exposed`: list of
+    (component, variable) outputs to expose (default: the plant's q, zaux, gap and the
+    controller's qhat); `parameters`: list of (component, variable) parameters to expose under
+    the name `component.variable` (set them when simulating the container)."""
+    from fmpy.container_fmu import Configuration
+    from fmpy.container_fmu.cli import create_container_fmu
+    from fmpy.container_fmu.config import Component, Connection
+    from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable
+
+    dist_dir, out_path = pathlib.Path(dist_dir), pathlib.Path(out_path)
+    files = {"controller": dist_dir / "DLPMController.fmu", "plant": dist_dir / "DLPMPlant.fmu"}
+    mds = {k: read_model_description(str(v)) for k, v in files.items()}
+    comps = {k: Component(name=k, filename=files[k], modelDescription=mds[k]) for k in ("controller", "plant")}
+    var = {k: {v.name: v for v in md.modelVariables} for k, md in mds.items()}
+
+    def typed(v):
+        # DESIGN.md section 8: the container binary expects Float64/Int32 in connections
+        c = ModelVariable(name=v.name, causality=v.causality, variability=v.variability)
+        c.type = {"Real": "Float64", "Integer": "Int32"}.get(v.type, v.type)
+        c.valueReference = v.valueReference
+        return c
+
+    conns = []
+    for a, ca, b, cb, _ in connections():
+        conns.append(Connection(startElement=comps[a], startConnectors=[typed(var[a][ca])],
+                                endElement=comps[b], endConnectors=[typed(var[b][cb])]))
+    md = ModelDescription()
+    md.fmiVersion = "2.0"
+    md.modelName = "DLPMSystem"
+    md.guid = "{5c1e4f0e-2b7a-4d8e-9f6a-d1b9a0c00d01}"
+    md.instantiationToken = md.guid
+    md.description = "DLPM plant + overactuated controller (container of DLPMPlant.fmu and DLPMController.fmu)"
+    md.coSimulation = CoSimulation(modelIdentifier="container_fmu")
+    md.coSimulation.fixedInternalStepSize = step
+    md.coSimulation.canHandleVariableCommunicationStepSize = True
+    md.defaultExperiment = DefaultExperiment(startTime="0", stopTime="0.1", stepSize=str(step))
+    exposed = exposed or (
+        [("plant", f"q[{k}]") for k in range(1, 7)]
+        + [("plant", f"zaux[{k}]") for k in range(1, 26)]
+        + [("plant", "gap")]
+        + [("controller", f"qhat[{k}]") for k in range(1, 7)]
+    )
+    # The bundled container binary serves value reference 0 as the time (found by trying: without
+    # this variable every exposed value came out one reference late), so it comes first and
+    # is not mapped to a component.
+    t = ModelVariable(name="time", causality="independent", variability="continuous")
+    t.type = "Real"
+    t.description = "Simulation time"
+    md.modelVariables.append(t)
+    mappings = {}
+    for comp, name in list(exposed) + list(parameters or []):
+        src = var[comp][name]
+        v = ModelVariable(name=f"{comp}.{name}", causality=src.causality, variability=src.variability)
+        v.type = src.type
+        v.start = src.start
+        v.description = src.description
+        if src.causality == "output":
+            v.initial = "calculated"
+            v.start = None
+        md.modelVariables.append(v)
+        mappings[v] = [(comps[comp], src)]
+    config = Configuration(parallelDoStep=False, modelDescription=md,
+                           components=[comps["controller"], comps["plant"]],
+                           connections=conns, variableMappings=mappings)
+    tmp = pathlib.Path(tempfile.mkdtemp(prefix="container-"))
+    try:
+        create_container_fmu(config, tmp, out_path)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return out_path
