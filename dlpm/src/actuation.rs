@@ -267,6 +267,67 @@ impl Actuation {
     }
 }
 
+/// The plate position and amplifier with the largest modal force per ampere on one mode
+/// (DESIGN.md §6: the experiments' disturbance coil, computed rather than hard-coded).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ModalChoice {
+    /// Flexible mode, 1-based.
+    pub mode: usize,
+    /// Plate centre of mass at nominal levitation, m.
+    pub x_m: f64,
+    pub y_m: f64,
+    /// Amplifier 1..n_c and the quadrant its coil copy is in at that position (§3.2 switching).
+    pub amplifier: usize,
+    pub quadrant: usize,
+    /// Modal force per ampere on the mode, Φ_f,modeᵀ M^M column (signed).
+    pub modal_force_per_a: f64,
+}
+
+/// Searches `positions` (x, y of the centre of mass, m; nominal levitation height, no rotation)
+/// for the amplifier whose selected coil couples most strongly (|Γ_{6+mode}|) to `mode`.
+pub fn strongest_modal_coupling(
+    act: &Actuation,
+    tables: &CouplingTables,
+    geometry: &crate::geometry::Geometry,
+    mode: usize,
+    positions: &[(f64, f64)],
+) -> Result<ModalChoice, String> {
+    let n = act.n_out();
+    if mode == 0 || N_WRENCH + mode > n {
+        return Err(format!("mode: expected 1..={}, got {mode}", n - N_WRENCH));
+    }
+    let mut gamma = vec![0.0; n * act.n_amplifiers()];
+    let mut best: Option<ModalChoice> = None;
+    for &(x, y) in positions {
+        let pose = geometry.nominal_pose(x, y);
+        let sel: Vec<i32> = geometry
+            .coils
+            .selection(&pose)
+            .iter()
+            .map(|q| *q as i32)
+            .collect();
+        act.gamma(tables, &pose.to_array(), &sel, &mut gamma)
+            .map_err(|e| format!("position ({x}, {y}) m: {e}"))?;
+        for k in 0..act.n_amplifiers() {
+            let v = gamma[k * n + N_WRENCH + mode - 1];
+            if best
+                .as_ref()
+                .is_none_or(|b| v.abs() > b.modal_force_per_a.abs())
+            {
+                best = Some(ModalChoice {
+                    mode,
+                    x_m: x,
+                    y_m: y,
+                    amplifier: k + 1,
+                    quadrant: sel[k] as usize,
+                    modal_force_per_a: v,
+                });
+            }
+        }
+    }
+    best.ok_or_else(|| "positions: expected at least one".into())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
