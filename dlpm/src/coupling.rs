@@ -33,8 +33,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// Number of wrench outputs [Fx Fy Fz τx τy τz] (N/A, N·m/A).
 pub const N_WRENCH: usize = 6;
 /// Cache file format version: bump when the table layout or the build changes.
-const FORMAT_VERSION: u64 = 1;
-const MAGIC: &[u8; 8] = b"DLPMCPL1";
+const FORMAT_VERSION: u64 = 2;
+const MAGIC: &[u8; 8] = b"DLPMCPL2";
 
 /// Grid of the tables. The xy spacing must divide the magnet lattice (`build` checks it).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -80,15 +80,25 @@ impl Grid3 {
     }
 }
 
+/// Outputs of one node, padded to 16 f32: one 64-byte cache line, aligned, so that a lookup
+/// touches 64 lines and the accumulation is a fixed-size loop the compiler turns into SSE2.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[repr(C, align(64))]
+pub struct NodeBlock(pub [f32; BLOCK]);
+
+/// Outputs per node block (16 f32 = 64 bytes).
+pub const BLOCK: usize = 16;
+
 /// One coil type's table: outputs [Fx Fy Fz τx τy τz F_f1 … F_fnf] per ampere at every node,
-/// node-major (x fastest, then y, then z), outputs innermost; stored as f32 (7 significant
-/// digits, far below the 0.2 % budget) to halve the size.
+/// node-major (x fastest, then y, then z); a node is `blocks_per_node` = ⌈n_out/16⌉ blocks of
+/// 16 f32, the padding zero. f32: 7 significant digits, far below the 0.2 % budget.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CouplingTable {
     pub layer: Layer,
     pub grid: Grid3,
     pub n_out: usize,
-    pub values: Vec<f32>,
+    pub blocks_per_node: usize,
+    pub values: Vec<NodeBlock>,
     /// max |output| over the nodes (N/A, N·m/A), the "peak" of each output.
     pub peak: Vec<f64>,
 }
@@ -127,6 +137,12 @@ fn axis_weights(u: f64, n: usize) -> (usize, [f64; 4]) {
     (start, w)
 }
 
+/// Window of one lookup: first node per axis and the 4 Hermite weights per axis.
+struct Window {
+    starts: [usize; 3],
+    ws: [[f64; 4]; 3],
+}
+
 impl CouplingTable {
     /// Outputs per ampere at Δ (m, plate frame), written into `out` (length n_out). Err when Δ
     /// is outside the grid (beyond a 1e-9 m tolerance), naming the axis.
@@ -138,9 +154,17 @@ impl CouplingTable {
                 out.len()
             ));
         }
+        let w = self.window(delta_m)?;
+        self.accumulate(&w, out);
+        Ok(())
+    }
+
+    fn window(&self, delta_m: &[f64; 3]) -> Result<Window, String> {
         let g = &self.grid;
-        let mut starts = [0usize; 3];
-        let mut ws = [[0.0; 4]; 3];
+        let mut w = Window {
+            starts: [0; 3],
+            ws: [[0.0; 4]; 3],
+        };
         for a in 0..3 {
             let x = delta_m[a];
             if !(x >= g.origin_m[a] - 1e-9 && x <= g.upper_m(a) + 1e-9) {
@@ -153,31 +177,69 @@ impl CouplingTable {
                 ));
             }
             let u = (x - g.origin_m[a]) / g.spacing_m[a];
-            (starts[a], ws[a]) = axis_weights(u, g.n[a]);
+            (w.starts[a], w.ws[a]) = axis_weights(u, g.n[a]);
         }
-        self.accumulate(&starts, &ws, out);
-        Ok(())
+        Ok(w)
     }
-}
 
-impl CouplingTable {
-    fn accumulate(&self, starts: &[usize; 3], ws: &[[f64; 4]; 3], out: &mut [f64]) {
-        let (g, no) = (&self.grid, self.n_out);
-        out.iter_mut().for_each(|o| *o = 0.0);
-        for (kz, wz) in ws[2].iter().enumerate() {
-            for (ky, wy) in ws[1].iter().enumerate() {
-                let wzy = wz * wy;
-                let row = ((starts[2] + kz) * g.n[1] + starts[1] + ky) * g.n[0] + starts[0];
-                // the 4 x-nodes of a row are contiguous: one slice, no per-node bounds checks
-                let block = &self.values[row * no..(row + 4) * no];
-                for (node, wx) in block.chunks_exact(no).zip(&ws[0]) {
-                    let w = wzy * wx;
-                    for (o, vi) in out.iter_mut().zip(node) {
-                        *o += w * *vi as f64;
+    /// Σ over the 4×4×4 window of w_x·w_y·w_z·node, in f32 (64 terms: ~1e-6 relative). The 4
+    /// x-nodes of a row are contiguous (4 cache lines); one slice per row, no per-node checks.
+    fn accumulate(&self, w: &Window, out: &mut [f64]) {
+        let (g, bpn) = (&self.grid, self.blocks_per_node);
+        let wx: [f32; 4] = w.ws[0].map(|v| v as f32);
+        for b in 0..bpn {
+            let mut acc = [0f32; BLOCK];
+            for (kz, wz) in w.ws[2].iter().enumerate() {
+                for (ky, wy) in w.ws[1].iter().enumerate() {
+                    let wzy = (wz * wy) as f32;
+                    let row =
+                        ((w.starts[2] + kz) * g.n[1] + w.starts[1] + ky) * g.n[0] + w.starts[0];
+                    let nodes = &self.values[row * bpn..(row + 4) * bpn];
+                    for (kx, wxk) in wx.iter().enumerate() {
+                        let v = &nodes[kx * bpn + b].0;
+                        let wk = wzy * wxk;
+                        for l in 0..BLOCK {
+                            acc[l] += wk * v[l];
+                        }
+                    }
+                }
+            }
+            let lo = b * BLOCK;
+            let hi = (lo + BLOCK).min(self.n_out);
+            for (o, a) in out[lo..hi].iter_mut().zip(&acc) {
+                *o = *a as f64;
+            }
+        }
+    }
+
+    /// Asks the cache for the lines of a window (a hint: no effect on the result).
+    #[inline]
+    fn prefetch(&self, w: &Window) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let (g, bpn) = (&self.grid, self.blocks_per_node);
+            for kz in 0..4 {
+                for ky in 0..4 {
+                    let row =
+                        ((w.starts[2] + kz) * g.n[1] + w.starts[1] + ky) * g.n[0] + w.starts[0];
+                    for line in &self.values[row * bpn..(row + 4) * bpn] {
+                        // SAFETY: a prefetch never faults and reads nothing; the pointer is a
+                        // valid element of `values` (SSE is part of the x86_64 baseline).
+                        unsafe {
+                            std::arch::x86_64::_mm_prefetch(
+                                line as *const NodeBlock as *const i8,
+                                std::arch::x86_64::_MM_HINT_T0,
+                            )
+                        };
                     }
                 }
             }
         }
+    }
+
+    /// Output `o` of node `i` (node-major index), as stored.
+    pub fn node_value(&self, i: usize, o: usize) -> f32 {
+        self.values[i * self.blocks_per_node + o / BLOCK].0[o % BLOCK]
     }
 }
 
@@ -528,19 +590,30 @@ pub fn build_layer(
         },
     )?;
     let values: Vec<f32> = node_rows.into_iter().flatten().collect();
-    let mut peak = vec![0.0f64; n_out];
-    for node in values.chunks(n_out) {
-        for (p, v) in peak.iter_mut().zip(node) {
-            *p = p.max((*v as f64).abs());
+    Ok(CouplingTable::from_node_major(layer, grid, n_out, &values))
+}
+
+impl CouplingTable {
+    /// Packs node-major values (n_out per node) into padded blocks and finds the peaks.
+    pub fn from_node_major(layer: Layer, grid: Grid3, n_out: usize, values: &[f32]) -> Self {
+        let bpn = n_out.div_ceil(BLOCK).max(1);
+        let mut blocks = vec![NodeBlock([0.0; BLOCK]); grid.n_nodes() * bpn];
+        let mut peak = vec![0.0f64; n_out];
+        for (i, node) in values.chunks_exact(n_out).enumerate() {
+            for (o, v) in node.iter().enumerate() {
+                blocks[i * bpn + o / BLOCK].0[o % BLOCK] = *v;
+                peak[o] = peak[o].max((*v as f64).abs());
+            }
+        }
+        CouplingTable {
+            layer,
+            grid,
+            n_out,
+            blocks_per_node: bpn,
+            values: blocks,
+            peak,
         }
     }
-    Ok(CouplingTable {
-        layer,
-        grid,
-        n_out,
-        values,
-        peak,
-    })
 }
 
 impl CouplingTables {
@@ -574,6 +647,61 @@ impl CouplingTables {
     /// Outputs per ampere of a `layer` coil at Δ (m, plate frame): [W (6); F_f (n_f)].
     pub fn eval(&self, layer: Layer, delta_m: &[f64; 3], out: &mut [f64]) -> Result<(), String> {
         self.table(layer).eval(delta_m, out)
+    }
+
+    /// Batch lookup for the plant and the controller: query q = (layer, Δ) writes its n_out
+    /// outputs into `out[q·n_out .. (q+1)·n_out]`, i.e. column after column of the
+    /// column-major n_out × n_coils matrix [M^r; Φ_f^Iᵀ M^M] (eqs. (2), (9)) per ampere.
+    /// `out.len()` must be n_out·queries.len(). Err on the first query outside its grid (the
+    /// earlier columns are written, the later ones are not).
+    pub fn eval_many(&self, queries: &[(Layer, [f64; 3])], out: &mut [f64]) -> Result<(), String> {
+        let n_out = self.top.n_out;
+        if out.len() != n_out * queries.len() {
+            return Err(format!(
+                "coupling eval_many out: expected length {} ({} outputs × {} queries), got {}",
+                n_out * queries.len(),
+                n_out,
+                queries.len(),
+                out.len()
+            ));
+        }
+        // Software pipeline: the 64 cache lines of the next CHUNK lookups are prefetched while
+        // the current ones are summed, so that the memory latency of scattered positions
+        // overlaps with arithmetic instead of stalling each lookup in turn.
+        const CHUNK: usize = 4;
+        let window = |q: usize| -> Result<Window, String> {
+            let (layer, d) = &queries[q];
+            let tab = self.table(*layer);
+            let w = tab
+                .window(d)
+                .map_err(|e| format!("coupling eval_many query {q}: {e}"))?;
+            tab.prefetch(&w);
+            Ok(w)
+        };
+        let empty = || Window {
+            starts: [0; 3],
+            ws: [[0.0; 4]; 3],
+        };
+        let mut cur: [Window; CHUNK] = std::array::from_fn(|_| empty());
+        let mut next: [Window; CHUNK] = std::array::from_fn(|_| empty());
+        let n = queries.len();
+        for (i, w) in cur.iter_mut().enumerate().take(n) {
+            *w = window(i)?;
+        }
+        for c0 in (0..n).step_by(CHUNK) {
+            for (i, w) in next.iter_mut().enumerate() {
+                if c0 + CHUNK + i < n {
+                    *w = window(c0 + CHUNK + i)?;
+                }
+            }
+            for (i, w) in cur.iter().enumerate().take(n - c0) {
+                let q = c0 + i;
+                self.table(queries[q].0)
+                    .accumulate(w, &mut out[q * n_out..(q + 1) * n_out]);
+            }
+            std::mem::swap(&mut cur, &mut next);
+        }
+        Ok(())
     }
 
     /// Cache file framing: magic, key, payload length, payload, checksum of the payload.
@@ -624,7 +752,8 @@ impl CouplingTables {
             return Err("coupling cache: payload key differs from the header".into());
         }
         for tab in [&t.top, &t.bottom] {
-            if tab.values.len() != tab.grid.n_nodes() * tab.n_out
+            if tab.blocks_per_node != tab.n_out.div_ceil(BLOCK).max(1)
+                || tab.values.len() != tab.grid.n_nodes() * tab.blocks_per_node
                 || tab.n_out != N_WRENCH + t.n_flexible
                 || tab.grid.n.iter().any(|n| *n < 4)
             {
@@ -852,6 +981,46 @@ mod tests {
     }
 
     #[test]
+    fn eval_many_columns_equal_single_lookups_and_bad_queries_are_errors() {
+        let (model, plate) = setup();
+        let spec = TableSpec {
+            spacing_xy_m: 0.025 / 6.0,
+            xy_half_range_m: Some(0.0085),
+            gap_range_m: Some([0.001, 0.0022]),
+            ..TableSpec::default()
+        };
+        let tables = CouplingTables::build(&model, &plate, &spec, 2, &|_| {}).unwrap();
+        let n_out = tables.top.n_out;
+        let mut rng = Rng::new(5);
+        let queries: Vec<(Layer, [f64; 3])> = (0..11)
+            .map(|i| {
+                let layer = if i % 3 == 0 {
+                    Layer::Bottom
+                } else {
+                    Layer::Top
+                };
+                let g = &tables.table(layer).grid;
+                let d = std::array::from_fn(|a| {
+                    g.origin_m[a] + rng.uniform() * (g.upper_m(a) - g.origin_m[a])
+                });
+                (layer, d)
+            })
+            .collect();
+        let mut many = vec![0.0; n_out * queries.len()];
+        tables.eval_many(&queries, &mut many).unwrap();
+        let mut one = vec![0.0; n_out];
+        for (q, (layer, d)) in queries.iter().enumerate() {
+            tables.eval(*layer, d, &mut one).unwrap();
+            assert_eq!(&many[q * n_out..(q + 1) * n_out], &one[..], "query {q}");
+        }
+        assert!(tables.eval_many(&queries, &mut many[1..]).is_err());
+        let mut bad = queries.clone();
+        bad[7].1[2] = 1.0;
+        let e = tables.eval_many(&bad, &mut many).unwrap_err();
+        assert!(e.contains("query 7") && e.contains("Δz"), "{e}");
+    }
+
+    #[test]
     fn a_truncated_or_corrupted_cache_is_rejected_and_rebuilt() {
         let (model, plate) = setup();
         // coarse and small: these tests check exactness at nodes and the cache, not accuracy
@@ -992,5 +1161,77 @@ mod tests {
             let bound = if rot[2] == 0.0 { 3e-3 } else { 5e-2 };
             assert!(max < bound, "{rot:?}: {max} ≥ {bound}");
         }
+    }
+}
+#[cfg(test)]
+mod timing {
+    use super::*;
+    use crate::force::Quadrature;
+    use crate::plate::PlateSpec;
+    use crate::rng::Rng;
+
+    /// Min and median over repetitions of 40 lookups on the full cached default table
+    /// (`dlpm coupling --build-tables target/coupling-cache` first): the min filters out the
+    /// other users of a shared machine. `cargo test --release -p dlpm --lib coupling::timing -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn lookup_timing_on_the_full_default_table() {
+        let g = Geometry::reference();
+        let model = DirectModel::new(&g, Quadrature::default()).unwrap();
+        let plate = PlateModel::new(&PlateSpec::default()).unwrap();
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/coupling-cache");
+        let t =
+            CouplingTables::load_or_build(&dir, &model, &plate, &TableSpec::default(), 2, &|s| {
+                eprintln!("{s}")
+            })
+            .unwrap();
+        let mut rng = Rng::new(3);
+        let pool: Vec<(Layer, [f64; 3])> = (0..1 << 16)
+            .map(|i| {
+                let layer = if i % 2 == 0 {
+                    Layer::Top
+                } else {
+                    Layer::Bottom
+                };
+                let gr = &t.table(layer).grid;
+                (
+                    layer,
+                    std::array::from_fn(|a| {
+                        gr.origin_m[a] + rng.uniform() * (gr.upper_m(a) - gr.origin_m[a])
+                    }),
+                )
+            })
+            .collect();
+        let n_out = t.top.n_out;
+        let mut out = vec![0.0; 40 * n_out];
+        let stats = |name: &str, f: &mut dyn FnMut(usize)| {
+            let mut v: Vec<f64> = (0..2000)
+                .map(|r| {
+                    let t0 = std::time::Instant::now();
+                    f(r);
+                    t0.elapsed().as_nanos() as f64
+                })
+                .collect();
+            v.sort_by(|a, b| a.total_cmp(b));
+            println!(
+                "{name}: min {:.0} ns, median {:.0} ns",
+                v[0],
+                v[v.len() / 2]
+            );
+        };
+        stats("40 one by one, random", &mut |r| {
+            let b = &pool[(r * 40) % (pool.len() - 40)..][..40];
+            for (q, col) in b.iter().zip(out.chunks_exact_mut(n_out)) {
+                t.eval(q.0, &q.1, col).unwrap();
+            }
+        });
+        stats("40 eval_many, random", &mut |r| {
+            let b = &pool[(r * 40) % (pool.len() - 40)..][..40];
+            t.eval_many(b, &mut out).unwrap();
+        });
+        stats("40 eval_many, warm", &mut |_| {
+            t.eval_many(&pool[..40], &mut out).unwrap();
+        });
+        println!("{}", out[2]);
     }
 }
