@@ -287,3 +287,47 @@ pub fn rank_map(args: &EmArgs, n_xy: usize, as_json: bool) -> Result<String, Str
         limit
     ))
 }
+
+/// `dlpm coupling --build-tables DIR`: loads or builds (progress on stderr) the coupling tables
+/// of the geometry (default: the reference), the default plate model and the default table
+/// spec into DIR, file name `CouplingTables::cache_path`. Fast when the file is already there.
+pub fn build_tables(args: &EmArgs, dir: &std::path::Path, as_json: bool) -> Result<String, String> {
+    use crate::coupling::{CouplingTables, TableSpec};
+    use crate::plate::{PlateModel, PlateSpec};
+    let g = args.geometry()?;
+    let model = DirectModel::new(&g, Quadrature::with_order(args.order))?;
+    let plate = PlateModel::new(&PlateSpec::default())?;
+    let t0 = std::time::Instant::now();
+    let built = std::cell::Cell::new(true);
+    let tables = CouplingTables::load_or_build(
+        dir,
+        &model,
+        &plate,
+        &TableSpec::default(),
+        args.threads(),
+        &|s| {
+            if s.starts_with("coupling tables loaded") {
+                built.set(false);
+            }
+            eprintln!("{s}");
+        },
+    )?;
+    let build_s = t0.elapsed().as_secs_f64();
+    let path = CouplingTables::cache_path(dir, tables.key);
+    let bytes = std::fs::metadata(&path)
+        .map_err(|e| format!("coupling tables {path:?}: {e}"))?
+        .len();
+    let key = format!("{:016x}", tables.key);
+    let how = if built.get() { "built" } else { "loaded" };
+    if as_json {
+        Ok(
+            json!({"path": path, "key": key, "bytes": bytes, "build_s": build_s, "status": how})
+                .to_string(),
+        )
+    } else {
+        Ok(format!(
+            "{}\nkey {key}, {bytes} bytes, {how} in {build_s:.1} s",
+            path.display()
+        ))
+    }
+}

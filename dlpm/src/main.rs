@@ -48,10 +48,13 @@ enum Command {
         #[command(flatten)]
         em: dlpm::cli_em::EmArgs,
     },
-    /// Coupling maps: `--rank-map` checks rank(M^r) = 6 with any coil removed over the stroke.
+    /// Coupling maps: `--rank-map` checks rank(M^r) = 6 with any coil removed over the stroke;
+    /// `--build-tables DIR` loads or builds the coupling tables into DIR.
     Coupling {
         #[arg(long)]
         rank_map: bool,
+        #[arg(long, value_name = "DIR")]
+        build_tables: Option<std::path::PathBuf>,
         /// Grid points per axis in x and y (n² poses).
         #[arg(long, default_value_t = 10)]
         grid: usize,
@@ -84,14 +87,17 @@ fn main() -> ExitCode {
         } => dlpm::cli_em::force(&em, &pose, coil, json).map(|s| println!("{s}")),
         Command::Coupling {
             rank_map,
+            build_tables,
             grid,
             json,
             em,
         } => {
-            if rank_map {
+            if let Some(dir) = build_tables {
+                dlpm::cli_em::build_tables(&em, &dir, json).map(|s| println!("{s}"))
+            } else if rank_map {
                 dlpm::cli_em::rank_map(&em, grid, json).map(|s| println!("{s}"))
             } else {
-                Err("coupling: expected --rank-map (the only map implemented so far)".into())
+                Err("coupling: expected --rank-map or --build-tables DIR".into())
             }
         }
         Command::Modes(args) => cli_modes::run(&args),
