@@ -22,9 +22,9 @@
 //! temporary file and renamed, so that a concurrent writer or a truncated file is never read as
 //! valid; a bad file is rebuilt.
 
-use crate::force::DirectModel;
+use crate::force::{DirectModel, Quadrature};
 use crate::geometry::{Geometry, Layer, Pose};
-use crate::plate::PlateModel;
+use crate::plate::{PlateModel, PlateSpec};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -35,6 +35,9 @@ pub const N_WRENCH: usize = 6;
 /// Cache file format version: bump when the table layout or the build changes.
 const FORMAT_VERSION: u64 = 2;
 const MAGIC: &[u8; 8] = b"DLPMCPL2";
+/// Pair-lattice (stage 1) file format version and magic.
+const PAIR_FORMAT_VERSION: u64 = 1;
+const PAIR_MAGIC: &[u8; 8] = b"DLPMPAR1";
 
 /// Grid of the tables. The xy spacing must divide the magnet lattice (`build` checks it).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -263,14 +266,150 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
     h
 }
 
-/// Hash of everything the tables depend on: geometry, plate spec, quadrature, table spec,
-/// format version.
-pub fn table_key(model: &DirectModel, plate: &PlateModel, spec: &TableSpec) -> Result<u64, String> {
-    let g = serde_json::to_string(model.geometry()).map_err(|e| format!("geometry: {e}"))?;
-    let p = serde_json::to_string(&plate.spec).map_err(|e| format!("plate spec: {e}"))?;
+/// Hash of everything the pair lattices (stage 1) depend on: the geometry (magnet types,
+/// lattice, coils, stroke: it fixes the grid), the quadrature, the table spec, the format.
+/// Not the plate model and not the magnet errors: those enter in stage 2 only.
+pub fn pair_key_of(
+    geometry: &Geometry,
+    quadrature: &Quadrature,
+    spec: &TableSpec,
+) -> Result<u64, String> {
+    let g = serde_json::to_string(geometry).map_err(|e| format!("geometry: {e}"))?;
     let t = serde_json::to_string(spec).map_err(|e| format!("table spec: {e}"))?;
-    let text = format!("v{FORMAT_VERSION}|{g}|{p}|{:?}|{t}", model.quadrature());
+    let text = format!("pairs v{PAIR_FORMAT_VERSION}|{g}|{quadrature:?}|{t}");
     Ok(fnv1a64(text.as_bytes()))
+}
+
+/// Hash of everything the final tables depend on: the pair key, the plate spec (mode shapes
+/// Φ_f^I), the magnet errors (`None` or nominal errors: "nominal") and the format version.
+/// Needs no `DirectModel` or `PlateModel` (≈ 0.1 ms: a JSON of the geometry), so an FMU can
+/// name its shipped file without building anything.
+pub fn table_key_of(
+    geometry: &Geometry,
+    quadrature: &Quadrature,
+    plate: &PlateSpec,
+    spec: &TableSpec,
+    errors: Option<&MagnetErrors>,
+) -> Result<u64, String> {
+    let pk = pair_key_of(geometry, quadrature, spec)?;
+    let p = serde_json::to_string(plate).map_err(|e| format!("plate spec: {e}"))?;
+    let e = match errors {
+        Some(e) if !e.is_nominal() => {
+            serde_json::to_string(e).map_err(|e| format!("magnet errors: {e}"))?
+        }
+        _ => "nominal".to_string(),
+    };
+    let text = format!("v{FORMAT_VERSION}|{pk:016x}|{p}|{e}");
+    Ok(fnv1a64(text.as_bytes()))
+}
+
+/// Key of the nominal tables of this configuration (`table_key_of` with no magnet errors).
+pub fn table_key(model: &DirectModel, plate: &PlateModel, spec: &TableSpec) -> Result<u64, String> {
+    table_key_of(
+        model.geometry(),
+        model.quadrature(),
+        &plate.spec,
+        spec,
+        None,
+    )
+}
+
+/// File name (in a cache or resources directory) of the default tables: reference geometry,
+/// default quadrature, default plate spec, default table spec, nominal magnets.
+pub fn default_tables_file_name() -> Result<String, String> {
+    let key = table_key_of(
+        &Geometry::reference(),
+        &Quadrature::default(),
+        &PlateSpec::default(),
+        &TableSpec::default(),
+        None,
+    )?;
+    Ok(format!("coupling-{key:016x}.bin"))
+}
+
+/// Errors of the true magnets (DESIGN.md §3.7), one entry per magnet in the order of
+/// `geometry.plate.magnets`; an empty vector means nominal for every magnet.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MagnetErrors {
+    /// s_j = B_r,j / B_r,nominal: the force of magnet j scales with it exactly (the force is
+    /// linear in the polarisation). 1 = nominal.
+    pub remanence_scale: Vec<f64>,
+    /// δ_j: displacement of magnet j's centre (m, plate axes). Stage 2 uses the first-order
+    /// f(d − δ_j) ≈ f(d) − ∇f(d)·δ_j, lever arm p_j + δ_j and Φ_f^I rows at p_j + δ_j.
+    pub shift_m: Vec<[f64; 3]>,
+}
+
+impl MagnetErrors {
+    /// Seeded Gaussian scatter: s_j = 1 + σ_r·N(0,1), δ_j,a = σ_a·N(0,1) (§3.7: σ_r = 0.01,
+    /// σ = 50 µm in-plane).
+    pub fn random(
+        n_magnets: usize,
+        remanence_sigma: f64,
+        shift_sigma_m: [f64; 3],
+        seed: u64,
+    ) -> Self {
+        let mut rng = crate::rng::Rng::new(seed);
+        let remanence_scale = (0..n_magnets)
+            .map(|_| 1.0 + remanence_sigma * rng.normal())
+            .collect();
+        let shift_m = (0..n_magnets)
+            .map(|_| std::array::from_fn(|a| shift_sigma_m[a] * rng.normal()))
+            .collect();
+        MagnetErrors {
+            remanence_scale,
+            shift_m,
+        }
+    }
+
+    /// True when the errors change nothing (so the nominal key and tables apply).
+    pub fn is_nominal(&self) -> bool {
+        self.remanence_scale.iter().all(|s| *s == 1.0)
+            && self.shift_m.iter().all(|d| d.iter().all(|x| *x == 0.0))
+    }
+
+    fn scale(&self, j: usize) -> f64 {
+        self.remanence_scale.get(j).copied().unwrap_or(1.0)
+    }
+
+    fn shift(&self, j: usize) -> [f64; 3] {
+        self.shift_m.get(j).copied().unwrap_or([0.0; 3])
+    }
+
+    /// Lengths 0 or n_magnets; scales finite > 0; shifts finite and at most half a grid
+    /// spacing per axis (beyond that the first-order shift is not what was measured).
+    pub fn validate(&self, n_magnets: usize, spacing_m: &[f64; 3]) -> Result<(), String> {
+        for (name, len) in [
+            ("remanence_scale", self.remanence_scale.len()),
+            ("shift_m", self.shift_m.len()),
+        ] {
+            if len != 0 && len != n_magnets {
+                return Err(format!(
+                    "magnet errors {name}: expected 0 or {n_magnets} entries, got {len}"
+                ));
+            }
+        }
+        for (j, s) in self.remanence_scale.iter().enumerate() {
+            if !(s.is_finite() && *s > 0.0) {
+                return Err(format!(
+                    "magnet errors remanence_scale[{j}]: expected finite > 0, got {s}"
+                ));
+            }
+        }
+        for (j, d) in self.shift_m.iter().enumerate() {
+            for a in 0..3 {
+                if !(d[a].is_finite() && d[a].abs() <= 0.5 * spacing_m[a]) {
+                    return Err(format!(
+                        "magnet errors shift_m[{j}][{a}]: expected finite with |δ| ≤ half the \
+                         grid spacing {} m, got {}",
+                        0.5 * spacing_m[a],
+                        d[a]
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 /// A group of magnets with the same shape, orientation, height and polarisation axis.
@@ -464,31 +603,58 @@ fn magnet_data(model: &DirectModel, plate: &PlateModel) -> (Vec<Vector3<f64>>, V
     (centers, rows)
 }
 
-pub fn build_layer(
+/// Stage 1 of one magnet type: f_t at every lattice offset (N/A on the representative magnet,
+/// coil of the layer at the node position origin + k·h, plate at the origin).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PairType {
+    /// Representative magnet (index into `geometry.plate.magnets`).
+    pub rep: usize,
+    /// (magnet index j, lattice offset m_j from the representative in cells, polarisation
+    /// sign s_j relative to it).
+    pub members: Vec<(usize, [i64; 2], f64)>,
+    /// First lattice index per axis (x, y); node i of member j reads k = i − m_j.
+    pub k_lo: [i64; 2],
+    pub nk: [usize; 2],
+    /// f_t, index (iz·nk_y + ky)·nk_x + kx, N/A.
+    pub force: Vec<[f64; 3]>,
+}
+
+/// Stage 1 of one layer: the pair lattices of every magnet type on the table's grid.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PairLattice {
+    pub layer: Layer,
+    pub grid: Grid3,
+    pub types: Vec<PairType>,
+}
+
+/// Stage 1 (the expensive part: direct-model pair evaluations), cached on its own key
+/// (`pair_key_of`), reused by every plate model and every set of magnet errors.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PairLattices {
+    pub key: u64,
+    pub spec: TableSpec,
+    pub top: PairLattice,
+    pub bottom: PairLattice,
+}
+
+/// Pair lattices of one layer from the direct model (`DirectModel::force_on_magnet`).
+pub fn build_pairs_layer(
     model: &DirectModel,
-    plate: &PlateModel,
     spec: &TableSpec,
     layer: Layer,
     threads: usize,
     log: &dyn Fn(&str),
-) -> Result<CouplingTable, String> {
+) -> Result<PairLattice, String> {
     let grid = layer_grid(model, spec, layer)?;
     let h = spec.spacing_xy_m;
     let types = group_magnets(model.geometry(), h)?;
     let at_origin = model.place(&Pose::from_array([0.0; 6]));
     let coil0 = model.layer_coil(layer)?;
-    let (centers, phi_rows) = magnet_data(model, plate);
-    let nf = plate.n_flexible();
-    let n_out = N_WRENCH + nf;
-    let [nx, ny, nz] = grid.n;
-
-    // Pair lattice of type t: index k ∈ [k_lo, k_hi] per axis covers i − m_j for every node i
-    // and member j; offset d = origin + k·h − p_rep.
-    struct Pair {
-        k_lo: [i64; 2],
-        nk: [usize; 2],
-    }
-    let pairs: Vec<Pair> = types
+    let centers = model.geometry().plate.magnet_centers_plate_m();
+    let nz = grid.n[2];
+    // Pair lattice of type t: index k ∈ [k_lo, k_lo + nk) per axis covers i − m_j for every
+    // node i and member j.
+    let extents: Vec<([i64; 2], [usize; 2])> = types
         .iter()
         .map(|t| {
             let mut k_lo = [0i64; 2];
@@ -499,10 +665,10 @@ pub fn build_layer(
                 k_lo[a] = -mmax;
                 nk[a] = (grid.n[a] as i64 - 1 - mmin - k_lo[a] + 1) as usize;
             }
-            Pair { k_lo, nk }
+            (k_lo, nk)
         })
         .collect();
-    let n_pair: usize = pairs.iter().map(|p| p.nk[0] * p.nk[1] * nz).sum();
+    let n_pair: usize = extents.iter().map(|e| e.1[0] * e.1[1] * nz).sum();
     log(&format!(
         "coupling {}: {} magnet types, {} pair evaluations, {} table nodes",
         layer.name(),
@@ -512,9 +678,9 @@ pub fn build_layer(
     ));
     // rows of the pair lattices: (type, z, ky)
     let mut rows: Vec<(usize, usize, usize)> = Vec::new();
-    for (t, p) in pairs.iter().enumerate() {
+    for (t, e) in extents.iter().enumerate() {
         for iz in 0..nz {
-            rows.extend((0..p.nk[1]).map(|ky| (t, iz, ky)));
+            rows.extend((0..e.1[1]).map(|ky| (t, iz, ky)));
         }
     }
     let pair_rows = parallel_for(
@@ -526,71 +692,368 @@ pub fn build_layer(
             let (t, iz, ky) = rows[r];
             let rep = types[t].rep;
             let p = centers[rep];
-            let dy = grid.origin_m[1] + (pairs[t].k_lo[1] + ky as i64) as f64 * h - p.y;
+            let (k_lo, nk) = extents[t];
+            let dy = grid.origin_m[1] + (k_lo[1] + ky as i64) as f64 * h - p.y;
             let z = grid.origin_m[2] + iz as f64 * grid.spacing_m[2];
             let mut coil = coil0.clone();
-            (0..pairs[t].nk[0])
+            (0..nk[0])
                 .map(|kx| {
-                    let dx = grid.origin_m[0] + (pairs[t].k_lo[0] + kx as i64) as f64 * h - p.x;
+                    let dx = grid.origin_m[0] + (k_lo[0] + kx as i64) as f64 * h - p.x;
                     // the coil at offset d from the representative magnet's centre
                     coil.center_m = [p.x + dx, p.y + dy, z];
-                    model.force_on_magnet(&at_origin, rep, &coil)
+                    model
+                        .force_on_magnet(&at_origin, rep, &coil)
+                        .map(|f| [f.x, f.y, f.z])
                 })
                 .collect::<Result<Vec<_>, String>>()
         },
     )?;
-    // pair lattice lookup: row index of (t, iz, ky)
-    let mut row_base = vec![0usize; types.len()];
-    for t in 1..types.len() {
-        row_base[t] = row_base[t - 1] + nz * pairs[t - 1].nk[1];
-    }
-    let pair = |t: usize, iz: usize, kx: i64, ky: i64| -> Vector3<f64> {
-        let (ux, uy) = (
-            (kx - pairs[t].k_lo[0]) as usize,
-            (ky - pairs[t].k_lo[1]) as usize,
-        );
-        pair_rows[row_base[t] + iz * pairs[t].nk[1] + uy][ux]
-    };
-
-    // Assembly: every node is the exact sum over the magnets.
-    let members: Vec<(usize, usize, [i64; 2], f64)> = types
-        .iter()
-        .enumerate()
-        .flat_map(|(t, ty)| ty.members.iter().map(move |m| (t, m.0, m.1, m.2)))
+    let mut rows_iter = pair_rows.into_iter();
+    let types = types
+        .into_iter()
+        .zip(&extents)
+        .map(|(t, (k_lo, nk))| {
+            let force: Vec<[f64; 3]> = rows_iter.by_ref().take(nz * nk[1]).flatten().collect();
+            PairType {
+                rep: t.rep,
+                members: t.members,
+                k_lo: *k_lo,
+                nk: *nk,
+                force,
+            }
+        })
         .collect();
+    Ok(PairLattice { layer, grid, types })
+}
+
+/// h·f′ at index i of a sampled function (n ≥ 3 samples): central difference inside,
+/// second-order one-sided at the ends (the same stencils as the interpolation's derivatives).
+#[inline]
+fn h_derivative(get: impl Fn(usize) -> [f64; 3], i: usize, n: usize) -> [f64; 3] {
+    let (c, k) = if i == 0 {
+        ([-1.5, 2.0, -0.5], 0)
+    } else if i == n - 1 {
+        ([0.5, -2.0, 1.5], n - 3)
+    } else {
+        ([-0.5, 0.0, 0.5], i - 1)
+    };
+    let (a, b, d) = (get(k), get(k + 1), get(k + 2));
+    std::array::from_fn(|x| c[0] * a[x] + c[1] * b[x] + c[2] * d[x])
+}
+
+/// Stage 2 of one layer: every node is Σ_j s_j·f_t(c − p_j − δ_j) with lever arms p_j + δ_j
+/// (eq. (2)) and Φ_f^I rows at p_j + δ_j (eq. (9)); f(d − δ) ≈ f(d) − ∇f(d)·δ, ∇f by
+/// differences on the pair lattice. Without errors the arithmetic is the plain exact sum.
+pub fn assemble_layer(
+    model: &DirectModel,
+    plate: &PlateModel,
+    pairs: &PairLattice,
+    errors: Option<&MagnetErrors>,
+    threads: usize,
+    log: &dyn Fn(&str),
+) -> Result<CouplingTable, String> {
+    let grid = pairs.grid.clone();
+    let [nx, ny, nz] = grid.n;
+    let g = model.geometry();
+    let n_mag = g.plate.magnets.len();
+    let nominal = MagnetErrors::default();
+    let errors = errors.unwrap_or(&nominal);
+    errors.validate(n_mag, &grid.spacing_m)?;
+    let com = g.plate.mass_properties().com_build_m;
+    let centers = g.plate.magnet_centers_plate_m();
+    // the magnet centres as placed (nominal + δ_j), relative to the nominal centre of mass:
+    // the COM shift of 50 µm magnet scatter (≈ 0.1 µm) is neglected
+    let placed: Vec<Vector3<f64>> = (0..n_mag)
+        .map(|j| centers[j] + Vector3::from(errors.shift(j)))
+        .collect();
+    let pts: Vec<[f64; 3]> = placed
+        .iter()
+        .map(|p| plate.g_to_t([p.x + com.x, p.y + com.y, p.z + com.z]))
+        .collect();
+    let phi = plate.phi_input(&pts);
+    let nf = plate.n_flexible();
+    let n_out = N_WRENCH + nf;
+    let bpn = n_out.div_ceil(BLOCK).max(1);
+    // Per member: output = A_j·f with A_j (n_out × 3) = [I; [p]×; Φ_j rows], stored as
+    // column c (force component) → blocks of 16 outputs.
+    struct Member {
+        t: usize,
+        m: [i64; 2],
+        scale: f64,
+        shift_cells: Option<[f64; 3]>,
+        a: Vec<[[f64; BLOCK]; 3]>,
+    }
+    let mut members = Vec::with_capacity(n_mag);
+    for (t, ty) in pairs.types.iter().enumerate() {
+        for &(j, m, s) in &ty.members {
+            if j >= n_mag {
+                return Err(format!(
+                    "coupling pairs: magnet index {j} ≥ {n_mag} magnets of the geometry"
+                ));
+            }
+            let p = placed[j];
+            let mut col = vec![[0.0f64; 3]; n_out];
+            col[0] = [1.0, 0.0, 0.0];
+            col[1] = [0.0, 1.0, 0.0];
+            col[2] = [0.0, 0.0, 1.0];
+            col[3] = [0.0, -p.z, p.y];
+            col[4] = [p.z, 0.0, -p.x];
+            col[5] = [-p.y, p.x, 0.0];
+            for k in 0..nf {
+                col[N_WRENCH + k] = [phi[(3 * j, k)], phi[(3 * j + 1, k)], phi[(3 * j + 2, k)]];
+            }
+            let mut a = vec![[[0.0; BLOCK]; 3]; bpn];
+            for (o, c) in col.iter().enumerate() {
+                for x in 0..3 {
+                    a[o / BLOCK][x][o % BLOCK] = c[x];
+                }
+            }
+            let d = errors.shift(j);
+            let shift_cells =
+                (d != [0.0; 3]).then(|| std::array::from_fn(|x| d[x] / grid.spacing_m[x]));
+            members.push(Member {
+                t,
+                m,
+                scale: s * errors.scale(j),
+                shift_cells,
+                a,
+            });
+        }
+    }
     let node_rows = parallel_for(
         ny * nz,
         threads,
         log,
-        &format!("coupling {} assembly", layer.name()),
+        &format!("coupling {} assembly", pairs.layer.name()),
         &|r| {
             let (iy, iz) = (r % ny, r / ny);
-            let mut row = vec![0f32; nx * n_out];
-            let mut acc = vec![0.0; n_out];
-            for ix in 0..nx {
-                acc.iter_mut().for_each(|a| *a = 0.0);
-                for &(t, j, m, s) in &members {
-                    let f = s * pair(t, iz, ix as i64 - m[0], iy as i64 - m[1]);
-                    let tq = centers[j].cross(&f);
-                    acc[0] += f.x;
-                    acc[1] += f.y;
-                    acc[2] += f.z;
-                    acc[3] += tq.x;
-                    acc[4] += tq.y;
-                    acc[5] += tq.z;
-                    for (k, ph) in phi_rows[j].iter().enumerate() {
-                        acc[N_WRENCH + k] += ph[0] * f.x + ph[1] * f.y + ph[2] * f.z;
+            let mut acc = vec![[0.0f64; BLOCK]; nx * bpn];
+            for mb in &members {
+                let ty = &pairs.types[mb.t];
+                let [nkx, nky] = ty.nk;
+                let uy = iy as i64 - mb.m[1] - ty.k_lo[1];
+                let ux0 = -mb.m[0] - ty.k_lo[0];
+                if uy < 0 || uy as usize >= nky || ux0 < 0 || ux0 as usize + nx > nkx {
+                    return Err(format!(
+                        "coupling pairs: lattice of type {} does not cover member offset {:?}",
+                        mb.t, mb.m
+                    ));
+                }
+                let (uy, ux0) = (uy as usize, ux0 as usize);
+                let at = |kx: usize, ky: usize, kz: usize| ty.force[(kz * nky + ky) * nkx + kx];
+                let row = &ty.force[(iz * nky + uy) * nkx + ux0..][..nx];
+                for (ix, p) in row.iter().enumerate() {
+                    let f = match mb.shift_cells {
+                        None => *p,
+                        Some(sc) => {
+                            let ux = ux0 + ix;
+                            let dx = h_derivative(|k| at(k, uy, iz), ux, nkx);
+                            let dy = h_derivative(|k| at(ux, k, iz), uy, nky);
+                            let dz = h_derivative(|k| at(ux, uy, k), iz, nz);
+                            std::array::from_fn(|c| {
+                                p[c] - (dx[c] * sc[0] + dy[c] * sc[1] + dz[c] * sc[2])
+                            })
+                        }
+                    };
+                    let f = [mb.scale * f[0], mb.scale * f[1], mb.scale * f[2]];
+                    for (b, ab) in mb.a.iter().enumerate() {
+                        let node = &mut acc[ix * bpn + b];
+                        for l in 0..BLOCK {
+                            node[l] += ab[0][l] * f[0] + ab[1][l] * f[1] + ab[2][l] * f[2];
+                        }
                     }
                 }
-                for (o, a) in row[ix * n_out..(ix + 1) * n_out].iter_mut().zip(&acc) {
-                    *o = *a as f32;
+            }
+            let mut out = vec![0f32; nx * n_out];
+            for ix in 0..nx {
+                for o in 0..n_out {
+                    out[ix * n_out + o] = acc[ix * bpn + o / BLOCK][o % BLOCK] as f32;
                 }
             }
-            Ok(row)
+            Ok(out)
         },
     )?;
     let values: Vec<f32> = node_rows.into_iter().flatten().collect();
-    Ok(CouplingTable::from_node_major(layer, grid, n_out, &values))
+    Ok(CouplingTable::from_node_major(
+        pairs.layer,
+        grid,
+        n_out,
+        &values,
+    ))
+}
+
+/// Both stages of one layer, nominal magnets (the tests' entry point).
+pub fn build_layer(
+    model: &DirectModel,
+    plate: &PlateModel,
+    spec: &TableSpec,
+    layer: Layer,
+    threads: usize,
+    log: &dyn Fn(&str),
+) -> Result<CouplingTable, String> {
+    let pairs = build_pairs_layer(model, spec, layer, threads, log)?;
+    assemble_layer(model, plate, &pairs, None, threads, log)
+}
+
+/// Cache framing: magic, key, payload length, payload, FNV-1a checksum of the payload.
+fn frame(magic: &[u8; 8], key: u64, payload: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(payload.len() + 32);
+    out.extend_from_slice(magic);
+    out.extend_from_slice(&key.to_le_bytes());
+    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(payload);
+    out.extend_from_slice(&fnv1a64(payload).to_le_bytes());
+    out
+}
+
+/// The payload of a framed file; Err (with the reason) on a wrong magic, key, length or
+/// checksum.
+fn unframe<'a>(bytes: &'a [u8], magic: &[u8; 8], expected_key: u64) -> Result<&'a [u8], String> {
+    let u64_at = |o: usize| -> Result<u64, String> {
+        bytes
+            .get(o..o + 8)
+            .and_then(|s| s.try_into().ok())
+            .map(u64::from_le_bytes)
+            .ok_or_else(|| format!("coupling cache: truncated at byte {o} of {}", bytes.len()))
+    };
+    if bytes.get(..8) != Some(magic.as_slice()) {
+        return Err("coupling cache: bad magic".into());
+    }
+    let key = u64_at(8)?;
+    if key != expected_key {
+        return Err(format!(
+            "coupling cache key: expected {expected_key:016x}, got {key:016x}"
+        ));
+    }
+    let len = u64_at(16)? as usize;
+    if bytes.len() != 24 + len + 8 {
+        return Err(format!(
+            "coupling cache length: expected {} bytes, got {}",
+            24usize.saturating_add(len).saturating_add(8),
+            bytes.len()
+        ));
+    }
+    let payload = &bytes[24..24 + len];
+    if u64_at(24 + len)? != fnv1a64(payload) {
+        return Err("coupling cache: checksum mismatch".into());
+    }
+    Ok(payload)
+}
+
+/// Writes atomically: a unique temporary file in `dir`, synced, then renamed over `path`
+/// (a reader sees the old file, the new one, or none, never a partial file).
+fn save_atomic(dir: &Path, path: &Path, key: u64, bytes: &[u8]) -> Result<(), String> {
+    use std::io::Write;
+    std::fs::create_dir_all(dir).map_err(|e| format!("coupling cache dir {dir:?}: {e}"))?;
+    static COUNTER: AtomicUsize = AtomicUsize::new(0);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos())
+        .unwrap_or(0);
+    let tmp = dir.join(format!(
+        ".coupling-{key:016x}.{}.{}.{}.tmp",
+        std::process::id(),
+        nanos,
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    ));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(format!("coupling cache write {path:?}: {e}"));
+    }
+    Ok(())
+}
+
+impl PairLattices {
+    /// Stage 1 for both layers (`threads` threads, progress through `log`).
+    pub fn build(
+        model: &DirectModel,
+        spec: &TableSpec,
+        threads: usize,
+        log: &dyn Fn(&str),
+    ) -> Result<Self, String> {
+        let key = pair_key_of(model.geometry(), model.quadrature(), spec)?;
+        let t0 = std::time::Instant::now();
+        let top = build_pairs_layer(model, spec, Layer::Top, threads, log)?;
+        let bottom = build_pairs_layer(model, spec, Layer::Bottom, threads, log)?;
+        log(&format!(
+            "coupling stage 1 (pair lattices) built in {:.1} s",
+            t0.elapsed().as_secs_f64()
+        ));
+        Ok(PairLattices {
+            key,
+            spec: spec.clone(),
+            top,
+            bottom,
+        })
+    }
+
+    /// Cache path of a pair key in `dir`.
+    pub fn cache_path(dir: &Path, key: u64) -> PathBuf {
+        dir.join(format!("coupling-pairs-{key:016x}.bin"))
+    }
+
+    pub fn to_bytes(&self) -> Result<Vec<u8>, String> {
+        let payload = postcard::to_stdvec(self).map_err(|e| format!("coupling pairs: {e}"))?;
+        Ok(frame(PAIR_MAGIC, self.key, &payload))
+    }
+
+    pub fn from_bytes(bytes: &[u8], expected_key: u64) -> Result<Self, String> {
+        let payload = unframe(bytes, PAIR_MAGIC, expected_key)?;
+        let t: PairLattices =
+            postcard::from_bytes(payload).map_err(|e| format!("coupling pairs payload: {e}"))?;
+        if t.key != expected_key {
+            return Err("coupling pairs: payload key differs from the header".into());
+        }
+        for l in [&t.top, &t.bottom] {
+            for ty in &l.types {
+                if ty.force.len() != ty.nk[0] * ty.nk[1] * l.grid.n[2]
+                    || l.grid.n.iter().any(|n| *n < 4)
+                {
+                    return Err("coupling pairs: inconsistent lattice dimensions".into());
+                }
+            }
+        }
+        Ok(t)
+    }
+
+    /// Loads stage 1 from `dir` or builds and saves it (the reason is logged).
+    pub fn load_or_build(
+        dir: &Path,
+        model: &DirectModel,
+        spec: &TableSpec,
+        threads: usize,
+        log: &dyn Fn(&str),
+    ) -> Result<Self, String> {
+        let key = pair_key_of(model.geometry(), model.quadrature(), spec)?;
+        let path = Self::cache_path(dir, key);
+        match std::fs::read(&path) {
+            Ok(bytes) => match Self::from_bytes(&bytes, key) {
+                Ok(t) => {
+                    log(&format!("coupling pair lattices loaded from {path:?}"));
+                    return Ok(t);
+                }
+                Err(e) => log(&format!("{e}: rebuilding {path:?}")),
+            },
+            Err(e) => log(&format!("coupling pair cache {path:?}: {e}: building")),
+        }
+        let t = Self::build(model, spec, threads, log)?;
+        save_atomic(dir, &path, key, &t.to_bytes()?)?;
+        log(&format!("coupling pair lattices saved to {path:?}"));
+        Ok(t)
+    }
+
+    pub fn layer(&self, layer: Layer) -> &PairLattice {
+        match layer {
+            Layer::Top => &self.top,
+            Layer::Bottom => &self.bottom,
+        }
+    }
 }
 
 impl CouplingTable {
@@ -617,7 +1080,7 @@ impl CouplingTable {
 }
 
 impl CouplingTables {
-    /// Builds both tables from the direct model and the plate's mode shapes on `threads`
+    /// Builds both tables (stage 1 and 2, nominal magnets, nothing cached) on `threads`
     /// threads, logging progress through `log`.
     pub fn build(
         model: &DirectModel,
@@ -626,9 +1089,55 @@ impl CouplingTables {
         threads: usize,
         log: &dyn Fn(&str),
     ) -> Result<Self, String> {
-        let key = table_key(model, plate, spec)?;
-        let top = build_layer(model, plate, spec, Layer::Top, threads, log)?;
-        let bottom = build_layer(model, plate, spec, Layer::Bottom, threads, log)?;
+        Self::build_with(model, plate, spec, None, threads, log)
+    }
+
+    /// Both stages with magnet errors (`None`: nominal), nothing cached.
+    pub fn build_with(
+        model: &DirectModel,
+        plate: &PlateModel,
+        spec: &TableSpec,
+        errors: Option<&MagnetErrors>,
+        threads: usize,
+        log: &dyn Fn(&str),
+    ) -> Result<Self, String> {
+        let pairs = PairLattices::build(model, spec, threads, log)?;
+        Self::assemble(&pairs, model, plate, errors, threads, log)
+    }
+
+    /// Stage 2: the tables of a plate model (mode shapes Φ_f^I) and magnet errors from the
+    /// pair lattices (seconds). `model` must be the one the pairs were built with (checked by
+    /// key).
+    pub fn assemble(
+        pairs: &PairLattices,
+        model: &DirectModel,
+        plate: &PlateModel,
+        errors: Option<&MagnetErrors>,
+        threads: usize,
+        log: &dyn Fn(&str),
+    ) -> Result<Self, String> {
+        let pk = pair_key_of(model.geometry(), model.quadrature(), &pairs.spec)?;
+        if pk != pairs.key {
+            return Err(format!(
+                "coupling assemble: pair lattices key {:016x}, expected {pk:016x} for this \
+                 geometry and quadrature",
+                pairs.key
+            ));
+        }
+        let key = table_key_of(
+            model.geometry(),
+            model.quadrature(),
+            &plate.spec,
+            &pairs.spec,
+            errors,
+        )?;
+        let t0 = std::time::Instant::now();
+        let top = assemble_layer(model, plate, &pairs.top, errors, threads, log)?;
+        let bottom = assemble_layer(model, plate, &pairs.bottom, errors, threads, log)?;
+        log(&format!(
+            "coupling stage 2 (assembly) in {:.1} s",
+            t0.elapsed().as_secs_f64()
+        ));
         Ok(CouplingTables {
             key,
             n_flexible: plate.n_flexible(),
@@ -707,45 +1216,12 @@ impl CouplingTables {
     /// Cache file framing: magic, key, payload length, payload, checksum of the payload.
     pub fn to_bytes(&self) -> Result<Vec<u8>, String> {
         let payload = postcard::to_stdvec(self).map_err(|e| format!("coupling cache: {e}"))?;
-        let mut out = Vec::with_capacity(payload.len() + 32);
-        out.extend_from_slice(MAGIC);
-        out.extend_from_slice(&self.key.to_le_bytes());
-        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-        out.extend_from_slice(&payload);
-        out.extend_from_slice(&fnv1a64(&payload).to_le_bytes());
-        Ok(out)
+        Ok(frame(MAGIC, self.key, &payload))
     }
 
     /// Parses a cache file; Err (with the reason) on a wrong magic, key, length or checksum.
     pub fn from_bytes(bytes: &[u8], expected_key: u64) -> Result<Self, String> {
-        let u64_at = |o: usize| -> Result<u64, String> {
-            bytes
-                .get(o..o + 8)
-                .and_then(|s| s.try_into().ok())
-                .map(u64::from_le_bytes)
-                .ok_or_else(|| format!("coupling cache: truncated at byte {o} of {}", bytes.len()))
-        };
-        if bytes.get(..8) != Some(MAGIC.as_slice()) {
-            return Err("coupling cache: bad magic".into());
-        }
-        let key = u64_at(8)?;
-        if key != expected_key {
-            return Err(format!(
-                "coupling cache key: expected {expected_key:016x}, got {key:016x}"
-            ));
-        }
-        let len = u64_at(16)? as usize;
-        if bytes.len() != 24 + len + 8 {
-            return Err(format!(
-                "coupling cache length: expected {} bytes, got {}",
-                24 + len + 8,
-                bytes.len()
-            ));
-        }
-        let payload = &bytes[24..24 + len];
-        if u64_at(24 + len)? != fnv1a64(payload) {
-            return Err("coupling cache: checksum mismatch".into());
-        }
+        let payload = unframe(bytes, MAGIC, expected_key)?;
         let t: CouplingTables =
             postcard::from_bytes(payload).map_err(|e| format!("coupling cache payload: {e}"))?;
         if t.key != expected_key {
@@ -768,40 +1244,15 @@ impl CouplingTables {
         dir.join(format!("coupling-{key:016x}.bin"))
     }
 
-    /// Writes atomically: a unique temporary file in `dir`, synced, then renamed over the
-    /// final name (a reader sees the old file, the new one, or none, never a partial file).
+    /// Writes atomically (temporary file, sync, rename) to `cache_path(dir, key)`.
     pub fn save(&self, dir: &Path) -> Result<PathBuf, String> {
-        use std::io::Write;
-        std::fs::create_dir_all(dir).map_err(|e| format!("coupling cache dir {dir:?}: {e}"))?;
         let path = Self::cache_path(dir, self.key);
-        static COUNTER: AtomicUsize = AtomicUsize::new(0);
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.as_nanos())
-            .unwrap_or(0);
-        let tmp = dir.join(format!(
-            ".coupling-{:016x}.{}.{}.{}.tmp",
-            self.key,
-            std::process::id(),
-            nanos,
-            COUNTER.fetch_add(1, Ordering::Relaxed)
-        ));
-        let bytes = self.to_bytes()?;
-        let result = (|| {
-            let mut f = std::fs::File::create(&tmp)?;
-            f.write_all(&bytes)?;
-            f.sync_all()?;
-            std::fs::rename(&tmp, &path)
-        })();
-        if let Err(e) = result {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(format!("coupling cache write {path:?}: {e}"));
-        }
+        save_atomic(dir, &path, self.key, &self.to_bytes()?)?;
         Ok(path)
     }
 
-    /// Loads the cached tables of this configuration from `dir`, or builds (logging progress)
-    /// and saves them when the file is missing or bad (the reason is logged).
+    /// Loads the cached nominal tables of this configuration from `dir`, or builds them
+    /// (stage 1 from its own cache in `dir` when there) and saves them.
     pub fn load_or_build(
         dir: &Path,
         model: &DirectModel,
@@ -810,7 +1261,28 @@ impl CouplingTables {
         threads: usize,
         log: &dyn Fn(&str),
     ) -> Result<Self, String> {
-        let key = table_key(model, plate, spec)?;
+        Self::load_or_build_with(dir, model, plate, spec, None, threads, log)
+    }
+
+    /// Loads the cached tables of this configuration and magnet errors from `dir`, or
+    /// assembles them from the pair lattices (loaded from `dir`, or built and saved there:
+    /// the expensive stage) and saves them. A missing or bad file is logged and rebuilt.
+    pub fn load_or_build_with(
+        dir: &Path,
+        model: &DirectModel,
+        plate: &PlateModel,
+        spec: &TableSpec,
+        errors: Option<&MagnetErrors>,
+        threads: usize,
+        log: &dyn Fn(&str),
+    ) -> Result<Self, String> {
+        let key = table_key_of(
+            model.geometry(),
+            model.quadrature(),
+            &plate.spec,
+            spec,
+            errors,
+        )?;
         let path = Self::cache_path(dir, key);
         match std::fs::read(&path) {
             Ok(bytes) => match Self::from_bytes(&bytes, key) {
@@ -822,7 +1294,8 @@ impl CouplingTables {
             },
             Err(e) => log(&format!("coupling cache {path:?}: {e}: building")),
         }
-        let t = Self::build(model, plate, spec, threads, log)?;
+        let pairs = PairLattices::load_or_build(dir, model, spec, threads, log)?;
+        let t = Self::assemble(&pairs, model, plate, errors, threads, log)?;
         t.save(dir)?;
         log(&format!("coupling tables saved to {path:?}"));
         Ok(t)
@@ -847,6 +1320,54 @@ pub fn direct_outputs(
             .map(|(fj, ph)| ph[k][0] * fj.x + ph[k][1] * fj.y + ph[k][2] * fj.z)
             .sum::<f64>()
     }));
+    Ok(out)
+}
+
+/// Reference outputs of a plate with magnet errors, directly: magnet j displaced by δ_j sees
+/// the coil at Δ − δ_j (one magnet and one coil: translation invariant), its force scaled by
+/// s_j, lever arm p_j + δ_j, Φ_f^I row at p_j + δ_j. No gradient, no table: the check of
+/// stage 2's first-order shift.
+pub fn direct_outputs_with_errors(
+    model: &DirectModel,
+    plate: &PlateModel,
+    layer: Layer,
+    delta_m: &[f64; 3],
+    errors: &MagnetErrors,
+) -> Result<Vec<f64>, String> {
+    let g = model.geometry();
+    let n = g.plate.magnets.len();
+    errors.validate(n, &[f64::INFINITY; 3])?;
+    let com = g.plate.mass_properties().com_build_m;
+    let at_origin = model.place(&Pose::from_array([0.0; 6]));
+    let mut coil = model.layer_coil(layer)?;
+    let placed: Vec<Vector3<f64>> = g
+        .plate
+        .magnet_centers_plate_m()
+        .iter()
+        .enumerate()
+        .map(|(j, p)| p + Vector3::from(errors.shift(j)))
+        .collect();
+    let pts: Vec<[f64; 3]> = placed
+        .iter()
+        .map(|p| plate.g_to_t([p.x + com.x, p.y + com.y, p.z + com.z]))
+        .collect();
+    let phi = plate.phi_input(&pts);
+    let nf = plate.n_flexible();
+    let mut out = vec![0.0; N_WRENCH + nf];
+    for (j, p) in placed.iter().enumerate() {
+        let d = errors.shift(j);
+        coil.center_m = std::array::from_fn(|a| delta_m[a] - d[a]);
+        let f = errors.scale(j) * model.force_on_magnet(&at_origin, j, &coil)?;
+        let tq = p.cross(&f);
+        for c in 0..3 {
+            out[c] += f[c];
+            out[3 + c] += tq[c];
+        }
+        for k in 0..nf {
+            out[N_WRENCH + k] +=
+                phi[(3 * j, k)] * f.x + phi[(3 * j + 1, k)] * f.y + phi[(3 * j + 2, k)] * f.z;
+        }
+    }
     Ok(out)
 }
 
@@ -1018,6 +1539,154 @@ mod tests {
         bad[7].1[2] = 1.0;
         let e = tables.eval_many(&bad, &mut many).unwrap_err();
         assert!(e.contains("query 7") && e.contains("Δz"), "{e}");
+    }
+
+    fn coarse_spec() -> TableSpec {
+        TableSpec {
+            spacing_xy_m: 0.025 / 6.0,
+            xy_half_range_m: Some(0.0085),
+            gap_range_m: Some([0.001, 0.0022]),
+            ..TableSpec::default()
+        }
+    }
+
+    /// The one-pass assembly as it was before the two-stage split (Vector3 sums, cross
+    /// product, Φ rows from `magnet_data`), on the same pair lattice.
+    fn one_pass_assembly(model: &DirectModel, plate: &PlateModel, pairs: &PairLattice) -> Vec<f32> {
+        let (centers, phi_rows) = magnet_data(model, plate);
+        let [nx, ny, nz] = pairs.grid.n;
+        let n_out = N_WRENCH + plate.n_flexible();
+        let mut values = Vec::with_capacity(nx * ny * nz * n_out);
+        for iz in 0..nz {
+            for iy in 0..ny {
+                for ix in 0..nx {
+                    let mut acc = vec![0.0; n_out];
+                    for ty in &pairs.types {
+                        for &(j, m, s) in &ty.members {
+                            let ux = (ix as i64 - m[0] - ty.k_lo[0]) as usize;
+                            let uy = (iy as i64 - m[1] - ty.k_lo[1]) as usize;
+                            let p = ty.force[(iz * ty.nk[1] + uy) * ty.nk[0] + ux];
+                            let f = s * Vector3::from(p);
+                            let tq = centers[j].cross(&f);
+                            for c in 0..3 {
+                                acc[c] += f[c];
+                                acc[3 + c] += tq[c];
+                            }
+                            for (k, ph) in phi_rows[j].iter().enumerate() {
+                                acc[N_WRENCH + k] += ph[0] * f.x + ph[1] * f.y + ph[2] * f.z;
+                            }
+                        }
+                    }
+                    values.extend(acc.iter().map(|a| *a as f32));
+                }
+            }
+        }
+        values
+    }
+
+    #[test]
+    fn two_stage_nominal_tables_equal_the_one_pass_sum_bit_for_bit() {
+        let (model, plate) = setup();
+        let spec = coarse_spec();
+        let pairs = PairLattices::build(&model, &spec, 2, &|_| {}).unwrap();
+        let t = CouplingTables::assemble(&pairs, &model, &plate, None, 2, &|_| {}).unwrap();
+        for layer in [Layer::Top, Layer::Bottom] {
+            let reference = one_pass_assembly(&model, &plate, pairs.layer(layer));
+            let tab = t.table(layer);
+            for (i, node) in reference.chunks_exact(tab.n_out).enumerate() {
+                for (o, v) in node.iter().enumerate() {
+                    assert_eq!(
+                        tab.node_value(i, o),
+                        *v,
+                        "{} node {i} output {o}",
+                        layer.name()
+                    );
+                }
+            }
+        }
+        // explicit unit errors are the nominal plate: same key, same numbers
+        let n = model.n_magnets();
+        let unit = MagnetErrors {
+            remanence_scale: vec![1.0; n],
+            shift_m: vec![[0.0; 3]; n],
+        };
+        let t1 = CouplingTables::assemble(&pairs, &model, &plate, Some(&unit), 2, &|_| {}).unwrap();
+        assert_eq!(t1, t);
+        assert_eq!(t.key, table_key(&model, &plate, &spec).unwrap());
+    }
+
+    /// §3.7 scatter (1 % remanence, 50 µm placement in x, y and z) on every magnet: stage 2's
+    /// first-order shift against the direct model with the magnets displaced, at table nodes
+    /// (no interpolation error), relative to each output's peak; and the size of the effect.
+    #[test]
+    fn magnet_scatter_tables_match_the_direct_model_with_displaced_magnets_at_nodes() {
+        let (model, plate) = setup();
+        let spec = coarse_spec();
+        // the default xy spacing: the gradient is a difference on the pair lattice
+        let spec = TableSpec {
+            spacing_xy_m: TableSpec::default().spacing_xy_m,
+            ..spec
+        };
+        let n = model.n_magnets();
+        let errors = MagnetErrors::random(n, 0.01, [50e-6; 3], 42);
+        let pairs = PairLattices::build(&model, &spec, 2, &|_| {}).unwrap();
+        let t0 = std::time::Instant::now();
+        let t =
+            CouplingTables::assemble(&pairs, &model, &plate, Some(&errors), 2, &|_| {}).unwrap();
+        println!("stage 2 with errors: {:.2} s", t0.elapsed().as_secs_f64());
+        let nominal = CouplingTables::assemble(&pairs, &model, &plate, None, 2, &|_| {}).unwrap();
+        assert_ne!(t.key, nominal.key);
+        for layer in [Layer::Top, Layer::Bottom] {
+            let tab = t.table(layer);
+            let g = &tab.grid;
+            let (mut worst, mut effect) = (0.0f64, f64::INFINITY);
+            let mut out = vec![0.0; tab.n_out];
+            let mut out0 = vec![0.0; tab.n_out];
+            // interior and edge nodes (the z ends use one-sided differences)
+            for (i, j, k) in [(0, 0, 0), (3, 2, 1), (2, 4, 3), (1, 1, 3)] {
+                let d = [
+                    g.origin_m[0] + i as f64 * g.spacing_m[0],
+                    g.origin_m[1] + j as f64 * g.spacing_m[1],
+                    g.origin_m[2] + k as f64 * g.spacing_m[2],
+                ];
+                tab.eval(&d, &mut out).unwrap();
+                nominal.eval(layer, &d, &mut out0).unwrap();
+                let r = direct_outputs_with_errors(&model, &plate, layer, &d, &errors).unwrap();
+                let (mut w, mut e) = (0.0f64, 0.0f64);
+                for o in 0..tab.n_out {
+                    w = w.max((out[o] - r[o]).abs() / tab.peak[o]);
+                    e = e.max((out0[o] - r[o]).abs() / tab.peak[o]);
+                }
+                worst = worst.max(w);
+                effect = effect.min(e);
+            }
+            println!(
+                "{}: first-order shift error / peak {worst:.2e}; smallest effect of the errors {effect:.2e}",
+                layer.name()
+            );
+            assert!(worst < 4e-4 && worst < 0.1 * effect, "{worst} {effect}");
+        }
+    }
+
+    #[test]
+    fn magnet_errors_of_the_wrong_length_or_too_large_are_errors() {
+        let g = Geometry::reference();
+        let n = g.plate.magnets.len();
+        let h = [0.002, 0.002, 0.0004];
+        let e = MagnetErrors {
+            remanence_scale: vec![1.0; n - 1],
+            shift_m: vec![],
+        };
+        let msg = e.validate(n, &h).unwrap_err();
+        assert!(
+            msg.contains("remanence_scale") && msg.contains(&format!("{}", n - 1)),
+            "{msg}"
+        );
+        let mut e = MagnetErrors::random(n, 0.01, [50e-6; 3], 1);
+        assert!(e.validate(n, &h).is_ok());
+        e.shift_m[3][2] = 0.0003;
+        let msg = e.validate(n, &h).unwrap_err();
+        assert!(msg.contains("shift_m[3][2]"), "{msg}");
     }
 
     #[test]
