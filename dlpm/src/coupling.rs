@@ -109,7 +109,9 @@ pub struct CouplingTable {
 /// Hermite weights on the 4-node window starting at `start` for coordinate u (in cells).
 #[inline]
 fn axis_weights(u: f64, n: usize) -> (usize, [f64; 4]) {
-    let i = (u.floor() as isize).clamp(0, n as isize - 2) as usize;
+    // truncation, not floor(): floor is a libm call without SSE4.1 (x86_64 baseline), and for
+    // u < 0 (within the tolerance) both give cell 0 after the clamp
+    let i = (u as isize).clamp(0, n as isize - 2) as usize;
     let t = u - i as f64;
     let (t2, t3) = (t * t, t * t * t);
     let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
@@ -190,6 +192,30 @@ impl CouplingTable {
     fn accumulate(&self, w: &Window, out: &mut [f64]) {
         let (g, bpn) = (&self.grid, self.blocks_per_node);
         let wx: [f32; 4] = w.ws[0].map(|v| v as f32);
+        if bpn == 1 {
+            // the reference case (n_out ≤ 16): per row Σ_x w_x·v first (the x weights stay in
+            // registers), then one multiply by w_z·w_y; no index arithmetic per node
+            let mut acc = [0f32; BLOCK];
+            for (kz, wz) in w.ws[2].iter().enumerate() {
+                let plane = (w.starts[2] + kz) * g.n[1] + w.starts[1];
+                for (ky, wy) in w.ws[1].iter().enumerate() {
+                    let wzy = (wz * wy) as f32;
+                    let row = (plane + ky) * g.n[0] + w.starts[0];
+                    let Some([n0, n1, n2, n3]) = self.values.get(row..row + 4) else {
+                        continue; // unreachable: the window is inside the grid
+                    };
+                    for (l, a) in acc.iter_mut().enumerate() {
+                        let r =
+                            wx[0] * n0.0[l] + wx[1] * n1.0[l] + wx[2] * n2.0[l] + wx[3] * n3.0[l];
+                        *a += wzy * r;
+                    }
+                }
+            }
+            for (o, a) in out.iter_mut().zip(&acc) {
+                *o = *a as f64;
+            }
+            return;
+        }
         for b in 0..bpn {
             let mut acc = [0f32; BLOCK];
             for (kz, wz) in w.ws[2].iter().enumerate() {
@@ -1689,6 +1715,46 @@ mod tests {
         assert!(msg.contains("shift_m[3][2]"), "{msg}");
     }
 
+    /// C¹: at interior cell boundaries in x, y and z the one-sided slopes (second-order
+    /// differences over ε = h/100 on each side) agree to 1e-3 of peak/h for every output; a
+    /// C⁰-only interpolant (e.g. a wrong derivative weight) jumps by O(h·f″).
+    #[test]
+    fn lookup_first_derivative_is_continuous_across_cell_boundaries() {
+        let (model, plate) = setup();
+        let tables = CouplingTables::build(&model, &plate, &coarse_spec(), 2, &|_| {}).unwrap();
+        let tab = &tables.top;
+        let g = &tab.grid;
+        let n = tab.n_out;
+        let (mut fm, mut fp) = (vec![vec![0.0; n]; 3], vec![vec![0.0; n]; 3]);
+        let mut worst = 0.0f64;
+        for axis in 0..3 {
+            let h = g.spacing_m[axis];
+            let eps = 0.01 * h;
+            for node in [1, 2] {
+                let mut b = [
+                    g.origin_m[0] + 1.37 * g.spacing_m[0],
+                    g.origin_m[1] + 2.61 * g.spacing_m[1],
+                    g.origin_m[2] + 1.45 * g.spacing_m[2],
+                ];
+                b[axis] = g.origin_m[axis] + node as f64 * h;
+                for k in 0..3 {
+                    let (mut m, mut p) = (b, b);
+                    m[axis] -= k as f64 * eps;
+                    p[axis] += k as f64 * eps;
+                    tab.eval(&m, &mut fm[k]).unwrap();
+                    tab.eval(&p, &mut fp[k]).unwrap();
+                }
+                for o in 0..n {
+                    let left = (3.0 * fm[0][o] - 4.0 * fm[1][o] + fm[2][o]) / (2.0 * eps);
+                    let right = (-3.0 * fp[0][o] + 4.0 * fp[1][o] - fp[2][o]) / (2.0 * eps);
+                    worst = worst.max((left - right).abs() * h / tab.peak[o]);
+                }
+            }
+        }
+        println!("worst slope jump · h / peak: {worst:.2e}");
+        assert!(worst < 1e-3, "{worst}");
+    }
+
     #[test]
     fn a_truncated_or_corrupted_cache_is_rejected_and_rebuilt() {
         let (model, plate) = setup();
@@ -1730,10 +1796,13 @@ mod tests {
     fn full_range_tables_match_the_direct_model_within_0_2_percent() {
         let (model, plate) = setup();
         let spec = TableSpec::default();
+        // the default tables from target/coupling-cache (built there, ~90 s, when missing)
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/coupling-cache");
         let t0 = std::time::Instant::now();
         let tables =
-            CouplingTables::build(&model, &plate, &spec, 2, &|s| eprintln!("{s}")).unwrap();
-        println!("build {:.1} s", t0.elapsed().as_secs_f64());
+            CouplingTables::load_or_build(&dir, &model, &plate, &spec, 2, &|s| eprintln!("{s}"))
+                .unwrap();
+        println!("load or build {:.1} s", t0.elapsed().as_secs_f64());
         let bytes = tables.to_bytes().unwrap();
         println!("size {} bytes; grid {:?}", bytes.len(), tables.top.grid);
         let mut out = vec![0.0; tables.top.n_out];
@@ -1898,9 +1967,73 @@ mod timing {
             let b = &pool[(r * 40) % (pool.len() - 40)..][..40];
             t.eval_many(b, &mut out).unwrap();
         });
+        let same: Vec<(Layer, [f64; 3])> = vec![pool[0]; 40];
+        stats("40 eval_many, one position 40 times (L1)", &mut |_| {
+            t.eval_many(&same, &mut out).unwrap();
+        });
+        stats("40 windows only", &mut |r| {
+            let b = &pool[(r * 40) % (pool.len() - 40)..][..40];
+            for q in b {
+                std::hint::black_box(t.table(q.0).window(&q.1).unwrap());
+            }
+        });
+        let ws: Vec<Window> = pool[..40]
+            .iter()
+            .map(|q| t.table(q.0).window(&q.1).unwrap())
+            .collect();
+        stats("40 accumulate only, warm", &mut |_| {
+            for (q, (w, col)) in pool[..40]
+                .iter()
+                .zip(ws.iter().zip(out.chunks_exact_mut(n_out)))
+            {
+                t.table(q.0).accumulate(w, col);
+            }
+        });
         stats("40 eval_many, warm", &mut |_| {
             t.eval_many(&pool[..40], &mut out).unwrap();
         });
         println!("{}", out[2]);
+        let t0 = std::time::Instant::now();
+        let name = default_tables_file_name().unwrap();
+        println!(
+            "default_tables_file_name {name}: {:.2} ms",
+            t0.elapsed().as_secs_f64() * 1e3
+        );
+        let t0 = std::time::Instant::now();
+        let _ =
+            CouplingTables::from_bytes(&std::fs::read(dir.join(&name)).unwrap(), t.key).unwrap();
+        println!(
+            "load (read + check + decode) {:.2} s",
+            t0.elapsed().as_secs_f64()
+        );
+        let t0 = std::time::Instant::now();
+        let pairs =
+            PairLattices::load_or_build(&dir, &model, &TableSpec::default(), 2, &|_| {}).unwrap();
+        println!("pair lattices load {:.2} s", t0.elapsed().as_secs_f64());
+        for errors in [
+            None,
+            Some(MagnetErrors::random(
+                model.n_magnets(),
+                0.01,
+                [50e-6, 50e-6, 0.0],
+                1,
+            )),
+        ] {
+            let t0 = std::time::Instant::now();
+            let tt = CouplingTables::assemble(&pairs, &model, &plate, errors.as_ref(), 2, &|_| {})
+                .unwrap();
+            println!(
+                "stage 2 ({}) {:.2} s",
+                if errors.is_some() {
+                    "with errors"
+                } else {
+                    "nominal"
+                },
+                t0.elapsed().as_secs_f64()
+            );
+            if errors.is_none() {
+                assert_eq!(tt, t);
+            }
+        }
     }
 }
