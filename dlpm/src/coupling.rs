@@ -340,17 +340,22 @@ pub fn table_key(model: &DirectModel, plate: &PlateModel, spec: &TableSpec) -> R
     )
 }
 
-/// File name (in a cache or resources directory) of the default tables: reference geometry,
-/// default quadrature, default plate spec, default table spec, nominal magnets.
-pub fn default_tables_file_name() -> Result<String, String> {
-    let key = table_key_of(
+/// Key of the default tables: reference geometry, default quadrature, default plate spec,
+/// default table spec, nominal magnets (what `dlpm coupling --build-tables` writes).
+pub fn default_tables_key() -> Result<u64, String> {
+    table_key_of(
         &Geometry::reference(),
         &Quadrature::default(),
         &PlateSpec::default(),
         &TableSpec::default(),
         None,
-    )?;
-    Ok(format!("coupling-{key:016x}.bin"))
+    )
+}
+
+/// File name (in a cache or resources directory) of the default tables,
+/// `coupling-<default_tables_key>.bin`.
+pub fn default_tables_file_name() -> Result<String, String> {
+    Ok(format!("coupling-{:016x}.bin", default_tables_key()?))
 }
 
 /// Errors of the true magnets (DESIGN.md §3.7), one entry per magnet in the order of
