@@ -118,6 +118,14 @@ fn axis_weights(u: f64, n: usize) -> (usize, [f64; 4]) {
     let h10 = t3 - 2.0 * t2 + t;
     let h01 = -2.0 * t3 + 3.0 * t2;
     let h11 = t3 - t2;
+    if i >= 1 && i + 2 < n {
+        // interior cell: central differences at both ends, the window starts at i − 1; the
+        // same sums in the same order as the general path below (bit-identical weights)
+        return (
+            i - 1,
+            [h10 * -0.5, h00 + h11 * -0.5, h01 + h10 * 0.5, h11 * 0.5],
+        );
+    }
     let start = i.saturating_sub(1).min(n - 4);
     let mut w = [0.0; 4];
     w[i - start] += h00;
@@ -204,10 +212,14 @@ impl CouplingTable {
                     let Some([n0, n1, n2, n3]) = self.values.get(row..row + 4) else {
                         continue; // unreachable: the window is inside the grid
                     };
-                    for (l, a) in acc.iter_mut().enumerate() {
+                    // indexed on purpose: this form becomes mulps/addps, the iterator form
+                    // (clippy's suggestion) stayed scalar mulss/addss (checked in the
+                    // disassembly, 2.5× slower)
+                    #[allow(clippy::needless_range_loop)]
+                    for l in 0..BLOCK {
                         let r =
                             wx[0] * n0.0[l] + wx[1] * n1.0[l] + wx[2] * n2.0[l] + wx[3] * n3.0[l];
-                        *a += wzy * r;
+                        acc[l] += wzy * r;
                     }
                 }
             }
