@@ -1204,8 +1204,8 @@ impl CouplingTables {
     /// Batch lookup for the plant and the controller: query q = (layer, Δ) writes its n_out
     /// outputs into `out[q·n_out .. (q+1)·n_out]`, i.e. column after column of the
     /// column-major n_out × n_coils matrix [M^r; Φ_f^Iᵀ M^M] (eqs. (2), (9)) per ampere.
-    /// `out.len()` must be n_out·queries.len(). Err on the first query outside its grid (the
-    /// earlier columns are written, the later ones are not).
+    /// `out.len()` must be n_out·queries.len(). Err naming the first query found outside its
+    /// grid; `out` is then partly written (unspecified which columns).
     pub fn eval_many(&self, queries: &[(Layer, [f64; 3])], out: &mut [f64]) -> Result<(), String> {
         let n_out = self.top.n_out;
         if out.len() != n_out * queries.len() {
