@@ -1085,6 +1085,7 @@ impl PairLattices {
             },
             Err(e) => log(&format!("coupling pair cache {path:?}: {e}: building")),
         }
+        std::fs::create_dir_all(dir).map_err(|e| format!("coupling cache dir {dir:?}: {e}"))?;
         let t = Self::build(model, spec, threads, log)?;
         save_atomic(dir, &path, key, &t.to_bytes()?)?;
         log(&format!("coupling pair lattices saved to {path:?}"));
@@ -1337,6 +1338,8 @@ impl CouplingTables {
             },
             Err(e) => log(&format!("coupling cache {path:?}: {e}: building")),
         }
+        // fail before minutes of building if the tables could not be saved
+        std::fs::create_dir_all(dir).map_err(|e| format!("coupling cache dir {dir:?}: {e}"))?;
         let pairs = PairLattices::load_or_build(dir, model, spec, threads, log)?;
         let t = Self::assemble(&pairs, model, plate, errors, threads, log)?;
         t.save(dir)?;
