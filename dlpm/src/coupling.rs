@@ -1668,11 +1668,8 @@ mod tests {
     fn magnet_scatter_tables_match_the_direct_model_with_displaced_magnets_at_nodes() {
         let (model, plate) = setup();
         let spec = coarse_spec();
-        // the default xy spacing: the gradient is a difference on the pair lattice
-        let spec = TableSpec {
-            spacing_xy_m: TableSpec::default().spacing_xy_m,
-            ..spec
-        };
+        // the coarse xy spacing τ_p/6 keeps the test fast; the gradient is a difference on the
+        // pair lattice, so the default τ_p/12 is a little better (docs/coupling.md)
         let n = model.n_magnets();
         let errors = MagnetErrors::random(n, 0.01, [50e-6; 3], 42);
         let pairs = PairLattices::build(&model, &spec, 2, &|_| {}).unwrap();
