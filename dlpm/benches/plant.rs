@@ -22,7 +22,7 @@ fn bench(c: &mut Criterion) {
     let g = Geometry::reference();
     let model = DirectModel::new(&g, Quadrature::default()).expect("direct model");
     let plate = PlateModel::new(&PlateSpec::from_geometry(&g).expect("spec")).expect("plate");
-    let tables = load_tables(None, &model, &plate, &TableSpec::default(), 2, &|s| {
+    let tables = load_tables(None, &model, &plate, &TableSpec::default(), None, 2, &|s| {
         eprintln!("{s}")
     })
     .expect("tables");

@@ -17,7 +17,7 @@
 //!
 //! Switching (§3.2): amplifier k drives the copy of coil k in quadrant `sel[k]` (1..4).
 
-use crate::coupling::{table_key, CouplingTables, TableSpec, N_WRENCH};
+use crate::coupling::{table_key_of, CouplingTables, MagnetErrors, TableSpec, N_WRENCH};
 use crate::force::DirectModel;
 use crate::geometry::{CoilArray, Layer, Pose};
 use crate::plate::PlateModel;
@@ -52,11 +52,18 @@ pub fn load_tables(
     model: &DirectModel,
     plate: &PlateModel,
     spec: &TableSpec,
+    errors: Option<&MagnetErrors>,
     threads: usize,
     log: &dyn Fn(&str),
 ) -> Result<Arc<CouplingTables>, String> {
     static LIVE: Mutex<Vec<(u64, Weak<CouplingTables>)>> = Mutex::new(Vec::new());
-    let key = table_key(model, plate, spec)?;
+    let key = table_key_of(
+        model.geometry(),
+        model.quadrature(),
+        &plate.spec,
+        spec,
+        errors,
+    )?;
     let find = || -> Option<Arc<CouplingTables>> {
         let live = LIVE.lock().unwrap_or_else(|e| e.into_inner());
         live.iter()
@@ -67,7 +74,7 @@ pub fn load_tables(
         return Ok(t);
     }
     let t = Arc::new(read_or_build(
-        shipped, key, model, plate, spec, threads, log,
+        shipped, key, model, plate, spec, errors, threads, log,
     )?);
     let mut live = LIVE.lock().unwrap_or_else(|e| e.into_inner());
     live.retain(|(_, w)| w.strong_count() > 0);
@@ -75,12 +82,14 @@ pub fn load_tables(
     Ok(t)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn read_or_build(
     shipped: Option<&Path>,
     key: u64,
     model: &DirectModel,
     plate: &PlateModel,
     spec: &TableSpec,
+    errors: Option<&MagnetErrors>,
     threads: usize,
     log: &dyn Fn(&str),
 ) -> Result<CouplingTables, String> {
@@ -96,12 +105,15 @@ fn read_or_build(
             }
         }
     }
-    CouplingTables::load_or_build(&cache_dir(), model, plate, spec, threads, log)
+    CouplingTables::load_or_build_with(&cache_dir(), model, plate, spec, errors, threads, log)
 }
 
 /// How far beyond the tables' smallest gap [`Actuation::gamma_near_contact`] holds the
 /// coupling (m): more than the tables' distance to contact.
 const NEAR_CONTACT_M: f64 = 0.5e-3;
+
+/// Most amplifiers an [`Actuation`] serves (the batched lookup's stack buffers).
+pub const MAX_AMPLIFIERS: usize = 64;
 
 /// Evaluates Γ(q) for a given coil selection. Holds the multiplexer map and nothing that
 /// changes with time, so one value serves every sample.
@@ -116,6 +128,12 @@ impl Actuation {
     /// From the coil array (every amplifier must have one copy per quadrant 1..4) and the
     /// tables' output count (6 + n_f).
     pub fn new(coils: &CoilArray, tables: &CouplingTables) -> Result<Self, String> {
+        if coils.n_amplifiers > MAX_AMPLIFIERS || N_WRENCH + tables.n_flexible > 64 {
+            return Err(format!(
+                "actuation: expected at most {MAX_AMPLIFIERS} amplifiers and 58 modes, got {} and {}",
+                coils.n_amplifiers, tables.n_flexible
+            ));
+        }
         let mut copies = Vec::with_capacity(coils.n_amplifiers);
         for k in 1..=coils.n_amplifiers {
             let mut row = [(Layer::Top, [0.0; 3]); 4];
@@ -216,9 +234,13 @@ impl Actuation {
         let rt = r.transpose();
         let p = pose.translation();
         let mut clamped = false;
-        for (k, (col, s)) in out.chunks_exact_mut(n_out).zip(sel).enumerate() {
+        // One batched lookup of the connected amplifiers (the tables interleave their memory
+        // accesses), written to the front of `out`, then spread to the amplifiers' columns.
+        let mut queries = [(Layer::Top, [0.0; 3]); MAX_AMPLIFIERS];
+        let mut index = [0usize; MAX_AMPLIFIERS];
+        let mut n_active = 0;
+        for (k, s) in sel.iter().enumerate() {
             if *s == 0 {
-                col.iter_mut().for_each(|v| *v = 0.0);
                 continue;
             }
             let (layer, c) = self.copies[k][(*s - 1) as usize];
@@ -226,16 +248,39 @@ impl Actuation {
             let mut d = [d.x, d.y, d.z];
             if clamp_near_contact {
                 // Δz grows as the gap shrinks; the top of the grid is the smallest gap.
-                let g = &tables.table(layer).grid;
-                let top = g.upper_m(2);
+                let top = tables.table(layer).grid.upper_m(2);
                 if d[2] > top && d[2] <= top + NEAR_CONTACT_M {
                     d[2] = top;
                     clamped = true;
                 }
             }
-            tables
-                .eval(layer, &d, col)
-                .map_err(|e| format!("amplifier {} (sel {s}): {e}", k + 1))?;
+            queries[n_active] = (layer, d);
+            index[n_active] = k;
+            n_active += 1;
+        }
+        if let Err(e) = tables.eval_many(&queries[..n_active], &mut out[..n_active * n_out]) {
+            // name the amplifier: find the first query outside
+            let mut col = [0.0; 64];
+            for (q, k) in queries[..n_active].iter().zip(&index) {
+                if let Err(e) = tables.eval(q.0, &q.1, &mut col[..n_out]) {
+                    return Err(format!("amplifier {} (sel {}): {e}", k + 1, sel[*k]));
+                }
+            }
+            return Err(e);
+        }
+        // spread from the back: destination index ≥ source index
+        for j in (0..n_active).rev() {
+            let k = index[j];
+            if k != j {
+                out.copy_within(j * n_out..(j + 1) * n_out, k * n_out);
+            }
+        }
+        for (k, s) in sel.iter().enumerate() {
+            let col = &mut out[k * n_out..(k + 1) * n_out];
+            if *s == 0 {
+                col.iter_mut().for_each(|v| *v = 0.0);
+                continue;
+            }
             let f = r * Vector3::new(col[0], col[1], col[2]);
             let t = r * Vector3::new(col[3], col[4], col[5]);
             col[..3].copy_from_slice(f.as_slice());

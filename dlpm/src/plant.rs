@@ -25,7 +25,7 @@
 //! and the magnets' remanence and placement scatter (drawn from `seed`).
 
 use crate::actuation::{load_tables, Actuation};
-use crate::coupling::{CouplingTables, TableSpec, N_WRENCH};
+use crate::coupling::{CouplingTables, MagnetErrors, TableSpec, N_WRENCH};
 use crate::estimation::MetrologyOffset;
 use crate::force::{DirectModel, Quadrature};
 use crate::geometry::Geometry;
@@ -128,10 +128,10 @@ impl Realism {
                 "realism.metrology_offset: expected finite values, got {o:?}"
             ));
         }
-        if self.remanence_scatter > 0.2 || self.placement_scatter_m > 1e-3 {
+        if self.remanence_scatter > 0.2 || self.placement_scatter_m > 0.05e-3 * 4.0 {
             return Err(format!(
-                "realism: scatter beyond the linear range of the tables (remanence ≤ 0.2, \
-                 placement ≤ 1 mm), got {} and {} m",
+                "realism: scatter beyond the first-order range of the tables (remanence ≤ 0.2, \
+                 placement ≤ 0.2 mm 1σ), got {} and {} m",
                 self.remanence_scatter, self.placement_scatter_m
             ));
         }
@@ -181,18 +181,29 @@ impl Default for PlantConfig {
     }
 }
 
-/// Seeded per-magnet errors (§3.7): remanence factors 1 + σ_B·n and position shifts σ_p·n
-/// (frame T, m), n standard normal, one stream per seed (independent of the noise stream).
-pub fn magnet_scatter(n_magnets: usize, seed: u64, realism: &Realism) -> (Vec<f64>, Vec<[f64; 3]>) {
-    let mut rng = Rng::new(seed ^ 0x6d61_676e_6574_7321);
-    let mut scale = Vec::with_capacity(n_magnets);
-    let mut shift = Vec::with_capacity(n_magnets);
-    for _ in 0..n_magnets {
-        scale.push(1.0 + realism.remanence_scatter * rng.normal());
+/// The true magnets' errors (§3.7) drawn from `seed` (a stream of its own, independent of
+/// the measurement noise): remanence factors 1 + σ_B·n and centre shifts σ_p·n in x, y, z,
+/// each truncated at 3σ (a part outside its tolerance band is rejected at inspection; this also
+/// keeps every shift inside the first-order range of the tables). None when the realism has
+/// no magnet scatter.
+pub fn magnet_errors(n_magnets: usize, seed: u64, realism: &Realism) -> Option<MagnetErrors> {
+    realism.magnets_scattered().then(|| {
         let s = realism.placement_scatter_m;
-        shift.push([s * rng.normal(), s * rng.normal(), s * rng.normal()]);
-    }
-    (scale, shift)
+        let mut e = MagnetErrors::random(
+            n_magnets,
+            realism.remanence_scatter,
+            [s, s, s],
+            seed ^ 0x6d61_676e_6574_7321,
+        );
+        let r = realism.remanence_scatter;
+        for v in &mut e.remanence_scale {
+            *v = v.clamp(1.0 - 3.0 * r, 1.0 + 3.0 * r);
+        }
+        for d in &mut e.shift_m {
+            d.iter_mut().for_each(|x| *x = x.clamp(-3.0 * s, 3.0 * s));
+        }
+        e
+    })
 }
 
 /// The evolving part of the plant (FMU state).
@@ -280,21 +291,14 @@ impl Plant {
             spec.corner_mass_position_g_m = p;
         }
         let plate = PlateModel::new(&spec)?;
-        if realism.magnets_scattered() {
-            // The two-stage table build (per-magnet weights and shifts) is needed for
-            // scattered magnets; until it lands the plant refuses rather than ignoring them.
-            return Err(
-                "realism.remanence_scatter / placement_scatter_m: magnet scatter is not \
-                 implemented in the coupling tables yet; set both to 0"
-                    .into(),
-            );
-        }
         let model = DirectModel::new(&geometry, Quadrature::default())?;
+        let errors = magnet_errors(geometry.plate.magnets.len(), config.seed, realism);
         let tables = load_tables(
             shipped_tables,
             &model,
             &plate,
             &config.tables,
+            errors.as_ref(),
             config.build_threads,
             log,
         )?;
@@ -570,7 +574,7 @@ pub(crate) mod tests {
             let g = Geometry::reference();
             let model = DirectModel::new(&g, Quadrature::default()).unwrap();
             let plate = PlateModel::new(&PlateSpec::from_geometry(&g).unwrap()).unwrap();
-            load_tables(None, &model, &plate, &TableSpec::default(), 2, &|s| {
+            load_tables(None, &model, &plate, &TableSpec::default(), None, 2, &|s| {
                 eprintln!("{s}")
             })
             .unwrap()
