@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{16e8da41-43f3-bc5a-5160-aa711ca6df44}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, overactuated commutation (Ts = 100 us). STATUS: interface only, outputs hold zero (control not yet implemented)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{08d7bd60-bf52-d63c-e8c9-f9b935d03a38}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -435,31 +435,31 @@
     <ScalarVariable name="What[6]" valueReference="106" description="Wrench demand W-hat: torque about z" causality="output" variability="discrete" initial="calculated">
       <Real declaredType="Torque"/>
     </ScalarVariable>
-    <ScalarVariable name="Ffhat[1]" valueReference="107" description="Modal force demand F-hat_f of flexible mode 1" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="Ffhat[1]" valueReference="107" description="Modal force demand F-hat_f of flexible mode 1 (zero: the controlled modes are demanded zero, the others carry no demand)" causality="output" variability="discrete" initial="calculated">
       <Real declaredType="ModalForce"/>
     </ScalarVariable>
-    <ScalarVariable name="Ffhat[2]" valueReference="108" description="Modal force demand F-hat_f of flexible mode 2" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="Ffhat[2]" valueReference="108" description="Modal force demand F-hat_f of flexible mode 2 (zero: the controlled modes are demanded zero, the others carry no demand)" causality="output" variability="discrete" initial="calculated">
       <Real declaredType="ModalForce"/>
     </ScalarVariable>
-    <ScalarVariable name="Ffhat[3]" valueReference="109" description="Modal force demand F-hat_f of flexible mode 3" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="Ffhat[3]" valueReference="109" description="Modal force demand F-hat_f of flexible mode 3 (zero: the controlled modes are demanded zero, the others carry no demand)" causality="output" variability="discrete" initial="calculated">
       <Real declaredType="ModalForce"/>
     </ScalarVariable>
-    <ScalarVariable name="Ffhat[4]" valueReference="110" description="Modal force demand F-hat_f of flexible mode 4" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="Ffhat[4]" valueReference="110" description="Modal force demand F-hat_f of flexible mode 4 (zero: the controlled modes are demanded zero, the others carry no demand)" causality="output" variability="discrete" initial="calculated">
       <Real declaredType="ModalForce"/>
     </ScalarVariable>
-    <ScalarVariable name="Ffhat[5]" valueReference="111" description="Modal force demand F-hat_f of flexible mode 5" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="Ffhat[5]" valueReference="111" description="Modal force demand F-hat_f of flexible mode 5 (zero: the controlled modes are demanded zero, the others carry no demand)" causality="output" variability="discrete" initial="calculated">
       <Real declaredType="ModalForce"/>
     </ScalarVariable>
-    <ScalarVariable name="Ffhat[6]" valueReference="112" description="Modal force demand F-hat_f of flexible mode 6" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="Ffhat[6]" valueReference="112" description="Modal force demand F-hat_f of flexible mode 6 (zero: the controlled modes are demanded zero, the others carry no demand)" causality="output" variability="discrete" initial="calculated">
       <Real declaredType="ModalForce"/>
     </ScalarVariable>
-    <ScalarVariable name="Ffhat[7]" valueReference="113" description="Modal force demand F-hat_f of flexible mode 7" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="Ffhat[7]" valueReference="113" description="Modal force demand F-hat_f of flexible mode 7 (zero: the controlled modes are demanded zero, the others carry no demand)" causality="output" variability="discrete" initial="calculated">
       <Real declaredType="ModalForce"/>
     </ScalarVariable>
-    <ScalarVariable name="Ffhat[8]" valueReference="114" description="Modal force demand F-hat_f of flexible mode 8" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="Ffhat[8]" valueReference="114" description="Modal force demand F-hat_f of flexible mode 8 (zero: the controlled modes are demanded zero, the others carry no demand)" causality="output" variability="discrete" initial="calculated">
       <Real declaredType="ModalForce"/>
     </ScalarVariable>
-    <ScalarVariable name="Ffhat[9]" valueReference="115" description="Modal force demand F-hat_f of flexible mode 9" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="Ffhat[9]" valueReference="115" description="Modal force demand F-hat_f of flexible mode 9 (zero: the controlled modes are demanded zero, the others carry no demand)" causality="output" variability="discrete" initial="calculated">
       <Real declaredType="ModalForce"/>
     </ScalarVariable>
     <ScalarVariable name="commutation" valueReference="116" description="Commutation: 1 rigid-body, eqs. (5)-(6); 2 overactuated, eqs. (10)-(12)" causality="parameter" variability="fixed" initial="exact">
@@ -657,6 +657,51 @@
     <ScalarVariable name="phase_margin[6]" valueReference="180" description="Phase margin (continuous design) of the rotation zeta about z loop" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
+    <ScalarVariable name="Wpred[1]" valueReference="181" description="Wrench the nominal model predicts for the currents i (disturbance included): Fx" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Force"/>
+    </ScalarVariable>
+    <ScalarVariable name="Wpred[2]" valueReference="182" description="Wrench the nominal model predicts for the currents i (disturbance included): Fy" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Force"/>
+    </ScalarVariable>
+    <ScalarVariable name="Wpred[3]" valueReference="183" description="Wrench the nominal model predicts for the currents i (disturbance included): Fz" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Force"/>
+    </ScalarVariable>
+    <ScalarVariable name="Wpred[4]" valueReference="184" description="Wrench the nominal model predicts for the currents i (disturbance included): torque about x" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Torque"/>
+    </ScalarVariable>
+    <ScalarVariable name="Wpred[5]" valueReference="185" description="Wrench the nominal model predicts for the currents i (disturbance included): torque about y" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Torque"/>
+    </ScalarVariable>
+    <ScalarVariable name="Wpred[6]" valueReference="186" description="Wrench the nominal model predicts for the currents i (disturbance included): torque about z" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="Torque"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ffpred[1]" valueReference="187" description="Modal force of flexible mode 1 the nominal model predicts for the currents i (disturbance included)" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalForce"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ffpred[2]" valueReference="188" description="Modal force of flexible mode 2 the nominal model predicts for the currents i (disturbance included)" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalForce"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ffpred[3]" valueReference="189" description="Modal force of flexible mode 3 the nominal model predicts for the currents i (disturbance included)" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalForce"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ffpred[4]" valueReference="190" description="Modal force of flexible mode 4 the nominal model predicts for the currents i (disturbance included)" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalForce"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ffpred[5]" valueReference="191" description="Modal force of flexible mode 5 the nominal model predicts for the currents i (disturbance included)" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalForce"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ffpred[6]" valueReference="192" description="Modal force of flexible mode 6 the nominal model predicts for the currents i (disturbance included)" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalForce"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ffpred[7]" valueReference="193" description="Modal force of flexible mode 7 the nominal model predicts for the currents i (disturbance included)" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalForce"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ffpred[8]" valueReference="194" description="Modal force of flexible mode 8 the nominal model predicts for the currents i (disturbance included)" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalForce"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ffpred[9]" valueReference="195" description="Modal force of flexible mode 9 the nominal model predicts for the currents i (disturbance included)" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalForce"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -767,6 +812,21 @@
       <Unknown index="114"/>
       <Unknown index="115"/>
       <Unknown index="116"/>
+      <Unknown index="182"/>
+      <Unknown index="183"/>
+      <Unknown index="184"/>
+      <Unknown index="185"/>
+      <Unknown index="186"/>
+      <Unknown index="187"/>
+      <Unknown index="188"/>
+      <Unknown index="189"/>
+      <Unknown index="190"/>
+      <Unknown index="191"/>
+      <Unknown index="192"/>
+      <Unknown index="193"/>
+      <Unknown index="194"/>
+      <Unknown index="195"/>
+      <Unknown index="196"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="10"/>
@@ -924,6 +984,21 @@
       <Unknown index="179"/>
       <Unknown index="180"/>
       <Unknown index="181"/>
+      <Unknown index="182"/>
+      <Unknown index="183"/>
+      <Unknown index="184"/>
+      <Unknown index="185"/>
+      <Unknown index="186"/>
+      <Unknown index="187"/>
+      <Unknown index="188"/>
+      <Unknown index="189"/>
+      <Unknown index="190"/>
+      <Unknown index="191"/>
+      <Unknown index="192"/>
+      <Unknown index="193"/>
+      <Unknown index="194"/>
+      <Unknown index="195"/>
+      <Unknown index="196"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -10,6 +10,7 @@ pub mod actuation;
 pub mod cli_controller;
 pub mod cli_em;
 pub mod commutation;
+pub mod controller;
 pub mod coupling;
 pub mod estimation;
 pub mod feedback;

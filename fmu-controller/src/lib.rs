@@ -3,14 +3,30 @@
 //!
 //! The interface is the contract of DESIGN.md §5 (names are fixed; add, don't rename).
 //!
-//! STATUS: the feedback design is live (calculatedParameters `plant_gain`, `kp`, `ki`, `kd`,
-//! `f_p`, `f_lp`, `zeta_lp`, `phase_margin` per DOF, from `dlpm::feedback` for the `bandwidth`
-//! parameter and the geometry's mass properties). The control itself (issue 6) has not landed:
-//! every output holds zero and the inputs have no effect. The README says so too.
+//! The control is `dlpm::controller::Controller` (estimation, reference, feedback and
+//! feedforward, switching, Γ̂ from the nominal coupling tables, rigid-body or overactuated
+//! commutation, disturbance generator); this crate only maps the FMU variables onto it. The
+//! feedback design is also exposed as calculatedParameters (`plant_gain`, `kp`, `ki`, `kd`,
+//! `f_p`, `f_lp`, `zeta_lp`, `phase_margin` per DOF).
+//!
+//! Sampling: the controller runs at t_k = k·T_s (an absolute grid, T_s = `ts_s`, 100 µs). A
+//! communication step [t, t + h) runs every sample t_k in it, all with the y held at t, then
+//! writes the outputs of the last one; h need not be a multiple of T_s (with h < T_s the
+//! outputs are held between samples). The outputs computed from y(t_k) are what the master
+//! reads at t + h, i.e. they act on the plant one communication step later.
+//!
+//! Tables: the nominal coupling tables from `resources/` when shipped, else from (or built
+//! into, ~90 s, logged in `logProgress`) the cache directory `$DLPM_CACHE_DIR`; loaded once per
+//! process and shared by all instances.
 
+use dlpm::controller::{
+    Commutation, Controller as Ctrl, ControllerConfig, ControllerOutputs, ControllerState,
+    NominalModel,
+};
 use fmi2::variables::{Boolean, Integer, IntegerArray, Real, RealArray, Str};
 use fmi2::{Context, Decl, ModelError, ModelInfo, Slave, TableBuilder, View};
 use serde::{Deserialize, Serialize};
+use std::sync::{Arc, Mutex};
 
 /// Default trajectory bounds: those of the motion experiment.
 const MOTION: dlpm::trajectory::Bounds = dlpm::trajectory::Bounds::MOTION_EXPERIMENT;
@@ -43,6 +59,8 @@ pub struct Vars {
     pub t_move: Real,
     pub config: Str,
     pub design: DesignVars,
+    pub wpred: RealArray,
+    pub ffpred: RealArray,
 }
 
 /// The feedback design, per DOF in pose order, as FMI calculatedParameters: any tool can
@@ -125,9 +143,10 @@ impl DesignVars {
     }
 
     /// Design the six loops for the crossover in `bandwidth` and write the calculated parameters.
-    fn write(&self, view: &mut View, bandwidth: Real) -> Result<(), ModelError> {
+    fn write(&self, view: &mut View, bandwidth_hz: f64, ts_s: f64) -> Result<(), ModelError> {
         let spec = dlpm::feedback::ControllerSpec {
-            bandwidth_hz: view.real(bandwidth),
+            bandwidth_hz,
+            ts_s,
             ..Default::default()
         };
         let designs = spec
@@ -152,14 +171,87 @@ impl DesignVars {
     }
 }
 
+/// What get/set FMU state saves: the controller's evolving state (filters, estimator warm
+/// start, warned flag, sample count).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct State {
-    samples: u64,
+    ctrl: ControllerState,
 }
 
 pub struct Controller {
-    state: State,
+    ctrl: Ctrl,
+    out: ControllerOutputs,
+    /// A state that did not fit this controller (reported by the next step).
+    restore_error: Option<String>,
 }
+
+/// The nominal model (geometry, plate, ~30 MB of tables) is the same for every instance:
+/// built or loaded once per process.
+static NOMINAL: Mutex<Option<Arc<NominalModel>>> = Mutex::new(None);
+
+fn nominal(ctx: &Context) -> Result<Arc<NominalModel>, ModelError> {
+    let mut guard = NOMINAL.lock().unwrap_or_else(|p| p.into_inner());
+    if let Some(m) = guard.as_ref() {
+        return Ok(m.clone());
+    }
+    let log = |s: &str| ctx.log("logProgress", s);
+    let m = NominalModel::reference(ctx.resource_dir(), 2, &log)
+        .map_err(|e| ModelError::error(format!("nominal model / coupling tables: {e}")))?;
+    let m = Arc::new(m);
+    *guard = Some(m.clone());
+    Ok(m)
+}
+
+/// The controller configuration from the parameters, then the `config` file's keys on top.
+fn config(v: &Vars, view: &View, ctx: &Context) -> Result<ControllerConfig, ModelError> {
+    let e = ModelError::error;
+    let non_negative = |name: &str, x: i32| {
+        usize::try_from(x).map_err(|_| e(format!("{name}: expected >= 0, got {x}")))
+    };
+    let mut c = ControllerConfig {
+        commutation: Commutation::from_code(view.integer(v.commutation)).map_err(e)?,
+        nf_ctrl: non_negative("nf_ctrl", view.integer(v.nf_ctrl))?,
+        ff_oa: view.boolean(v.ff_oa),
+        dist_amp: view.real(v.dist_amp),
+        dist_freq: view.real(v.dist_freq),
+        dist_coil: non_negative("dist_coil", view.integer(v.dist_coil))?,
+        bandwidth: view.real(v.bandwidth),
+        x_ref: view.real(v.x_ref),
+        y_ref: view.real(v.y_ref),
+        z_ref: view.real(v.z_ref),
+        traj_dx: view.real(v.traj_dx),
+        v_max: view.real(v.v_max),
+        a_max: view.real(v.a_max),
+        j_max: view.real(v.j_max),
+        s_max: view.real(v.s_max),
+        t_move: view.real(v.t_move),
+        ..ControllerConfig::default()
+    };
+    c.validate().map_err(e)?;
+    let file = view.string(v.config);
+    if !file.is_empty() {
+        let path = ctx
+            .resolve_path(file)
+            .map_err(|m| e(format!("config: {m}")))?;
+        c.apply_file(&path).map_err(e)?;
+    }
+    Ok(c)
+}
+
+fn write_outputs(v: &Vars, view: &mut View, out: &ControllerOutputs) {
+    view.reals_mut(v.i).copy_from_slice(&out.i);
+    view.integers_mut(v.sel).copy_from_slice(&out.sel);
+    view.reals_mut(v.qhat).copy_from_slice(&out.qhat);
+    view.reals_mut(v.r).copy_from_slice(&out.r);
+    view.reals_mut(v.what).copy_from_slice(&out.what);
+    view.reals_mut(v.ffhat).copy_from_slice(&out.ffhat);
+    view.reals_mut(v.wpred).copy_from_slice(&out.w_pred);
+    view.reals_mut(v.ffpred).copy_from_slice(&out.ff_pred);
+}
+
+/// Relative tolerance of the sample grid: a communication point within 1e-6 T_s of a sample
+/// time counts as that sample (accumulated rounding of t + h).
+const GRID_TOLERANCE: f64 = 1e-6;
 
 impl Slave for Controller {
     type Vars = Vars;
@@ -170,7 +262,7 @@ impl Slave for Controller {
             model_name: "DLPMController",
             model_identifier: "DLPMController",
             description: "Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, \
-                          overactuated commutation (Ts = 100 us). STATUS: interface only, outputs hold zero (control not yet implemented)",
+                          rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)",
             version: env!("CARGO_PKG_VERSION"),
             author: "DLPM co-simulation project",
             default_start_time: 0.0,
@@ -235,8 +327,10 @@ impl Slave for Controller {
             ffhat: t.real_array(
                 "Ffhat",
                 9,
-                Decl::discrete_output("Modal force demand F-hat_f of flexible mode {k}")
-                    .unit("N/kg0.5"),
+                Decl::discrete_output(
+                    "Modal force demand F-hat_f of flexible mode {k} (zero: the controlled modes are demanded zero, the others carry no demand)",
+                )
+                .unit("N/kg0.5"),
                 |_| 0.0,
             ),
             commutation: t.integer(
@@ -362,40 +456,87 @@ impl Slave for Controller {
                 "",
             ),
             design: DesignVars::declare(t),
+            // Declared last so that the value references above stay as they were.
+            wpred: t.real_array_with(
+                "Wpred",
+                6,
+                |k| {
+                    Decl::discrete_output(&format!(
+                        "Wrench the nominal model predicts for the currents i (disturbance included): {}",
+                        WRENCH_NAMES[k]
+                    ))
+                    .unit(WRENCH_UNITS[k])
+                },
+                |_| 0.0,
+            ),
+            ffpred: t.real_array(
+                "Ffpred",
+                9,
+                Decl::discrete_output(
+                    "Modal force of flexible mode {k} the nominal model predicts for the currents i (disturbance included)",
+                )
+                .unit("N/kg0.5"),
+                |_| 0.0,
+            ),
         }
     }
 
-    fn initialize(v: &Vars, view: &mut View, _ctx: &mut Context) -> Result<Self, ModelError> {
-        if !view.string(v.config).is_empty() {
-            return Err(ModelError::error(format!(
-                "config `{}`: configuration files are not supported yet (controller not implemented)",
-                view.string(v.config)
-            )));
-        }
-        v.design.write(view, v.bandwidth)?;
+    fn initialize(v: &Vars, view: &mut View, ctx: &mut Context) -> Result<Self, ModelError> {
+        let cfg = config(v, view, ctx)?;
+        v.design.write(view, cfg.bandwidth, cfg.ts_s)?;
+        let model = nominal(ctx)?;
+        let mut ctrl = Ctrl::new(&cfg, &model).map_err(ModelError::error)?;
+        let mut out = ControllerOutputs::new(&ctrl);
+        // Until the first sample: the feedforward currents at the reference pose.
+        ctrl.initial_outputs(0.0, &mut out)
+            .map_err(ModelError::error)?;
+        write_outputs(v, view, &out);
         Ok(Controller {
-            state: State { samples: 0 },
+            ctrl,
+            out,
+            restore_error: None,
         })
     }
 
     fn do_step(
         &mut self,
-        _v: &Vars,
-        _view: &mut View,
-        _t: f64,
-        _h: f64,
-        _ctx: &mut Context,
+        v: &Vars,
+        view: &mut View,
+        t: f64,
+        h: f64,
+        ctx: &mut Context,
     ) -> Result<(), ModelError> {
-        self.state.samples += 1;
+        if let Some(e) = self.restore_error.take() {
+            return Err(ModelError::error(e));
+        }
+        let ts = self.ctrl.config().ts_s;
+        let mut y = [0.0; 9];
+        y.copy_from_slice(view.reals(v.y));
+        let first = (t / ts - GRID_TOLERANCE).ceil() as i64;
+        let end = ((t + h) / ts - GRID_TOLERANCE).ceil() as i64;
+        for k in first..end {
+            let tk = k as f64 * ts;
+            self.ctrl
+                .step(tk, &y, &mut self.out)
+                .map_err(|e| ModelError::error(format!("controller sample at t = {tk} s: {e}")))?;
+            if self.out.rank_warning_due {
+                ctx.warn(&self.ctrl.rank_warning(tk, &self.out));
+            }
+        }
+        if end > first {
+            write_outputs(v, view, &self.out);
+        }
         Ok(())
     }
 
     fn state(&self) -> State {
-        self.state.clone()
+        State {
+            ctrl: self.ctrl.state().clone(),
+        }
     }
 
     fn restore(&mut self, s: &State) {
-        self.state = s.clone();
+        self.restore_error = self.ctrl.restore(&s.ctrl).err();
     }
 }
 

@@ -1,0 +1,87 @@
+//! Cost of one controller sample (`dlpm::controller::Controller::step`, the body of the
+//! controller FMU's doStep at h = T_s; DESIGN.md §7, aim ≤ 10 µs): position estimation (warm
+//! start), reference, feedback + feedforward of 6 DOFs, switching, Γ̂(q̂) of the 40 active coils
+//! from the nominal coupling tables, the overactuation feedforward (13) and the overactuated
+//! commutation (10)–(12) with 39 coils (one disturbance amplifier removed) and 6 + 4 rows.
+//!
+//! `controller_step_overactuated_39_coils_4_modes`: the whole sample, the plate wobbling
+//! (10 µm, 10 µrad, periodic over the 1000 precomputed readings so that the warm start stays
+//! one sample old). `gamma_lookup_40_coils`: Γ̂ alone (`Actuation::gamma`), the part the
+//! coupling lookup determines.
+//!
+//! Needs the nominal tables: loaded from `$DLPM_CACHE_DIR` (`target/dlpm-cache` under xtask),
+//! built there on the first run (~90 s).
+//! Run: `DLPM_CACHE_DIR=$PWD/target/dlpm-cache cargo bench -p dlpm --bench controller`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use dlpm::actuation::Actuation;
+use dlpm::controller::{Controller, ControllerConfig, ControllerOutputs, NominalModel};
+use dlpm::sensors::{Readings, SensorLayout, Sensors};
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    let model = NominalModel::reference(None, 2, &|s| eprintln!("{s}")).expect("nominal model");
+    let cfg = ControllerConfig {
+        dist_coil: 7,
+        dist_amp: 0.3,
+        dist_freq: 226.5,
+        ff_oa: true,
+        x_ref: 0.03,
+        y_ref: -0.02,
+        ..ControllerConfig::default()
+    };
+    let mut ctrl = Controller::new(&cfg, &model).expect("controller");
+    let mut out = ControllerOutputs::new(&ctrl);
+    let layout = SensorLayout {
+        noise_rms_m: 0.3e-9,
+        top_table_spacing_m: 0.0,
+        aux_x_m: [-0.02, -0.01, 0.0, 0.01, 0.02],
+        aux_y_m: [-0.02, -0.01, 0.0, 0.01, 0.02],
+        ..SensorLayout::default()
+    };
+    let mut sensors = Sensors::new(&model.plate, layout, 1).expect("sensors");
+    let n = 1000;
+    let qf = vec![0.0; model.plate.n_flexible()];
+    let ys: Vec<[f64; 9]> = (0..n)
+        .map(|k| {
+            let s = (2.0 * std::f64::consts::PI * k as f64 / n as f64).sin();
+            let q = [
+                cfg.x_ref + 1e-5 * s,
+                cfg.y_ref - 1e-5 * s,
+                cfg.z_ref + 1e-5 * s,
+                1e-5 * s,
+                -1e-5 * s,
+                1e-5 * s,
+            ];
+            let mut r = Readings::default();
+            sensors
+                .read(&model.plate, &q, &qf, &mut r)
+                .expect("readings");
+            r.y
+        })
+        .collect();
+    let mut k = 0usize;
+    c.bench_function("controller_step_overactuated_39_coils_4_modes", |b| {
+        b.iter(|| {
+            let y = &ys[k % n];
+            ctrl.step(k as f64 * 1e-4, black_box(y), &mut out)
+                .expect("controller step");
+            k += 1;
+            black_box(&out.i);
+        })
+    });
+    let act = Actuation::new(&model.geometry.coils, &model.tables).expect("actuation");
+    let mut g = vec![0.0; act.n_out() * act.n_amplifiers()];
+    let q = out.qhat;
+    let sel = out.sel.clone();
+    c.bench_function("gamma_lookup_40_coils", |b| {
+        b.iter(|| {
+            act.gamma(&model.tables, black_box(&q), &sel, &mut g)
+                .expect("gamma");
+            black_box(&g);
+        })
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
