@@ -1295,4 +1295,67 @@ mod tests {
             }
         }
     }
+
+    /// What S_f = modes 1..4 means on the true plate: the plant's plate (§3.7: 20 g corner mass,
+    /// Young's modulus 3 % off) against the controller's nominal one, MAC of the top-surface z
+    /// shapes on a 21 × 21 grid (1 = same shape). Modes 4 and 5 are 0.21 % apart nominally.
+    /// Measured (docs/controller.md §7): the perturbation does not mix them but SWAPS them
+    /// (MAC(nominal 4, true 5) = 0.944), so S_f = the first four nominal shapes acts on the
+    /// plant's modes 1, 2, 3 and 5. The claim tested is that structure. A measurement of
+    /// someone else's model, so by hand:
+    /// `cargo test -p dlpm --lib controller::tests::perturbed -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn perturbed_plate_swaps_the_shapes_of_modes_4_and_5() {
+        let nominal = &nominal().plate;
+        let spec = PlateSpec {
+            corner_mass_kg: 0.02,
+            modulus_factor: 1.03,
+            ..PlateSpec::default()
+        };
+        let true_plate = PlateModel::new(&spec).unwrap();
+        let (x0, x1, y0, y1) = nominal.planform_t_m();
+        let (ztop, _) = nominal.top_and_bottom_z_t_m();
+        let nf = nominal.n_flexible();
+        let (mut a, mut b) = (vec![0.0; nf], vec![0.0; nf]);
+        let mut shapes_n = vec![vec![]; nf];
+        let mut shapes_t = vec![vec![]; nf];
+        for i in 0..21 {
+            for j in 0..21 {
+                let p = [
+                    x0 + (x1 - x0) * i as f64 / 20.0,
+                    y0 + (y1 - y0) * j as f64 / 20.0,
+                    ztop,
+                ];
+                nominal.mode_component(p, 2, &mut a);
+                true_plate.mode_component(p, 2, &mut b);
+                for k in 0..nf {
+                    shapes_n[k].push(a[k]);
+                    shapes_t[k].push(b[k]);
+                }
+            }
+        }
+        let mac = |u: &[f64], v: &[f64]| {
+            let d: f64 = u.iter().zip(v).map(|(p, q)| p * q).sum();
+            d * d / (u.iter().map(|p| p * p).sum::<f64>() * v.iter().map(|q| q * q).sum::<f64>())
+        };
+        println!(
+            "true plate frequencies {:.2?} Hz",
+            true_plate.frequencies_hz()
+        );
+        for k in 0..6 {
+            let row: Vec<String> = (0..6)
+                .map(|l| format!("{:.3}", mac(&shapes_n[k], &shapes_t[l])))
+                .collect();
+            println!(
+                "MAC nominal mode {} vs true modes 1..6: {}",
+                k + 1,
+                row.join(" ")
+            );
+        }
+        for k in 0..3 {
+            assert!(mac(&shapes_n[k], &shapes_t[k]) > 0.99, "mode {}", k + 1);
+        }
+        assert!(mac(&shapes_n[3], &shapes_t[4]) > 0.9 && mac(&shapes_n[4], &shapes_t[3]) > 0.9);
+    }
 }
