@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{08d7bd60-bf52-d63c-e8c9-f9b935d03a38}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{c5ae93db-b6f2-89ac-a6a0-79837d2061dc}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -114,32 +114,32 @@
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="1" stepSize="0.0001"/>
   <ModelVariables>
-    <ScalarVariable name="y[1]" valueReference="0" description="Interferometer 1 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
+    <ScalarVariable name="y[1]" valueReference="0" description="Interferometer 1 (1-3 along x, 4-6 along y, 7-9 along z; start: plate levitated at rest at x = y = 0)" causality="input" variability="continuous">
       <Real declaredType="Length" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="y[2]" valueReference="1" description="Interferometer 2 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
+    <ScalarVariable name="y[2]" valueReference="1" description="Interferometer 2 (1-3 along x, 4-6 along y, 7-9 along z; start: plate levitated at rest at x = y = 0)" causality="input" variability="continuous">
       <Real declaredType="Length" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="y[3]" valueReference="2" description="Interferometer 3 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
+    <ScalarVariable name="y[3]" valueReference="2" description="Interferometer 3 (1-3 along x, 4-6 along y, 7-9 along z; start: plate levitated at rest at x = y = 0)" causality="input" variability="continuous">
       <Real declaredType="Length" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="y[4]" valueReference="3" description="Interferometer 4 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
+    <ScalarVariable name="y[4]" valueReference="3" description="Interferometer 4 (1-3 along x, 4-6 along y, 7-9 along z; start: plate levitated at rest at x = y = 0)" causality="input" variability="continuous">
       <Real declaredType="Length" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="y[5]" valueReference="4" description="Interferometer 5 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
+    <ScalarVariable name="y[5]" valueReference="4" description="Interferometer 5 (1-3 along x, 4-6 along y, 7-9 along z; start: plate levitated at rest at x = y = 0)" causality="input" variability="continuous">
       <Real declaredType="Length" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="y[6]" valueReference="5" description="Interferometer 6 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
+    <ScalarVariable name="y[6]" valueReference="5" description="Interferometer 6 (1-3 along x, 4-6 along y, 7-9 along z; start: plate levitated at rest at x = y = 0)" causality="input" variability="continuous">
       <Real declaredType="Length" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="y[7]" valueReference="6" description="Interferometer 7 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
-      <Real declaredType="Length" start="0"/>
+    <ScalarVariable name="y[7]" valueReference="6" description="Interferometer 7 (1-3 along x, 4-6 along y, 7-9 along z; start: plate levitated at rest at x = y = 0)" causality="input" variability="continuous">
+      <Real declaredType="Length" start="0.00780866963139961"/>
     </ScalarVariable>
-    <ScalarVariable name="y[8]" valueReference="7" description="Interferometer 8 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
-      <Real declaredType="Length" start="0"/>
+    <ScalarVariable name="y[8]" valueReference="7" description="Interferometer 8 (1-3 along x, 4-6 along y, 7-9 along z; start: plate levitated at rest at x = y = 0)" causality="input" variability="continuous">
+      <Real declaredType="Length" start="0.00780866963139961"/>
     </ScalarVariable>
-    <ScalarVariable name="y[9]" valueReference="8" description="Interferometer 9 (1-3 along x, 4-6 along y, 7-9 along z)" causality="input" variability="continuous">
-      <Real declaredType="Length" start="0"/>
+    <ScalarVariable name="y[9]" valueReference="8" description="Interferometer 9 (1-3 along x, 4-6 along y, 7-9 along z; start: plate levitated at rest at x = y = 0)" causality="input" variability="continuous">
+      <Real declaredType="Length" start="0.00780866963139961"/>
     </ScalarVariable>
     <ScalarVariable name="i[1]" valueReference="9" description="Current demand of amplifier 1" causality="output" variability="discrete" initial="calculated">
       <Real declaredType="Current"/>

@@ -249,6 +249,13 @@ fn write_outputs(v: &Vars, view: &mut View, out: &ControllerOutputs) {
     view.reals_mut(v.ffpred).copy_from_slice(&out.ff_pred);
 }
 
+/// z of the centre of mass at nominal levitation (1 mm air gap) at x = y = 0, m.
+fn nominal_z_m() -> f64 {
+    dlpm::geometry::Geometry::reference()
+        .nominal_pose(0.0, 0.0)
+        .z_m
+}
+
 /// Relative tolerance of the sample grid: a communication point within 1e-6 T_s of a sample
 /// time counts as that sample (accumulated rounding of t + h).
 const GRID_TOLERANCE: f64 = 1e-6;
@@ -274,14 +281,17 @@ impl Slave for Controller {
 
     fn declare(t: &mut TableBuilder) -> Vars {
         Vars {
+            // Start values: the readings of the plate levitated at rest at the origin (a beam
+            // along axis a reads the translation along a), so that a master that leaves y
+            // unset runs a plate in the stroke rather than one lying on the stator.
             y: t.real_array(
                 "y",
                 9,
                 Decl::continuous_input(
-                    "Interferometer {k} (1-3 along x, 4-6 along y, 7-9 along z)",
+                    "Interferometer {k} (1-3 along x, 4-6 along y, 7-9 along z; start: plate levitated at rest at x = y = 0)",
                 )
                 .unit("m"),
-                |_| 0.0,
+                |k| if k >= 6 { nominal_z_m() } else { 0.0 },
             ),
             i: t.real_array(
                 "i",
@@ -402,9 +412,7 @@ impl Slave for Controller {
                 )
                 .unit("m")
                 .range(0.0, 0.05),
-                dlpm::geometry::Geometry::reference()
-                    .nominal_pose(0.0, 0.0)
-                    .z_m,
+                nominal_z_m(),
             ),
             traj_dx: t.real(
                 "traj_dx",
