@@ -9,6 +9,9 @@
 //! one sample old). `gamma_lookup_40_coils`: Γ̂ alone (`Actuation::gamma`), the part the
 //! coupling lookup determines.
 //!
+//! Before timing, 2000 samples run under a counting global allocator: the bench aborts if a
+//! sample allocates (STYLE.md: doStep allocates nothing).
+//!
 //! Needs the nominal tables: loaded from `$DLPM_CACHE_DIR` (`target/dlpm-cache` under xtask),
 //! built there on the first run (~90 s).
 //! Run: `DLPM_CACHE_DIR=$PWD/target/dlpm-cache cargo bench -p dlpm --bench controller`.
@@ -17,7 +20,35 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use dlpm::actuation::Actuation;
 use dlpm::controller::{Controller, ControllerConfig, ControllerOutputs, NominalModel};
 use dlpm::sensors::{Readings, SensorLayout, Sensors};
+use std::alloc::{GlobalAlloc, Layout, System};
 use std::hint::black_box;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+/// Counts allocations while armed (this bench is single-threaded while armed).
+struct Counting;
+static ARMED: AtomicBool = AtomicBool::new(false);
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if ARMED.load(Ordering::Relaxed) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if ARMED.load(Ordering::Relaxed) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
 
 fn bench(c: &mut Criterion) {
     let model = NominalModel::reference(None, 2, &|s| eprintln!("{s}")).expect("nominal model");
@@ -60,6 +91,20 @@ fn bench(c: &mut Criterion) {
             r.y
         })
         .collect();
+    // Warm up (first solve, warm starts), then count.
+    for (k, y) in ys.iter().enumerate().take(10) {
+        ctrl.step(k as f64 * 1e-4, y, &mut out)
+            .expect("controller step");
+    }
+    ARMED.store(true, Ordering::Relaxed);
+    for k in 10..2010 {
+        ctrl.step(k as f64 * 1e-4, &ys[k % n], &mut out)
+            .expect("controller step");
+    }
+    ARMED.store(false, Ordering::Relaxed);
+    let allocs = ALLOCS.load(Ordering::Relaxed);
+    println!("allocations in 2000 controller samples: {allocs}");
+    assert_eq!(allocs, 0, "a controller sample allocated");
     let mut k = 0usize;
     c.bench_function("controller_step_overactuated_39_coils_4_modes", |b| {
         b.iter(|| {
