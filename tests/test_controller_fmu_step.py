@@ -11,6 +11,7 @@ Also: the sample-grid rule for h ≠ T_s, FMU state round trips, and config erro
 The FMU needs the nominal coupling tables: from DLPM_CACHE_DIR (default here, as in `cargo xtask
 test`: target/dlpm-cache), built there (~90 s) if missing.
 """
+import ctypes
 import json
 import math
 import os
@@ -20,7 +21,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from fmu_util import Slave
+from fmu_util import Slave, raw_call
 
 REPO = pathlib.Path(__file__).resolve().parent.parent
 os.environ.setdefault("DLPM_CACHE_DIR", str(REPO / "target" / "dlpm-cache"))
@@ -200,3 +201,21 @@ def test_a_config_file_overrides_keys_and_a_bad_key_is_an_error_naming_it(dist_d
         s.fmu.exitInitializationMode()
     assert "dist_ampl" in s.rec.last() and "unknown" in s.rec.last(), s.rec.last()
     s.fmu.freeInstance()
+
+
+def test_a_failed_rank_condition_is_one_warning_with_the_pose_and_the_step_goes_on(dist_dir, tmp_path):
+    cfg = tmp_path / "rank.json"
+    # Above the real Γ̂_ext's σ_min/σ_max (≈ 0.1): the rank condition (11) fails at every pose.
+    cfg.write_text('{"rcond_min": 0.5}')
+    c = Ctrl(dist_dir, config=str(cfg))
+    z = c.s.real("z_ref")
+    c.set_y(readings(0.0, 0.0, z))
+    c.s.rec.clear()
+    statuses = []
+    for k in range(3):
+        statuses.append(raw_call(c.s, "fmi2DoStep", ctypes.c_double(k * TS), ctypes.c_double(TS), ctypes.c_int(1)))
+    warnings = [m for st, cat, m in c.s.rec.messages if st == 1]
+    assert statuses == [1, 0, 0], statuses  # fmi2Warning once, then fmi2OK
+    assert len(warnings) == 1 and "σ_min" in warnings[0] and "q̂" in warnings[0], warnings
+    assert np.isfinite(c.reals("i", 40)).all()
+    c.close()

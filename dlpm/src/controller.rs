@@ -1109,6 +1109,34 @@ mod tests {
     }
 
     #[test]
+    fn a_failed_rank_condition_is_reported_once_and_least_squares_currents_go_on() {
+        // rcond_min above the real Γ̂_ext's σ_min/σ_max (≈ 0.1) makes (11) fail everywhere.
+        let cfg = ControllerConfig {
+            rcond_min: 0.5,
+            ..ControllerConfig::default()
+        };
+        let (mut c, mut o) = controller(&cfg);
+        let y = readings(&pose());
+        let mut due = vec![];
+        for k in 0..3 {
+            c.step(k as f64 * 1e-4, &y, &mut o).unwrap();
+            assert!(
+                o.status.rank_deficient && o.status.rank < 10,
+                "{:?}",
+                o.status
+            );
+            assert!(o.i.iter().all(|v| v.is_finite()));
+            due.push(o.rank_warning_due);
+        }
+        assert_eq!(due, [true, false, false]);
+        let msg = c.rank_warning(0.0, &o);
+        assert!(msg.contains("σ_min") && msg.contains("q̂"), "{msg}");
+        c.reset();
+        c.step(0.0, &y, &mut o).unwrap();
+        assert!(o.rank_warning_due, "re-armed by the reset");
+    }
+
+    #[test]
     fn reset_clears_integrators_and_the_warm_start() {
         let (mut c, mut o) = controller(&ControllerConfig::default());
         for k in 0..20 {
