@@ -1324,6 +1324,107 @@ mod tests {
         }
     }
 
+    /// The nominal plant for closed-loop tests: exact ZOH rigid body + modes, forces from the
+    /// tables at the true pose with the selection the controller sent, noise-free readings.
+    struct NominalPlant {
+        act: Actuation,
+        sensors: Sensors,
+        prop: Propagator,
+        st: PlateState,
+        g: Vec<f64>,
+        acc: Vec<f64>,
+        r: Readings,
+    }
+
+    impl NominalPlant {
+        fn new(q0: [f64; 6]) -> Self {
+            let m = nominal();
+            let act = Actuation::new(&m.geometry.coils, &m.tables).unwrap();
+            let layout = SensorLayout {
+                noise_rms_m: 0.0,
+                top_table_spacing_m: 0.0,
+                aux_x_m: [-0.02, -0.01, 0.0, 0.01, 0.02],
+                aux_y_m: [-0.02, -0.01, 0.0, 0.01, 0.02],
+                ..SensorLayout::default()
+            };
+            NominalPlant {
+                g: vec![0.0; act.n_out() * 40],
+                acc: vec![0.0; act.n_out()],
+                act,
+                sensors: Sensors::new(&m.plate, layout, 1).unwrap(),
+                prop: Propagator::new(m.plate.rigid.clone(), &m.plate.omega_rad_s, &m.plate.zeta)
+                    .unwrap(),
+                st: PlateState::at_rest(q0, m.plate.n_flexible()),
+                r: Readings::default(),
+            }
+        }
+        fn read(&mut self) -> [f64; N_LIFM] {
+            let m = nominal();
+            self.sensors
+                .read_exact(&m.plate, &self.st.q_r, &self.st.q_f, &mut self.r)
+                .unwrap();
+            self.r.y
+        }
+        fn step(&mut self, i: &[f64], sel: &[i32]) {
+            let m = nominal();
+            self.act
+                .gamma(&m.tables, &self.st.q_r, sel, &mut self.g)
+                .unwrap();
+            self.act.apply_into(&self.g, i, &mut self.acc);
+            let w: [f64; 6] = self.acc[..6].try_into().unwrap();
+            self.prop
+                .step(&mut self.st, &w, &self.acc[6..], 1e-4)
+                .unwrap();
+        }
+    }
+
+    /// A 20 mm move along x across the switching lines at x = 0 with the motion experiment's
+    /// bounds, overactuated: the plate follows within a few µm (the m·r̈ feedforward with its
+    /// delay compensation), the coil selection changes on the way, the controlled modes stay
+    /// nearly at rest, and the plate ends at x_ref + traj_dx.
+    #[test]
+    fn closed_loop_move_across_switching_lines_tracks_within_microns() {
+        let cfg = ControllerConfig {
+            x_ref: -0.01,
+            traj_dx: 0.02,
+            t_move: 0.02,
+            ..ControllerConfig::default()
+        };
+        let q0 = [cfg.x_ref, cfg.y_ref, cfg.z_ref, 0.0, 0.0, 0.0];
+        let (mut c, mut o) = controller(&cfg);
+        let mut plant = NominalPlant::new(q0);
+        c.initial_outputs(0.0, &mut o).unwrap();
+        let (mut i, mut sel) = (o.i.clone(), o.sel.clone());
+        let (mut worst, mut switches, mut qf_max) = (0.0f64, 0, 0.0f64);
+        let duration = c.motion.profile.duration_s();
+        let n = ((cfg.t_move + duration + 0.1) / 1e-4) as usize;
+        for k in 0..n {
+            let y = plant.read();
+            c.step(k as f64 * 1e-4, &y, &mut o).unwrap();
+            plant.step(&i, &sel);
+            if o.sel != sel {
+                switches += 1;
+            }
+            i.copy_from_slice(&o.i);
+            sel.copy_from_slice(&o.sel);
+            worst = worst.max((o.r[0] - o.qhat[0]).abs());
+            qf_max = plant.st.q_f[..4].iter().fold(qf_max, |a, q| a.max(q.abs()));
+        }
+        let end = (plant.st.q_r[0] - (cfg.x_ref + cfg.traj_dx)).abs();
+        println!(
+            "move {:.3} s: max |r_x − x̂| {worst:.2e} m, {switches} selection changes, max |q_f 1..4| {qf_max:.1e}, end error {end:.1e} m",
+            duration
+        );
+        assert!(switches >= 1);
+        assert!(worst < 5e-6, "{worst}");
+        // Not zero: the plant applies the currents one sample later (5 µm further at 50 mm/s)
+        // and Γ changes with the pose; still ~1000× below the static deformation that the
+        // rigid-body commutation leaves (2e-6, `closed_loop_on_the_nominal_plant_…`).
+        assert!(qf_max < 1e-8, "{qf_max}");
+        // 0.1 s after the move the integrators are still settling.
+        assert!(end < 2e-6, "{end}");
+    }
+
     /// What S_f = modes 1..4 means on the true plate: the plant's plate (§3.7: 20 g corner mass,
     /// Young's modulus 3 % off) against the controller's nominal one, MAC of the top-surface z
     /// shapes on a 21 × 21 grid (1 = same shape). Modes 4 and 5 are 0.21 % apart nominally.
