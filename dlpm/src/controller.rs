@@ -404,7 +404,7 @@ pub struct Controller {
     actuation: Actuation,
     estimator: Estimator,
     motion: Move,
-    /// Feedforward gains m, m, m, I_xx, I_yy, I_zz (via `Feedback::feedforward`).
+    /// Per amplifier its four coil copies (x, y, quadrant), for the switching.
     copies: Vec<Copies>,
     solver: MinNormSolver,
     /// Γ̂(q̂_r, sel), column-major n_out × n_c.
