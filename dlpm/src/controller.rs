@@ -12,7 +12,9 @@
 //!    with `ff_oa`, the overactuation feedforward (13): [Ŵ; F̂_f] −= Γ̂_d(q̂_r)·i_d;
 //! 5. switching: per amplifier the coil copy nearest the plate (`CoilArray::active_coils`'
 //!    rule, evaluated here without allocation), `sel`;
-//! 6. Γ̂(q̂_r, sel) from the NOMINAL coupling tables (`actuation::Actuation::gamma`);
+//! 6. Γ̂(q̂_r, sel) from the NOMINAL coupling tables (`actuation::Actuation::gamma`); 5 and 6
+//!    at q̂_r advanced by the reference's motion over the feedforward lead (`predict_pose`),
+//!    where the plate is while the currents act;
 //! 7. commutation: rigid-body (5)–(6) on M̂^r, or overactuated (10)–(12) on
 //!    Γ̂_ext = [M̂^r; S_f Φ̂_f^{I⊤} M̂^M] with the first `nf_ctrl` modal rows, minimum-norm, the
 //!    disturbance amplifier taken out (`commutation`);
@@ -147,6 +149,9 @@ pub struct ControllerConfig {
     pub rcond_min: f64,
     /// The feedforward evaluates r̈ this many samples ahead (delay and hold compensation).
     pub ff_lead_samples: f64,
+    /// Commutate (switching and Γ̂) at q̂ advanced by the reference's motion over
+    /// `ff_lead_samples`, where the plate is while the currents act, instead of at q̂.
+    pub predict_pose: bool,
     /// Pose of the metrology frame in the stator frame as the controller assumes it
     /// (the true one, DESIGN.md §3.7, is the plant's and unknown here).
     pub metrology_offset: MetrologyOffset,
@@ -178,6 +183,7 @@ impl Default for ControllerConfig {
             pair_tolerance: PAIR_TOLERANCE_DEFAULT,
             rcond_min: RCOND_MIN_DEFAULT,
             ff_lead_samples: FEEDFORWARD_LEAD_SAMPLES,
+            predict_pose: true,
             metrology_offset: MetrologyOffset::default(),
             sensors: SensorLayout::default(),
         }
@@ -614,12 +620,14 @@ impl Controller {
 
     /// Reference pose r(t) (m, rad) and reference acceleration for the feedforward, taken
     /// `ff_lead_samples` ahead.
-    fn reference(&self, t: f64) -> ([f64; 6], [f64; 6]) {
+    /// The third value is how far the reference moves along x over that lead, m.
+    fn reference(&self, t: f64) -> ([f64; 6], [f64; 6], f64) {
         let now = self.motion.at(t);
         let ahead = self.motion.at(t + self.cfg.ff_lead_samples * self.cfg.ts_s);
         (
             [now.pos, self.cfg.y_ref, self.cfg.z_ref, 0.0, 0.0, 0.0],
             [ahead.acc, 0.0, 0.0, 0.0, 0.0, 0.0],
+            ahead.pos - now.pos,
         )
     }
 
@@ -666,11 +674,16 @@ impl Controller {
         let start = self.state.warm_start.unwrap_or([0.0; 6]);
         let est = self.estimator.estimate_from(y, &start)?;
         let qhat = est.q_stator;
-        let (r, acc) = self.reference(t);
-        self.select(qhat[0], qhat[1], &mut out.sel);
+        let (r, acc, advance) = self.reference(t);
+        // Commutate for where the plate will be while these currents act (1.5 samples on).
+        let mut q_comm = qhat;
+        if self.cfg.predict_pose {
+            q_comm[0] += advance;
+        }
+        self.select(q_comm[0], q_comm[1], &mut out.sel);
         self.actuation
-            .gamma(&self.tables, &qhat, &out.sel, &mut self.gamma)
-            .map_err(|e| format!("controller: Γ̂ at q̂ = {qhat:?}: {e}"))?;
+            .gamma(&self.tables, &q_comm, &out.sel, &mut self.gamma)
+            .map_err(|e| format!("controller: Γ̂ at {q_comm:?}: {e}"))?;
         let what = self.state.feedback.wrench_demand(&r, &qhat, &acc);
         self.state.warm_start = Some(est.q_metrology);
         self.state.samples += 1;
@@ -683,7 +696,7 @@ impl Controller {
     /// reference pose, so that a plant that starts there is levitated from the first step. The
     /// state is not changed.
     pub fn initial_outputs(&mut self, t: f64, out: &mut ControllerOutputs) -> Result<(), String> {
-        let (r, acc) = self.reference(t);
+        let (r, acc, _) = self.reference(t);
         self.select(r[0], r[1], &mut out.sel);
         self.actuation
             .gamma(&self.tables, &r, &out.sel, &mut self.gamma)
@@ -1384,10 +1397,21 @@ mod tests {
     /// nearly at rest, and the plate ends at x_ref + traj_dx.
     #[test]
     fn closed_loop_move_across_switching_lines_tracks_within_microns() {
+        let (worst_pred, qf_pred) = closed_loop_move(true);
+        let (worst_now, qf_now) = closed_loop_move(false);
+        // Commutating at the pose the plate has while the currents act removes most of the
+        // delay's commutation error.
+        assert!(worst_pred < 0.7 * worst_now, "{worst_pred} vs {worst_now}");
+        assert!(qf_pred <= qf_now, "{qf_pred} vs {qf_now}");
+    }
+
+    /// Returns (max |r_x − x̂|, max |q_f 1..4|).
+    fn closed_loop_move(predict_pose: bool) -> (f64, f64) {
         let cfg = ControllerConfig {
             x_ref: -0.01,
             traj_dx: 0.02,
             t_move: 0.02,
+            predict_pose,
             ..ControllerConfig::default()
         };
         let q0 = [cfg.x_ref, cfg.y_ref, cfg.z_ref, 0.0, 0.0, 0.0];
@@ -1412,7 +1436,7 @@ mod tests {
         }
         let end = (plant.st.q_r[0] - (cfg.x_ref + cfg.traj_dx)).abs();
         println!(
-            "move {:.3} s: max |r_x − x̂| {worst:.2e} m, {switches} selection changes, max |q_f 1..4| {qf_max:.1e}, end error {end:.1e} m",
+            "predict_pose {predict_pose}: move {:.3} s: max |r_x − x̂| {worst:.2e} m, {switches} selection changes, max |q_f 1..4| {qf_max:.1e}, end error {end:.1e} m",
             duration
         );
         assert!(switches >= 1);
@@ -1423,6 +1447,7 @@ mod tests {
         assert!(qf_max < 1e-8, "{qf_max}");
         // 0.1 s after the move the integrators are still settling.
         assert!(end < 2e-6, "{end}");
+        (worst, qf_max)
     }
 
     /// What S_f = modes 1..4 means on the true plate: the plant's plate (§3.7: 20 g corner mass,
