@@ -12,6 +12,12 @@
 //! Before timing, 2000 samples run under a counting global allocator: the bench aborts if a
 //! sample allocates (STYLE.md: doStep allocates nothing).
 //!
+//! Load-independent figure: with `DLPM_BENCH_SAMPLES=N` the binary runs N more samples after
+//! the allocation check and exits without criterion; callgrind's instruction counts for two N
+//! give the instructions per sample:
+//! `valgrind --tool=callgrind --callgrind-out-file=/tmp/cg.N target/release/deps/controller-* --bench`
+//! with N = 0 and 2000, then (Ir(2000) − Ir(0))/2000 (`callgrind_annotate` prints Ir).
+//!
 //! Needs the nominal tables: loaded from `$DLPM_CACHE_DIR` (`target/dlpm-cache` under xtask),
 //! built there on the first run (~90 s).
 //! Run: `DLPM_CACHE_DIR=$PWD/target/dlpm-cache cargo bench -p dlpm --bench controller`.
@@ -105,6 +111,17 @@ fn bench(c: &mut Criterion) {
     let allocs = ALLOCS.load(Ordering::Relaxed);
     println!("allocations in 2000 controller samples: {allocs}");
     assert_eq!(allocs, 0, "a controller sample allocated");
+    if let Some(extra) = std::env::var("DLPM_BENCH_SAMPLES")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        for k in 0..extra {
+            ctrl.step(k as f64 * 1e-4, &ys[k % n], &mut out)
+                .expect("controller step");
+        }
+        println!("ran {extra} extra samples; i[1] = {}", out.i[0]);
+        std::process::exit(0);
+    }
     let mut k = 0usize;
     c.bench_function("controller_step_overactuated_39_coils_4_modes", |b| {
         b.iter(|| {
