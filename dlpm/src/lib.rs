@@ -11,6 +11,7 @@ pub mod cli_controller;
 pub mod cli_em;
 pub mod commutation;
 pub mod config;
+pub mod controller;
 pub mod coupling;
 pub mod estimation;
 pub mod feedback;
