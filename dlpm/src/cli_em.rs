@@ -331,3 +331,73 @@ pub fn build_tables(args: &EmArgs, dir: &std::path::Path, as_json: bool) -> Resu
         ))
     }
 }
+
+/// `dlpm coupling --modal-choice [--half-range M] [--step M] [--json]`: per flexible mode the
+/// plate position and amplifier with the strongest modal coupling (`actuation::strongest_modal_coupling`).
+pub fn modal_choice(
+    args: &EmArgs,
+    half_range_m: f64,
+    step_m: f64,
+    as_json: bool,
+) -> Result<String, String> {
+    use crate::actuation::{load_tables, strongest_modal_coupling, Actuation};
+    use crate::coupling::TableSpec;
+    use crate::plate::{PlateModel, PlateSpec};
+    if !(half_range_m.is_finite() && half_range_m >= 0.0) {
+        return Err(format!(
+            "--half-range: expected a finite value >= 0, got {half_range_m}"
+        ));
+    }
+    if !(step_m.is_finite() && step_m > 0.0) {
+        return Err(format!("--step: expected a finite value > 0, got {step_m}"));
+    }
+    let g = args.geometry()?;
+    let model = DirectModel::new(&g, Quadrature::with_order(args.order))?;
+    let plate = PlateModel::new(&PlateSpec::from_geometry(&g)?)?;
+    let tables = load_tables(
+        None,
+        &model,
+        &plate,
+        &TableSpec::default(),
+        None,
+        args.threads(),
+        &|s| eprintln!("{s}"),
+    )?;
+    let act = Actuation::new(&g.coils, &tables)?;
+    let n = (half_range_m / step_m).floor() as i64;
+    let positions: Vec<(f64, f64)> = (-n..=n)
+        .flat_map(|i| (-n..=n).map(move |j| (i as f64 * step_m, j as f64 * step_m)))
+        .collect();
+    let f = plate.frequencies_hz();
+    let mut choices = Vec::new();
+    for mode in 1..=plate.n_flexible() {
+        let c = strongest_modal_coupling(&act, &tables, &g, mode, &positions)?;
+        choices.push((c, f[mode - 1]));
+    }
+    if as_json {
+        let modes: Vec<Value> = choices
+            .iter()
+            .map(|(c, fh)| {
+                json!({"mode": c.mode, "frequency_hz": fh, "x_m": c.x_m, "y_m": c.y_m,
+                       "amplifier": c.amplifier, "quadrant": c.quadrant,
+                       "modal_force_per_a": c.modal_force_per_a})
+            })
+            .collect();
+        return serde_json::to_string_pretty(&json!({
+            "half_range_m": half_range_m, "step_m": step_m, "candidates": positions.len(),
+            "modes": modes,
+        }))
+        .map_err(|e| e.to_string());
+    }
+    let mut out = format!(
+        "strongest modal coupling over {} positions (±{half_range_m} m, step {step_m} m):\n",
+        positions.len()
+    );
+    for (c, fh) in &choices {
+        out.push_str(&format!(
+            "mode {} ({fh:.1} Hz): plate at ({:.3}, {:.3}) m, amplifier {} (quadrant {}), {:.4e} per A\n",
+            c.mode, c.x_m, c.y_m, c.amplifier, c.quadrant, c.modal_force_per_a
+        ));
+    }
+    Ok(out)
+}

@@ -55,6 +55,18 @@ enum Command {
         rank_map: bool,
         #[arg(long, value_name = "DIR")]
         build_tables: Option<std::path::PathBuf>,
+        /// Per flexible mode, the plate position (nominal levitation, on a grid of `--step` within
+        /// ±`--half-range` of the stator centre) and the amplifier with the largest modal force
+        /// per ampere: the experiments' disturbance coil (DESIGN.md §6). Uses the nominal tables
+        /// (cache directory `DLPM_CACHE_DIR`).
+        #[arg(long)]
+        modal_choice: bool,
+        /// Half range of the search in x and y, m.
+        #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
+        half_range: f64,
+        /// Grid step of the search, m.
+        #[arg(long, default_value_t = 0.005)]
+        step: f64,
         /// Grid points per axis in x and y (n² poses).
         #[arg(long, default_value_t = 10)]
         grid: usize,
@@ -88,16 +100,21 @@ fn main() -> ExitCode {
         Command::Coupling {
             rank_map,
             build_tables,
+            modal_choice,
+            half_range,
+            step,
             grid,
             json,
             em,
         } => {
-            if let Some(dir) = build_tables {
+            if modal_choice {
+                dlpm::cli_em::modal_choice(&em, half_range, step, json).map(|s| println!("{s}"))
+            } else if let Some(dir) = build_tables {
                 dlpm::cli_em::build_tables(&em, &dir, json).map(|s| println!("{s}"))
             } else if rank_map {
                 dlpm::cli_em::rank_map(&em, grid, json).map(|s| println!("{s}"))
             } else {
-                Err("coupling: expected --rank-map or --build-tables DIR".into())
+                Err("coupling: expected --rank-map, --build-tables DIR or --modal-choice".into())
             }
         }
         Command::Modes(args) => cli_modes::run(&args),
