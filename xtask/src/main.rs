@@ -7,7 +7,8 @@
 //!   fails while they differ);
 //! - `test`: formatting and lint checks, all Rust tests, the FMUs, a pinned Python `.venv`, and
 //!   the pytest suite under `tests/`;
-//! - `reproduce`: the paper's experiments (not yet: needs the plant and controller physics).
+//! - `reproduce [--capture S] [--settle S] [--nominal]`: release FMUs, `.venv`, and the paper's
+//!   experiments through fmpy (`python/reproduce.py`): tables, `out/tables.json`, figures, traces.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -84,6 +85,8 @@ fn dist(
         for f in FMUS {
             build.args(["-p", f.package]);
         }
+        // the CLI that builds the shipped coupling tables
+        build.args(["-p", "dlpm"]);
     } else {
         // The same package and feature selection as `cargo test --workspace`, so that the
         // libraries it already built are reused instead of rebuilt with other features.
@@ -302,6 +305,34 @@ fn test() -> Result<(), String> {
     Ok(())
 }
 
+/// Release FMUs into dist/, the pinned .venv, then the experiments through fmpy
+/// (`python/reproduce.py`: progress, the tables, out/tables.json, figures, traces). Extra
+/// arguments go to the script (`--capture S`, `--settle S`, `--nominal`, `--workers N`).
+fn reproduce(extra: &[String]) -> Result<(), String> {
+    let dist_dir = root().join("dist");
+    dist(true, &dist_dir, false, true)?;
+    let py = venv()?;
+    let t0 = std::time::Instant::now();
+    let st = Command::new(&py)
+        .arg(root().join("python/reproduce.py"))
+        .arg(&dist_dir)
+        .arg(root().join("target/release/dlpm"))
+        .arg(root().join("out"))
+        .args(extra)
+        .current_dir(root())
+        .env("DLPM_CACHE_DIR", cache_dir())
+        .status()
+        .map_err(|e| format!("cannot run python/reproduce.py: {e}"))?;
+    eprintln!(
+        "xtask: reproduce: experiments took {:.1} s after the build",
+        t0.elapsed().as_secs_f64()
+    );
+    if !st.success() {
+        return Err(format!("python/reproduce.py failed ({st})"));
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
@@ -314,11 +345,7 @@ fn main() -> ExitCode {
         .map(|_| ()),
         Some("model-descriptions") => model_descriptions(),
         Some("test") => test(),
-        Some("reproduce") => Err(
-            "reproduce: not yet. The experiments need the plant and controller physics \
-             (issues 5, 6, 7), which have not landed; see README.md, section Status."
-                .into(),
-        ),
+        Some("reproduce") => reproduce(&args[1..]),
         _ => {
             Err("usage: cargo xtask <dist [--dev] | model-descriptions | test | reproduce>".into())
         }

@@ -1,0 +1,212 @@
+"""The paper's experiments (Section IV; DESIGN.md section 6) through the plain fmpy master.
+
+Per flexible mode m = 1, 2 the plate position and the disturbance amplifier are those with the
+largest modal force per ampere on m over the stroke the auxiliary grid covers (computed by
+`dlpm coupling --modal-choice`, not hard-coded). Then, at standstill and during motion:
+- Exp. 1: overactuated commutation, modal-force demand zero, no disturbance;
+- Exp. 2: disturbance 0.3 A at the mode's frequency on that amplifier (taken out of the
+  commutation), modal forces zero, no feedforward;
+- Exp. 3: as Exp. 2 with the overactuation feedforward (13);
+- rigid-body baseline: rigid-body commutation (5)-(6), no disturbance: the flexible excitation
+  of commutation that ignores the modes, against Exp. 1.
+Each run settles for `settle_s` (the disturbance and the loops start at t = 0 from rest; the
+paper measured in steady state), then records `capture_s` (6 s as the paper) at 10 kHz; the 25
+auxiliary z signals of the capture are post-processed by `analysis` (mean, plane, band-pass
+100-1500 Hz, eqs. (14), (15)).
+
+Motion: a 0.1 m fourth-order move along x (v 0.05 m/s, a 1 m/s^2, j 40 m/s^3, s 4000 m/s^4:
+2.085 s) from x = -0.05 to +0.05 m at the mode's y (the auxiliary grid stays on the top mirror
+within about +-55 mm), starting `motion_start_s` into the capture.
+"""
+import json
+import math
+import multiprocessing
+import pathlib
+import subprocess
+
+import numpy as np
+
+from . import analysis, master
+
+FS = 1e4
+TS = 1e-4
+AUX_X = np.tile([-0.1, -0.05, 0.0, 0.05, 0.1], 5)
+AUX_Y = np.repeat([-0.1, -0.05, 0.0, 0.05, 0.1], 5)
+DIST_A = 0.3
+MOVE_DX = 0.1
+
+
+def modal_choice(dlpm_bin, half_range=0.05, step=0.005):
+    out = subprocess.run(
+        [str(dlpm_bin), "coupling", "--modal-choice", "--half-range", str(half_range), "--step", str(step), "--json"],
+        check=True, capture_output=True, text=True,
+    )
+    return {m["mode"]: m for m in json.loads(out.stdout)["modes"]}
+
+
+def scenario(kind, choice, exp, realism, settle_s, capture_s, seed=1, motion_start_s=1.0):
+    """FMU parameters (plant, controller) of one run."""
+    x, y = choice["x_m"], choice["y_m"]
+    if kind == "motion":
+        x = -MOVE_DX / 2
+    plant = dict(x0=x, y0=y, realism=realism, seed=seed)
+    ctrl = dict(x_ref=x, y_ref=y, commutation=2, nf_ctrl=4)
+    if kind == "motion":
+        ctrl.update(traj_dx=MOVE_DX, t_move=settle_s + motion_start_s)
+    if exp in ("exp2", "exp3"):
+        ctrl.update(dist_amp=DIST_A, dist_freq=choice["frequency_hz"], dist_coil=choice["amplifier"])
+    if exp == "exp3":
+        ctrl.update(ff_oa=True)
+    if exp == "rigid":
+        ctrl.update(commutation=1)
+    return plant, ctrl
+
+
+def _run_one(job):
+    (key, dist_dir, plant, ctrl, settle_s, capture_s, csv_dir) = job
+    csv = pathlib.Path(csv_dir) / f"{key}.csv" if csv_dir else None
+    r = master.run(dist_dir, settle_s + capture_s, plant_params=plant, controller_params=ctrl, csv_path=csv)
+    n0 = int(round(settle_s / TS))
+    out = {"key": key, "error": None if r.error is None else str(r.error), "wall_s": r.wall_s, "rows": len(r.t)}
+    if r.error is None:
+        z = r["zaux"][n0:]
+        out["e_l2_nm"] = analysis.e_l2(z, AUX_X, AUX_Y, FS) * 1e9
+        out["worst_map_nm"] = (analysis.worst_case_map(z, AUX_X, AUX_Y, FS) * 1e9).tolist()
+        err = r["qhat"][n0:] - r["r"][n0:]
+        out["rms_error_qhat_minus_r"] = np.sqrt(np.mean(err**2, axis=0)).tolist()
+        out["peak_error_qhat_minus_r"] = np.max(np.abs(err), axis=0).tolist()
+        out["t"] = r.t[n0:][:: 10].tolist()
+        out["r_x"] = r["r"][n0:, 0][:: 10].tolist()
+    return out
+
+
+def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=0.5, capture_s=6.0, workers=2,
+            kinds=("standstill", "motion"), modes=(1, 2), exps=("exp1", "exp2", "exp3", "rigid"),
+            progress=print):
+    out_dir = pathlib.Path(out_dir)
+    csv_dir = out_dir / "traces"
+    csv_dir.mkdir(parents=True, exist_ok=True)
+    choices = modal_choice(dlpm_bin)
+    jobs = []
+    for kind in kinds:
+        for m in modes:
+            for exp in exps:
+                plant, ctrl = scenario(kind, choices[m], exp, realism, settle_s, capture_s)
+                jobs.append((f"{kind}_mode{m}_{exp}", str(dist_dir), plant, ctrl, settle_s, capture_s, str(csv_dir)))
+    results = {}
+    with multiprocessing.get_context("spawn").Pool(workers) as pool:
+        for i, res in enumerate(pool.imap_unordered(_run_one, jobs)):
+            results[res["key"]] = res
+            bar = "#" * int(30 * (i + 1) / len(jobs))
+            status = "ok" if res["error"] is None else f"ERROR: {res['error']}"
+            progress(f"[{bar:<30}] {i + 1}/{len(jobs)} {res['key']}: {status} ({res['wall_s']:.1f} s)")
+    return choices, results
+
+
+def tables(choices, results):
+    out = {}
+    for kind in ("standstill", "motion"):
+        out[kind] = {}
+        for m in (1, 2):
+            e = [results.get(f"{kind}_mode{m}_exp{k}", {}).get("e_l2_nm") for k in (1, 2, 3)]
+            row = {"exp1_nm": e[0], "exp2_nm": e[1], "exp3_nm": e[2], "reduction_pct": None,
+                   "position_m": [choices[m]["x_m"], choices[m]["y_m"]], "amplifier": choices[m]["amplifier"],
+                   "frequency_hz": choices[m]["frequency_hz"]}
+            if None not in e:
+                row["reduction_pct"] = analysis.relative_reduction_pct(*e)
+            out[kind][f"mode{m}"] = row
+    out["rigid_body_baseline"] = {}
+    for kind in ("standstill", "motion"):
+        out["rigid_body_baseline"][kind] = {}
+        for m in (1, 2):
+            rb = results.get(f"{kind}_mode{m}_rigid", {}).get("e_l2_nm")
+            oa = results.get(f"{kind}_mode{m}_exp1", {}).get("e_l2_nm")
+            out["rigid_body_baseline"][kind][f"mode{m}"] = {
+                "rigid_body_nm": rb, "overactuated_exp1_nm": oa,
+                "ratio": None if (rb is None or not oa) else rb / oa}
+    return out
+
+
+PAPER = {
+    "standstill": {"mode1": (0.07, 82.13, 8.36, 89.90), "mode2": (0.82, 64.65, 7.59, 89.39)},
+    "motion": {"mode1": (41.46, 91.96, 68.57, 46.32), "mode2": (26.16, 47.0, 26.73, 97.26)},
+}
+
+
+def format_tables(t):
+    lines = []
+    for kind, title in (("standstill", "TABLE II  standstill, l2-based norm"), ("motion", "TABLE III  motion, l2-based norm")):
+        lines.append(title)
+        lines.append(f"{'mode':<6}{'Exp. 1 [nm]':>12}{'Exp. 2 [nm]':>12}{'Exp. 3 [nm]':>12}{'reduction [%]':>15}   paper: Exp. 1/2/3 [nm], reduction [%]")
+        for m in (1, 2):
+            r = t[kind][f"mode{m}"]
+            f = lambda v, w=12, p=2: f"{v:>{w}.{p}f}" if v is not None else f"{'-':>{w}}"
+            p = PAPER[kind][f"mode{m}"]
+            lines.append(f"{m:<6}{f(r['exp1_nm'])}{f(r['exp2_nm'])}{f(r['exp3_nm'])}{f(r['reduction_pct'], 15)}   {p[0]}/{p[1]}/{p[2]}, {p[3]}")
+        lines.append("")
+    lines.append("rigid-body commutation baseline (no disturbance), e_l2 [nm]: rigid-body vs overactuated (Exp. 1)")
+    for kind in ("standstill", "motion"):
+        for m in (1, 2):
+            r = t["rigid_body_baseline"][kind][f"mode{m}"]
+            f = lambda v: f"{v:.3f}" if v is not None else "-"
+            lines.append(f"  {kind:<10} mode {m} position: {f(r['rigid_body_nm'])} vs {f(r['overactuated_exp1_nm'])}")
+    return "\n".join(lines)
+
+
+def figures(choices, results, out_dir):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from scipy.interpolate import RegularGridInterpolator
+
+    out_dir = pathlib.Path(out_dir)
+    g = np.array([-0.1, -0.05, 0.0, 0.05, 0.1])
+    fine = np.linspace(-0.1, 0.1, 81)
+    fx, fy = np.meshgrid(fine, fine)
+
+    def draw(ax, values, title, centre):
+        v = np.array(values).reshape(5, 5)  # [iy][ix]
+        f = RegularGridInterpolator((g, g), v, method="cubic")
+        im = ax.contourf(fx * 1e3, fy * 1e3, f(np.column_stack([fy.ravel(), fx.ravel()])).reshape(fx.shape), 20)
+        ax.plot(AUX_X * 1e3, AUX_Y * 1e3, "o", mfc="none", mec="w", ms=5)
+        # top mirror edges (325 mm plate) around the plate's centre
+        cx, cy = centre[0] * 1e3, centre[1] * 1e3
+        ax.add_patch(plt.Rectangle((cx - 162.5, cy - 162.5), 325, 325, fill=False, ec="b", lw=1.5))
+        ax.set_xlim(-230, 230)
+        ax.set_ylim(-230, 230)
+        ax.set_aspect("equal")
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("x [mm] (metrology frame)")
+        ax.set_ylabel("y [mm]")
+        plt.colorbar(im, ax=ax, label="worst-case deformation [nm]")
+
+    for kind, name in (("standstill", "fig6_standstill.png"), ("motion", "fig7_motion.png")):
+        rows = 3 if kind == "motion" else 2
+        fig = plt.figure(figsize=(10, 4.2 * rows))
+        k0 = 0
+        if kind == "motion":
+            ax = fig.add_subplot(rows, 1, 1)
+            res = results.get("motion_mode1_exp1")
+            if res and res.get("t"):
+                t = np.array(res["t"])
+                x = np.array(res["r_x"])
+                v = np.gradient(x, t)
+                a = np.gradient(v, t)
+                ax.plot(t, x, label="position x [m]")
+                ax.plot(t, v, label="velocity [m/s]")
+                ax.plot(t, a / 10, label="acceleration / 10 [m/s²]")
+                ax.set_xlabel("t [s] (capture)")
+                ax.legend(fontsize=8)
+                ax.set_title("reference trajectory in x")
+            k0 = 2
+        for i, m in enumerate((1, 2)):
+            for j, exp in enumerate(("exp2", "exp3")):
+                res = results.get(f"{kind}_mode{m}_{exp}")
+                ax = fig.add_subplot(rows, 2, k0 + 2 * i + j + 1)
+                if res and res.get("worst_map_nm"):
+                    centre = (0.0 if kind == "motion" else choices[m]["x_m"], choices[m]["y_m"])
+                    label = exp.replace("exp", "Exp. ")
+                    draw(ax, res["worst_map_nm"], f"{kind}, mode {m} ({choices[m]['frequency_hz']:.1f} Hz), {label}", centre)
+        fig.tight_layout()
+        fig.savefig(out_dir / name, dpi=110)
+        plt.close(fig)

@@ -1,0 +1,50 @@
+"""`cargo xtask reproduce`: the paper's experiments through fmpy; prints Tables II and III,
+writes out/tables.json, out/fig6_standstill.png, out/fig7_motion.png and out/traces/*.csv.
+
+Usage: python python/reproduce.py DIST_DIR DLPM_BIN OUT_DIR [--capture S] [--settle S] [--nominal]
+"""
+import argparse
+import json
+import pathlib
+import sys
+import time
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from dlpm_cosim import experiments  # noqa: E402
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("dist")
+    ap.add_argument("dlpm_bin")
+    ap.add_argument("out")
+    ap.add_argument("--capture", type=float, default=6.0, help="recorded seconds per run (paper: 6)")
+    ap.add_argument("--settle", type=float, default=0.5, help="seconds before recording")
+    ap.add_argument("--nominal", action="store_true", help="realism off (plant = controller model)")
+    ap.add_argument("--workers", type=int, default=2)
+    a = ap.parse_args()
+    t0 = time.perf_counter()
+    out = pathlib.Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    choices, results = experiments.run_all(a.dist, a.dlpm_bin, out, realism=not a.nominal,
+                                           settle_s=a.settle, capture_s=a.capture, workers=a.workers)
+    t = experiments.tables(choices, results)
+    t["settings"] = {"realism": not a.nominal, "capture_s": a.capture, "settle_s": a.settle}
+    t["errors"] = {k: r["error"] for k, r in results.items() if r["error"]}
+    t["tracking"] = {k: {"rms_qhat_minus_r": r.get("rms_error_qhat_minus_r"),
+                         "peak_qhat_minus_r": r.get("peak_error_qhat_minus_r")} for k, r in results.items()}
+    (out / "tables.json").write_text(json.dumps(t, indent=2))
+    experiments.figures(choices, results, out)
+    print()
+    print(experiments.format_tables(t))
+    if t["errors"]:
+        print("\nruns that stopped with an error (traces kept up to the error):")
+        for k, e in t["errors"].items():
+            print(f"  {k}: {e}")
+    print(f"\nwrote {out / 'tables.json'}, {out / 'fig6_standstill.png'}, {out / 'fig7_motion.png'}, {out / 'traces'}/")
+    print(f"wall time of the experiments: {time.perf_counter() - t0:.1f} s")
+    return 1 if t["errors"] else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
