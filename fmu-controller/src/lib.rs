@@ -183,6 +183,8 @@ pub struct Controller {
     out: ControllerOutputs,
     /// A state that did not fit this controller (reported by the next step).
     restore_error: Option<String>,
+    /// Whether the all-zero-readings warning was given.
+    warned_zero_y: bool,
 }
 
 /// The nominal model (geometry, plate, ~30 MB of tables) is the same for every instance:
@@ -503,6 +505,7 @@ impl Slave for Controller {
             ctrl,
             out,
             restore_error: None,
+            warned_zero_y: false,
         })
     }
 
@@ -522,11 +525,27 @@ impl Slave for Controller {
         y.copy_from_slice(view.reals(v.y));
         let first = (t / ts - GRID_TOLERANCE).ceil() as i64;
         let end = ((t + h) / ts - GRID_TOLERANCE).ceil() as i64;
+        // All nine readings exactly 0 put no plate pose in the stroke (the x beams alone read
+        // ≈ 0.16 m): it is a master whose connections start at 0 before the first exchange, as
+        // fmpy's SSP runner does. Hold the feed-forward currents at the reference until
+        // readings arrive, and say so once.
+        let no_reading = y.iter().all(|v| *v == 0.0);
+        if no_reading && !self.warned_zero_y && end > first {
+            self.warned_zero_y = true;
+            ctx.warn(&format!(
+                "t = {t} s: y[1..9] are all 0, no reading has arrived yet (a master that starts \
+                 its connections at 0); holding the feed-forward levitation currents at the \
+                 reference until readings arrive"
+            ));
+        }
         for k in first..end {
             let tk = k as f64 * ts;
-            self.ctrl
-                .step(tk, &y, &mut self.out)
-                .map_err(|e| ModelError::error(format!("controller sample at t = {tk} s: {e}")))?;
+            let res = if no_reading {
+                self.ctrl.initial_outputs(tk, &mut self.out)
+            } else {
+                self.ctrl.step(tk, &y, &mut self.out)
+            };
+            res.map_err(|e| ModelError::error(format!("controller sample at t = {tk} s: {e}")))?;
             if self.out.rank_warning_due {
                 ctx.warn(&self.ctrl.rank_warning(tk, &self.out));
             }
