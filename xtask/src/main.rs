@@ -302,6 +302,175 @@ fn test() -> Result<(), String> {
     Ok(())
 }
 
+/// `fuzz [--seconds N] [--target NAME]`: builds the libFuzzer targets of `fuzz/` (stable
+/// toolchain, sanitizer-coverage passes, into target/fuzz), replays `fuzz/regressions/<t>/*`,
+/// then fuzzes each target N seconds (default 10) from `fuzz/seeds/<t>/` into the corpus
+/// `target/fuzz/corpus/<t>`; prints executions, coverage and crashes; fails on any crash.
+fn fuzz(args: &[String]) -> Result<(), String> {
+    const TARGETS: &[&str] = &[
+        "abi_dahlquist",
+        "abi_controller",
+        "abi_plant",
+        "config_plant",
+    ];
+    const TRIPLE: &str = "x86_64-unknown-linux-gnu";
+    let mut seconds = 10u64;
+    let mut only: Option<String> = None;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--seconds" => {
+                let v = it.next().ok_or("--seconds: expected a number")?;
+                seconds = v
+                    .parse()
+                    .map_err(|_| format!("--seconds: expected a whole number, got {v}"))?;
+            }
+            "--target" => only = Some(it.next().ok_or("--target: expected a name")?.clone()),
+            other => return Err(format!("fuzz: unknown argument {other}")),
+        }
+    }
+    if let Some(t) = &only {
+        if !TARGETS.contains(&t.as_str()) {
+            return Err(format!("--target: expected one of {TARGETS:?}, got {t}"));
+        }
+    }
+    let fuzz_dir = root().join("fuzz");
+    let out = root().join("target/fuzz");
+    // `--target` keeps build scripts and proc macros uninstrumented; `--cfg fuzzing` is what
+    // libfuzzer-sys and cargo-fuzz builds use.
+    let rustflags = "-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4 \
+        -Cllvm-args=-sanitizer-coverage-inline-8bit-counters -Cllvm-args=-sanitizer-coverage-pc-table \
+        -Cllvm-args=-sanitizer-coverage-trace-compares --cfg fuzzing";
+    let mut build = cargo();
+    build
+        .current_dir(&fuzz_dir)
+        .args([
+            "build",
+            "--release",
+            "--locked",
+            "--target",
+            TRIPLE,
+            "--target-dir",
+        ])
+        .arg(&out)
+        .env("RUSTFLAGS", rustflags);
+    for t in TARGETS
+        .iter()
+        .filter(|t| only.as_deref().is_none_or(|o| o == **t))
+    {
+        build.args(["--bin", t]);
+    }
+    let t0 = std::time::Instant::now();
+    run(&mut build)?;
+    eprintln!("xtask: fuzz build took {:.0} s", t0.elapsed().as_secs_f64());
+    let mut crashed = vec![];
+    let mut table = vec![];
+    for t in TARGETS
+        .iter()
+        .filter(|t| only.as_deref().is_none_or(|o| o == **t))
+    {
+        let bin = out.join(TRIPLE).join("release").join(t);
+        let artifacts = out.join("artifacts").join(t);
+        let corpus = out.join("corpus").join(t);
+        let logs = out.join("logs");
+        for d in [&artifacts, &corpus, &logs] {
+            std::fs::create_dir_all(d)
+                .map_err(|e| format!("cannot create {}: {e}", d.display()))?;
+        }
+        let fuzz_cmd = |extra: &mut dyn FnMut(&mut Command)| -> Result<(bool, String), String> {
+            let mut c = Command::new(&bin);
+            c.env("DLPM_CACHE_DIR", cache_dir())
+                .arg(format!("-artifact_prefix={}/", artifacts.display()))
+                .arg("-timeout=120")
+                .arg("-print_final_stats=1");
+            extra(&mut c);
+            let o = c
+                .output()
+                .map_err(|e| format!("cannot run {}: {e}", bin.display()))?;
+            Ok((
+                o.status.success(),
+                String::from_utf8_lossy(&o.stderr).into_owned(),
+            ))
+        };
+        // Every input that once crashed, run once each.
+        let reg_dir = fuzz_dir.join("regressions").join(t);
+        let mut regs: Vec<PathBuf> = std::fs::read_dir(&reg_dir)
+            .map(|d| {
+                d.filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|p| p.is_file())
+                    .collect()
+            })
+            .unwrap_or_default();
+        regs.sort();
+        if !regs.is_empty() {
+            let (ok, log) = fuzz_cmd(&mut |c| {
+                c.args(&regs);
+            })?;
+            let _ = std::fs::write(logs.join(format!("{t}-regressions.log")), &log);
+            if !ok {
+                crashed.push(format!(
+                    "{t}: a regression input crashes again (see {}/{t}-regressions.log)",
+                    logs.display()
+                ));
+            }
+        }
+        let seeds = fuzz_dir.join("seeds").join(t);
+        let (ok, log) = fuzz_cmd(&mut |c| {
+            c.arg(format!("-max_total_time={seconds}")).arg(&corpus);
+            if seeds.is_dir() {
+                c.arg(&seeds);
+            }
+        })?;
+        let log_path = logs.join(format!("{t}.log"));
+        let _ = std::fs::write(&log_path, &log);
+        let stat = |k: &str| {
+            log.lines()
+                .find_map(|l| l.strip_prefix(&format!("stat::{k}:")))
+                .map(|v| v.trim().to_string())
+                .unwrap_or_else(|| "?".into())
+        };
+        // The last status line carries the coverage: "#N ... cov: C ft: F corp: K/..".
+        let field = |k: &str| {
+            log.lines()
+                .rev()
+                .filter(|l| l.starts_with('#'))
+                .find_map(|l| {
+                    let mut w = l.split_whitespace();
+                    w.by_ref().find(|x| *x == k)?;
+                    w.next().map(str::to_string)
+                })
+                .unwrap_or_else(|| "?".into())
+        };
+        let row = format!(
+            "{t:<16} execs {:>9}  exec/s {:>6}  cov {:>6}  ft {:>6}  corpus {:>5}  crash {}",
+            stat("number_of_executed_units"),
+            stat("average_exec_per_sec"),
+            field("cov:"),
+            field("ft:"),
+            field("corp:"),
+            if ok { "none" } else { "YES" }
+        );
+        eprintln!("xtask: {row}");
+        table.push(row);
+        if !ok {
+            crashed.push(format!(
+                "{t}: crash, input in {} (log {})",
+                artifacts.display(),
+                log_path.display()
+            ));
+        }
+    }
+    println!("fuzz summary ({seconds} s per target):");
+    for r in &table {
+        println!("  {r}");
+    }
+    if crashed.is_empty() {
+        Ok(())
+    } else {
+        Err(crashed.join("; "))
+    }
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
@@ -314,13 +483,14 @@ fn main() -> ExitCode {
         .map(|_| ()),
         Some("model-descriptions") => model_descriptions(),
         Some("test") => test(),
+        Some("fuzz") => fuzz(&args[1..]),
         Some("reproduce") => Err(
             "reproduce: not yet. The experiments need the plant and controller physics \
              (issues 5, 6, 7), which have not landed; see README.md, section Status."
                 .into(),
         ),
         _ => {
-            Err("usage: cargo xtask <dist [--dev] | model-descriptions | test | reproduce>".into())
+            Err("usage: cargo xtask <dist [--dev] | model-descriptions | test | fuzz [--seconds N] [--target NAME] | reproduce>".into())
         }
     };
     match result {
