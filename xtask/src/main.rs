@@ -416,7 +416,12 @@ fn fuzz(args: &[String]) -> Result<(), String> {
         }
         let seeds = fuzz_dir.join("seeds").join(t);
         let (ok, log) = fuzz_cmd(&mut |c| {
-            c.arg(format!("-max_total_time={seconds}")).arg(&corpus);
+            // Long call sequences from the start: the default length control takes minutes
+            // to let inputs grow past a few bytes (a prologue and one call).
+            c.arg(format!("-max_total_time={seconds}"))
+                .arg("-len_control=0")
+                .arg("-max_len=1024")
+                .arg(&corpus);
             if seeds.is_dir() {
                 c.arg(&seeds);
             }
