@@ -65,7 +65,7 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     // input, and on every input when replaying files (regressions, crash triage).
     static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    if n % CHECK_EVERY != 0 && std::env::var_os("DLPM_FUZZ_CHECK_ALL").is_none() {
+    if !n.is_multiple_of(CHECK_EVERY) && std::env::var_os("DLPM_FUZZ_CHECK_ALL").is_none() {
         return;
     }
     let now = canonical(&f.model);
