@@ -39,6 +39,11 @@ def ssd_text(stop_time=1.0):
     for a, ca, b, cb, typ in conns:
         connectors[a].append((ca, "output", typ))
         connectors[b].append((cb, "input", typ))
+    # unconnected outputs, so that a runner records them (fmpy's result holds the connectors)
+    for name in [f"zaux[{k}]" for k in range(1, 26)] + [f"q[{k}]" for k in range(1, 7)] + ["gap"]:
+        connectors["plant"].append((name, "output", "Real"))
+    for name in [f"qhat[{k}]" for k in range(1, 7)] + [f"r[{k}]" for k in range(1, 7)]:
+        connectors["controller"].append((name, "output", "Real"))
     sources = {"plant": "resources/DLPMPlant.fmu", "controller": "resources/DLPMController.fmu"}
     lines = [
         '<?xml version="1.0" encoding="UTF-8"?>',

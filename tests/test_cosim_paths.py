@@ -1,0 +1,127 @@
+"""The assembled system through the three ways fmpy runs it (issue 7): the plain Python master
+(`python/dlpm_cosim/master.py`), the SSP file (`fmpy.ssp.simulation.simulate_ssp`) and the
+container FMU (`fmpy.simulate_fmu`). Short standstill runs of the mode-1 disturbance scenario on
+the nominal plant: the plate levitates, the overactuation feedforward (13) removes the
+deformation, and the three paths agree.
+
+Communication orders: the Python master and fmpy's SSP runner are Jacobi (one sample of delay
+between a reading and the currents it produces); the container steps the controller, then the
+plant, with the connections applied in between (no extra delay). So the paths agree closely
+but not bit for bit.
+"""
+import numpy as np
+import pytest
+
+from dlpm_cosim import analysis, assemble, master
+
+T_END = 0.3
+T_SKIP = 0.1  # the resonance builds up with tau = 1/(zeta w1) = 70 ms; analyse after
+XS = np.tile([-0.1, -0.05, 0.0, 0.05, 0.1], 5)
+YS = np.repeat([-0.1, -0.05, 0.0, 0.05, 0.1], 5)
+ZAUX = [f"zaux[{k}]" for k in range(1, 26)]
+
+
+@pytest.fixture(scope="module")
+def choice(dlpm_json):
+    return {m["mode"]: m for m in dlpm_json("coupling", "--modal-choice")["modes"]}[1]
+
+
+def params(choice, ff):
+    plant = {"x0": choice["x_m"], "y0": choice["y_m"]}
+    ctrl = {"x_ref": choice["x_m"], "y_ref": choice["y_m"], "dist_amp": 0.3,
+            "dist_freq": choice["frequency_hz"], "dist_coil": choice["amplifier"], "ff_oa": ff}
+    return plant, ctrl
+
+
+def e_l2(z):
+    n0 = int(round(T_SKIP / 1e-4))
+    return analysis.e_l2(np.asarray(z)[n0:], XS, YS, 1e4)
+
+
+def run_master(dist_dir, choice, ff):
+    plant, ctrl = params(choice, ff)
+    r = master.run(dist_dir, T_END, plant_params=plant, controller_params=ctrl)
+    assert r.error is None, r.error
+    return r
+
+
+@pytest.fixture(scope="module")
+def master_runs(dist_dir, choice):
+    return {ff: run_master(dist_dir, choice, ff) for ff in (False, True)}
+
+
+def test_python_master_levitates_the_plate_and_the_feedforward_removes_the_deformation(master_runs, choice):
+    # Exp. 3 (feedforward on): levitated at the set-point. (In Exp. 2 the plate bends by
+    # micrometres at its corners, which the z beams and the gap see.)
+    r = master_runs[True]
+    n0 = int(round(T_SKIP / 1e-4))
+    err = r["qhat"][n0:, :3] - r["r"][n0:, :3]
+    rms = np.sqrt(np.mean(err**2, axis=0))
+    print(f"Exp. 3: RMS position error {rms * 1e9} nm, gap {r['gap'][-1][0] * 1e3:.5f} mm")
+    assert np.all(rms < 50e-9) and abs(r["gap"][-1][0] - 1e-3) < 2e-6
+    e2, e3 = e_l2(master_runs[False]["zaux"]), e_l2(master_runs[True]["zaux"])
+    print(f"mode 1 at ({choice['x_m']}, {choice['y_m']}) m, amplifier {choice['amplifier']}: "
+          f"e_l2 Exp. 2 {e2 * 1e9:.1f} nm, Exp. 3 {e3 * 1e9:.2f} nm")
+    assert e2 > 50e-9
+    assert e3 < 0.05 * e2
+
+
+class _ParameterSet:
+    """What fmpy's SSP runner reads of a parameter set: .parameters with .name and .value."""
+
+    def __init__(self, values):
+        self.parameters = [type("P", (), {"name": k, "value": v})() for k, v in values.items()]
+
+
+def test_ssp_file_runs_in_fmpy_and_agrees_with_the_python_master(dist_dir, tmp_path, choice, master_runs):
+    from fmpy.ssp.simulation import simulate_ssp
+
+    ssp = assemble.make_ssp(dist_dir, tmp_path / "dlpm.ssp")
+    e = {}
+    for ff in (False, True):
+        plant, ctrl = params(choice, ff)
+        values = {f"plant.{k}": v for k, v in plant.items()}
+        values.update({f"controller.{k}": (1 if v is True else 0 if v is False else v) for k, v in ctrl.items()})
+        r = simulate_ssp(str(ssp), stop_time=T_END, step_size=1e-4, parameter_set=_ParameterSet(values))
+        z = np.column_stack([r[f"plant.{n}"] for n in ZAUX])
+        assert np.all(np.isfinite(z))
+        e[ff] = e_l2(z)
+        print(f"SSP ff_oa={ff}: y_ref {r['controller.r[2]'][-1]}, gap {r['plant.gap'][-1] * 1e3:.4f} mm, e_l2 {e[ff] * 1e9:.2f} nm")
+        assert abs(r["controller.r[2]"][-1] - choice["y_m"]) < 1e-12, "parameters reached the controller"
+    # fmpy's runner starts its connectors at 0: the plant's first step has no current (free
+    # fall for 100 us, then a ~15 um dip the loop recovers from); the deformation, which the
+    # plane fit separates from the rigid motion, agrees with the Python master's
+    e2_master = e_l2(master_runs[False]["zaux"])
+    print(f"Exp. 2 e_l2: SSP {e[False] * 1e9:.1f} nm, Python master {e2_master * 1e9:.1f} nm")
+    assert abs(e[False] - e2_master) < 0.1 * e2_master
+    assert e[True] < 0.05 * e[False]
+
+
+def test_container_fmu_runs_in_simulate_fmu_levitates_and_reduces(dist_dir, tmp_path, choice, master_runs):
+    from fmpy import simulate_fmu
+
+    names = ["x0", "y0"]
+    cnames = ["x_ref", "y_ref", "dist_amp", "dist_freq", "dist_coil", "ff_oa"]
+    fmu = assemble.make_container(
+        dist_dir, tmp_path / "DLPMSystem.fmu",
+        exposed=[("plant", z) for z in ZAUX] + [("plant", "gap")] + [("controller", f"qhat[{k}]") for k in range(1, 4)]
+        + [("controller", f"r[{k}]") for k in range(1, 4)],
+        parameters=[("plant", n) for n in names] + [("controller", n) for n in cnames],
+    )
+    e = {}
+    for ff in (False, True):
+        plant, ctrl = params(choice, ff)
+        start = {f"plant.{k}": v for k, v in plant.items()}
+        start.update({f"controller.{k}": v for k, v in ctrl.items()})
+        r = simulate_fmu(str(fmu), stop_time=T_END, step_size=1e-4, output_interval=1e-4, start_values=start)
+        z = np.column_stack([r[f"plant.{n}"] for n in ZAUX])
+        e[ff] = e_l2(z)
+        gap = r["plant.gap"][-1]
+        err = np.column_stack([r[f"controller.qhat[{k}]"] - r[f"controller.r[{k}]"] for k in range(1, 4)])
+        print(f"container ff_oa={ff}: gap {gap * 1e3:.4f} mm, max |qhat - r| {np.abs(err[1000:]).max() * 1e9:.1f} nm, e_l2 {e[ff] * 1e9:.2f} nm")
+        if ff:
+            assert abs(gap - 1e-3) < 2e-6 and np.abs(err[1000:]).max() < 100e-9
+    assert e[True] < 0.05 * e[False]
+    e2_master = e_l2(master_runs[False]["zaux"])
+    print(f"Exp. 2 e_l2: container {e[False] * 1e9:.1f} nm, Python master {e2_master * 1e9:.1f} nm")
+    assert abs(e[False] - e2_master) < 0.1 * e2_master
