@@ -19,7 +19,7 @@ def main():
     ap.add_argument("dlpm_bin")
     ap.add_argument("out")
     ap.add_argument("--capture", type=float, default=6.0, help="recorded seconds per run (paper: 6)")
-    ap.add_argument("--settle", type=float, default=0.5, help="seconds before recording")
+    ap.add_argument("--settle", type=float, default=2.5, help="seconds before recording")
     ap.add_argument("--nominal", action="store_true", help="realism off (plant = controller model)")
     ap.add_argument("--workers", type=int, default=2)
     a = ap.parse_args()

@@ -9,8 +9,10 @@ largest modal force per ampere on m over the stroke the auxiliary grid covers (c
 - Exp. 3: as Exp. 2 with the overactuation feedforward (13);
 - rigid-body baseline: rigid-body commutation (5)-(6), no disturbance: the flexible excitation
   of commutation that ignores the modes, against Exp. 1.
-Each run settles for `settle_s` (the disturbance and the loops start at t = 0 from rest; the
-paper measured in steady state), then records `capture_s` (6 s as the paper) at 10 kHz; the 25
+Each run settles for `settle_s` (the disturbance and the loops start at t = 0 from rest, and
+with realism on the plate starts 100 um from where the controller, which does not know the
+metrology offset, wants it: the slowest closed-loop pole, tau ~ 0.18 s, needs about 2 s to bring
+that below a nanometre; the paper measured in steady state), then records `capture_s` (6 s as the paper) at 10 kHz; the 25
 auxiliary z signals of the capture are post-processed by `analysis` (mean, plane, band-pass
 100-1500 Hz, eqs. (14), (15)).
 
@@ -64,7 +66,7 @@ def scenario(kind, choice, exp, realism, settle_s, capture_s, seed=1, motion_sta
 
 def _run_one(job):
     (key, dist_dir, plant, ctrl, settle_s, capture_s, csv_dir) = job
-    csv = pathlib.Path(csv_dir) / f"{key}.csv" if csv_dir else None
+    csv = pathlib.Path(csv_dir) / f"{key}.csv.gz" if csv_dir else None
     r = master.run(dist_dir, settle_s + capture_s, plant_params=plant, controller_params=ctrl, csv_path=csv)
     n0 = int(round(settle_s / TS))
     out = {"key": key, "error": None if r.error is None else str(r.error), "wall_s": r.wall_s, "rows": len(r.t)}
@@ -80,7 +82,7 @@ def _run_one(job):
     return out
 
 
-def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=0.5, capture_s=6.0, workers=2,
+def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6.0, workers=2,
             kinds=("standstill", "motion"), modes=(1, 2), exps=("exp1", "exp2", "exp3", "rigid"),
             progress=print):
     out_dir = pathlib.Path(out_dir)

@@ -158,12 +158,17 @@ RECORDED = [
 
 
 class TraceWriter:
-    """CSV of every recorded row, written as the run goes."""
+    """CSV (gzip-compressed when the name ends in .gz) of the recorded rows, appended in blocks
+    of `flush_every` rows as the run goes (9 significant digits: 1e-9 relative, far below the
+    noise), so that a run stopped by an error keeps every row up to the error."""
 
-    def __init__(self, path, flush_every=1000):
+    def __init__(self, path, flush_every=2000):
+        import gzip
+
         self.path = pathlib.Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.f = open(self.path, "w")
+        opener = gzip.open if self.path.suffix == ".gz" else open
+        self.f = opener(self.path, "wt")
         cols = ["t"]
         for key, _, names in RECORDED:
             cols += names if len(names) > 1 else [key]
@@ -171,13 +176,20 @@ class TraceWriter:
         self.flush_every = flush_every
         self.rows = 0
 
-    def row(self, t, values):
-        self.f.write(repr(t) + "," + ",".join(repr(float(v)) for v in values) + "\n")
-        self.rows += 1
-        if self.rows % self.flush_every == 0:
-            self.f.flush()
+    def rows_done(self, times, table, upto):
+        """Writes rows [self.rows, upto) when a block is full (or at the end, `final`)."""
+        if upto - self.rows >= self.flush_every:
+            self._write(times, table, upto)
 
-    def close(self, stopped=None):
+    def _write(self, times, table, upto):
+        if upto > self.rows:
+            block = np.column_stack([times[self.rows : upto], table[self.rows : upto]])
+            np.savetxt(self.f, block, fmt="%.9g", delimiter=",")
+            self.f.flush()
+            self.rows = upto
+
+    def close(self, times, table, upto, stopped=None):
+        self._write(times, table, upto)
         if stopped is not None:
             self.f.write(f"# stopped at t = {stopped[0]!r} s: {stopped[1]}\n")
         else:
@@ -251,7 +263,7 @@ def run(
                 col += b.n
             done = k + 1
             if writer:
-                writer.row(t, table[k])
+                writer.rows_done(times, table, k + 1)
             if k == n_steps:
                 break
             # exchange (Jacobi: everything read above, at t_k)
@@ -271,7 +283,8 @@ def run(
             reason = None
             if not completed:
                 reason = str(error) if error is not None else "interrupted (exception in the master)"
-            writer.close(None if reason is None else (float(times[max(done - 1, 0)]), reason))
+            stop = None if reason is None else (float(times[max(done - 1, 0)]), reason)
+            writer.close(times, table, done, stop)
         messages = {"plant": plant.messages, "controller": ctrl.messages}
         plant.close()
         ctrl.close()
