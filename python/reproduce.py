@@ -22,12 +22,14 @@ def main():
     ap.add_argument("--settle", type=float, default=2.5, help="seconds before recording")
     ap.add_argument("--nominal", action="store_true", help="realism off (plant = controller model)")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--only", choices=["standstill", "motion"], help="one kind of experiment")
     a = ap.parse_args()
     t0 = time.perf_counter()
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     choices, results = experiments.run_all(a.dist, a.dlpm_bin, out, realism=not a.nominal,
-                                           settle_s=a.settle, capture_s=a.capture, workers=a.workers)
+                                           settle_s=a.settle, capture_s=a.capture, workers=a.workers,
+                                           kinds=(a.only,) if a.only else ("standstill", "motion"))
     t = experiments.tables(choices, results)
     t["settings"] = {"realism": not a.nominal, "capture_s": a.capture, "settle_s": a.settle}
     t["errors"] = {k: r["error"] for k, r in results.items() if r["error"]}
