@@ -93,17 +93,8 @@ fn read_or_build(
     threads: usize,
     log: &dyn Fn(&str),
 ) -> Result<CouplingTables, String> {
-    if let Some(dir) = shipped {
-        let path = CouplingTables::cache_path(dir, key);
-        if let Ok(bytes) = std::fs::read(&path) {
-            match CouplingTables::from_bytes(&bytes, key) {
-                Ok(t) => {
-                    log(&format!("coupling tables loaded from {}", path.display()));
-                    return Ok(t);
-                }
-                Err(e) => log(&format!("shipped coupling tables {}: {e}", path.display())),
-            }
-        }
+    if let Some(t) = shipped.and_then(|dir| CouplingTables::load_valid(dir, key, log)) {
+        return Ok(t);
     }
     CouplingTables::load_or_build_with(&cache_dir(), model, plate, spec, errors, threads, log)
 }

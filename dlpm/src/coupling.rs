@@ -1308,6 +1308,23 @@ impl CouplingTables {
         Self::load_or_build_with(dir, model, plate, spec, None, threads, log)
     }
 
+    /// The tables of `key` from `dir` when its file is there and valid; what was wrong (missing,
+    /// truncated, other key, bad checksum) is logged and gives None.
+    pub fn load_valid(dir: &Path, key: u64, log: &dyn Fn(&str)) -> Option<Self> {
+        let path = Self::cache_path(dir, key);
+        match std::fs::read(&path) {
+            Ok(bytes) => match Self::from_bytes(&bytes, key) {
+                Ok(t) => {
+                    log(&format!("coupling tables loaded from {path:?}"));
+                    return Some(t);
+                }
+                Err(e) => log(&format!("{e}: rebuilding {path:?}")),
+            },
+            Err(e) => log(&format!("coupling cache {path:?}: {e}: building")),
+        }
+        None
+    }
+
     /// Loads the cached tables of this configuration and magnet errors from `dir`, or
     /// assembles them from the pair lattices (loaded from `dir`, or built and saved there:
     /// the expensive stage) and saves them. A missing or bad file is logged and rebuilt.
@@ -1327,23 +1344,18 @@ impl CouplingTables {
             spec,
             errors,
         )?;
-        let path = Self::cache_path(dir, key);
-        match std::fs::read(&path) {
-            Ok(bytes) => match Self::from_bytes(&bytes, key) {
-                Ok(t) => {
-                    log(&format!("coupling tables loaded from {path:?}"));
-                    return Ok(t);
-                }
-                Err(e) => log(&format!("{e}: rebuilding {path:?}")),
-            },
-            Err(e) => log(&format!("coupling cache {path:?}: {e}: building")),
+        if let Some(t) = Self::load_valid(dir, key, log) {
+            return Ok(t);
         }
         // fail before minutes of building if the tables could not be saved
         std::fs::create_dir_all(dir).map_err(|e| format!("coupling cache dir {dir:?}: {e}"))?;
         let pairs = PairLattices::load_or_build(dir, model, spec, threads, log)?;
         let t = Self::assemble(&pairs, model, plate, errors, threads, log)?;
         t.save(dir)?;
-        log(&format!("coupling tables saved to {path:?}"));
+        log(&format!(
+            "coupling tables saved to {:?}",
+            Self::cache_path(dir, key)
+        ));
         Ok(t)
     }
 }
