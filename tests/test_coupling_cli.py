@@ -1,16 +1,15 @@
 """`dlpm coupling --build-tables DIR` (issue 5): loads or builds the default coupling tables.
 
-Building from scratch takes 1.5-2.5 min on the 2-core machine (over this file's budget), so the
-"loaded" test uses the tables that `dlpm coupling --build-tables target/coupling-cache` (or
-the coupling bench) left in the repository's target/ and is skipped, saying so, when absent.
+The "loaded" test uses the cache directory `cargo xtask test` fills before the tests
+(`DLPM_CACHE_DIR`, default target/dlpm-cache). Run alone on a clean tree it first builds the
+tables there (1-2.5 min on the 2-core machine), then checks that the second call loads them.
 """
 import json
+import os
 import pathlib
 import re
 import subprocess
 import time
-
-import pytest
 
 
 def test_build_tables_into_a_file_path_fails_at_once_naming_the_directory(dlpm_bin, tmp_path):
@@ -29,9 +28,9 @@ def test_build_tables_into_a_file_path_fails_at_once_naming_the_directory(dlpm_b
 
 
 def test_existing_tables_are_loaded_fast_and_the_json_names_file_key_and_size(dlpm_bin, repo_root):
-    cache = repo_root / "target" / "coupling-cache"
-    if not any(cache.glob("coupling-[0-9a-f]*.bin")):
-        pytest.skip(f"no default tables in {cache}: run `dlpm coupling --build-tables {cache}` (~2 min)")
+    cache = pathlib.Path(os.environ.get("DLPM_CACHE_DIR", repo_root / "target" / "dlpm-cache"))
+    # loads (or, on a clean tree, builds) the default tables; the call under test must then load
+    subprocess.run([str(dlpm_bin), "coupling", "--build-tables", str(cache)], capture_output=True, check=True, timeout=600)
     r = subprocess.run(
         [str(dlpm_bin), "coupling", "--build-tables", str(cache), "--json"],
         capture_output=True,
@@ -40,8 +39,7 @@ def test_existing_tables_are_loaded_fast_and_the_json_names_file_key_and_size(dl
     )
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
-    if out["status"] != "loaded":
-        pytest.skip("the cached tables were for another configuration; they were rebuilt now")
+    assert out["status"] == "loaded", out
     assert re.fullmatch(r"[0-9a-f]{16}", out["key"]), out
     path = pathlib.Path(out["path"])
     assert path.name == f"coupling-{out['key']}.bin"
