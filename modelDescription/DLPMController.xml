@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{c5ae93db-b6f2-89ac-a6a0-79837d2061dc}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{9df38467-af4d-d245-7f8f-55e6b2a7bc5b}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -701,6 +701,9 @@
     </ScalarVariable>
     <ScalarVariable name="Ffpred[9]" valueReference="195" description="Modal force of flexible mode 9 the nominal model predicts for the currents i (disturbance included)" causality="output" variability="discrete" initial="calculated">
       <Real declaredType="ModalForce"/>
+    </ScalarVariable>
+    <ScalarVariable name="switch_hysteresis" valueReference="196" description="Switching hysteresis: an amplifier changes coil copy only once the plate is this far past the line where the two copies are equally near (0: plain nearest copy)" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Length" start="0.0005"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -152,6 +152,12 @@ pub struct ControllerConfig {
     /// Commutate (switching and Γ̂) at q̂ advanced by the reference's motion over
     /// `ff_lead_samples`, where the plate is while the currents act, instead of at q̂.
     pub predict_pose: bool,
+    /// Switching hysteresis, m: an amplifier leaves its coil copy for a nearer one only once
+    /// the plate's centre is this far past the line where the two are equally near. Without
+    /// it a plate held on a switching line (x = 0 or y = 0) flips copies with the noise, and
+    /// each flip steps the force by the model error of the copies (≈ 300 nm transients with
+    /// the §3.7 realism). At most [`SWITCH_HYSTERESIS_MAX_M`].
+    pub switch_hysteresis_m: f64,
     /// Pose of the metrology frame in the stator frame as the controller assumes it
     /// (the true one, DESIGN.md §3.7, is the plant's and unknown here).
     pub metrology_offset: MetrologyOffset,
@@ -184,11 +190,21 @@ impl Default for ControllerConfig {
             rcond_min: RCOND_MIN_DEFAULT,
             ff_lead_samples: FEEDFORWARD_LEAD_SAMPLES,
             predict_pose: true,
+            switch_hysteresis_m: SWITCH_HYSTERESIS_DEFAULT_M,
             metrology_offset: MetrologyOffset::default(),
             sensors: SensorLayout::default(),
         }
     }
 }
+
+/// Default switching hysteresis, m.
+pub const SWITCH_HYSTERESIS_DEFAULT_M: f64 = 0.5e-3;
+/// Largest switching hysteresis, m: for the reference coil array the coupling tables reach
+/// 1.75 mm (the 10 mrad yaw allowance of the 175 mm window) beyond the half quadrant that the
+/// nearest copy can be away;
+/// a held copy must stay inside them at any yaw the stroke allows, so hysteresis may use
+/// about half of that margin.
+pub const SWITCH_HYSTERESIS_MAX_M: f64 = 0.8e-3;
 
 fn finite(key: &str, v: f64, ok: bool, expected: &str) -> Result<(), String> {
     if v.is_finite() && ok {
@@ -232,6 +248,12 @@ impl ControllerConfig {
             finite(k, v, v > 0.0, "a finite value > 0")?;
         }
         finite("t_move", self.t_move, self.t_move >= 0.0, "finite >= 0 s")?;
+        finite(
+            "switch_hysteresis_m",
+            self.switch_hysteresis_m,
+            (0.0..=SWITCH_HYSTERESIS_MAX_M).contains(&self.switch_hysteresis_m),
+            &format!("in [0, {SWITCH_HYSTERESIS_MAX_M}] m"),
+        )?;
         finite(
             "pair_tolerance",
             self.pair_tolerance,
@@ -351,6 +373,10 @@ pub struct ControllerState {
     pub warm_start: Option<[f64; 6]>,
     pub rank_warned: bool,
     pub samples: u64,
+    /// The selection the last sample sent (quadrant per amplifier; empty before the first
+    /// sample): what the switching hysteresis holds on to.
+    #[serde(default)]
+    pub sel: Vec<i32>,
 }
 
 /// One sample's outputs; sized once by [`ControllerOutputs::new`], overwritten by every step.
@@ -569,6 +595,7 @@ impl Controller {
             warm_start: None,
             rank_warned: false,
             samples: 0,
+            sel: Vec::with_capacity(n_c),
         };
         Ok(Controller {
             cfg: cfg.clone(),
@@ -617,6 +644,15 @@ impl Controller {
         if a != b {
             return Err("controller state: its feedback design differs from this controller's (other bandwidth, sample time or plant)".into());
         }
+        if !(s.sel.is_empty() || s.sel.len() == self.copies.len())
+            || s.sel.iter().any(|q| !(1..=4).contains(q))
+        {
+            return Err(format!(
+                "controller state: sel: expected none or {} quadrants in 1..=4, got {:?}",
+                self.copies.len(),
+                s.sel
+            ));
+        }
         self.state = s.clone();
         Ok(())
     }
@@ -649,6 +685,30 @@ impl Controller {
                 if d2 < best {
                     best = d2;
                     *s = q;
+                }
+            }
+        }
+    }
+
+    /// The switching hysteresis on the nearest-copy selection `sel` (from [`Self::select`]):
+    /// an amplifier keeps the copy of the last sample unless the plate at (x, y) is more than
+    /// `switch_hysteresis_m` past the bisector of that copy and the nearest one, i.e.
+    /// d²(held) − d²(nearest) > 2·|held − nearest|·hysteresis.
+    fn hold_selection(&self, x_m: f64, y_m: f64, sel: &mut [i32]) {
+        let h = self.cfg.switch_hysteresis_m;
+        if h <= 0.0 || self.state.sel.len() != sel.len() {
+            return;
+        }
+        for ((s, held), copies) in sel.iter_mut().zip(&self.state.sel).zip(&self.copies) {
+            if *s == *held {
+                continue;
+            }
+            let find = |q: i32| copies.iter().find(|c| c.2 == q);
+            if let (Some(&(hx, hy, _)), Some(&(nx, ny, _))) = (find(*held), find(*s)) {
+                let d2 = |cx: f64, cy: f64| (cx - x_m).powi(2) + (cy - y_m).powi(2);
+                let apart = ((hx - nx).powi(2) + (hy - ny).powi(2)).sqrt();
+                if d2(hx, hy) - d2(nx, ny) <= 2.0 * apart * h {
+                    *s = *held;
                 }
             }
         }
@@ -689,9 +749,12 @@ impl Controller {
             q_comm[0] += advance;
         }
         self.select(q_comm[0], q_comm[1], &mut out.sel);
+        self.hold_selection(q_comm[0], q_comm[1], &mut out.sel);
         self.actuation
             .gamma(&self.tables, &q_comm, &out.sel, &mut self.gamma)
             .map_err(|e| format!("controller: Γ̂ at {q_comm:?}: {e}"))?;
+        self.state.sel.clear();
+        self.state.sel.extend_from_slice(&out.sel);
         let what = self.state.feedback.wrench_demand(&r, &qhat, &acc);
         self.state.warm_start = Some(est.q_metrology);
         self.state.samples += 1;
@@ -1029,6 +1092,66 @@ mod tests {
             &c2.initial,
             "initial outputs leave the state alone"
         );
+    }
+
+    /// Hysteresis: on the switching line x = 0 a plate jittering ±0.3 mm keeps its coils (each
+    /// flip would step the force by the copies' model error); 0.6 mm past the line (beyond the
+    /// 0.5 mm default) it switches, and coming back to 0.3 mm past keeps the new copies.
+    /// Without hysteresis every crossing switches.
+    #[test]
+    fn switching_hysteresis_holds_the_coils_on_a_switching_line() {
+        let run = |h: f64, xs: &[f64]| -> Vec<Vec<i32>> {
+            let cfg = ControllerConfig {
+                switch_hysteresis_m: h,
+                y_ref: -0.02,
+                ..ControllerConfig::default()
+            };
+            let (mut c, mut o) = controller(&cfg);
+            xs.iter()
+                .enumerate()
+                .map(|(k, x)| {
+                    let q = [*x, -0.02, z0(), 0.0, 0.0, 0.0];
+                    c.step(k as f64 * 1e-4, &readings(&q), &mut o).unwrap();
+                    o.sel.clone()
+                })
+                .collect()
+        };
+        let jitter = [-3e-4, 3e-4, -3e-4, 3e-4, -3e-4, 6e-4, 3e-4];
+        let held = run(SWITCH_HYSTERESIS_DEFAULT_M, &jitter);
+        assert!(held[..5].iter().all(|s| *s == held[0]), "{held:?}");
+        assert_ne!(held[5], held[4], "0.6 mm past the line must switch");
+        assert_eq!(held[6], held[5]);
+        let plain = run(0.0, &jitter);
+        let flips = plain.windows(2).filter(|w| w[0] != w[1]).count();
+        assert_eq!(flips, 5, "{plain:?}");
+        // the nearest-copy selection either side is what the hysteresis switches between
+        assert_eq!(held[5], plain[5]);
+        assert_eq!(held[0], plain[0]);
+    }
+
+    /// The held selection is part of the state: restored, the next sample holds the same
+    /// coils; a state with a bad selection is refused with a message.
+    #[test]
+    fn the_held_selection_round_trips_through_the_state() {
+        let cfg = ControllerConfig {
+            y_ref: -0.02,
+            ..ControllerConfig::default()
+        };
+        let (mut a, mut o) = controller(&cfg);
+        let q = |x: f64| [x, -0.02, z0(), 0.0, 0.0, 0.0];
+        a.step(0.0, &readings(&q(-3e-4)), &mut o).unwrap();
+        let saved = a.state().clone();
+        assert_eq!(saved.sel, o.sel);
+        let (mut b, mut ob) = controller(&cfg);
+        b.restore(&saved).unwrap();
+        a.step(1e-4, &readings(&q(3e-4)), &mut o).unwrap();
+        b.step(1e-4, &readings(&q(3e-4)), &mut ob).unwrap();
+        assert_eq!(o.sel, ob.sel);
+        assert_eq!(o.i, ob.i);
+        let mut bad = saved.clone();
+        bad.sel[3] = 7;
+        let e = b.restore(&bad).unwrap_err();
+        assert!(e.contains("sel"), "{e}");
     }
 
     #[test]

@@ -61,6 +61,7 @@ pub struct Vars {
     pub design: DesignVars,
     pub wpred: RealArray,
     pub ffpred: RealArray,
+    pub switch_hysteresis: Real,
 }
 
 /// The feedback design, per DOF in pose order, as FMI calculatedParameters: any tool can
@@ -227,6 +228,7 @@ fn config(v: &Vars, view: &View, ctx: &Context) -> Result<ControllerConfig, Mode
         j_max: view.real(v.j_max),
         s_max: view.real(v.s_max),
         t_move: view.real(v.t_move),
+        switch_hysteresis_m: view.real(v.switch_hysteresis),
         ..ControllerConfig::default()
     };
     c.validate().map_err(e)?;
@@ -487,6 +489,15 @@ impl Slave for Controller {
                 )
                 .unit("N/kg0.5"),
                 |_| 0.0,
+            ),
+            switch_hysteresis: t.real(
+                "switch_hysteresis",
+                Decl::parameter(
+                    "Switching hysteresis: an amplifier changes coil copy only once the plate is this far past the line where the two copies are equally near (0: plain nearest copy)",
+                )
+                .unit("m")
+                .range(0.0, dlpm::controller::SWITCH_HYSTERESIS_MAX_M),
+                dlpm::controller::SWITCH_HYSTERESIS_DEFAULT_M,
             ),
         }
     }
