@@ -7,8 +7,10 @@
 //! Frames: stator/coil frame C (z up, top of the coil array at z = 0); plate frame T at the
 //! plate's centre of mass. Pose q_r = [x y z χ ψ ζ] (4): metres and (small) radians.
 pub mod actuation;
+pub mod cli_closed_loop;
 pub mod cli_controller;
 pub mod cli_em;
+pub mod closed_loop;
 pub mod commutation;
 pub mod config;
 pub mod controller;

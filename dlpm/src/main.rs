@@ -77,6 +77,8 @@ enum Command {
     },
     /// Flexible modes of the magnet plate: frequencies, damping, effective masses (eq. (3)).
     Modes(cli_modes::ModesArgs),
+    /// One scenario of plant + controller in-process (no FMI), with its tracking errors.
+    ClosedLoop(dlpm::cli_closed_loop::ClosedLoopArgs),
 }
 
 fn main() -> ExitCode {
@@ -118,6 +120,9 @@ fn main() -> ExitCode {
             }
         }
         Command::Modes(args) => cli_modes::run(&args),
+        Command::ClosedLoop(args) => {
+            dlpm::cli_closed_loop::closed_loop(&args).map(|s| println!("{s}"))
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,221 @@
+//! The assembled loop without FMI: [`Plant`] and [`Controller`] stepped in-process with the
+//! communication order of the Python master (Jacobi, DESIGN.md §5): at t_k the controller
+//! reads y(t_k) and computes currents that the plant applies over [t_{k+1}, t_{k+2}] — one
+//! sample of computational delay. The same scenario through the FMUs must give the same numbers
+//! (the FMUs wrap these two structs); this runner is ~4× faster than any FMI master and is
+//! what `dlpm closed-loop` uses to look into a scenario.
+
+use crate::controller::{Controller, ControllerConfig, ControllerOutputs, NominalModel};
+use crate::plant::{Plant, PlantConfig, PlantInputs, N_AMPLIFIERS};
+use serde::Serialize;
+
+/// What one run measured over the evaluation window [from_s, end].
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// Simulated time, s.
+    pub duration_s: f64,
+    /// Start of the evaluation window, s.
+    pub from_s: f64,
+    /// RMS of q̂ − r per rigid-body axis [x y z χ ψ ζ] over the window, m and rad.
+    pub rms_error: [f64; 6],
+    /// Peak |q̂ − r| per axis over the window, m and rad.
+    pub peak_error: [f64; 6],
+    /// Time of the x peak, s.
+    pub peak_x_time_s: f64,
+    /// RMS of the true pose minus the reference (the metrology offset included), m and rad.
+    pub rms_true_error: [f64; 6],
+    /// Number of samples in the window at which any amplifier changed its coil.
+    pub selection_changes: usize,
+    /// Peak |q_f,k| of the flexible modes over the window (modal coordinates, √kg·m).
+    pub peak_q_f: Vec<f64>,
+    /// Peak |i| over all amplifiers in the window, A.
+    pub peak_current_a: f64,
+    /// The error that stopped the run, if any (the summary covers the steps before it).
+    pub error: Option<String>,
+}
+
+/// Puts the plate where the controller holds it: the controller's set-point (metrology frame)
+/// through the plant's true metrology offset into the stator frame. The loop then starts
+/// without the 100 µm offset transient (the integrators still learn the model error).
+pub fn start_at_set_point(plant: &mut PlantConfig, ctrl: &ControllerConfig) {
+    let r = [ctrl.x_ref, ctrl.y_ref, ctrl.z_ref, 0.0, 0.0, 0.0];
+    plant.initial_pose = plant.realism.metrology_offset.to_stator(&r);
+}
+
+/// One sample of the loop, handed to the observer of [`run`].
+pub struct Sample<'a> {
+    pub t: f64,
+    pub plant: &'a Plant,
+    pub ctrl: &'a ControllerOutputs,
+    /// Whether the selection changed at this sample.
+    pub switched: bool,
+}
+
+/// How long a run is and what it evaluates.
+#[derive(Clone, Copy, Debug)]
+pub struct Span {
+    /// Simulated time, s.
+    pub duration_s: f64,
+    /// Start of the evaluation window, s.
+    pub from_s: f64,
+    /// Communication step, s (the controller's T_s: it samples once per step).
+    pub step_s: f64,
+}
+
+/// Runs the span from the two configurations; statistics over t ≥ `from_s`. `observe` sees
+/// every sample.
+pub fn run(
+    plant_cfg: PlantConfig,
+    ctrl_cfg: &ControllerConfig,
+    model: &NominalModel,
+    span: Span,
+    log: &dyn Fn(&str),
+    observe: &mut dyn FnMut(&Sample),
+) -> Result<Summary, String> {
+    let Span {
+        duration_s,
+        from_s,
+        step_s: h_s,
+    } = span;
+    if !(h_s.is_finite() && h_s > 0.0) {
+        return Err(format!("step: expected > 0 s, got {h_s}"));
+    }
+    if !(duration_s.is_finite() && duration_s >= 0.0) {
+        return Err(format!("duration: expected >= 0 s, got {duration_s}"));
+    }
+    let mut plant = Plant::new(plant_cfg, None, log)?;
+    let mut ctrl = Controller::new(ctrl_cfg, model)?;
+    let mut out = ControllerOutputs::new(&ctrl);
+    ctrl.initial_outputs(0.0, &mut out)?;
+    let mut i = out.i.clone();
+    let mut sel = out.sel.clone();
+    if i.len() != N_AMPLIFIERS {
+        return Err(format!(
+            "controller drives {} amplifiers, the plant has {N_AMPLIFIERS}",
+            i.len()
+        ));
+    }
+    let n = (duration_s / h_s).round() as usize;
+    let nf = plant.outputs().q_f.len();
+    let mut s = Summary {
+        duration_s,
+        from_s,
+        rms_error: [0.0; 6],
+        peak_error: [0.0; 6],
+        peak_x_time_s: 0.0,
+        rms_true_error: [0.0; 6],
+        selection_changes: 0,
+        peak_q_f: vec![0.0; nf],
+        peak_current_a: 0.0,
+        error: None,
+    };
+    let mut count = 0usize;
+    for k in 0..n {
+        let t = k as f64 * h_s;
+        let y = plant.outputs().readings.y;
+        if let Err(e) = ctrl.step(t, &y, &mut out) {
+            s.error = Some(format!("controller at t = {t} s: {e}"));
+            break;
+        }
+        let switched = out.sel != sel;
+        if t >= from_s {
+            count += 1;
+            s.selection_changes += switched as usize;
+            for a in 0..6 {
+                let e = out.qhat[a] - out.r[a];
+                s.rms_error[a] += e * e;
+                if e.abs() > s.peak_error[a] {
+                    s.peak_error[a] = e.abs();
+                    if a == 0 {
+                        s.peak_x_time_s = t;
+                    }
+                }
+                let et = plant.outputs().q_r[a] - out.r[a];
+                s.rms_true_error[a] += et * et;
+            }
+            for (p, q) in s.peak_q_f.iter_mut().zip(&plant.outputs().q_f) {
+                *p = p.max(q.abs());
+            }
+            s.peak_current_a = out.i.iter().fold(s.peak_current_a, |a, v| a.max(v.abs()));
+        }
+        observe(&Sample {
+            t,
+            plant: &plant,
+            ctrl: &out,
+            switched,
+        });
+        let inputs = PlantInputs {
+            currents_a: &i,
+            sel: &sel,
+        };
+        if let Err(e) = plant.step(&inputs, h_s) {
+            s.error = Some(format!("plant: {e}"));
+            break;
+        }
+        i.copy_from_slice(&out.i);
+        sel.copy_from_slice(&out.sel);
+    }
+    let c = count.max(1) as f64;
+    for a in 0..6 {
+        s.rms_error[a] = (s.rms_error[a] / c).sqrt();
+        s.rms_true_error[a] = (s.rms_true_error[a] / c).sqrt();
+    }
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimation::MetrologyOffset;
+    use crate::plant::Realism;
+    use std::sync::OnceLock;
+
+    fn nominal() -> &'static NominalModel {
+        static M: OnceLock<NominalModel> = OnceLock::new();
+        M.get_or_init(|| {
+            NominalModel::reference(None, 2, &|s| eprintln!("{s}")).expect("nominal tables")
+        })
+    }
+
+    /// Standstill on the switching line x = 0 with the unknown metrology offset of §3.7 (so Γ̂
+    /// is evaluated 0.14 mm off and the two copies of an amplifier carry different model
+    /// errors): with the switching hysteresis the coils stay put and the rigid-body error is
+    /// noise-level (< 10 nm RMS per translation, the bar); without it the selection
+    /// flips with the noise and every flip leaves a transient of some 100 nm.
+    #[test]
+    fn hysteresis_keeps_the_standstill_error_at_noise_level_on_a_switching_line() {
+        let run_with = |h: f64| {
+            let ctrl = ControllerConfig {
+                x_ref: 0.0,
+                y_ref: -0.02,
+                switch_hysteresis_m: h,
+                ..ControllerConfig::default()
+            };
+            let mut plant = PlantConfig {
+                realism: Realism {
+                    metrology_offset: MetrologyOffset {
+                        translation_m: [100e-6, 100e-6, 20e-6],
+                        rotation_z_rad: 50e-6,
+                    },
+                    ..Realism::off()
+                },
+                ..PlantConfig::default()
+            };
+            start_at_set_point(&mut plant, &ctrl);
+            let span = Span {
+                duration_s: 3.0,
+                from_s: 2.0,
+                step_s: ctrl.ts_s,
+            };
+            run(plant, &ctrl, nominal(), span, &|_| {}, &mut |_| {}).unwrap()
+        };
+        let held = run_with(crate::controller::SWITCH_HYSTERESIS_DEFAULT_M);
+        let plain = run_with(0.0);
+        println!("with hysteresis {held:?}\nwithout {plain:?}");
+        assert!(held.error.is_none() && plain.error.is_none());
+        assert_eq!(held.selection_changes, 0);
+        assert!(held.rms_error[..3].iter().all(|e| *e < 10e-9), "{held:?}");
+        assert!(plain.selection_changes > 0);
+        assert!(plain.rms_error[..3].iter().any(|e| *e > 20e-9), "{plain:?}");
+    }
+}
