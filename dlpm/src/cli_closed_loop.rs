@@ -35,7 +35,8 @@ pub struct ClosedLoopArgs {
     /// Plant keys as JSON text, merged over the realism chosen (e.g. '{"realism":{"corner_mass_kg":0}}').
     #[arg(long, default_value = "{}")]
     pub plant: String,
-    /// Writes t, q̂ − r (6), q − r (6), switched, q_f (n_f) per sample to this CSV file.
+    /// Writes t, q̂ − r (6), q − r (6), switched, q_f (n_f) per sample to this CSV file (no
+    /// header; shortest round-trip decimal: the values exactly).
     #[arg(long)]
     pub trace: Option<std::path::PathBuf>,
     /// Start the plate where the controller holds it (the reference pose in the metrology
@@ -85,14 +86,14 @@ pub fn closed_loop(a: &ClosedLoopArgs) -> Result<String, String> {
         if let Some(w) = trace.as_mut() {
             let mut line = format!("{}", s.t);
             for k in 0..6 {
-                line += &format!(",{:.6e}", s.ctrl.qhat[k] - s.ctrl.r[k]);
+                line += &format!(",{:e}", s.ctrl.qhat[k] - s.ctrl.r[k]);
             }
             for k in 0..6 {
-                line += &format!(",{:.6e}", s.plant.outputs().q_r[k] - s.ctrl.r[k]);
+                line += &format!(",{:e}", s.plant.outputs().q_r[k] - s.ctrl.r[k]);
             }
             line += &format!(",{}", s.switched as u8);
             for q in &s.plant.outputs().q_f {
-                line += &format!(",{q:.6e}");
+                line += &format!(",{q:e}");
             }
             if let Err(e) = writeln!(w, "{line}") {
                 werr.get_or_insert(e.to_string());
