@@ -134,6 +134,17 @@ pub fn closed_loop(a: &ClosedLoopArgs) -> Result<String, String> {
         s.peak_x_time_s
     );
     o += &format!("  rms q−r  [nm, nrad]: {}\n", nm(&s.rms_true_error));
+    let f3 = |v: &[f64]| {
+        v.iter()
+            .map(|e| format!("{e:.3}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    o += &format!(
+        "  |W − Ŵpred| rms / peak [N, N·m]: {} / {}\n",
+        f3(&s.rms_wrench_error),
+        f3(&s.peak_wrench_error)
+    );
     o += &format!(
         "  selection changes {}, peak current {:.3} A, peak |q_f| {:?}",
         s.selection_changes,

@@ -28,6 +28,12 @@ pub struct Summary {
     pub selection_changes: usize,
     /// Peak |q_f,k| of the flexible modes over the window (modal coordinates, √kg·m).
     pub peak_q_f: Vec<f64>,
+    /// Peak |W − Ŵ| over the window, N and N·m: the wrench the plant's true Γ(q) gives the
+    /// applied currents against what the controller's nominal Γ̂(q̂) predicted for them
+    /// (`Wpred`) — the commutation's model error as the plate feels it.
+    pub peak_wrench_error: [f64; 6],
+    /// RMS of the same, N and N·m.
+    pub rms_wrench_error: [f64; 6],
     /// Peak |i| over all amplifiers in the window, A.
     pub peak_current_a: f64,
     /// The error that stopped the run, if any (the summary covers the steps before it).
@@ -106,10 +112,14 @@ pub fn run(
         rms_true_error: [0.0; 6],
         selection_changes: 0,
         peak_q_f: vec![0.0; nf],
+        peak_wrench_error: [0.0; 6],
+        rms_wrench_error: [0.0; 6],
         peak_current_a: 0.0,
         error: None,
     };
     let mut count = 0usize;
+    // Ŵ predicted for the currents the plant applies this step (sent one sample earlier)
+    let mut w_pred = out.w_pred;
     for k in 0..n {
         let t = k as f64 * h_s;
         let y = plant.outputs().readings.y;
@@ -152,6 +162,14 @@ pub fn run(
             s.error = Some(format!("plant: {e}"));
             break;
         }
+        if t >= from_s {
+            for (a, (w, p)) in plant.outputs().wrench.iter().zip(&w_pred).enumerate() {
+                let e = w - p;
+                s.peak_wrench_error[a] = s.peak_wrench_error[a].max(e.abs());
+                s.rms_wrench_error[a] += e * e;
+            }
+        }
+        w_pred = out.w_pred;
         i.copy_from_slice(&out.i);
         sel.copy_from_slice(&out.sel);
     }
@@ -159,6 +177,7 @@ pub fn run(
     for a in 0..6 {
         s.rms_error[a] = (s.rms_error[a] / c).sqrt();
         s.rms_true_error[a] = (s.rms_true_error[a] / c).sqrt();
+        s.rms_wrench_error[a] = (s.rms_wrench_error[a] / c).sqrt();
     }
     Ok(s)
 }
