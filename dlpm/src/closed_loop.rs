@@ -237,4 +237,57 @@ mod tests {
         assert!(plain.selection_changes > 0);
         assert!(plain.rms_error[..3].iter().any(|e| *e > 20e-9), "{plain:?}");
     }
+
+    /// Exp. 2 from first principles: 0.3 A at mode 1's frequency on the amplifier that couples
+    /// most to it, nominal plant, overactuated commutation holding the modal forces of the
+    /// other 39 at zero. In steady state the mode is a driven oscillator at resonance:
+    /// |q_1| = |Γ_{f1,d}| i_d / (2 ζ ω_1²) (3). The coupling Γ_{f1,d} is read from the tables at
+    /// the pose (not from the run), so this ties the tables, the modal propagation, the
+    /// disturbance generator and the commutation together; measured 0.07 % apart.
+    #[test]
+    fn disturbance_at_resonance_drives_mode_1_to_the_closed_form_amplitude() {
+        use crate::actuation::Actuation;
+        let m = nominal();
+        let (x, y, amp, i_d) = (0.0, -0.02, 11usize, 0.3);
+        let f1 = m.plate.omega_rad_s[0] / (2.0 * std::f64::consts::PI);
+        let ctrl = ControllerConfig {
+            x_ref: x,
+            y_ref: y,
+            dist_amp: i_d,
+            dist_freq: f1,
+            dist_coil: amp,
+            ..ControllerConfig::default()
+        };
+        let plant = PlantConfig {
+            realism: Realism::off(),
+            initial_pose: m.geometry.nominal_pose(x, y).to_array(),
+            ..PlantConfig::default()
+        };
+        let zeta = plant.damping_ratio;
+        let act = Actuation::new(&m.geometry.coils, &m.tables).unwrap();
+        let sel = m.geometry.coils.selection(&m.geometry.nominal_pose(x, y));
+        let sel: Vec<i32> = sel.iter().map(|q| *q as i32).collect();
+        let mut g = vec![0.0; act.n_out() * sel.len()];
+        act.gamma(&m.tables, &plant.initial_pose, &sel, &mut g)
+            .unwrap();
+        let coupling = g[(amp - 1) * act.n_out() + 6]; // N/√kg per A on mode 1
+        let want = coupling.abs() * i_d / (2.0 * zeta * m.plate.omega_rad_s[0].powi(2));
+        // 6 time constants 1/(ζω) ≈ 0.42 s to steady state, then the peak over 0.1 s
+        let (t_end, from) = (0.55, 0.45);
+        let mut peak = 0.0f64;
+        let span = Span {
+            duration_s: t_end,
+            from_s: 0.0,
+            step_s: ctrl.ts_s,
+        };
+        let s = run(plant, &ctrl, m, span, &|_| {}, &mut |smp| {
+            if smp.t >= from {
+                peak = peak.max(smp.plant.outputs().q_f[0].abs());
+            }
+        })
+        .unwrap();
+        assert!(s.error.is_none(), "{s:?}");
+        println!("|q_1| {peak:.4e} against |Γ_f1,d| i_d/(2ζω²) = {want:.4e} (coupling {coupling:.3} N/√kg per A)");
+        assert!((peak / want - 1.0).abs() < 0.01, "{peak} vs {want}");
+    }
 }
