@@ -88,15 +88,10 @@ impl Pose {
         Vector3::new(self.x_m, self.y_m, self.z_m)
     }
 
-    /// R = Rz(ζ)·Ry(ψ)·Rx(χ): maps plate-frame vectors to stator-frame vectors.
+    /// R = Rz(ζ)·Ry(ψ)·Rx(χ): maps plate-frame vectors to stator-frame vectors
+    /// ([`crate::rigid_body::rotation`], the one implementation).
     pub fn rotation(&self) -> Matrix3<f64> {
-        let (sx, cx) = self.rx_rad.sin_cos();
-        let (sy, cy) = self.ry_rad.sin_cos();
-        let (sz, cz) = self.rz_rad.sin_cos();
-        let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, cx, -sx, 0.0, sx, cx);
-        let ry = Matrix3::new(cy, 0.0, sy, 0.0, 1.0, 0.0, -sy, 0.0, cy);
-        let rz = Matrix3::new(cz, -sz, 0.0, sz, cz, 0.0, 0.0, 0.0, 1.0);
-        rz * ry * rx
+        crate::rigid_body::rotation(self.rx_rad, self.ry_rad, self.rz_rad)
     }
 
     /// Maps a point from the plate frame T to the stator frame C (m).
