@@ -255,8 +255,9 @@ pub struct Plant {
     propagator: Propagator,
     sensors: Sensors,
     state: PlantState,
-    /// Scratch (no allocation per step).
+    /// Scratch (no allocation per step); `next` is the state being computed.
     gamma: Vec<f64>,
+    next: PlateState,
     acc: Vec<f64>,
     /// The last outputs.
     out: PlantOutputs,
@@ -351,6 +352,7 @@ impl Plant {
             sensors,
             state,
             gamma: vec![0.0; n_out * N_AMPLIFIERS],
+            next: PlateState::at_rest(q0, nf),
             acc: vec![0.0; n_out],
             out: PlantOutputs {
                 q_f: vec![0.0; nf],
@@ -468,17 +470,15 @@ impl Plant {
         let mut wrench = [0.0; 6];
         wrench.copy_from_slice(&self.acc[..N_WRENCH]);
 
-        // 3. exact ZOH propagation
-        let mut next = self.state.plate.clone();
-        self.propagator
-            .step(&mut next, &wrench, &self.acc[N_WRENCH..], h)?;
-
-        // 4. limits at the end of the step
-        let gap = self.check_limits(&next.q_r, &next.q_f, t0 + h)?;
-
-        // 5. readings at t + h (before committing: a beam off its mirror leaves all as it was)
-        self.observe_state(&next, gap)?;
-        self.state.plate = next;
+        // 3.–5. into the scratch state; committed only if all succeed
+        let mut next = std::mem::take(&mut self.next);
+        next.clone_from(&self.state.plate);
+        let advanced = self.advance(&mut next, &wrench, h, t0);
+        if advanced.is_ok() {
+            std::mem::swap(&mut self.state.plate, &mut next);
+        }
+        self.next = next;
+        advanced?;
         self.state.coil_currents_a.copy_from_slice(&i_end);
         self.state.time_s = t0 + h;
         self.state.warned_low_gap |= clamped;
@@ -486,6 +486,22 @@ impl Plant {
         self.out.modal_force.copy_from_slice(&self.acc[N_WRENCH..]);
         self.state.rng = self.sensors.rng().clone();
         Ok(())
+    }
+
+    /// Steps 3–5 of [`Plant::step`] on `next` (a copy of the state): exact ZOH propagation,
+    /// limits at the end of the step, readings at t + h (so that a beam off its mirror leaves
+    /// the state as it was).
+    fn advance(
+        &mut self,
+        next: &mut PlateState,
+        wrench: &[f64; 6],
+        h: f64,
+        t0: f64,
+    ) -> Result<(), String> {
+        self.propagator
+            .step(next, wrench, &self.acc[N_WRENCH..], h)?;
+        let gap = self.check_limits(&next.q_r, &next.q_f, t0 + h)?;
+        self.observe_state(next, gap)
     }
 
     /// Contact (§3.6) and the stroke's x–y range.

@@ -1401,12 +1401,27 @@ impl PlateModel {
     pub fn lowest_point_z_m(&self, q_r: &[f64; 6], q_f: &[f64]) -> (f64, [f64; 3]) {
         let (x0, x1, y0, y1) = self.planform_t_m();
         let (_, zbot) = self.top_and_bottom_z_t_m();
-        let mut pts = vec![
+        let r = crate::rigid_body::rotation(q_r[3], q_r[4], q_r[5]);
+        let mut w = [0.0; MAX_MODES];
+        let nf = self.n_flexible();
+        // evaluated as the candidates come (no list: this runs in every plant step)
+        let mut best = (f64::INFINITY, [x0, y0, zbot]);
+        let mut consider = |p: [f64; 3]| {
+            self.mode_component(p, 2, &mut w);
+            let flex: f64 = w[..nf].iter().zip(q_f).map(|(a, b)| a * b).sum();
+            let z = q_r[2] + r[(2, 0)] * p[0] + r[(2, 1)] * p[1] + r[(2, 2)] * p[2] + flex;
+            if z < best.0 {
+                best = (z, p);
+            }
+        };
+        for p in [
             [x0, y0, zbot],
             [x1, y0, zbot],
             [x0, y1, zbot],
             [x1, y1, zbot],
-        ];
+        ] {
+            consider(p);
+        }
         for m in &self.spec.side_mirrors {
             let (lo, hi) = m.offset_range_m(self.spec.length_x_m, self.spec.width_y_m);
             let outer = if lo.abs() > hi.abs() { lo } else { hi };
@@ -1416,26 +1431,14 @@ impl PlateModel {
             match m.face {
                 MirrorFace::PlusX | MirrorFace::MinusX => {
                     let x = outer - self.rigid.com_g_m[0];
-                    pts.push([x, c[1] - half, z]);
-                    pts.push([x, c[1] + half, z]);
+                    consider([x, c[1] - half, z]);
+                    consider([x, c[1] + half, z]);
                 }
                 MirrorFace::PlusY | MirrorFace::MinusY => {
                     let y = outer - self.rigid.com_g_m[1];
-                    pts.push([c[0] - half, y, z]);
-                    pts.push([c[0] + half, y, z]);
+                    consider([c[0] - half, y, z]);
+                    consider([c[0] + half, y, z]);
                 }
-            }
-        }
-        let r = crate::rigid_body::rotation(q_r[3], q_r[4], q_r[5]);
-        let mut w = [0.0; MAX_MODES];
-        let nf = self.n_flexible();
-        let mut best = (f64::INFINITY, pts[0]);
-        for p in pts {
-            self.mode_component(p, 2, &mut w);
-            let flex: f64 = w[..nf].iter().zip(q_f).map(|(a, b)| a * b).sum();
-            let z = q_r[2] + r[(2, 0)] * p[0] + r[(2, 1)] * p[1] + r[(2, 2)] * p[2] + flex;
-            if z < best.0 {
-                best = (z, p);
             }
         }
         best

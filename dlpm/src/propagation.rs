@@ -131,12 +131,32 @@ pub fn mode_step(omega: f64, zeta: f64, h: f64) -> Result<ModeStep, String> {
 
 /// Rigid-body and modal state of the plate: q_r = [x y z χ ψ ζ] (m, rad, eq. (4)), q_f (modal
 /// coordinates of the mass-normalised modes), and their rates.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PlateState {
     pub q_r: [f64; 6],
     pub qd_r: [f64; 6],
     pub q_f: Vec<f64>,
     pub qd_f: Vec<f64>,
+}
+
+// By hand for `clone_from`, which reuses the modal vectors: the plant copies its state into a
+// scratch state every step (so that an error leaves the state untouched) without allocating.
+impl Clone for PlateState {
+    fn clone(&self) -> Self {
+        PlateState {
+            q_r: self.q_r,
+            qd_r: self.qd_r,
+            q_f: self.q_f.clone(),
+            qd_f: self.qd_f.clone(),
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.q_r = source.q_r;
+        self.qd_r = source.qd_r;
+        self.q_f.clone_from(&source.q_f);
+        self.qd_f.clone_from(&source.qd_f);
+    }
 }
 
 impl PlateState {

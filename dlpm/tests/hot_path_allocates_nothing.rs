@@ -1,8 +1,11 @@
-//! The controller's per-sample work allocates nothing once its workspaces exist (STYLE.md:
-//! "doStep allocates nothing"): counted with a global allocator wrapper in this test binary.
+//! The controller's per-sample work and the plant's step allocate nothing once their
+//! workspaces exist (STYLE.md: "doStep allocates nothing"): counted with a global allocator
+//! wrapper in this test binary.
 
 use dlpm::commutation::{add_disturbance_feedforward, overactuated, rigid_body, MinNormSolver};
+use dlpm::controller::{Controller, ControllerConfig, ControllerOutputs, NominalModel};
 use dlpm::feedback::{ControllerSpec, Feedback};
+use dlpm::plant::{Plant, PlantConfig, PlantInputs, Realism};
 use dlpm::rng::Rng;
 use dlpm::trajectory::{Bounds, Profile};
 use faer::Mat;
@@ -104,4 +107,77 @@ fn commutation_feedback_and_trajectory_steps_do_not_allocate() {
     let allocations = ALLOCS.with(|n| n.get());
     assert_eq!(flagged, 200);
     assert_eq!(allocations, 0, "allocations in the hot path");
+}
+
+/// The whole loop: `Controller::step` (estimation, reference, feedback, switching, Γ̂ lookup,
+/// overactuated solve with a disturbance and (13)) and `Plant::step` (amplifiers, Γ lookup,
+/// ZOH, limits, sensors), during a move across the switching line. Needs the nominal tables
+/// (`$DLPM_CACHE_DIR`, built on a miss).
+#[test]
+fn controller_sample_and_plant_step_do_not_allocate() {
+    let m = NominalModel::reference(None, 2, &|s| eprintln!("{s}")).unwrap();
+    let ctrl_cfg = ControllerConfig {
+        x_ref: -0.001,
+        y_ref: -0.02,
+        traj_dx: 0.002,
+        t_move: 0.001,
+        dist_coil: 11,
+        dist_amp: 0.3,
+        dist_freq: 226.5,
+        ff_oa: true,
+        ..ControllerConfig::default()
+    };
+    let plant_cfg = PlantConfig {
+        initial_pose: m.geometry.nominal_pose(-0.001, -0.02).to_array(),
+        realism: Realism {
+            amplifier_bandwidth_hz: 5000.0,
+            ..Realism::off()
+        },
+        ..PlantConfig::default()
+    };
+    let mut plant = Plant::from_parts(
+        plant_cfg,
+        m.geometry.clone(),
+        m.plate.clone(),
+        m.tables.clone(),
+    )
+    .unwrap();
+    let mut ctrl = Controller::new(&ctrl_cfg, &m).unwrap();
+    let mut out = ControllerOutputs::new(&ctrl);
+    ctrl.initial_outputs(0.0, &mut out).unwrap();
+    let (mut i, mut sel) = (out.i.clone(), out.sel.clone());
+    let mut switches = 0;
+    let mut step = |k: usize, plant: &mut Plant, out: &mut ControllerOutputs| {
+        let y = plant.outputs().readings.y;
+        ctrl.step(k as f64 * 1e-4, &y, out).unwrap();
+        plant
+            .step(
+                &PlantInputs {
+                    currents_a: &i,
+                    sel: &sel,
+                },
+                1e-4,
+            )
+            .unwrap();
+        switches += (out.sel != sel) as usize;
+        i.copy_from_slice(&out.i);
+        sel.copy_from_slice(&out.sel);
+    };
+    for k in 0..3 {
+        step(k, &mut plant, &mut out);
+    }
+    ARMED.with(|a| a.set(true));
+    for k in 3..3000 {
+        step(k, &mut plant, &mut out);
+    }
+    ARMED.with(|a| a.set(false));
+    let allocations = ALLOCS.with(|n| n.get());
+    assert!(
+        switches > 0,
+        "the move should cross the switching line x = 0"
+    );
+    assert_eq!(
+        allocations, 0,
+        "allocations in the controller sample or plant step"
+    );
 }
