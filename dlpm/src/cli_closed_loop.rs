@@ -146,6 +146,11 @@ pub fn closed_loop(a: &ClosedLoopArgs) -> Result<String, String> {
         f3(&s.peak_wrench_error)
     );
     o += &format!(
+        "  rms F_f (true) [N/√kg]: {}\n  rms F_f − Ffpred [N/√kg]: {}\n",
+        f3(&s.rms_modal_force),
+        f3(&s.rms_modal_force_error)
+    );
+    o += &format!(
         "  selection changes {}, peak current {:.3} A, peak |q_f| {:?}",
         s.selection_changes,
         s.peak_current_a,

@@ -34,6 +34,11 @@ pub struct Summary {
     pub peak_wrench_error: [f64; 6],
     /// RMS of the same, N and N·m.
     pub rms_wrench_error: [f64; 6],
+    /// RMS of the true modal forces F_f on the plate per flexible mode, N/√kg (what excites the
+    /// modes: with overactuation the controller means them to be zero on S_f).
+    pub rms_modal_force: Vec<f64>,
+    /// RMS of F_f minus the controller's prediction `Ffpred` for the same currents, N/√kg.
+    pub rms_modal_force_error: Vec<f64>,
     /// Peak |i| over all amplifiers in the window, A.
     pub peak_current_a: f64,
     /// The error that stopped the run, if any (the summary covers the steps before it).
@@ -114,12 +119,15 @@ pub fn run(
         peak_q_f: vec![0.0; nf],
         peak_wrench_error: [0.0; 6],
         rms_wrench_error: [0.0; 6],
+        rms_modal_force: vec![0.0; nf],
+        rms_modal_force_error: vec![0.0; nf],
         peak_current_a: 0.0,
         error: None,
     };
     let mut count = 0usize;
     // Ŵ predicted for the currents the plant applies this step (sent one sample earlier)
     let mut w_pred = out.w_pred;
+    let mut ff_pred = out.ff_pred.clone();
     for k in 0..n {
         let t = k as f64 * h_s;
         let y = plant.outputs().readings.y;
@@ -168,8 +176,14 @@ pub fn run(
                 s.peak_wrench_error[a] = s.peak_wrench_error[a].max(e.abs());
                 s.rms_wrench_error[a] += e * e;
             }
+            let f = &plant.outputs().modal_force;
+            for k in 0..nf.min(ff_pred.len()) {
+                s.rms_modal_force[k] += f[k] * f[k];
+                s.rms_modal_force_error[k] += (f[k] - ff_pred[k]).powi(2);
+            }
         }
         w_pred = out.w_pred;
+        ff_pred.copy_from_slice(&out.ff_pred);
         i.copy_from_slice(&out.i);
         sel.copy_from_slice(&out.sel);
     }
@@ -178,6 +192,13 @@ pub fn run(
         s.rms_error[a] = (s.rms_error[a] / c).sqrt();
         s.rms_true_error[a] = (s.rms_true_error[a] / c).sqrt();
         s.rms_wrench_error[a] = (s.rms_wrench_error[a] / c).sqrt();
+    }
+    for v in s
+        .rms_modal_force
+        .iter_mut()
+        .chain(s.rms_modal_force_error.iter_mut())
+    {
+        *v = (*v / c).sqrt();
     }
     Ok(s)
 }
