@@ -33,6 +33,16 @@ def params(choice, ff):
     return plant, ctrl
 
 
+def packaged(dist_dir, name, build):
+    """`cargo xtask dist` writes dist/dlpm.ssp and dist/DLPMSystem.fmu: used when newer than
+    both FMUs (else built by `build()` here, as on a folder with the FMUs only)."""
+    p = dist_dir / name
+    fmus = [dist_dir / "DLPMPlant.fmu", dist_dir / "DLPMController.fmu"]
+    if p.exists() and all(p.stat().st_mtime >= f.stat().st_mtime for f in fmus):
+        return p
+    return build()
+
+
 def e_l2(z):
     n0 = int(round(T_SKIP / 1e-4))
     return analysis.e_l2(np.asarray(z)[n0:], XS, YS, 1e4)
@@ -76,7 +86,7 @@ class _ParameterSet:
 def test_ssp_file_runs_in_fmpy_and_agrees_with_the_python_master(dist_dir, tmp_path, choice, master_runs):
     from fmpy.ssp.simulation import simulate_ssp
 
-    ssp = assemble.make_ssp(dist_dir, tmp_path / "dlpm.ssp")
+    ssp = packaged(dist_dir, "dlpm.ssp", lambda: assemble.make_ssp(dist_dir, tmp_path / "dlpm.ssp"))
     e = {}
     for ff in (False, True):
         plant, ctrl = params(choice, ff)
@@ -100,20 +110,15 @@ def test_ssp_file_runs_in_fmpy_and_agrees_with_the_python_master(dist_dir, tmp_p
 def test_container_fmu_runs_in_simulate_fmu_levitates_and_reduces(dist_dir, tmp_path, choice, master_runs):
     from fmpy import simulate_fmu
 
-    names = ["x0", "y0"]
-    cnames = ["x_ref", "y_ref", "dist_amp", "dist_freq", "dist_coil", "ff_oa"]
-    fmu = assemble.make_container(
-        dist_dir, tmp_path / "DLPMSystem.fmu",
-        exposed=[("plant", z) for z in ZAUX] + [("plant", "gap")] + [("controller", f"qhat[{k}]") for k in range(1, 4)]
-        + [("controller", f"r[{k}]") for k in range(1, 4)],
-        parameters=[("plant", n) for n in names] + [("controller", n) for n in cnames],
-    )
+    fmu = packaged(dist_dir, "DLPMSystem.fmu", lambda: assemble.make_container(
+        dist_dir, tmp_path / "DLPMSystem.fmu", **assemble.container_defaults(dist_dir)))
     e = {}
     for ff in (False, True):
         plant, ctrl = params(choice, ff)
         start = {f"plant.{k}": v for k, v in plant.items()}
         start.update({f"controller.{k}": v for k, v in ctrl.items()})
-        r = simulate_fmu(str(fmu), stop_time=T_END, step_size=1e-4, output_interval=1e-4, start_values=start)
+        out = [f"plant.{n}" for n in ZAUX] + ["plant.gap"] + [f"controller.{v}[{k}]" for v in ("qhat", "r") for k in (1, 2, 3)]
+        r = simulate_fmu(str(fmu), stop_time=T_END, step_size=1e-4, output_interval=1e-4, start_values=start, output=out)
         z = np.column_stack([r[f"plant.{n}"] for n in ZAUX])
         e[ff] = e_l2(z)
         gap = r["plant.gap"][-1]

@@ -86,13 +86,31 @@ def make_ssp(dist_dir, out_path, stop_time=1.0):
     return out_path
 
 
+def container_defaults(dist_dir):
+    """What `cargo xtask dist` exposes in dist/DLPMSystem.fmu: the plant's y, zaux, q, qf and
+    gap and the controller's qhat and r as outputs, and every Real/Integer/Boolean parameter
+    of both (as `plant.x0`, `controller.dist_amp`, ...)."""
+    dist_dir = pathlib.Path(dist_dir)
+    mds = {"plant": read_model_description(str(dist_dir / "DLPMPlant.fmu")),
+           "controller": read_model_description(str(dist_dir / "DLPMController.fmu"))}
+    outputs = {"plant": ("y", "zaux", "q", "qf", "gap"), "controller": ("qhat", "r")}
+    exposed, parameters = [], []
+    for comp, md in mds.items():
+        for v in md.modelVariables:
+            base = v.name.split("[")[0]
+            if v.causality == "output" and base in outputs[comp]:
+                exposed.append((comp, v.name))
+            elif v.causality == "parameter" and v.type in ("Real", "Integer", "Boolean"):
+                parameters.append((comp, v.name))
+    return {"exposed": exposed, "parameters": parameters}
+
+
 def make_container(dist_dir, out_path, exposed=None, parameters=None, step=1e-4):
     """Writes a container FMU of the pair with fmpy's container_fmu. `exposed`: list of
     (component, variable) outputs to expose (default: the plant's q, zaux, gap and the
     controller's qhat); `parameters`: list of (component, variable) parameters to expose under
     the name `component.variable` (set them when simulating the container)."""
     from fmpy.container_fmu import Configuration
-    from fmpy.container_fmu.cli import create_container_fmu
     from fmpy.container_fmu.config import Component, Connection
     from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable
 
@@ -151,9 +169,41 @@ def make_container(dist_dir, out_path, exposed=None, parameters=None, step=1e-4)
     config = Configuration(parallelDoStep=False, modelDescription=md,
                            components=[comps["controller"], comps["plant"]],
                            connections=conns, variableMappings=mappings)
+    _write_container(config, out_path)
+    return out_path
+
+
+def _write_container(config, out_path):
+    """What fmpy's `create_container_fmu` writes (the nested FMUs under resources/<name>/,
+    modelDescription.xml with value references 0, 1, ... in variable order, which its binary
+    relies on, resources/container.json and the bundled binary), zipped with the coupling
+    tables stored: fmpy's own archive step deflates their 67 MB (by 10 %), about 5 s of CPU of
+    the 6 s the whole build took (DLPM FMUs exist for linux64 only, so only that binary)."""
+    import fmpy.container_fmu as cfmu
+    from fmpy.container_fmu import write_configuration
+    from fmpy.model_description import write_model_description
+
+    out_path = pathlib.Path(out_path)
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="container-"))
     try:
-        create_container_fmu(config, tmp, out_path)
+        for comp in config.components:
+            with zipfile.ZipFile(comp.filename) as z:
+                z.extractall(tmp / "resources" / pathlib.Path(comp.filename).stem)
+        config.modelDescription.coSimulation.modelIdentifier = "container_fmu"
+        for i, v in enumerate(config.modelDescription.modelVariables):
+            v.valueReference = i
+        write_model_description(config.modelDescription, tmp / "modelDescription.xml")
+        write_configuration(config, tmp / "resources" / "container.json")
+        binary = pathlib.Path(cfmu.__file__).parent / "binaries" / "x86_64-linux" / "container_fmu.so"
+        (tmp / "binaries" / "linux64").mkdir(parents=True)
+        shutil.copyfile(binary, tmp / "binaries" / "linux64" / "container_fmu.so")
+        out_path.parent.mkdir(parents=True, exist_ok=True)
+        part = out_path.with_name(out_path.name + ".part")
+        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED, compresslevel=6) as z:
+            for f in sorted(p for p in tmp.rglob("*") if p.is_file()):
+                # the coupling tables (doubles) deflate by 10 % for 2 s of CPU each: stored
+                kind = zipfile.ZIP_STORED if f.suffix == ".bin" else zipfile.ZIP_DEFLATED
+                z.write(f, f.relative_to(tmp).as_posix(), compress_type=kind)
+        part.replace(out_path)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    return out_path

@@ -25,6 +25,7 @@ import math
 import multiprocessing
 import pathlib
 import subprocess
+import time
 
 import numpy as np
 
@@ -67,7 +68,9 @@ def scenario(kind, choice, exp, realism, settle_s, capture_s, seed=1, motion_sta
 def _run_one(job):
     (key, dist_dir, plant, ctrl, settle_s, capture_s, csv_dir) = job
     csv = pathlib.Path(csv_dir) / f"{key}.csv.gz" if csv_dir else None
-    r = master.run(dist_dir, settle_s + capture_s, plant_params=plant, controller_params=ctrl, csv_path=csv)
+    # the settling rows stay in memory (written only if the run stops while settling)
+    r = master.run(dist_dir, settle_s + capture_s, plant_params=plant, controller_params=ctrl, csv_path=csv,
+                   csv_from=settle_s)
     n0 = int(round(settle_s / TS))
     out = {"key": key, "error": None if r.error is None else str(r.error), "wall_s": r.wall_s, "rows": len(r.t)}
     if r.error is None:
@@ -85,6 +88,10 @@ def _run_one(job):
 def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6.0, workers=2,
             kinds=("standstill", "motion"), modes=(1, 2), exps=("exp1", "exp2", "exp3", "rigid"),
             progress=print):
+    """Runs every (kind, mode, experiment) in `workers` processes; prints a line per finished
+    run (its wall time) and the total. Longest runs first (all have the same number of steps;
+    motion runs switch amplifiers and cost a little more), so that no worker idles at the end
+    while the other still has a long run."""
     out_dir = pathlib.Path(out_dir)
     csv_dir = out_dir / "traces"
     csv_dir.mkdir(parents=True, exist_ok=True)
@@ -95,13 +102,20 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
             for exp in exps:
                 plant, ctrl = scenario(kind, choices[m], exp, realism, settle_s, capture_s)
                 jobs.append((f"{kind}_mode{m}_{exp}", str(dist_dir), plant, ctrl, settle_s, capture_s, str(csv_dir)))
+    jobs.sort(key=lambda j: (j[4] + j[5], j[0].startswith("motion")), reverse=True)
     results = {}
+    t0 = time.perf_counter()
     with multiprocessing.get_context("spawn").Pool(workers) as pool:
         for i, res in enumerate(pool.imap_unordered(_run_one, jobs)):
             results[res["key"]] = res
             bar = "#" * int(30 * (i + 1) / len(jobs))
             status = "ok" if res["error"] is None else f"ERROR: {res['error']}"
-            progress(f"[{bar:<30}] {i + 1}/{len(jobs)} {res['key']}: {status} ({res['wall_s']:.1f} s)")
+            progress(f"[{bar:<30}] {i + 1}/{len(jobs)} {res['key']}: {status} (run {res['wall_s']:.1f} s, "
+                     f"at {time.perf_counter() - t0:.1f} s)")
+    total = time.perf_counter() - t0
+    runs = sum(r["wall_s"] for r in results.values())
+    progress(f"{len(jobs)} runs in {total:.1f} s with {workers} workers (sum of the runs' wall times "
+             f"{runs:.1f} s, {runs / max(total, 1e-9):.2f} runs at a time)")
     return choices, results
 
 

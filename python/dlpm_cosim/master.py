@@ -10,14 +10,40 @@ over [t_k, t_{k+1}] are based on the measurement one sample old: exactly one sam
 the computational delay of a real-time controller (DESIGN.md section 3.7), independent of the
 step order.
 
-Speed: value references are batched, one call per direction and type per step, into ctypes
-arrays allocated once (fmpy's getReal/setReal would rebuild them each call).
+Speed (issue 7; CPU time per 10 kHz step, measured with /tmp-free `python/bench_master.py`, see
+README "Results"). The FMUs' own doSteps cost about 30 us (controller) + 45 us (plant); the
+master that came before this one added about 60 us of gets/sets and table copies (8 gets, 4
+sets, each through a Python wrapper) and, above all, its CSV trace: np.savetxt (%.9g, 103
+columns) ~55 us and gzip at the default level 9 ~330 us per row. Now, per step:
+- 8 foreign calls, nothing else: ONE fmi2GetReal per FMU for all its recorded and exchanged
+  reals (value references concatenated in table-column order) written straight into the
+  row of the result table, the controller's sel into a fixed buffer, then the three sets read
+  from that same row (no copies), then the two doSteps. The C prototypes take plain addresses
+  (argtypes/restype set once, no fmpy wrapper); a status is checked by one integer compare of
+  the OR of the returned codes (any code >= 2 takes the slow path that names the call).
+- the CSV trace: the vectorised formatter of `csvfast` (~8 us per row) and gzip level 1
+  (~15 us per row, files ~15 % larger than level 9); by default without the 40 currents `i`
+  (64 columns instead of 104; `csv_columns` adds them) and, when `csv_from` is given (the
+  experiments give the settling time), only the rows from there on: the settling rows stay in
+  memory. A thread for the compression would not help: `cargo xtask reproduce` already keeps
+  both cores busy with two runs.
+- setup: extracting an FMU (~0.7 s, 31 MB of tables) happens once per process (the extracted
+  folder is reused while the .fmu file is unchanged), and the previous run's pair of instances
+  is freed only once the next pair is initialised, so the libraries stay loaded and the
+  coupling tables the FMUs share between instances of a process are not read again (~0.8 s per
+  FMU). `run(..., keep=False)` frees everything at the end of the run instead.
 
-No data lost: `TraceWriter` appends rows to a CSV file as the run goes (flushed every
-`flush_every` rows); a run stopped by an FMU error keeps every row up to the error and ends the
-file with a comment line saying when and why it stopped.
+No data lost: `TraceWriter` appends rows to a CSV file as the run goes (in blocks of
+`flush_every` rows); a run stopped by an FMU error (or an exception in the master) keeps every
+row up to the error — including the settling rows that were only in memory, when it stopped
+before any later row was written — and ends the file with a comment line saying when and why it
+stopped; a complete run ends with `# complete: N rows, t = a .. b s`.
 """
+import atexit
 import ctypes
+import gzip
+import io
+import os
 import pathlib
 import shutil
 import tempfile
@@ -33,8 +59,15 @@ from fmpy.fmi2 import (
     fmi2Real,
     fmi2ValueReference,
 )
+from fmpy.fmi1 import FMICallException
+
+from .csvfast import format_rows
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+
+# Raw C prototypes: addresses in, status out (no fmpy wrapper, no ctypes pointer objects).
+_GET_SET = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p)
+_DO_STEP = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)
 
 
 def indexed(base, n):
@@ -52,13 +85,45 @@ class FmuError(RuntimeError):
         self.messages = messages
 
 
+# fmu path -> ((size, mtime_ns), folder): extracted once per process
+_EXTRACTED = {}
+# the last run's units (kept loaded until the next run's are initialised; see the docstring)
+_WARM = []
+
+
+def _extracted(fmu_path):
+    p = pathlib.Path(fmu_path).resolve()
+    st = p.stat()
+    key = (st.st_size, st.st_mtime_ns)
+    hit = _EXTRACTED.get(p)
+    if hit and hit[0] == key and os.path.isdir(hit[1]):
+        return hit[1]
+    d = tempfile.mkdtemp(prefix=f"{p.stem}-")
+    extract(str(p), d)
+    # a folder of an older version stays until exit: a live instance may still use its library
+    _EXTRACTED[p] = (key, d)
+    return d
+
+
+def _release_warm():
+    while _WARM:
+        _WARM.pop().close()
+
+
+@atexit.register
+def _cleanup():
+    _release_warm()
+    for _, d in _EXTRACTED.values():
+        shutil.rmtree(d, ignore_errors=True)
+    _EXTRACTED.clear()
+
+
 class Unit:
-    """One extracted, instantiated FMU with a recording logger."""
+    """One instantiated FMU (from the process's extracted copy) with a recording logger."""
 
     def __init__(self, fmu_path, name, echo=None):
         self.name = name
-        self.dir = tempfile.mkdtemp(prefix=f"{name}-")
-        extract(str(fmu_path), self.dir)
+        self.dir = _extracted(fmu_path)
         self.md = read_model_description(str(fmu_path))
         self.var = {v.name: v for v in self.md.modelVariables}
         self.messages = []
@@ -83,6 +148,12 @@ class Unit:
         self.fmu.instantiate(callbacks=cb)
         self.c = self.fmu.component
         self.dll = self.fmu.dll
+        self._closed = False
+        self.initialized = False  # True after fmi2ExitInitializationMode
+
+    def raw(self, function, proto=_GET_SET):
+        """The FMI function `function` of this library as a C prototype taking addresses."""
+        return proto(ctypes.cast(getattr(self.dll, function), ctypes.c_void_p).value)
 
     def vrs(self, names):
         missing = [n for n in names if n not in self.var]
@@ -110,20 +181,23 @@ class Unit:
             raise FmuError(self.name, function, status, t, self.messages)
 
     def close(self):
-        try:
-            self.fmu.terminate()
-        except Exception:
-            pass
+        if self._closed:
+            return
+        self._closed = True
+        if self.initialized:  # fmi2Terminate is allowed only after initialisation
+            try:
+                self.fmu.terminate()
+            except Exception:
+                pass
         try:
             self.fmu.freeInstance()
         except Exception:
             pass
-        shutil.rmtree(self.dir, ignore_errors=True)
 
 
 class Block:
     """A batch of variables of one type: value references and a value buffer, both ctypes,
-    viewed as a numpy array."""
+    viewed as a numpy array (for the set-up exchanges; the loop of `run` uses addresses)."""
 
     def __init__(self, unit, names, kind):
         self.unit, self.n = unit, len(names)
@@ -144,7 +218,9 @@ class Block:
         self.unit.check(f"fmi2Set{self.kind}", self.set_fn(self.unit.c, self.vr, self.n, self.buf), t)
 
 
-# What a run records, per communication point: (name in the result, FMU, variables).
+# What a run records, per communication point: (name in the result, FMU, variables). The
+# plant's entries come first, then the controller's: each FMU's are one contiguous run of
+# table columns, read by one fmi2GetReal.
 RECORDED = [
     ("y", "plant", indexed("y", 9)),
     ("zaux", "plant", indexed("zaux", 25)),
@@ -155,45 +231,75 @@ RECORDED = [
     ("r", "controller", indexed("r", 6)),
     ("i", "controller", indexed("i", 40)),
 ]
+# What the CSV trace holds by default (the currents only when asked: 40 of the 104 columns).
+CSV_DEFAULT = ("y", "zaux", "q", "qf", "gap", "qhat", "r")
+
+
+def _columns(keys):
+    """Table column indices and CSV header names of the recorded `keys`, in table order."""
+    unknown = set(keys) - {k for k, _, _ in RECORDED}
+    if unknown:
+        raise KeyError(f"csv_columns: expected keys of {[k for k, _, _ in RECORDED]}, got {sorted(unknown)}")
+    cols, names, col = [], [], 0
+    for key, _, vars_ in RECORDED:
+        if key in keys:
+            cols += range(col, col + len(vars_))
+            names += vars_ if len(vars_) > 1 else [key]
+        col += len(vars_)
+    return np.array(cols, dtype=np.intp), names
 
 
 class TraceWriter:
-    """CSV (gzip-compressed when the name ends in .gz) of the recorded rows, appended in blocks
-    of `flush_every` rows as the run goes (9 significant digits: 1e-9 relative, far below the
-    noise), so that a run stopped by an error keeps every row up to the error."""
+    """CSV (gzip level 1 when the name ends in .gz) of recorded rows: the time, then the
+    columns `cols` of the table, 9 significant digits (1e-9 relative, far below the noise).
+    Rows from `first_row` on are appended in blocks of `flush_every` as the run goes; rows
+    before it only when the run stops before any later row was written (`close`)."""
 
-    def __init__(self, path, flush_every=2000):
-        import gzip
-
+    def __init__(self, path, cols, names, first_row=0, flush_every=2000, level=1):
         self.path = pathlib.Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        opener = gzip.open if self.path.suffix == ".gz" else open
-        self.f = opener(self.path, "wt")
-        cols = ["t"]
-        for key, _, names in RECORDED:
-            cols += names if len(names) > 1 else [key]
-        self.f.write(",".join(cols) + "\n")
+        if self.path.suffix == ".gz":
+            self.f = gzip.open(self.path, "wb", compresslevel=level)
+        else:
+            self.f = open(self.path, "wb")
+        self.cols = cols
+        self.f.write((",".join(["t"] + list(names)) + "\n").encode())
         self.flush_every = flush_every
-        self.rows = 0
+        self.first_row = first_row
+        self.rows = first_row  # rows [first, self.rows) are in the file
+        self.first_written = None
 
     def rows_done(self, times, table, upto):
-        """Writes rows [self.rows, upto) when a block is full (or at the end, `final`)."""
+        """Writes rows [self.rows, upto) when a block is full."""
         if upto - self.rows >= self.flush_every:
             self._write(times, table, upto)
 
     def _write(self, times, table, upto):
-        if upto > self.rows:
-            block = np.column_stack([times[self.rows : upto], table[self.rows : upto]])
-            np.savetxt(self.f, block, fmt="%.9g", delimiter=",")
-            self.f.flush()
-            self.rows = upto
+        if upto <= self.rows:
+            return
+        if self.first_written is None:
+            self.first_written = self.rows
+        block = np.column_stack([times[self.rows : upto], table[self.rows : upto][:, self.cols]])
+        text = format_rows(block)
+        if text is None:  # non-finite or extreme values: the slow, general way
+            s = io.StringIO()
+            np.savetxt(s, block, fmt="%.9g", delimiter=",")
+            text = s.getvalue().encode()
+        self.f.write(text)
+        self.f.flush()
+        self.rows = upto
 
     def close(self, times, table, upto, stopped=None):
+        if stopped is not None and self.first_written is None:
+            self.rows = 0  # stopped before a row from first_row on was written: keep them all
         self._write(times, table, upto)
+        n = 0 if self.first_written is None else self.rows - self.first_written
         if stopped is not None:
-            self.f.write(f"# stopped at t = {stopped[0]!r} s: {stopped[1]}\n")
+            self.f.write(f"# stopped at t = {stopped[0]!r} s: {stopped[1]}\n".encode())
+        elif n:
+            self.f.write(f"# complete: {n} rows, t = {float(times[self.first_written])!r} .. {float(times[self.rows - 1])!r} s\n".encode())
         else:
-            self.f.write(f"# complete: {self.rows} rows\n")
+            self.f.write(b"# complete: 0 rows\n")
         self.f.close()
 
 
@@ -218,63 +324,120 @@ def run(
     csv_path=None,
     progress=None,
     echo=None,
+    csv_from=0.0,
+    csv_columns=CSV_DEFAULT,
+    keep=True,
 ):
     """Runs the assembled system from 0 to `stop_time` with communication step `step`.
     Returns a Result with the recorded arrays (rows at t = 0, h, 2h, ... up to the last valid
-    point) and `error` (None, or the FmuError that stopped the run)."""
+    point) and `error` (None, or the FmuError that stopped the run). `csv_path`: the trace file
+    (rows from `csv_from` seconds on, the keys `csv_columns` of RECORDED); `keep`: leave this
+    run's instances loaded until the next run in this process (module docstring)."""
     dist_dir = pathlib.Path(dist_dir)
+    t0 = time.perf_counter()
     plant = Unit(dist_dir / "DLPMPlant.fmu", "plant", echo)
     ctrl = Unit(dist_dir / "DLPMController.fmu", "controller", echo)
-    units = {"plant": plant, "controller": ctrl}
-    writer = TraceWriter(csv_path) if csv_path else None
     n_steps = int(round(stop_time / step))
-    rec = [(key, Block(units[u], names, "Real")) for key, u, names in RECORDED]
-    width = sum(b.n for _, b in rec)
-    table = np.full((n_steps + 1, width), np.nan)
+    widths = {key: len(names) for key, _, names in RECORDED}
+    offsets, col = {}, 0
+    for key, _, names in RECORDED:
+        offsets[key] = col
+        col += len(names)
+    width = col
+    p_names = [n for _, u, names in RECORDED if u == "plant" for n in names]
+    c_names = [n for _, u, names in RECORDED if u == "controller" for n in names]
+    table = np.empty((n_steps + 1, width))
     times = np.arange(n_steps + 1) * step
+    writer = None
+    if csv_path:
+        cols, names = _columns(csv_columns)
+        first = min(int(round(csv_from / step)), n_steps) if csv_from > 0 else 0
+        writer = TraceWriter(csv_path, cols, names, first_row=first)
     error = None
     done = 0
     completed = False
-    t0 = time.perf_counter()
     try:
-        for u, p in ((plant, plant_params or {}), (ctrl, controller_params or {})):
-            u.fmu.setupExperiment(startTime=0.0, stopTime=stop_time)
-            u.set_parameters(p)
-            u.fmu.enterInitializationMode()
-        p_y = Block(plant, indexed("y", 9), "Real")
-        c_y = Block(ctrl, indexed("y", 9), "Real")
-        p_i = Block(plant, indexed("i", 40), "Real")
-        c_sel = Block(ctrl, indexed("sel", 40), "Integer")
-        p_sel = Block(plant, indexed("sel", 40), "Integer")
-        # initial values: the controller starts from the plant's first readings
-        plant.fmu.exitInitializationMode()
-        p_y.get(0.0)
-        c_y.set_from(p_y, 0.0)
-        completed = False
-        ctrl.fmu.exitInitializationMode()
-        do_p, do_c = plant.dll.fmi2DoStep, ctrl.dll.fmi2DoStep
-        y_rec, i_rec = rec_block(rec, "y"), rec_block(rec, "i")
+        unit = plant
+        try:
+            for unit, p in ((plant, plant_params or {}), (ctrl, controller_params or {})):
+                unit.fmu.setupExperiment(startTime=0.0, stopTime=stop_time)
+                unit.set_parameters(p)
+                unit.fmu.enterInitializationMode()
+            # initial values: the controller starts from the plant's first readings
+            unit = plant
+            plant.fmu.exitInitializationMode()
+            plant.initialized = True
+            p_y = Block(plant, indexed("y", 9), "Real")
+            c_y = Block(ctrl, indexed("y", 9), "Real")
+            p_y.get(0.0)
+            c_y.set_from(p_y, 0.0)
+            unit = ctrl
+            ctrl.fmu.exitInitializationMode()
+            ctrl.initialized = True
+        except FMICallException as e:  # fmpy's wrappers (set-up only): the same report as the loop's
+            raise FmuError(unit.name, e.function, e.status, 0.0, unit.messages) from None
+        _release_warm()  # the new pair holds the libraries and tables now
+
+        # the loop's calls, value references and addresses, all fixed
+        pc, cc = (u.c if isinstance(u.c, int) else u.c.value for u in (plant, ctrl))
+        get_p, get_c = plant.raw("fmi2GetReal"), ctrl.raw("fmi2GetReal")
+        geti_c, seti_p = ctrl.raw("fmi2GetInteger"), plant.raw("fmi2SetInteger")
+        setr_c, setr_p = ctrl.raw("fmi2SetReal"), plant.raw("fmi2SetReal")
+        step_c, step_p = ctrl.raw("fmi2DoStep", _DO_STEP), plant.raw("fmi2DoStep", _DO_STEP)
+        vr_p, vr_c = plant.vrs(p_names), ctrl.vrs(c_names)
+        vr_cy, vr_pi = ctrl.vrs(indexed("y", 9)), plant.vrs(indexed("i", 40))
+        vr_csel, vr_psel = ctrl.vrs(indexed("sel", 40)), plant.vrs(indexed("sel", 40))
+        a_vr_p, a_vr_c = ctypes.addressof(vr_p), ctypes.addressof(vr_c)
+        a_vr_cy, a_vr_pi = ctypes.addressof(vr_cy), ctypes.addressof(vr_pi)
+        a_vr_csel, a_vr_psel = ctypes.addressof(vr_csel), ctypes.addressof(vr_psel)
+        n_p, n_c = len(p_names), len(c_names)
+        sel = (fmi2Integer * 40)()
+        a_sel = ctypes.addressof(sel)
+        base = table.ctypes.data
+        row = table.strides[0]
+        a_p = base + 8 * offsets["y"]  # the plant's block starts with y
+        a_c = base + 8 * offsets["qhat"]
+        a_y = base + 8 * offsets["y"]
+        a_i = base + 8 * offsets["i"]
+        assert offsets["qhat"] == n_p and widths["i"] == 40 and width == n_p + n_c
+        flush = writer.flush_every if writer else n_steps + 2
+        next_flush = (writer.rows + flush) if writer else n_steps + 2
+        every = 1000 if progress else n_steps + 2
+        next_progress = 0 if progress else n_steps + 2
+        h = float(step)
         for k in range(n_steps + 1):
-            t = k * step
-            # outputs at t_k (both FMUs), recorded
-            col = 0
-            for _, b in rec:
-                table[k, col : col + b.n] = b.get(t)
-                col += b.n
+            t = k * h
+            off = k * row
+            # outputs at t_k, straight into row k
+            s1 = get_p(pc, a_vr_p, n_p, a_p + off)
+            s2 = get_c(cc, a_vr_c, n_c, a_c + off)
+            if (s1 | s2) > 1:
+                plant.check("fmi2GetReal", s1, t)
+                ctrl.check("fmi2GetReal", s2, t)
             done = k + 1
-            if writer:
-                writer.rows_done(times, table, k + 1)
+            if done >= next_flush:
+                writer.rows_done(times, table, done)
+                next_flush = writer.rows + flush
             if k == n_steps:
                 break
-            # exchange (Jacobi: everything read above, at t_k)
-            c_y.set_from(y_rec, t)
-            p_i.set_from(i_rec, t)
-            c_sel.get(t)
-            p_sel.set_from(c_sel, t)
-            ctrl.check("fmi2DoStep", do_c(ctrl.c, ctypes.c_double(t), ctypes.c_double(step), 1), t)
-            plant.check("fmi2DoStep", do_p(plant.c, ctypes.c_double(t), ctypes.c_double(step), 1), t)
-            if progress and k % 1000 == 0:
+            # exchange (Jacobi: everything read above, at t_k), then both steps
+            s1 = geti_c(cc, a_vr_csel, 40, a_sel)
+            s2 = setr_c(cc, a_vr_cy, 9, a_y + off)
+            s3 = setr_p(pc, a_vr_pi, 40, a_i + off)
+            s4 = seti_p(pc, a_vr_psel, 40, a_sel)
+            if (s1 | s2 | s3 | s4) > 1:
+                ctrl.check("fmi2GetInteger", s1, t)
+                ctrl.check("fmi2SetReal", s2, t)
+                plant.check("fmi2SetReal", s3, t)
+                plant.check("fmi2SetInteger", s4, t)
+            s1 = step_c(cc, t, h, 1)
+            s2 = step_p(pc, t, h, 1)
+            if (s1 | s2) > 1:
+                ctrl.check("fmi2DoStep", s1, t)
+                plant.check("fmi2DoStep", s2, t)
+            if k >= next_progress:
                 progress(k, n_steps)
+                next_progress += every
         completed = True
     except FmuError as e:
         error = e
@@ -286,18 +449,13 @@ def run(
             stop = None if reason is None else (float(times[max(done - 1, 0)]), reason)
             writer.close(times, table, done, stop)
         messages = {"plant": plant.messages, "controller": ctrl.messages}
-        plant.close()
-        ctrl.close()
+        if keep and completed:
+            _release_warm()
+            _WARM.extend([plant, ctrl])
+        else:
+            plant.close()
+            ctrl.close()
     data = {}
-    col = 0
-    for key, b in rec:
-        data[key] = table[:done, col : col + b.n]
-        col += b.n
+    for key, _, _ in RECORDED:
+        data[key] = table[:done, offsets[key] : offsets[key] + widths[key]]
     return Result(data, times[:done], error, time.perf_counter() - t0, messages)
-
-
-def rec_block(rec, key):
-    for k, b in rec:
-        if k == key:
-            return b
-    raise KeyError(key)

@@ -2,7 +2,8 @@
 //!
 //! - `dist [--dev]`: build the FMU libraries (release, or the optimised dev profile) and write
 //!   `dist/DLPMPlant.fmu`, `dist/DLPMController.fmu` (and the layer's test model
-//!   `Dahlquist.fmu`), each with its generated modelDescription.xml;
+//!   `Dahlquist.fmu`), each with its generated modelDescription.xml, then the assembled system
+//!   `dist/dlpm.ssp` (also `examples/dlpm.ssp`) and `dist/DLPMSystem.fmu` (fmpy container);
 //! - `model-descriptions`: rewrite the committed `modelDescription/*.xml` from the code (a test
 //!   fails while they differ);
 //! - `test`: formatting and lint checks, all Rust tests, the FMUs, a pinned Python `.venv`, and
@@ -119,6 +120,25 @@ fn dist(
         eprintln!("xtask: wrote {}", path.display());
         written.push(path);
     }
+    if ship_tables {
+        // The assembled system (issue 7): dlpm.ssp and the container FMU DLPMSystem.fmu next
+        // to the FMUs, built by fmpy in the pinned .venv (about 2 s of CPU); for dist/ also
+        // examples/dlpm.ssp (a hard link).
+        let py = venv()?;
+        let mut asm = Command::new(&py);
+        asm.arg(root().join("python/assemble_dist.py")).arg(out_dir);
+        if out_dir == root().join("dist") {
+            asm.arg("--examples").arg(root().join("examples"));
+        }
+        let t0 = std::time::Instant::now();
+        run(asm.current_dir(root()))?;
+        eprintln!(
+            "xtask: dlpm.ssp and DLPMSystem.fmu took {:.1} s",
+            t0.elapsed().as_secs_f64()
+        );
+        written.push(out_dir.join("dlpm.ssp"));
+        written.push(out_dir.join("DLPMSystem.fmu"));
+    }
     Ok(written)
 }
 
@@ -183,6 +203,11 @@ fn write_fmu(path: &Path, f: &Fmu, so: &Path, xml: &str, extra: &[PathBuf]) -> R
     let opts = SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .last_modified_time(zip::DateTime::default());
+    // The coupling tables (~34 MB of doubles) deflate by 10 % at 2 s of CPU per extraction
+    // and per write: stored instead.
+    let stored = SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Stored)
+        .last_modified_time(zip::DateTime::default());
     let err = |e: &dyn std::fmt::Display| format!("writing {}: {e}", path.display());
     zip.start_file("modelDescription.xml", opts)
         .map_err(|e| err(&e))?;
@@ -208,7 +233,8 @@ fn write_fmu(path: &Path, f: &Fmu, so: &Path, xml: &str, extra: &[PathBuf]) -> R
                 .file_name()
                 .and_then(|n| n.to_str())
                 .ok_or_else(|| format!("bad resource file name {}", p.display()))?;
-            zip.start_file(format!("resources/{name}"), opts)
+            let o = if name.ends_with(".bin") { stored } else { opts };
+            zip.start_file(format!("resources/{name}"), o)
                 .map_err(|e| err(&e))?;
             zip.write_all(&std::fs::read(&p).map_err(|e| err(&e))?)
                 .map_err(|e| err(&e))?;
