@@ -68,11 +68,13 @@ def scenario(kind, choice, exp, realism, settle_s, capture_s, seed=1, motion_sta
 def _run_one(job):
     (key, dist_dir, plant, ctrl, settle_s, capture_s, csv_dir) = job
     csv = pathlib.Path(csv_dir) / f"{key}.csv.gz" if csv_dir else None
+    cpu0 = time.process_time()
     # the settling rows stay in memory (written only if the run stops while settling)
     r = master.run(dist_dir, settle_s + capture_s, plant_params=plant, controller_params=ctrl, csv_path=csv,
                    csv_from=settle_s)
     n0 = int(round(settle_s / TS))
-    out = {"key": key, "error": None if r.error is None else str(r.error), "wall_s": r.wall_s, "rows": len(r.t)}
+    out = {"key": key, "error": None if r.error is None else str(r.error), "wall_s": r.wall_s, "rows": len(r.t),
+           "cpu_s": time.process_time() - cpu0}
     if r.error is None:
         z = r["zaux"][n0:]
         out["e_l2_nm"] = analysis.e_l2(z, AUX_X, AUX_Y, FS) * 1e9
@@ -87,11 +89,12 @@ def _run_one(job):
 
 def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6.0, workers=2,
             kinds=("standstill", "motion"), modes=(1, 2), exps=("exp1", "exp2", "exp3", "rigid"),
-            progress=print):
+            progress=None):
     """Runs every (kind, mode, experiment) in `workers` processes; prints a line per finished
-    run (its wall time) and the total. Longest runs first (all have the same number of steps;
-    motion runs switch amplifiers and cost a little more), so that no worker idles at the end
-    while the other still has a long run."""
+    run (its wall and CPU time) and the totals. Longest runs first (by simulated time; at equal
+    length motion first, whose amplifier switching costs a little more), so that no worker
+    idles at the end while the other still has a long run."""
+    progress = progress or (lambda line: print(line, flush=True))
     out_dir = pathlib.Path(out_dir)
     csv_dir = out_dir / "traces"
     csv_dir.mkdir(parents=True, exist_ok=True)
@@ -111,11 +114,13 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
             bar = "#" * int(30 * (i + 1) / len(jobs))
             status = "ok" if res["error"] is None else f"ERROR: {res['error']}"
             progress(f"[{bar:<30}] {i + 1}/{len(jobs)} {res['key']}: {status} (run {res['wall_s']:.1f} s, "
-                     f"at {time.perf_counter() - t0:.1f} s)")
+                     f"CPU {res['cpu_s']:.1f} s; at {time.perf_counter() - t0:.1f} s)")
     total = time.perf_counter() - t0
     runs = sum(r["wall_s"] for r in results.values())
-    progress(f"{len(jobs)} runs in {total:.1f} s with {workers} workers (sum of the runs' wall times "
-             f"{runs:.1f} s, {runs / max(total, 1e-9):.2f} runs at a time)")
+    cpu = sum(r["cpu_s"] for r in results.values())
+    progress(f"{len(jobs)} runs in {total:.1f} s with {workers} workers: runs' wall times sum to {runs:.1f} s, "
+             f"their CPU times to {cpu:.1f} s ({cpu / max(total, 1e-9):.2f} cores busy; the rest went to other "
+             f"processes on this machine)")
     return choices, results
 
 

@@ -295,9 +295,9 @@ class TraceWriter:
         self._write(times, table, upto)
         n = 0 if self.first_written is None else self.rows - self.first_written
         if stopped is not None:
-            self.f.write(f"# stopped at t = {stopped[0]!r} s: {stopped[1]}\n".encode())
+            self.f.write(f"# stopped at t = {stopped[0]:.9g} s: {stopped[1]}\n".encode())
         elif n:
-            self.f.write(f"# complete: {n} rows, t = {float(times[self.first_written])!r} .. {float(times[self.rows - 1])!r} s\n".encode())
+            self.f.write(f"# complete: {n} rows, t = {times[self.first_written]:.9g} .. {times[self.rows - 1]:.9g} s\n".encode())
         else:
             self.f.write(b"# complete: 0 rows\n")
         self.f.close()
