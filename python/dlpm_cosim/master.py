@@ -10,28 +10,33 @@ over [t_k, t_{k+1}] are based on the measurement one sample old: exactly one sam
 the computational delay of a real-time controller (DESIGN.md section 3.7), independent of the
 step order.
 
-Speed (issue 7; CPU time per 10 kHz step, measured with /tmp-free `python/bench_master.py`, see
-README "Results"). The FMUs' own doSteps cost about 30 us (controller) + 45 us (plant); the
-master that came before this one added about 60 us of gets/sets and table copies (8 gets, 4
-sets, each through a Python wrapper) and, above all, its CSV trace: np.savetxt (%.9g, 103
-columns) ~55 us and gzip at the default level 9 ~330 us per row. Now, per step:
-- 8 foreign calls, nothing else: ONE fmi2GetReal per FMU for all its recorded and exchanged
-  reals (value references concatenated in table-column order) written straight into the
-  row of the result table, the controller's sel into a fixed buffer, then the three sets read
-  from that same row (no copies), then the two doSteps. The C prototypes take plain addresses
-  (argtypes/restype set once, no fmpy wrapper); a status is checked by one integer compare of
-  the OR of the returned codes (any code >= 2 takes the slow path that names the call).
-- the CSV trace: the vectorised formatter of `csvfast` (~8 us per row) and gzip level 1
-  (~15 us per row, files ~15 % larger than level 9); by default without the 40 currents `i`
-  (64 columns instead of 104; `csv_columns` adds them) and, when `csv_from` is given (the
-  experiments give the settling time), only the rows from there on: the settling rows stay in
-  memory. A thread for the compression would not help: `cargo xtask reproduce` already keeps
-  both cores busy with two runs.
-- setup: extracting an FMU (~0.7 s, 31 MB of tables) happens once per process (the extracted
-  folder is reused while the .fmu file is unchanged), and the previous run's pair of instances
-  is freed only once the next pair is initialised, so the libraries stay loaded and the
-  coupling tables the FMUs share between instances of a process are not read again (~0.8 s per
-  FMU). `run(..., keep=False)` frees everything at the end of the run instead.
+Speed (issue 7). CPU time per 10 kHz step (`python python/bench_master.py dist`, machine shared,
+load 4-5, so +-30 %): the FMUs' doSteps cost 25-35 us (controller) + 45-65 us (plant). The
+master that came before this one added ~57 us (8 gets and 4 sets, each through a Python
+wrapper, and the copies into the table) and, above all, its CSV trace: np.savetxt (%.9g, 103
+columns) ~60 us and gzip at the default level 9 ~330-430 us per row. Now:
+- 8 foreign calls per step and nothing else, ~20 us (about 1.5 us of ctypes overhead per
+  call, the floor without a compiled extension): ONE fmi2GetReal per FMU for all its recorded
+  and exchanged reals (value references concatenated in table-column order) written straight
+  into row k of the result table; the controller's sel into a fixed buffer; the three sets read
+  from that same row (no copies); the two doSteps. The C prototypes take plain addresses
+  (argtypes/restype set once, no fmpy wrapper); the statuses are checked by one integer compare
+  of their OR (any code >= 2 takes the slow path that names the call; Discard alone goes on,
+  Error/Fatal raise FmuError).
+- the CSV trace: `csvfast.format_rows` (~8.5 us per 63-column row against ~35 for savetxt)
+  and gzip level 1 (~20 us per row, files ~20 % larger than level 9); by default without the
+  40 currents `i` (63 columns instead of 103; `csv_columns` adds them) and, with `csv_from`
+  (the experiments give the settling time), only the rows from there on: the settling rows stay
+  in memory. A thread for the compression would not help: `cargo xtask reproduce` already
+  keeps both cores busy with two runs.
+- set-up: extracting an FMU happens once per process (the folder is reused while the .fmu file
+  is unchanged), and the previous run's pair of instances is freed only once the next pair is
+  initialised, so the libraries stay loaded and the coupling tables the FMUs share between
+  instances of a process are not read again: 0.9 s of CPU for the first pair of a process,
+  0.23 s for the next ones (the plant still builds its plate model each time).
+  `run(..., keep=False)` frees everything at the end of the run instead.
+So a reproduce run (85 000 steps, 60 000 of them written) costs ~11 s of CPU, of which the FMUs
+~8.5 s, the master ~1.7 s, the trace ~1.6 s (it was ~45 s).
 
 No data lost: `TraceWriter` appends rows to a CSV file as the run goes (in blocks of
 `flush_every` rows); a run stopped by an FMU error (or an exception in the master) keeps every
@@ -41,6 +46,7 @@ stopped; a complete run ends with `# complete: N rows, t = a .. b s`.
 """
 import atexit
 import ctypes
+import gc
 import gzip
 import io
 import os
@@ -356,6 +362,7 @@ def run(
     error = None
     done = 0
     completed = False
+    gc_was_on = False
     try:
         unit = plant
         try:
@@ -405,6 +412,11 @@ def run(
         every = 1000 if progress else n_steps + 2
         next_progress = 0 if progress else n_steps + 2
         h = float(step)
+        # The loop makes no reference cycles, but each foreign call allocates an argument tuple,
+        # which triggers the cyclic collector every few hundred steps to walk the whole heap
+        # (numpy, scipy, fmpy: 2-3 % of a run's CPU in `perf`).
+        gc_was_on = gc.isenabled()
+        gc.disable()
         for k in range(n_steps + 1):
             t = k * h
             off = k * row
@@ -442,6 +454,8 @@ def run(
     except FmuError as e:
         error = e
     finally:
+        if gc_was_on:
+            gc.enable()
         if writer:
             reason = None
             if not completed:
