@@ -108,19 +108,28 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
     jobs.sort(key=lambda j: (j[4] + j[5], j[0].startswith("motion")), reverse=True)
     results = {}
     t0 = time.perf_counter()
-    with multiprocessing.get_context("spawn").Pool(workers) as pool:
+    pool = multiprocessing.get_context("spawn").Pool(workers)
+    try:
         for i, res in enumerate(pool.imap_unordered(_run_one, jobs)):
             results[res["key"]] = res
             bar = "#" * int(30 * (i + 1) / len(jobs))
             status = "ok" if res["error"] is None else f"ERROR: {res['error']}"
             progress(f"[{bar:<30}] {i + 1}/{len(jobs)} {res['key']}: {status} (run {res['wall_s']:.1f} s, "
                      f"CPU {res['cpu_s']:.1f} s; at {time.perf_counter() - t0:.1f} s)")
+        # workers that exit by themselves run their atexit handlers, which free the kept FMU
+        # instances and delete the FMUs each extracted (a terminated worker would leave them)
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
     total = time.perf_counter() - t0
     runs = sum(r["wall_s"] for r in results.values())
     cpu = sum(r["cpu_s"] for r in results.values())
     progress(f"{len(jobs)} runs in {total:.1f} s with {workers} workers: runs' wall times sum to {runs:.1f} s, "
-             f"their CPU times to {cpu:.1f} s ({cpu / max(total, 1e-9):.2f} cores busy; the rest went to other "
-             f"processes on this machine)")
+             f"their CPU times to {cpu:.1f} s ({cpu / max(total, 1e-9):.2f} cores busy on average; the rest: worker start-up and "
+             f"other processes on this machine)")
     return choices, results
 
 
