@@ -25,7 +25,8 @@ CHOICE = {"x_m": 0.0, "y_m": -0.02, "frequency_hz": 226.5, "amplifier": 11}
 
 
 def pair(dist, pp, cp):
-    c0 = time.thread_time()
+    # process time: the plant's set-up runs work on other threads too
+    c0 = time.process_time()
     plant = master.Unit(dist / "DLPMPlant.fmu", "plant")
     ctrl = master.Unit(dist / "DLPMController.fmu", "controller")
     for u, p in ((plant, pp), (ctrl, cp)):
@@ -35,7 +36,7 @@ def pair(dist, pp, cp):
     plant.fmu.exitInitializationMode()
     ctrl.fmu.exitInitializationMode()
     plant.initialized = ctrl.initialized = True
-    return plant, ctrl, time.thread_time() - c0
+    return plant, ctrl, time.process_time() - c0
 
 
 def breakdown(plant, ctrl, n):
@@ -83,7 +84,7 @@ def breakdown(plant, ctrl, n):
         if s > 1:
             raise RuntimeError(f"an FMI call failed at step {k} (status {s})")
         acc += (x1 - x0, x2 - x1, x3 - x2, x4 - x3, 0.0)
-    acc -= timer
+    acc -= timer * n  # one timer call per group and step
     return acc[:4] / n, table[:n]
 
 
@@ -108,7 +109,7 @@ def main():
     p2, c2, warm = pair(dist, pp, cp)  # first still loaded: as master.run's `keep`
     plant.close()
     ctrl.close()
-    print(f"set-up of a pair (CPU): first in the process {cold:.2f} s, with the previous pair loaded {warm:.2f} s")
+    print(f"set-up of a pair (CPU, all threads): first in the process {cold:.2f} s, with the previous pair loaded {warm:.2f} s")
     (g, x, sc, sp), table = breakdown(p2, c2, a.steps)
     p2.close()
     c2.close()
@@ -133,10 +134,12 @@ def main():
     text = per_row(f"csvfast.format_rows, {cols64} columns (default, no currents)", n, lambda: format_rows(r64))
     per_row("gzip level 1 of that", n, lambda: zlib.compress(text, 1))
     per_row(f"csvfast.format_rows, {rows.shape[1]} columns (with the currents)", n, lambda: format_rows(rows))
+    master.run(dist, 1e-4, pp, cp)  # loads the pair that the next run finds (keep=True)
     t0, c0 = time.perf_counter(), time.process_time()
     r = master.run(dist, a.steps * 1e-4, pp, cp)
-    print(f"master.run of {a.steps} steps without a trace: {(time.process_time() - c0) / a.steps * 1e6:.1f} us CPU "
-          f"per step including its set-up ({time.perf_counter() - t0:.2f} s wall), error {r.error}")
+    print(f"master.run of {a.steps} steps without a trace, after a first run: "
+          f"{(time.process_time() - c0) / a.steps * 1e6:.1f} us CPU per step including its set-up "
+          f"({time.perf_counter() - t0:.2f} s wall), error {r.error}")
     return 0
 
 

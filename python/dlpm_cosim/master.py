@@ -11,20 +11,20 @@ the computational delay of a real-time controller (DESIGN.md section 3.7), indep
 step order.
 
 Speed (issue 7). CPU time per 10 kHz step (`python python/bench_master.py dist`, machine shared,
-load 4-5, so +-30 %): the FMUs' doSteps cost 25-35 us (controller) + 45-65 us (plant). The
+load 4-7): the FMUs' doSteps cost 25-35 us (controller) + 42-65 us (plant). The
 master that came before this one added ~57 us (8 gets and 4 sets, each through a Python
 wrapper, and the copies into the table) and, above all, its CSV trace: np.savetxt (%.9g, 103
 columns) ~60 us and gzip at the default level 9 ~330-430 us per row. Now:
-- 8 foreign calls per step and nothing else, ~20 us (about 1.5 us of ctypes overhead per
-  call, the floor without a compiled extension): ONE fmi2GetReal per FMU for all its recorded
+- 8 foreign calls per step and nothing else, 11-20 us (about 1-1.5 us of ctypes overhead
+  per call, the floor without a compiled extension): ONE fmi2GetReal per FMU for all its recorded
   and exchanged reals (value references concatenated in table-column order) written straight
   into row k of the result table; the controller's sel into a fixed buffer; the three sets read
   from that same row (no copies); the two doSteps. The C prototypes take plain addresses
   (argtypes/restype set once, no fmpy wrapper); the statuses are checked by one integer compare
   of their OR (any code >= 2 takes the slow path that names the call; Discard alone goes on,
   Error/Fatal raise FmuError).
-- the CSV trace: `csvfast.format_rows` (~8.5 us per 63-column row against ~35 for savetxt)
-  and gzip level 1 (~20 us per row, files ~20 % larger than level 9); by default without the
+- the CSV trace: `csvfast.format_rows` (6-8.5 us per 63-column row against ~35 for savetxt)
+  and gzip level 1 (14-21 us per row, files ~20 % larger than level 9); by default without the
   40 currents `i` (63 columns instead of 103; `csv_columns` adds them) and, with `csv_from`
   (the experiments give the settling time), only the rows from there on: the settling rows stay
   in memory. A thread for the compression would not help: `cargo xtask reproduce` already
@@ -32,8 +32,8 @@ columns) ~60 us and gzip at the default level 9 ~330-430 us per row. Now:
 - set-up: extracting an FMU happens once per process (the folder is reused while the .fmu file
   is unchanged), and the previous run's pair of instances is freed only once the next pair is
   initialised, so the libraries stay loaded and the coupling tables the FMUs share between
-  instances of a process are not read again: 0.9 s of CPU for the first pair of a process,
-  0.23 s for the next ones (the plant still builds its plate model each time).
+  instances of a process are not read again: 0.7-1.2 s of CPU for the first pair of a
+  process, 0.43 s for the next ones (the plant's own set-up, partly on its threads).
   `run(..., keep=False)` frees everything at the end of the run instead.
 So a reproduce run (85 000 steps, 60 000 of them written) costs ~11 s of CPU, of which the FMUs
 ~8.5 s, the master ~1.7 s, the trace ~1.6 s (it was ~45 s).
