@@ -177,8 +177,8 @@ def _write_container(config, out_path):
     """What fmpy's `create_container_fmu` writes (the nested FMUs under resources/<name>/,
     modelDescription.xml with value references 0, 1, ... in variable order, which its binary
     relies on, resources/container.json and the bundled binary), zipped with the coupling
-    tables stored: fmpy's own archive step deflates their 67 MB (by 10 %), about 5 s of CPU of
-    the 6 s the whole build took (DLPM FMUs exist for linux64 only, so only that binary)."""
+    tables stored: fmpy's own archive step deflates their 67 MB (by 10 %), about 5 s of the
+    7.7 s of CPU the whole build took (DLPM FMUs exist for linux64 only, so only that binary)."""
     import fmpy.container_fmu as cfmu
     from fmpy.container_fmu import write_configuration
     from fmpy.model_description import write_model_description

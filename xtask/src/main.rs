@@ -203,8 +203,8 @@ fn write_fmu(path: &Path, f: &Fmu, so: &Path, xml: &str, extra: &[PathBuf]) -> R
     let opts = SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .last_modified_time(zip::DateTime::default());
-    // The coupling tables (~34 MB of doubles) deflate by 10 % at 2 s of CPU per extraction
-    // and per write: stored instead.
+    // The coupling tables (~34 MB of doubles) deflate by only 10 %, for ~2 s of CPU per write
+    // and ~0.3 s per extraction (every run of every master extracts): stored instead.
     let stored = SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Stored)
         .last_modified_time(zip::DateTime::default());
