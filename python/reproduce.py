@@ -39,6 +39,8 @@ def main():
     experiments.figures(choices, results, out)
     print()
     print(experiments.format_tables(t))
+    print()
+    print(experiments.format_tracking(t))
     if t["errors"]:
         print("\nruns that stopped with an error (traces kept up to the error):")
         for k, e in t["errors"].items():

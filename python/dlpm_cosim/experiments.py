@@ -183,6 +183,28 @@ def format_tables(t):
     return "\n".join(lines)
 
 
+def format_tracking(t):
+    """The rigid-body tracking of every run (capture window): RMS and peak of q̂ - r in x, y, z,
+    against the issue's bars (standstill Exp. 1: < 10 nm RMS per translation; motion: peak
+    < 1 um)."""
+    lines = ["rigid-body tracking over the capture, q̂ - r:",
+             f"  {'run':<26}{'RMS x / y / z [nm]':>26}{'peak x / y / z [nm]':>28}"]
+    for key in sorted(t.get("tracking", {})):
+        r = t["tracking"][key]
+        if not r.get("rms_qhat_minus_r"):
+            continue
+        rms = np.array(r["rms_qhat_minus_r"][:3]) * 1e9
+        peak = np.array(r["peak_qhat_minus_r"][:3]) * 1e9
+        note = ""
+        if key.endswith("_exp1") and key.startswith("standstill"):
+            note = "  (bar < 10 nm RMS: " + ("met" if rms.max() < 10 else "NOT met") + ")"
+        if key.startswith("motion"):
+            note = "  (bar peak < 1000 nm: " + ("met" if peak.max() < 1000 else "NOT met") + ")"
+        lines.append(f"  {key:<26}{' / '.join(f'{v:.2f}' for v in rms):>26}"
+                     f"{' / '.join(f'{v:.1f}' for v in peak):>28}{note}")
+    return "\n".join(lines)
+
+
 def figures(choices, results, out_dir):
     import matplotlib
     matplotlib.use("Agg")
