@@ -44,6 +44,13 @@ def relative_reduction_pct(e1, e2, e3):
     return float(abs((e2 - e3) / (e2 - e1)) * 100.0)
 
 
+def static_deformation(z, x, y):
+    """RMS over the 25 beams of the time-averaged deformation (mean and plane removed, NOT
+    band-passed): the quasi-static bending that eq. (14)'s 100-1500 Hz band leaves out, e.g. the
+    levitation currents' bending under rigid-body commutation at standstill."""
+    return float(np.sqrt(np.mean(np.mean(remove_mean_and_plane(z, x, y), axis=0) ** 2)))
+
+
 def worst_case_map(z, x, y, fs):
     """Per beam the largest |deformation| over the run (what Figs. 6 and 7 plot)."""
     return np.max(np.abs(deformation(z, x, y, fs)), axis=0)

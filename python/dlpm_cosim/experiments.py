@@ -79,6 +79,7 @@ def _run_one(job):
         z = r["zaux"][n0:]
         out["e_l2_nm"] = analysis.e_l2(z, AUX_X, AUX_Y, FS) * 1e9
         out["worst_map_nm"] = (analysis.worst_case_map(z, AUX_X, AUX_Y, FS) * 1e9).tolist()
+        out["static_nm"] = analysis.static_deformation(z, AUX_X, AUX_Y) * 1e9
         err = r["qhat"][n0:] - r["r"][n0:]
         out["rms_error_qhat_minus_r"] = np.sqrt(np.mean(err**2, axis=0)).tolist()
         out["peak_error_qhat_minus_r"] = np.max(np.abs(err), axis=0).tolist()
@@ -153,7 +154,9 @@ def tables(choices, results):
             oa = results.get(f"{kind}_mode{m}_exp1", {}).get("e_l2_nm")
             out["rigid_body_baseline"][kind][f"mode{m}"] = {
                 "rigid_body_nm": rb, "overactuated_exp1_nm": oa,
-                "ratio": None if (rb is None or not oa) else rb / oa}
+                "ratio": None if (rb is None or not oa) else rb / oa,
+                "static_rigid_body_nm": results.get(f"{kind}_mode{m}_rigid", {}).get("static_nm"),
+                "static_overactuated_exp1_nm": results.get(f"{kind}_mode{m}_exp1", {}).get("static_nm")}
     return out
 
 
@@ -179,7 +182,9 @@ def format_tables(t):
         for m in (1, 2):
             r = t["rigid_body_baseline"][kind][f"mode{m}"]
             f = lambda v: f"{v:.3f}" if v is not None else "-"
-            lines.append(f"  {kind:<10} mode {m} position: {f(r['rigid_body_nm'])} vs {f(r['overactuated_exp1_nm'])}")
+            lines.append(f"  {kind:<10} mode {m} position: {f(r['rigid_body_nm'])} vs {f(r['overactuated_exp1_nm'])}"
+                         f";  static (not band-passed): {f(r.get('static_rigid_body_nm'))} vs "
+                         f"{f(r.get('static_overactuated_exp1_nm'))}")
     return "\n".join(lines)
 
 
