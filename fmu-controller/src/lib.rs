@@ -262,6 +262,12 @@ fn nominal_z_m() -> f64 {
 /// time counts as that sample (accumulated rounding of t + h).
 const GRID_TOLERANCE: f64 = 1e-6;
 
+/// Most controller samples one fmi2DoStep computes (10⁵: 10 s at T_s = 100 µs, longer than
+/// any experiment of DESIGN.md §6 in one step, about a second of CPU). The controller runs
+/// sample by sample, so a communication step of, say, 1e9 s would otherwise look like a hung
+/// FMU (the fuzzer found one that ran past its 120 s timeout); such a step is refused instead.
+pub const MAX_SAMPLES_PER_STEP: f64 = 1e5;
+
 impl Slave for Controller {
     type Vars = Vars;
     type State = State;
@@ -523,8 +529,17 @@ impl Slave for Controller {
         let ts = self.ctrl.config().ts_s;
         let mut y = [0.0; 9];
         y.copy_from_slice(view.reals(v.y));
-        let first = (t / ts - GRID_TOLERANCE).ceil() as i64;
-        let end = ((t + h) / ts - GRID_TOLERANCE).ceil() as i64;
+        let first = (t / ts - GRID_TOLERANCE).ceil();
+        let end = ((t + h) / ts - GRID_TOLERANCE).ceil();
+        if end - first > MAX_SAMPLES_PER_STEP {
+            return Err(ModelError::error(format!(
+                "communicationStepSize {h} s spans {:.3e} controller samples (T_s = {ts} s); \
+                 at most {MAX_SAMPLES_PER_STEP:.0} per fmi2DoStep: use shorter steps",
+                end - first
+            )));
+        }
+        // Both within i64 now (a start time beyond 9e14 s saturates both alike: no sample).
+        let (first, end) = (first as i64, end as i64);
         // All nine readings exactly 0 put no plate pose in the stroke (the x beams alone read
         // ≈ 0.16 m): it is a master whose connections start at 0 before the first exchange, as
         // fmpy's SSP runner does. Hold the feed-forward currents at the reference until

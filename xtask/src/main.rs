@@ -283,6 +283,9 @@ fn test() -> Result<(), String> {
     run(cargo()
         .args(["test", "--workspace", "--quiet"])
         .env("DLPM_CACHE_DIR", cache_dir()))?;
+    // Fuzz smoke: regressions, seeds and a few seconds per target (docs/fuzzing.md); it reuses
+    // the dependencies just built and needs the tables above.
+    fuzz(&["--smoke".to_string()])?;
     // The optimised dev profile: the same code as a release, without a second full build. This
     // also builds the `dlpm` CLI the Python tests call.
     let fmu_dir = root().join("target/fmu-test");
@@ -333,10 +336,15 @@ fn reproduce(extra: &[String]) -> Result<(), String> {
     Ok(())
 }
 
-/// `fuzz [--seconds N] [--target NAME]`: builds the libFuzzer targets of `fuzz/` (stable
-/// toolchain, sanitizer-coverage passes, into target/fuzz), replays `fuzz/regressions/<t>/*`,
+/// `fuzz [--seconds N] [--target NAME] [--smoke]`: builds the libFuzzer targets of `fuzz/`
+/// (stable toolchain; `fuzz/rustc-sancov` instruments this repository's crates only, and the
+/// dependencies are the workspace's own from target/debug), replays `fuzz/regressions/<t>/*`,
 /// then fuzzes each target N seconds (default 10) from `fuzz/seeds/<t>/` into the corpus
 /// `target/fuzz/corpus/<t>`; prints executions, coverage and crashes; fails on any crash.
+/// `--smoke` (what `cargo xtask test` runs): 5 s per target unless `--seconds` says otherwise,
+/// on a corpus emptied first (`target/fuzz/smoke-corpus/<t>`), because libFuzzer first runs
+/// every input of its corpus whatever the time limit, and a corpus kept from long runs would
+/// make the smoke last minutes.
 fn fuzz(args: &[String]) -> Result<(), String> {
     const TARGETS: &[&str] = &[
         "abi_dahlquist",
@@ -344,47 +352,42 @@ fn fuzz(args: &[String]) -> Result<(), String> {
         "abi_plant",
         "config_plant",
     ];
-    const TRIPLE: &str = "x86_64-unknown-linux-gnu";
-    let mut seconds = 10u64;
+    let t_start = std::time::Instant::now();
+    let mut seconds: Option<u64> = None;
     let mut only: Option<String> = None;
+    let mut smoke = false;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "--seconds" => {
                 let v = it.next().ok_or("--seconds: expected a number")?;
-                seconds = v
-                    .parse()
-                    .map_err(|_| format!("--seconds: expected a whole number, got {v}"))?;
+                seconds = Some(
+                    v.parse()
+                        .map_err(|_| format!("--seconds: expected a whole number, got {v}"))?,
+                );
             }
             "--target" => only = Some(it.next().ok_or("--target: expected a name")?.clone()),
+            "--smoke" => smoke = true,
             other => return Err(format!("fuzz: unknown argument {other}")),
         }
     }
+    let seconds = seconds.unwrap_or(if smoke { 5 } else { 10 });
     if let Some(t) = &only {
         if !TARGETS.contains(&t.as_str()) {
             return Err(format!("--target: expected one of {TARGETS:?}, got {t}"));
         }
     }
     let fuzz_dir = root().join("fuzz");
-    let out = root().join("target/fuzz");
-    // `--target` keeps build scripts and proc macros uninstrumented; `--cfg fuzzing` is what
-    // libfuzzer-sys and cargo-fuzz builds use.
-    let rustflags = "-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4 \
-        -Cllvm-args=-sanitizer-coverage-inline-8bit-counters -Cllvm-args=-sanitizer-coverage-pc-table \
-        -Cllvm-args=-sanitizer-coverage-trace-compares --cfg fuzzing";
+    let target_dir = std::env::var("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| root().join("target"));
+    let out = target_dir.join("fuzz");
+    // fuzz/.cargo/config.toml: target-dir ../target (shared with the workspace's dev build)
+    // and the rustc wrapper that adds the sanitizer-coverage passes to our crates only.
     let mut build = cargo();
     build
         .current_dir(&fuzz_dir)
-        .args([
-            "build",
-            "--release",
-            "--locked",
-            "--target",
-            TRIPLE,
-            "--target-dir",
-        ])
-        .arg(&out)
-        .env("RUSTFLAGS", rustflags);
+        .args(["build", "--locked", "--quiet"]);
     for t in TARGETS
         .iter()
         .filter(|t| only.as_deref().is_none_or(|o| o == **t))
@@ -400,9 +403,15 @@ fn fuzz(args: &[String]) -> Result<(), String> {
         .iter()
         .filter(|t| only.as_deref().is_none_or(|o| o == **t))
     {
-        let bin = out.join(TRIPLE).join("release").join(t);
+        let bin = target_dir.join("debug").join(t);
         let artifacts = out.join("artifacts").join(t);
-        let corpus = out.join("corpus").join(t);
+        let corpus = out
+            .join(if smoke { "smoke-corpus" } else { "corpus" })
+            .join(t);
+        if smoke && corpus.exists() {
+            std::fs::remove_dir_all(&corpus)
+                .map_err(|e| format!("cannot empty {}: {e}", corpus.display()))?;
+        }
         let logs = out.join("logs");
         for d in [&artifacts, &corpus, &logs] {
             std::fs::create_dir_all(d)
@@ -496,7 +505,11 @@ fn fuzz(args: &[String]) -> Result<(), String> {
             ));
         }
     }
-    println!("fuzz summary ({seconds} s per target):");
+    println!(
+        "fuzz summary ({seconds} s per target{}; build and runs took {:.0} s):",
+        if smoke { ", smoke" } else { "" },
+        t_start.elapsed().as_secs_f64()
+    );
     for r in &table {
         println!("  {r}");
     }
@@ -522,7 +535,7 @@ fn main() -> ExitCode {
         Some("reproduce") => reproduce(&args[1..]),
         Some("fuzz") => fuzz(&args[1..]),
         _ => {
-            Err("usage: cargo xtask <dist [--dev] | model-descriptions | test | fuzz [--seconds N] [--target NAME] | reproduce>".into())
+            Err("usage: cargo xtask <dist [--dev] | model-descriptions | test | fuzz [--seconds N] [--target NAME] [--smoke] | reproduce>".into())
         }
     };
     match result {
