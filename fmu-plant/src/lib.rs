@@ -35,6 +35,36 @@ pub fn nominal_selection() -> Vec<i32> {
         .collect()
 }
 
+/// The initial pose must be one the first doStep can compute: with the switching of §3.2 at
+/// that pose (the nearest copy per amplifier, what any sensible `sel` is), every active coil
+/// inside the coupling tables. Otherwise an initial gap of, say, 5 mm (z0 in its declared
+/// range, above the tables' 3.3 mm) would initialise and fail only at the first step.
+fn check_initial_pose_in_tables(plant: &dlpm::plant::Plant) -> Result<(), String> {
+    let q0 = plant.state().plate.q_r;
+    let sel: Vec<i32> = plant
+        .geometry()
+        .coils
+        .selection(&dlpm::geometry::Pose::from_array(q0))
+        .iter()
+        .map(|q| *q as i32)
+        .collect();
+    let mut gamma = vec![0.0; plant.actuation().n_out() * N_AMPLIFIERS];
+    plant
+        .actuation()
+        .gamma_near_contact(plant.tables(), &q0, &sel, &mut gamma)
+        .map(|_| ())
+        .map_err(|e| {
+            format!(
+                "initial pose x0, y0, z0 = {}, {}, {} m (air gap {} m): outside the coupling \
+                 tables even with the nearest coil copies: {e}",
+                q0[0],
+                q0[1],
+                q0[2],
+                plant.outputs().gap_m
+            )
+        })
+}
+
 pub struct Vars {
     pub i: RealArray,
     pub sel: IntegerArray,
@@ -147,6 +177,7 @@ impl Slave for Plant {
         let log = |m: &str| ctx.log("logProgress", m);
         let plant =
             dlpm::plant::Plant::new(config, ctx.resource_dir(), &log).map_err(ModelError::error)?;
+        check_initial_pose_in_tables(&plant).map_err(ModelError::error)?;
         write_outputs(v, view, plant.outputs());
         Ok(Plant { plant })
     }
