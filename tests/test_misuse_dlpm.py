@@ -123,9 +123,9 @@ def dist(dist_dir):
 def test_plant_refuses_bad_currents_sel_types_and_fixed_parameters_and_runs_on_bit_identically(dist):
     p = Raw(dist / "DLPMPlant.fmu", "plant")
     try:
-        # Defaults: realism on, seeded interferometer noise on (the noise stream is part of the
+        # Realism on and the seeded interferometer noise on (the noise stream is part of the
         # state, so the comparison below also checks that refused calls draw no noise).
-        assert p.init() == OK
+        assert p.init(realism=1) == OK
         s0 = p.get_state()
         i_names, sel_names, out = names("i", 40), names("sel", 40), outputs(p)
         currents = [0.2 * math.sin(k + 1.0) for k in range(40)]
