@@ -3,15 +3,17 @@ on and the interferometer noise on (seeded):
 
 - the same seed gives bit-identical recorded arrays in two runs of the Python master
   (`dlpm_cosim.master.run`), another seed different ones;
+- two plant-controller pairs in one process (one loaded copy of each library, seeds 7 and 8),
+  stepped concurrently from two threads, give the same arrays as each run alone;
 - the FMU states of both FMUs taken in the middle of an assembled run (fmi2GetFMUstate and
   fmi2SerializeFMUstate) continue bit-identically when restored into the same instances and
-  when deserialised into fresh ones;
-- two plant-controller pairs in one process (one loaded copy of each library), stepped
-  concurrently from two threads, give the same arrays as each run alone.
+  when deserialised into fresh ones.
 
-The master loop below is the master's own communication scheme (Jacobi, DESIGN.md §5
-connections); a test checks that it records the same arrays as `master.run`, bit for bit, so
-the state and thread checks are about the same assembled run.
+The loop of `Pair` is the master's own communication scheme (Jacobi, DESIGN.md §5
+connections); the first test checks that it records the same arrays as `master.run`, bit for
+bit, so the thread and state checks are about the same assembled run. "Alone" is each pair
+run by itself from its state right after initialisation (restored with fmi2SetFMUstate), so
+that 0.1 s of two pairs costs two initialisations, not four.
 """
 import threading
 
@@ -42,28 +44,6 @@ def indexed(base, n):
 
 def recorded_names(key):
     return indexed(key, SIZES[key]) if SIZES[key] > 1 else [key]
-
-
-@pytest.fixture(scope="module")
-def master_runs(dist_dir):
-    runs = {}
-    for key, seed in (("a", 7), ("b", 7), ("other", 8)):
-        r = master.run(dist_dir, T_END, plant_params={**PLANT, "seed": seed})
-        assert r.error is None, r.error
-        runs[key] = r
-    return runs
-
-
-def test_same_seed_gives_bit_identical_recorded_arrays_in_two_master_runs(master_runs):
-    a, b, other = master_runs["a"], master_runs["b"], master_runs["other"]
-    keys = PLANT_OUT + CTRL_OUT
-    assert len(a.t) == N + 1
-    for key in keys:
-        assert a[key].tobytes() == b[key].tobytes(), key
-    # The seed matters (noise and magnet scatter): otherwise the check above proves nothing.
-    assert not np.array_equal(a["y"], other["y"])
-    assert not np.array_equal(a["i"], other["i"])
-    print(f"{len(keys)} recorded arrays, {N + 1} rows each: bit-identical for seed 7; seed 8 differs")
 
 
 @pytest.fixture(scope="module")
@@ -159,14 +139,83 @@ def assert_same_as_master(rows, result, k0=0):
         assert arr.shape == want.shape and arr.tobytes() == want.tobytes(), key
 
 
-def test_both_fmu_states_saved_mid_run_continue_bit_identically_restored_and_deserialised(unzipped, master_runs):
-    pair = Pair(unzipped, "a", PLANT)
+@pytest.fixture(scope="module")
+def master_runs(dist_dir):
+    runs = []
+    for _ in range(2):
+        r = master.run(dist_dir, T_END, plant_params=PLANT)
+        assert r.error is None, r.error
+        runs.append(r)
+    return runs
+
+
+@pytest.fixture(scope="module")
+def pairs(unzipped):
+    made = {seed: Pair(unzipped, f"seed{seed}", {**PLANT, "seed": seed}) for seed in (7, 8)}
+    initial = {seed: p.states() for seed, p in made.items()}
+    yield made, initial
+    for p in made.values():
+        p.close()
+
+
+@pytest.fixture(scope="module")
+def alone(pairs):
+    made, initial = pairs
+    rows = {}
+    for seed, p in made.items():
+        p.restore(initial[seed])
+        rows[seed] = p.segment(0, N)
+    return rows
+
+
+def test_same_seed_gives_bit_identical_recorded_arrays_in_two_master_runs(master_runs, alone):
+    a, b = master_runs
+    keys = PLANT_OUT + CTRL_OUT
+    assert len(a.t) == N + 1
+    for key in keys:
+        assert a[key].tobytes() == b[key].tobytes(), key
+    # The loop of Pair is the master's run, bit for bit ...
+    assert_same_as_master(alone[7], a)
+    # ... and the seed matters (noise and magnet scatter): otherwise the above proves nothing.
+    other = as_master_arrays(alone[8])
+    assert not np.array_equal(a["y"], other["y"]) and not np.array_equal(a["i"], other["i"])
+    print(f"{len(keys)} recorded arrays, {N + 1} rows each: bit-identical for seed 7; seed 8 differs")
+
+
+def test_two_pairs_stepped_concurrently_from_two_threads_match_each_run_alone(pairs, alone):
+    made, initial = pairs
+    for seed, p in made.items():
+        p.restore(initial[seed])
+    rows, errors = {}, []
+    start = threading.Barrier(len(made))
+
+    def work(seed):
+        try:
+            start.wait()
+            rows[seed] = made[seed].segment(0, N)
+        except Exception as e:  # reported below, with the thread's seed
+            errors.append((seed, e))
+
+    threads = [threading.Thread(target=work, args=(seed,)) for seed in made]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors, errors
+    for seed in made:
+        assert rows[seed].tobytes() == alone[seed].tobytes(), seed
+    print(f"two pairs (seeds 7, 8) on two threads, {N} steps each: bit-identical to each alone")
+
+
+def test_both_fmu_states_saved_mid_run_continue_bit_identically_restored_and_deserialised(unzipped, pairs, alone):
+    made, initial = pairs
+    pair = made[7]
+    pair.restore(initial[7])
     first = pair.segment(0, N_MID)
     states = pair.states()
     blobs = [u.fmu.serializeFMUstate(s) for u, s in zip((pair.p, pair.c), states)]
     cont = pair.segment(N_MID, N)
-    # This loop is the master's run, bit for bit.
-    assert_same_as_master(np.vstack([first, cont[1:]]), master_runs["a"])
+    assert np.vstack([first, cont[1:]]).tobytes() == alone[7].tobytes()
     # Restored into the same instances.
     pair.restore(states)
     again = pair.segment(N_MID, N)
@@ -180,30 +229,4 @@ def test_both_fmu_states_saved_mid_run_continue_bit_identically_restored_and_des
         u.fmu.freeFMUstate(s)
     print(f"state at t = {N_MID * H} s ({len(blobs[0])} + {len(blobs[1])} serialised bytes): "
           f"{N - N_MID} more steps bit-identical restored and deserialised")
-    pair.close()
     fresh.close()
-
-
-def test_two_pairs_stepped_concurrently_from_two_threads_match_each_run_alone(unzipped, master_runs):
-    pairs = {"a": Pair(unzipped, "ta", {**PLANT, "seed": 7}), "other": Pair(unzipped, "tb", {**PLANT, "seed": 8})}
-    rows, errors = {}, []
-    start = threading.Barrier(2)
-
-    def work(key):
-        try:
-            start.wait()
-            rows[key] = pairs[key].segment(0, N)
-        except Exception as e:  # reported below, with the thread's key
-            errors.append((key, e))
-
-    threads = [threading.Thread(target=work, args=(k,)) for k in pairs]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    assert not errors, errors
-    # Alone: the master runs of the fixture (seeds 7 and 8, other instances, one at a time).
-    for key in pairs:
-        assert_same_as_master(rows[key], master_runs[key])
-        pairs[key].close()
-    print(f"two pairs on two threads, {N} steps each: bit-identical to each alone")
