@@ -1,0 +1,59 @@
+"""No data lost (issue 8, item 4): the Python master's trace file (`master.TraceWriter`) is
+written in blocks as the run goes, and a run stopped by an FMU error keeps every row up to the
+error and ends with a line saying when and why it stopped."""
+import gzip
+
+import numpy as np
+
+from dlpm_cosim import master
+
+# A move of 150 mm at 2 m/s and 40 m/s²: the acceleration needs more than the amplifiers' 10 A,
+# so the plant refuses the controller's currents after about 13 ms.
+TOO_FAST = {"traj_dx": 0.15, "v_max": 2.0, "a_max": 40.0, "j_max": 4000.0, "s_max": 400000.0, "t_move": 0.0}
+
+
+def read_trace(path):
+    with gzip.open(path, "rt") as f:
+        lines = f.read().splitlines()
+    header, rows, last = lines[0].split(","), lines[1:-1], lines[-1]
+    return header, np.array([[float(v) for v in r.split(",")] for r in rows]), last
+
+
+def test_a_run_stopped_by_an_fmu_error_keeps_every_row_and_says_when_and_why(dist_dir, tmp_path):
+    path = tmp_path / "trace.csv.gz"
+    r = master.run(dist_dir, 0.1, controller_params=TOO_FAST, csv_path=path)
+    assert r.error is not None and r.error.which == "plant"
+    header, rows, last = read_trace(path)
+    # Every communication point up to the error (9 significant digits in the file), none after it, the same as returned.
+    assert len(rows) == len(r.t) > 10 and rows[-1][0] == r.t[-1] == r.error.time
+    assert header[0] == "t" and rows.shape[1] == len(header)
+    col = 1
+    for key, _, names in master.RECORDED:
+        np.testing.assert_allclose(rows[:, col : col + len(names)], r[key], rtol=6e-9, atol=0)
+        col += len(names)
+    assert last.startswith(f"# stopped at t = {r.error.time!r} s:"), last
+    assert "`i[" in last and ("below its minimum -10 A" in last or "above its maximum 10 A" in last), last
+    print(f"stopped at t = {r.error.time} s after {len(rows)} rows: {last}")
+
+
+def test_a_complete_run_ends_its_trace_with_the_row_count(dist_dir, tmp_path):
+    path = tmp_path / "trace.csv.gz"
+    r = master.run(dist_dir, 0.005, csv_path=path)
+    assert r.error is None
+    _, rows, last = read_trace(path)
+    assert len(rows) == len(r.t) == 51 and last == "# complete: 51 rows"
+
+
+def test_the_trace_is_on_disk_block_by_block_before_the_run_ends(tmp_path):
+    path = tmp_path / "trace.csv"
+    w = master.TraceWriter(path, flush_every=10)
+    width = sum(len(names) for _, _, names in master.RECORDED)
+    times = np.arange(30) * 1e-4
+    table = np.arange(30 * width, dtype=float).reshape(30, width)
+    for k in range(1, 26):  # as master.run calls it: after each recorded row
+        w.rows_done(times, table, k)
+    # Two full blocks of 10 are written and flushed; the 5 rows of the open block are not yet.
+    assert len(path.read_text().splitlines()) == 1 + 20
+    w.close(times, table, 27, stopped=(float(times[26]), "test"))
+    lines = path.read_text().splitlines()
+    assert len(lines) == 1 + 27 + 1 and lines[-1] == f"# stopped at t = {float(times[26])!r} s: test"
