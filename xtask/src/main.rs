@@ -468,6 +468,14 @@ fn fuzz(args: &[String]) -> Result<(), String> {
         })?;
         let log_path = logs.join(format!("{t}.log"));
         let _ = std::fs::write(&log_path, &log);
+        // Without the wrapper's instrumentation libFuzzer still runs, blind; refuse that.
+        if !log.contains("inline 8-bit counters") {
+            return Err(format!(
+                "{t}: the binary has no coverage counters (was fuzz/rustc-sancov bypassed, e.g. \
+                 by RUSTC_WRAPPER?); log {}",
+                log_path.display()
+            ));
+        }
         let stat = |k: &str| {
             log.lines()
                 .find_map(|l| l.strip_prefix(&format!("stat::{k}:")))
