@@ -148,7 +148,7 @@ def test_plant_refuses_bad_currents_sel_types_and_fixed_parameters_and_runs_on_b
         p.set_state(s0)
 
         def misuse():
-            for k, name in enumerate(i_names):
+            for name in i_names:
                 for v in (NAN, INF, -INF):
                     p.expect(f"{name} = {v}", p.set("Real", [name], [v]), ERROR, f"`{name}`", "finite")
                 p.expect(f"{name} = 1e9", p.set("Real", [name], [1e9]), ERROR, f"`{name}`", "above its maximum")
