@@ -201,28 +201,16 @@ impl CouplingTable {
         let (g, bpn) = (&self.grid, self.blocks_per_node);
         let wx: [f32; 4] = w.ws[0].map(|v| v as f32);
         if bpn == 1 {
-            // the reference case (n_out ≤ 16): per row Σ_x w_x·v first (the x weights stay in
-            // registers), then one multiply by w_z·w_y; no index arithmetic per node
-            let mut acc = [0f32; BLOCK];
-            for (kz, wz) in w.ws[2].iter().enumerate() {
-                let plane = (w.starts[2] + kz) * g.n[1] + w.starts[1];
-                for (ky, wy) in w.ws[1].iter().enumerate() {
-                    let wzy = (wz * wy) as f32;
-                    let row = (plane + ky) * g.n[0] + w.starts[0];
-                    let Some([n0, n1, n2, n3]) = self.values.get(row..row + 4) else {
-                        continue; // unreachable: the window is inside the grid
-                    };
-                    // indexed on purpose: this form becomes mulps/addps, the iterator form
-                    // (clippy's suggestion) stayed scalar mulss/addss (checked in the
-                    // disassembly, 2.5× slower)
-                    #[allow(clippy::needless_range_loop)]
-                    for l in 0..BLOCK {
-                        let r =
-                            wx[0] * n0.0[l] + wx[1] * n1.0[l] + wx[2] * n2.0[l] + wx[3] * n3.0[l];
-                        acc[l] += wzy * r;
-                    }
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx") {
+                // SAFETY: the CPU has AVX (checked just above).
+                let acc = unsafe { self.accumulate_one_block_avx(w) };
+                for (o, a) in out.iter_mut().zip(&acc) {
+                    *o = *a as f64;
                 }
+                return;
             }
+            let acc = self.accumulate_one_block(w);
             for (o, a) in out.iter_mut().zip(&acc) {
                 *o = *a as f64;
             }
@@ -251,6 +239,47 @@ impl CouplingTable {
                 *o = *a as f64;
             }
         }
+    }
+
+    /// The reference case (n_out ≤ 16, one block per node): per row Σ_x w_x·v first (the x
+    /// weights stay in registers), then one multiply by w_z·w_y; no index arithmetic per node.
+    #[inline(always)]
+    fn accumulate_one_block(&self, w: &Window) -> [f32; BLOCK] {
+        let g = &self.grid;
+        let wx: [f32; 4] = w.ws[0].map(|v| v as f32);
+        let mut acc = [0f32; BLOCK];
+        for (kz, wz) in w.ws[2].iter().enumerate() {
+            let plane = (w.starts[2] + kz) * g.n[1] + w.starts[1];
+            for (ky, wy) in w.ws[1].iter().enumerate() {
+                let wzy = (wz * wy) as f32;
+                let row = (plane + ky) * g.n[0] + w.starts[0];
+                let Some([n0, n1, n2, n3]) = self.values.get(row..row + 4) else {
+                    continue; // unreachable: the window is inside the grid
+                };
+                // indexed on purpose: this form becomes mulps/addps, the iterator form
+                // (clippy's suggestion) stayed scalar mulss/addss (checked in the
+                // disassembly, 2.5× slower)
+                #[allow(clippy::needless_range_loop)]
+                for l in 0..BLOCK {
+                    let r = wx[0] * n0.0[l] + wx[1] * n1.0[l] + wx[2] * n2.0[l] + wx[3] * n3.0[l];
+                    acc[l] += wzy * r;
+                }
+            }
+        }
+        acc
+    }
+
+    /// [`Self::accumulate_one_block`] compiled for AVX: 8 lanes per instruction instead of
+    /// SSE2's 4. The same multiplies and adds per lane in the same order, and Rust never fuses
+    /// a multiply and an add, so the result is bit-identical to the SSE2 path (tested): the
+    /// numbers do not depend on the machine.
+    ///
+    /// # Safety
+    /// The CPU must support AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn accumulate_one_block_avx(&self, w: &Window) -> [f32; BLOCK] {
+        self.accumulate_one_block(w)
     }
 
     /// Asks the cache for the lines of a window (a hint: no effect on the result).
@@ -1507,6 +1536,49 @@ mod tests {
             fmt(&worst)
         );
         assert!(max < 2e-3, "{max}");
+    }
+
+    /// The AVX build of the one-block accumulation gives exactly the SSE2 one (same lane
+    /// operations in the same order, no fused multiply-add): a table lookup does not depend
+    /// on the CPU it runs on. Random node values, 2000 random windows.
+    #[test]
+    fn avx_accumulation_is_bit_identical_to_the_baseline() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if !std::arch::is_x86_feature_detected!("avx") {
+                println!("no AVX on this CPU: nothing to compare");
+                return;
+            }
+            let mut rng = crate::rng::Rng::new(11);
+            let n = [9usize, 8, 6];
+            let values = (0..n[0] * n[1] * n[2])
+                .map(|_| NodeBlock(std::array::from_fn(|_| rng.normal() as f32)))
+                .collect();
+            let tab = CouplingTable {
+                layer: Layer::Top,
+                grid: Grid3 {
+                    origin_m: [-0.01, -0.01, 0.0],
+                    spacing_m: [0.0025, 0.0025, 0.0004],
+                    n,
+                },
+                n_out: 15,
+                blocks_per_node: 1,
+                values,
+                peak: vec![1.0; 15],
+            };
+            for _ in 0..2000 {
+                let d = [
+                    -0.01 + 0.02 * rng.uniform(),
+                    -0.01 + 0.0175 * rng.uniform(),
+                    0.002 * rng.uniform(),
+                ];
+                let w = tab.window(&d).unwrap();
+                let base = tab.accumulate_one_block(&w);
+                // SAFETY: AVX detected above.
+                let avx = unsafe { tab.accumulate_one_block_avx(&w) };
+                assert_eq!(base.map(f32::to_bits), avx.map(f32::to_bits), "at {d:?}");
+            }
+        }
     }
 
     #[test]
