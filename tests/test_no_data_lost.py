@@ -1,6 +1,6 @@
-"""No data lost (issue 8, item 4): the Python master's trace file (`master.TraceWriter`) is
-written in blocks as the run goes, and a run stopped by an FMU error keeps every row up to the
-error and ends with a line saying when and why it stopped."""
+"""No data lost (issue 8, item 4): a run stopped by a real FMU error keeps every row up to the
+error in its trace file and ends it with a line saying when and why it stopped; a complete run
+says so with its row count."""
 import gzip
 
 import numpy as np
@@ -27,10 +27,14 @@ def test_a_run_stopped_by_an_fmu_error_keeps_every_row_and_says_when_and_why(dis
     # Every communication point up to the error (9 significant digits in the file), none after it, the same as returned.
     assert len(rows) == len(r.t) > 10 and rows[-1][0] == r.t[-1] == r.error.time
     assert header[0] == "t" and rows.shape[1] == len(header)
-    col = 1
+    # every recorded key the trace holds (master.CSV_DEFAULT), column by column
+    written = 0
     for key, _, names in master.RECORDED:
-        np.testing.assert_allclose(rows[:, col : col + len(names)], r[key], rtol=6e-9, atol=0)
-        col += len(names)
+        if names[0] in header:
+            col = header.index(names[0])
+            np.testing.assert_allclose(rows[:, col : col + len(names)], r[key], rtol=6e-9, atol=0)
+            written += len(names)
+    assert written == len(header) - 1
     assert last.startswith(f"# stopped at t = {r.error.time!r} s:"), last
     assert "`i[" in last and ("below its minimum -10 A" in last or "above its maximum 10 A" in last), last
     print(f"stopped at t = {r.error.time} s after {len(rows)} rows: {last}")
@@ -41,19 +45,8 @@ def test_a_complete_run_ends_its_trace_with_the_row_count(dist_dir, tmp_path):
     r = master.run(dist_dir, 0.005, csv_path=path)
     assert r.error is None
     _, rows, last = read_trace(path)
-    assert len(rows) == len(r.t) == 51 and last == "# complete: 51 rows"
+    assert len(rows) == len(r.t) == 51 and last.startswith("# complete: 51 rows,"), last
 
 
-def test_the_trace_is_on_disk_block_by_block_before_the_run_ends(tmp_path):
-    path = tmp_path / "trace.csv"
-    w = master.TraceWriter(path, flush_every=10)
-    width = sum(len(names) for _, _, names in master.RECORDED)
-    times = np.arange(30) * 1e-4
-    table = np.arange(30 * width, dtype=float).reshape(30, width)
-    for k in range(1, 26):  # as master.run calls it: after each recorded row
-        w.rows_done(times, table, k)
-    # Two full blocks of 10 are written and flushed; the 5 rows of the open block are not yet.
-    assert len(path.read_text().splitlines()) == 1 + 20
-    w.close(times, table, 27, stopped=(float(times[26]), "test"))
-    lines = path.read_text().splitlines()
-    assert len(lines) == 1 + 27 + 1 and lines[-1] == f"# stopped at t = {float(times[26])!r} s: test"
+# Block-by-block writing of `master.TraceWriter` itself (before the run ends, capture window,
+# stop while settling) is tested in tests/test_master_trace.py.
