@@ -862,19 +862,23 @@ mod tests {
         })
     }
 
-    /// Noise-free readings of the rigid, undeformed plate at pose q (metrology = stator frame).
-    fn readings(q: &[f64; 6]) -> [f64; N_LIFM] {
-        let m = nominal();
-        let layout = SensorLayout {
+    /// Noise-free beams, no table tilt, the auxiliary grid shrunk to ±20 mm: the default
+    /// ±120 mm grid leaves the top mirror beyond ~±40 mm of stroke and `read_exact` then
+    /// errors; aux beams do not enter the estimate.
+    fn exact_layout() -> SensorLayout {
+        SensorLayout {
             noise_rms_m: 0.0,
             top_table_spacing_m: 0.0,
-            // The default ±120 mm auxiliary grid leaves the top mirror beyond ~±40 mm of
-            // stroke and `read_exact` then errors; aux beams do not enter the estimate.
             aux_x_m: [-0.02, -0.01, 0.0, 0.01, 0.02],
             aux_y_m: [-0.02, -0.01, 0.0, 0.01, 0.02],
             ..SensorLayout::default()
-        };
-        let mut s = Sensors::new(&m.plate, layout, 1).unwrap();
+        }
+    }
+
+    /// Noise-free readings of the rigid, undeformed plate at pose q (metrology = stator frame).
+    fn readings(q: &[f64; 6]) -> [f64; N_LIFM] {
+        let m = nominal();
+        let mut s = Sensors::new(&m.plate, exact_layout(), 1).unwrap();
         let mut r = Readings::default();
         s.read_exact(&m.plate, q, &vec![0.0; m.plate.n_flexible()], &mut r)
             .unwrap();
@@ -1398,14 +1402,7 @@ mod tests {
         let m = nominal();
         let act = Actuation::new(&m.geometry.coils, &m.tables).unwrap();
         let n_out = act.n_out();
-        let layout = SensorLayout {
-            noise_rms_m: 0.0,
-            top_table_spacing_m: 0.0,
-            aux_x_m: [-0.02, -0.01, 0.0, 0.01, 0.02],
-            aux_y_m: [-0.02, -0.01, 0.0, 0.01, 0.02],
-            ..SensorLayout::default()
-        };
-        let mut sensors = Sensors::new(&m.plate, layout, 1).unwrap();
+        let mut sensors = Sensors::new(&m.plate, exact_layout(), 1).unwrap();
         for commutation in [Commutation::Overactuated, Commutation::RigidBody] {
             let cfg = ControllerConfig {
                 commutation,
@@ -1484,18 +1481,11 @@ mod tests {
         fn new(q0: [f64; 6]) -> Self {
             let m = nominal();
             let act = Actuation::new(&m.geometry.coils, &m.tables).unwrap();
-            let layout = SensorLayout {
-                noise_rms_m: 0.0,
-                top_table_spacing_m: 0.0,
-                aux_x_m: [-0.02, -0.01, 0.0, 0.01, 0.02],
-                aux_y_m: [-0.02, -0.01, 0.0, 0.01, 0.02],
-                ..SensorLayout::default()
-            };
             NominalPlant {
                 g: vec![0.0; act.n_out() * 40],
                 acc: vec![0.0; act.n_out()],
                 act,
-                sensors: Sensors::new(&m.plate, layout, 1).unwrap(),
+                sensors: Sensors::new(&m.plate, exact_layout(), 1).unwrap(),
                 prop: Propagator::new(m.plate.rigid.clone(), &m.plate.omega_rad_s, &m.plate.zeta)
                     .unwrap(),
                 st: PlateState::at_rest(q0, m.plate.n_flexible()),
