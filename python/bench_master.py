@@ -17,6 +17,7 @@ import zlib
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import numpy as np  # noqa: E402
+from isal import isal_zlib  # noqa: E402
 
 from dlpm_cosim import experiments, master  # noqa: E402
 from dlpm_cosim.csvfast import format_rows  # noqa: E402
@@ -132,7 +133,8 @@ def main():
     per_row("gzip level 9 of that (the old master)", n, lambda: gzip.compress(text, 9), reps=1)
     r64 = np.ascontiguousarray(rows[:, :cols64])
     text = per_row(f"csvfast.format_rows, {cols64} columns (default, no currents)", n, lambda: format_rows(r64))
-    per_row("gzip level 1 of that", n, lambda: zlib.compress(text, 1))
+    per_row("zlib level 1 of that (the master before ISA-L)", n, lambda: zlib.compress(text, 1))
+    per_row("ISA-L gzip level 1 of that (the master)", n, lambda: isal_zlib.compress(text, 1))
     per_row(f"csvfast.format_rows, {rows.shape[1]} columns (with the currents)", n, lambda: format_rows(rows))
     master.run(dist, 1e-4, pp, cp)  # loads the pair that the next run finds (keep=True)
     t0, c0 = time.perf_counter(), time.process_time()

@@ -24,7 +24,9 @@ columns) ~60 us and gzip at the default level 9 ~330-430 us per row. Now:
   of their OR (any code >= 2 takes the slow path that names the call; Discard alone goes on,
   Error/Fatal raise FmuError).
 - the CSV trace: `csvfast.format_rows` (6-8.5 us per 63-column row against ~35 for savetxt)
-  and gzip level 1 (14-21 us per row, files ~20 % larger than level 9); by default without the
+  and gzip level 1 by ISA-L (`isal.igzip`, pinned in tests/requirements.txt: standard gzip
+  files that Python's gzip, zcat and pandas read; 3.1 us per 920-byte row against 10.5 for
+  zlib level 1 on the same rows, ratio 5.2 against 5.6); by default without the
   40 currents `i` (63 columns instead of 103; `csv_columns` adds them) and, with `csv_from`
   (the experiments give the settling time), only the rows from there on: the settling rows stay
   in memory. A thread for the compression would not help: `cargo xtask reproduce` already
@@ -47,7 +49,6 @@ stopped; a complete run ends with `# complete: N rows, t = a .. b s`.
 import atexit
 import ctypes
 import gc
-import gzip
 import io
 import os
 import pathlib
@@ -56,6 +57,7 @@ import tempfile
 import time
 
 import numpy as np
+from isal import igzip
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import (
     FMU2Slave,
@@ -256,7 +258,7 @@ def _columns(keys):
 
 
 class TraceWriter:
-    """CSV (gzip level 1 when the name ends in .gz) of recorded rows: the time, then the
+    """CSV (gzip level 1 by ISA-L when the name ends in .gz) of recorded rows: the time, then the
     columns `cols` of the table, 9 significant digits (1e-9 relative, far below the noise).
     Rows from `first_row` on are appended in blocks of `flush_every` as the run goes; rows
     before it only when the run stops before any later row was written (`close`)."""
@@ -265,7 +267,7 @@ class TraceWriter:
         self.path = pathlib.Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         if self.path.suffix == ".gz":
-            self.f = gzip.open(self.path, "wb", compresslevel=level)
+            self.f = igzip.open(self.path, "wb", compresslevel=level)
         else:
             self.f = open(self.path, "wb")
         self.cols = cols
