@@ -27,16 +27,17 @@ def main():
     t0 = time.perf_counter()
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
+    # a figure is drawn as soon as the runs of its kind are done, while the pool goes on
     choices, results = experiments.run_all(a.dist, a.dlpm_bin, out, realism=not a.nominal,
                                            settle_s=a.settle, capture_s=a.capture, workers=a.workers,
-                                           kinds=(a.only,) if a.only else ("standstill", "motion"))
+                                           kinds=(a.only,) if a.only else ("standstill", "motion"),
+                                           on_kind_done=lambda kind, c, r: experiments.figure(kind, c, r, out))
     t = experiments.tables(choices, results)
     t["settings"] = {"realism": not a.nominal, "capture_s": a.capture, "settle_s": a.settle}
     t["errors"] = {k: r["error"] for k, r in results.items() if r["error"]}
     t["tracking"] = {k: {"rms_qhat_minus_r": r.get("rms_error_qhat_minus_r"),
                          "peak_qhat_minus_r": r.get("peak_error_qhat_minus_r")} for k, r in results.items()}
     (out / "tables.json").write_text(json.dumps(t, indent=2))
-    experiments.figures(choices, results, out)
     print()
     print(experiments.format_tables(t))
     print()

@@ -88,13 +88,64 @@ def _run_one(job):
     return out
 
 
+class _Job:
+    """One unit of work for the pool: `fn(arg)` once the jobs named in `deps` are done;
+    `prepare(arg, results)` may complete `arg` from their results just before it is sent."""
+
+    def __init__(self, key, fn, arg, cost_s, deps=(), prepare=None):
+        self.key, self.fn, self.arg, self.cost_s = key, fn, arg, cost_s
+        self.deps, self.prepare = tuple(deps), prepare
+
+
+def _schedule(jobs, workers, on_result):
+    """Runs the jobs in a pool of `workers` processes, each as soon as its dependencies are
+    done, the costliest ready job first (so that no worker idles at the end while the other
+    still has a long one). `on_result(job, result)` runs in this process as each finishes
+    (progress, and work that can overlap the pool's, like a figure whose runs are all done)."""
+    import queue
+
+    done = {}
+    pending = sorted(jobs, key=lambda j: j.cost_s, reverse=True)
+    finished = queue.Queue()
+    running = 0
+    pool = multiprocessing.get_context("spawn").Pool(workers)
+    try:
+        while pending or running:
+            ready = [j for j in pending if all(d in done for d in j.deps)]
+            # keep the pool's queue short: a job is sent when a worker can take it, so that a
+            # costly job that becomes ready later still goes before cheaper ones
+            for j in ready[: max(0, workers - running)]:
+                pending.remove(j)
+                if j.prepare is not None:
+                    j.prepare(j.arg, done)
+                pool.apply_async(j.fn, (j.arg,), callback=lambda r, j=j: finished.put((j, r, None)),
+                                 error_callback=lambda e, j=j: finished.put((j, None, e)))
+                running += 1
+            if not running:
+                raise RuntimeError(f"jobs wait for dependencies that never finish: {[j.key for j in pending]}")
+            j, r, exc = finished.get()
+            running -= 1
+            if exc is not None:
+                raise RuntimeError(f"{j.key}: {exc}") from exc
+            done[j.key] = r
+            on_result(j, r)
+        # workers that exit by themselves run their atexit handlers, which free the kept FMU
+        # instances and delete the FMUs each extracted (a terminated worker would leave them)
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
+    return done
+
+
 def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6.0, workers=2,
             kinds=("standstill", "motion"), modes=(1, 2), exps=("exp1", "exp2", "exp3", "rigid"),
-            progress=None):
+            progress=None, on_kind_done=None):
     """Runs every (kind, mode, experiment) in `workers` processes; prints a line per finished
-    run (its wall and CPU time) and the totals. Longest runs first (by simulated time; at equal
-    length motion first, whose amplifier switching costs a little more), so that no worker
-    idles at the end while the other still has a long run."""
+    run (its wall and CPU time) and the totals. `on_kind_done(kind, choices, results)` runs in
+    this process once every run of a kind is done, while the pool goes on with the others."""
     progress = progress or (lambda line: print(line, flush=True))
     out_dir = pathlib.Path(out_dir)
     csv_dir = out_dir / "traces"
@@ -105,30 +156,32 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
         for m in modes:
             for exp in exps:
                 plant, ctrl = scenario(kind, choices[m], exp, realism, settle_s, capture_s)
-                jobs.append((f"{kind}_mode{m}_{exp}", str(dist_dir), plant, ctrl, settle_s, capture_s, str(csv_dir)))
-    jobs.sort(key=lambda j: (j[4] + j[5], j[0].startswith("motion")), reverse=True)
+                key = f"{kind}_mode{m}_{exp}"
+                # at equal length motion first: its amplifier switching costs a little more
+                cost = settle_s + capture_s + (0.1 if kind == "motion" else 0.0)
+                jobs.append(_Job(key, _run_one, (key, str(dist_dir), plant, ctrl, settle_s, capture_s, str(csv_dir)),
+                                 cost))
+    runs_of = {kind: {j.key for j in jobs if j.key.startswith(kind)} for kind in kinds}
     results = {}
     t0 = time.perf_counter()
-    pool = multiprocessing.get_context("spawn").Pool(workers)
-    try:
-        for i, res in enumerate(pool.imap_unordered(_run_one, jobs)):
-            results[res["key"]] = res
-            bar = "#" * int(30 * (i + 1) / len(jobs))
-            status = "ok" if res["error"] is None else f"ERROR: {res['error']}"
-            progress(f"[{bar:<30}] {i + 1}/{len(jobs)} {res['key']}: {status} (run {res['wall_s']:.1f} s, "
-                     f"CPU {res['cpu_s']:.1f} s; at {time.perf_counter() - t0:.1f} s)")
-        # workers that exit by themselves run their atexit handlers, which free the kept FMU
-        # instances and delete the FMUs each extracted (a terminated worker would leave them)
-        pool.close()
-    except BaseException:
-        pool.terminate()
-        raise
-    finally:
-        pool.join()
+    n = len(jobs)
+
+    def on_result(job, res):
+        results[res["key"]] = res
+        i = len(results)
+        bar = "#" * int(30 * i / n)
+        status = "ok" if res["error"] is None else f"ERROR: {res['error']}"
+        progress(f"[{bar:<30}] {i}/{n} {res['key']}: {status} (run {res['wall_s']:.1f} s, "
+                 f"CPU {res['cpu_s']:.1f} s; at {time.perf_counter() - t0:.1f} s)")
+        for kind, keys in runs_of.items():
+            if on_kind_done is not None and res["key"] in keys and keys <= results.keys():
+                on_kind_done(kind, choices, results)
+
+    _schedule(jobs, workers, on_result)
     total = time.perf_counter() - t0
     runs = sum(r["wall_s"] for r in results.values())
     cpu = sum(r["cpu_s"] for r in results.values())
-    progress(f"{len(jobs)} runs in {total:.1f} s with {workers} workers: runs' wall times sum to {runs:.1f} s, "
+    progress(f"{n} runs in {total:.1f} s with {workers} workers: runs' wall times sum to {runs:.1f} s, "
              f"their CPU times to {cpu:.1f} s ({cpu / max(total, 1e-9):.2f} cores busy on average; the rest: worker start-up and "
              f"other processes on this machine)")
     return choices, results
@@ -210,7 +263,9 @@ def format_tracking(t):
     return "\n".join(lines)
 
 
-def figures(choices, results, out_dir):
+def figure(kind, choices, results, out_dir):
+    """Fig. 6 (standstill) or Fig. 7 (motion): worst-case deformation maps of Exp. 2 and 3 per
+    mode over the top mirror with the 25 sensor locations; for motion also the trajectory."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -237,33 +292,33 @@ def figures(choices, results, out_dir):
         ax.set_ylabel("y [mm]")
         plt.colorbar(im, ax=ax, label="worst-case deformation [nm]")
 
-    for kind, name in (("standstill", "fig6_standstill.png"), ("motion", "fig7_motion.png")):
-        rows = 3 if kind == "motion" else 2
-        fig = plt.figure(figsize=(10, 4.2 * rows))
-        k0 = 0
-        if kind == "motion":
-            ax = fig.add_subplot(rows, 1, 1)
-            res = results.get("motion_mode1_exp1")
-            if res and res.get("t"):
-                t = np.array(res["t"])
-                x = np.array(res["r_x"])
-                v = np.gradient(x, t)
-                a = np.gradient(v, t)
-                ax.plot(t, x, label="position x [m]")
-                ax.plot(t, v, label="velocity [m/s]")
-                ax.plot(t, a / 10, label="acceleration / 10 [m/s²]")
-                ax.set_xlabel("t [s] (capture)")
-                ax.legend(fontsize=8)
-                ax.set_title("reference trajectory in x")
-            k0 = 2
-        for i, m in enumerate((1, 2)):
-            for j, exp in enumerate(("exp2", "exp3")):
-                res = results.get(f"{kind}_mode{m}_{exp}")
-                ax = fig.add_subplot(rows, 2, k0 + 2 * i + j + 1)
-                if res and res.get("worst_map_nm"):
-                    centre = (0.0 if kind == "motion" else choices[m]["x_m"], choices[m]["y_m"])
-                    label = exp.replace("exp", "Exp. ")
-                    draw(ax, res["worst_map_nm"], f"{kind}, mode {m} ({choices[m]['frequency_hz']:.1f} Hz), {label}", centre)
-        fig.tight_layout()
-        fig.savefig(out_dir / name, dpi=110)
-        plt.close(fig)
+    name = {"standstill": "fig6_standstill.png", "motion": "fig7_motion.png"}[kind]
+    rows = 3 if kind == "motion" else 2
+    fig = plt.figure(figsize=(10, 4.2 * rows))
+    k0 = 0
+    if kind == "motion":
+        ax = fig.add_subplot(rows, 1, 1)
+        res = results.get("motion_mode1_exp1")
+        if res and res.get("t"):
+            t = np.array(res["t"])
+            x = np.array(res["r_x"])
+            v = np.gradient(x, t)
+            a = np.gradient(v, t)
+            ax.plot(t, x, label="position x [m]")
+            ax.plot(t, v, label="velocity [m/s]")
+            ax.plot(t, a / 10, label="acceleration / 10 [m/s²]")
+            ax.set_xlabel("t [s] (capture)")
+            ax.legend(fontsize=8)
+            ax.set_title("reference trajectory in x")
+        k0 = 2
+    for i, m in enumerate((1, 2)):
+        for j, exp in enumerate(("exp2", "exp3")):
+            res = results.get(f"{kind}_mode{m}_{exp}")
+            ax = fig.add_subplot(rows, 2, k0 + 2 * i + j + 1)
+            if res and res.get("worst_map_nm"):
+                centre = (0.0 if kind == "motion" else choices[m]["x_m"], choices[m]["y_m"])
+                label = exp.replace("exp", "Exp. ")
+                draw(ax, res["worst_map_nm"], f"{kind}, mode {m} ({choices[m]['frequency_hz']:.1f} Hz), {label}", centre)
+    fig.tight_layout()
+    fig.savefig(out_dir / name, dpi=110)
+    plt.close(fig)
