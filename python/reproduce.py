@@ -27,10 +27,11 @@ def main():
     t0 = time.perf_counter()
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
+    kinds = (a.only,) if a.only else ("standstill", "motion")
     # a figure is drawn as soon as the runs of its kind are done, while the pool goes on
     choices, results = experiments.run_all(a.dist, a.dlpm_bin, out, realism=not a.nominal,
                                            settle_s=a.settle, capture_s=a.capture, workers=a.workers,
-                                           kinds=(a.only,) if a.only else ("standstill", "motion"),
+                                           kinds=kinds,
                                            on_kind_done=lambda kind, c, r: experiments.figure(kind, c, r, out))
     t = experiments.tables(choices, results)
     t["settings"] = {"realism": not a.nominal, "capture_s": a.capture, "settle_s": a.settle}
@@ -46,7 +47,8 @@ def main():
         print("\nruns that stopped with an error (traces kept up to the error):")
         for k, e in t["errors"].items():
             print(f"  {k}: {e}")
-    print(f"\nwrote {out / 'tables.json'}, {out / 'fig6_standstill.png'}, {out / 'fig7_motion.png'}, {out / 'traces'}/")
+    figs = [out / {"standstill": "fig6_standstill.png", "motion": "fig7_motion.png"}[k] for k in kinds]
+    print(f"\nwrote {out / 'tables.json'}, {', '.join(map(str, figs))}, {out / 'traces'}/")
     print(f"wall time of the experiments: {time.perf_counter() - t0:.1f} s")
     return 1 if t["errors"] else 0
 

@@ -97,8 +97,8 @@ class _Job:
         self.deps, self.prepare = tuple(deps), prepare
 
 
-def _schedule(jobs, workers, on_result):
-    """Runs the jobs in a pool of `workers` processes, each as soon as its dependencies are
+def _schedule(pool, jobs, workers, on_result):
+    """Runs the jobs in `pool` (of `workers` processes; closed and joined at the end), each as soon as its dependencies are
     done, the costliest ready job first (so that no worker idles at the end while the other
     still has a long one). `on_result(job, result)` runs in this process as each finishes
     (progress, and work that can overlap the pool's, like a figure whose runs are all done)."""
@@ -108,7 +108,6 @@ def _schedule(jobs, workers, on_result):
     pending = sorted(jobs, key=lambda j: j.cost_s, reverse=True)
     finished = queue.Queue()
     running = 0
-    pool = multiprocessing.get_context("spawn").Pool(workers)
     try:
         while pending or running:
             ready = [j for j in pending if all(d in done for d in j.deps)]
@@ -150,7 +149,14 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
     out_dir = pathlib.Path(out_dir)
     csv_dir = out_dir / "traces"
     csv_dir.mkdir(parents=True, exist_ok=True)
-    choices = modal_choice(dlpm_bin)
+    # the workers start (interpreter, numpy, fmpy) while the modal choice is computed
+    pool = multiprocessing.get_context("spawn").Pool(workers)
+    try:
+        choices = modal_choice(dlpm_bin)
+    except BaseException:
+        pool.terminate()
+        pool.join()
+        raise
     jobs = []
     for kind in kinds:
         for m in modes:
@@ -177,7 +183,7 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
             if on_kind_done is not None and res["key"] in keys and keys <= results.keys():
                 on_kind_done(kind, choices, results)
 
-    _schedule(jobs, workers, on_result)
+    _schedule(pool, jobs, workers, on_result)
     total = time.perf_counter() - t0
     runs = sum(r["wall_s"] for r in results.values())
     cpu = sum(r["cpu_s"] for r in results.values())
