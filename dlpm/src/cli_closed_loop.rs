@@ -32,6 +32,10 @@ pub struct ClosedLoopArgs {
     /// default to --x, --y.
     #[arg(long, default_value = "{}")]
     pub controller: String,
+    /// Controller config file (JSON or TOML, as the controller FMU's `config` parameter, e.g.
+    /// the output of `dlpm ilc --out`), applied after --controller.
+    #[arg(long)]
+    pub controller_file: Option<std::path::PathBuf>,
     /// Plant keys as JSON text, merged over the realism chosen (e.g. '{"realism":{"corner_mass_kg":0}}').
     #[arg(long, default_value = "{}")]
     pub plant: String,
@@ -70,6 +74,10 @@ pub fn closed_loop(a: &ClosedLoopArgs) -> Result<String, String> {
     };
     ctrl.apply_overrides(&a.controller, false)
         .map_err(|e| format!("--controller: {e}"))?;
+    if let Some(p) = &a.controller_file {
+        ctrl.apply_file(p)
+            .map_err(|e| format!("--controller-file: {e}"))?;
+    }
     if a.start_at_set_point {
         crate::closed_loop::start_at_set_point(&mut plant, &ctrl);
     }

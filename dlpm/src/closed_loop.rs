@@ -83,6 +83,20 @@ pub fn run(
     log: &dyn Fn(&str),
     observe: &mut dyn FnMut(&Sample),
 ) -> Result<Summary, String> {
+    let plant = Plant::new(plant_cfg, None, log)?;
+    run_plant(plant, ctrl_cfg, model, span, observe)
+}
+
+/// [`run`] with a plant already built (fresh, at its initial state): repeated trials on one
+/// machine share its tables (`Plant::from_parts` with the same plate and tables, another
+/// noise seed if wanted).
+pub fn run_plant(
+    mut plant: Plant,
+    ctrl_cfg: &ControllerConfig,
+    model: &NominalModel,
+    span: Span,
+    observe: &mut dyn FnMut(&Sample),
+) -> Result<Summary, String> {
     let Span {
         duration_s,
         from_s,
@@ -94,7 +108,6 @@ pub fn run(
     if !(duration_s.is_finite() && duration_s >= 0.0) {
         return Err(format!("duration: expected >= 0 s, got {duration_s}"));
     }
-    let mut plant = Plant::new(plant_cfg, None, log)?;
     let mut ctrl = Controller::new(ctrl_cfg, model)?;
     let mut out = ControllerOutputs::new(&ctrl);
     ctrl.initial_outputs(0.0, &mut out)?;

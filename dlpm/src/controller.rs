@@ -7,7 +7,8 @@
 //!    sample), mapped into the stator frame with the *assumed* metrology offset;
 //! 2. reference r(t_k): the set-point (x_ref, y_ref, z_ref, 0, 0, 0) plus the fourth-order move
 //!    along x (`trajectory::Move`);
-//! 3. wrench demand Ŵ = C(z)(r − q̂_r) + m·r̈(t_k + lead) + m·g e_z (`feedback`);
+//! 3. wrench demand Ŵ = C(z)(r − q̂_r) + m·r̈(t_k + lead) + m·g e_z (`feedback`), plus the
+//!    learned feedforward f(t_k − t_move) if the config has one (`learning`, ILC);
 //! 4. modal-force demand F̂_f = 0 for the S_f-selected modes (the paper's "modal forces zero");
 //!    with `ff_oa`, the overactuation feedforward (13): [Ŵ; F̂_f] −= Γ̂_d(q̂_r)·i_d;
 //! 5. switching: per amplifier the coil copy nearest the plate (`CoilArray::active_coils`'
@@ -37,6 +38,7 @@ use crate::estimation::{Estimator, MetrologyOffset};
 use crate::feedback::{ControllerSpec, Feedback, LoopShape, FEEDFORWARD_LEAD_SAMPLES, TS_S};
 use crate::force::{DirectModel, Quadrature};
 use crate::geometry::{Geometry, Pose};
+use crate::learning::LearnedFeedforward;
 use crate::plate::{PlateModel, PlateSpec};
 use crate::sensors::{SensorLayout, Sensors, N_LIFM};
 use crate::trajectory::{Bounds, Move};
@@ -163,6 +165,9 @@ pub struct ControllerConfig {
     pub metrology_offset: MetrologyOffset,
     /// The interferometer beams (must be the plant's).
     pub sensors: SensorLayout,
+    /// A learned feedforward wrench (`learning`, `dlpm ilc`), added to Ŵ; its time axis
+    /// starts relative to `t_move`. None: no learned part.
+    pub learned_ff: Option<LearnedFeedforward>,
 }
 
 impl Default for ControllerConfig {
@@ -193,6 +198,7 @@ impl Default for ControllerConfig {
             switch_hysteresis_m: SWITCH_HYSTERESIS_DEFAULT_M,
             metrology_offset: MetrologyOffset::default(),
             sensors: SensorLayout::default(),
+            learned_ff: None,
         }
     }
 }
@@ -272,6 +278,9 @@ impl ControllerConfig {
             self.ff_lead_samples >= 0.0,
             "finite >= 0",
         )?;
+        if let Some(f) = &self.learned_ff {
+            f.validate(self.ts_s)?;
+        }
         let o = &self.metrology_offset;
         if o.translation_m.iter().any(|v| !v.is_finite()) || !o.rotation_z_rad.is_finite() {
             return Err(format!(
@@ -391,8 +400,12 @@ pub struct ControllerOutputs {
     pub qhat: [f64; 6],
     /// Reference pose r(t_k).
     pub r: [f64; 6],
-    /// Wrench demand Ŵ (feedback + feedforward + gravity), N and N·m, before (13).
+    /// Wrench demand Ŵ (feedback + feedforward + gravity + learned), N and N·m, before (13).
     pub what: [f64; 6],
+    /// Its feedback part u_fb = C(z)(r − q̂), N and N·m (what the ILC update needs).
+    pub w_feedback: [f64; 6],
+    /// Its learned part (`learned_ff` at this sample; zero without one), N and N·m.
+    pub w_learned: [f64; 6],
     /// Modal-force demand F̂_f of all n_f modes (zero: the S_f modes are demanded zero, the
     /// others carry no demand), before (13).
     pub ffhat: Vec<f64>,
@@ -418,6 +431,8 @@ impl ControllerOutputs {
             qhat: [0.0; 6],
             r: [0.0; 6],
             what: [0.0; 6],
+            w_feedback: [0.0; 6],
+            w_learned: [0.0; 6],
             ffhat: vec![0.0; n_f],
             w_pred: [0.0; 6],
             ff_pred: vec![0.0; n_f],
@@ -755,7 +770,18 @@ impl Controller {
             .map_err(|e| format!("controller: Γ̂ at {q_comm:?}: {e}"))?;
         self.state.sel.clear();
         self.state.sel.extend_from_slice(&out.sel);
-        let what = self.state.feedback.wrench_demand(&r, &qhat, &acc);
+        let mut e = [0.0; 6];
+        for k in 0..6 {
+            e[k] = r[k] - qhat[k];
+        }
+        let fb = self.state.feedback.step(&e);
+        let ff = self.state.feedback.feedforward(&acc);
+        let mut what = [0.0; 6];
+        for k in 0..6 {
+            what[k] = fb[k] + ff[k];
+        }
+        out.w_learned = self.add_learned(t, &mut what);
+        out.w_feedback = fb;
         self.state.warm_start = Some(est.q_metrology);
         self.state.samples += 1;
         out.qhat = qhat;
@@ -772,13 +798,28 @@ impl Controller {
         self.actuation
             .gamma(&self.tables, &r, &out.sel, &mut self.gamma)
             .map_err(|e| format!("controller: Γ̂ at the reference pose {r:?}: {e}"))?;
-        let what = self.state.feedback.feedforward(&acc);
+        let mut what = self.state.feedback.feedforward(&acc);
+        out.w_learned = self.add_learned(t, &mut what);
+        out.w_feedback = [0.0; 6];
         out.qhat = r;
         out.r = r;
         let warned = self.state.rank_warned;
         let res = self.commutate(t, &what, out);
         self.state.rank_warned = warned;
         res
+    }
+
+    /// Adds the learned feedforward at t to `what`; returns it (zero without one).
+    #[inline]
+    fn add_learned(&self, t: f64, what: &mut [f64; 6]) -> [f64; 6] {
+        let Some(f) = &self.cfg.learned_ff else {
+            return [0.0; 6];
+        };
+        let w = f.at(t - self.cfg.t_move);
+        for k in 0..6 {
+            what[k] += w[k];
+        }
+        w
     }
 
     /// Steps 4, 7, 8 of the module doc on the current Γ̂.

@@ -79,6 +79,9 @@ enum Command {
     Modes(cli_modes::ModesArgs),
     /// One scenario of plant + controller in-process (no FMI), with its tracking errors.
     ClosedLoop(dlpm::cli_closed_loop::ClosedLoopArgs),
+    /// Learns the motion's feedforward wrench by iterative learning control over trials of the
+    /// in-process loop; --out writes a controller config file ({"learned_ff": …}).
+    Ilc(dlpm::cli_ilc::IlcArgs),
 }
 
 fn main() -> ExitCode {
@@ -123,6 +126,7 @@ fn main() -> ExitCode {
         Command::ClosedLoop(args) => {
             dlpm::cli_closed_loop::closed_loop(&args).map(|s| println!("{s}"))
         }
+        Command::Ilc(args) => dlpm::cli_ilc::ilc(&args).map(|s| println!("{s}")),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
