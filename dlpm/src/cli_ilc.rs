@@ -453,3 +453,147 @@ pub fn ilc(a: &IlcArgs) -> Result<String, String> {
     }
     Ok(o.trim_end().to_string())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actuation::{strongest_modal_coupling, Actuation};
+    use std::sync::OnceLock;
+
+    fn nominal() -> &'static NominalModel {
+        static M: OnceLock<NominalModel> = OnceLock::new();
+        M.get_or_init(|| {
+            NominalModel::reference(None, 2, &|s| eprintln!("{s}")).expect("nominal tables")
+        })
+    }
+
+    /// y of mode 1's plate position by the experiments' rule (highest computed coupling,
+    /// DESIGN.md §6; `dlpm coupling --modal-choice` gives (0, −0.02) m).
+    fn mode_1_y() -> f64 {
+        let m = nominal();
+        let act = Actuation::new(&m.geometry.coils, &m.tables).unwrap();
+        let positions: Vec<(f64, f64)> = (-10..=10)
+            .flat_map(|i| (-10..=10).map(move |j| (i as f64 * 0.005, j as f64 * 0.005)))
+            .collect();
+        strongest_modal_coupling(&act, &m.tables, &m.geometry, 1, &positions)
+            .unwrap()
+            .y_m
+    }
+
+    /// Trials of the motion experiment's profile over `dx` m from x = −0.05 m at mode 1's y on
+    /// the plant with `realism`; returns the per-trial reports and the check run (noise seed 2,
+    /// t_move one second later than the trials').
+    fn learn_motion(
+        realism: Realism,
+        dx: f64,
+        settle: f64,
+        after: f64,
+        trials: usize,
+    ) -> (Vec<TrialReport>, TrialReport) {
+        let m = nominal();
+        let y = mode_1_y();
+        let plant = PlantConfig {
+            seed: 1,
+            realism,
+            ..PlantConfig::default()
+        };
+        let machine = Machine::new(plant, &|s| eprintln!("{s}")).unwrap();
+        let ctrl = ControllerConfig {
+            x_ref: -0.05,
+            y_ref: y,
+            traj_dx: dx,
+            t_move: settle,
+            ..ControllerConfig::default()
+        };
+        let params = IlcParams {
+            cutoff_hz: CUTOFF_DEFAULT_HZ,
+            order: ORDER_DEFAULT,
+            gain: GAIN_DEFAULT,
+            lead_samples: ctrl.ff_lead_samples,
+        };
+        let window = Window {
+            from_after_move_s: -LEAD_IN_DEFAULT_S,
+            to_after_move_s: after,
+        };
+        let show = |r: &TrialReport| {
+            println!(
+                "trial {}: peak x y z {:.1} {:.1} {:.1} nm, rms {:.1} {:.1} {:.1} nm, cpu {:.2} s",
+                r.trial,
+                r.peak_error[0] * 1e9,
+                r.peak_error[1] * 1e9,
+                r.peak_error[2] * 1e9,
+                r.rms_error[0] * 1e9,
+                r.rms_error[1] * 1e9,
+                r.rms_error[2] * 1e9,
+                r.cpu_s
+            )
+        };
+        let (f, reports) = learn(&machine, 1, &ctrl, m, &params, &window, trials, &show).unwrap();
+        let check_cfg = ControllerConfig {
+            t_move: settle + 1.0,
+            learned_ff: Some(f),
+            ..ctrl
+        };
+        let (check, _) = trial(&machine, 2, &check_cfg, m, &window).unwrap();
+        show(&check);
+        (reports, check)
+    }
+
+    /// The claim on what the motion experiment needs, with the peak and RMS of q̂ − r per
+    /// translation: trial 1 (no learned wrench) above `before_m` somewhere, and from trial 2
+    /// on every peak below 1 µm, the RMS not growing from trial to trial (beyond 2 %: the
+    /// fixed point (1 − Q)·e_1 is reached in one trial, then the last nanometres move with
+    /// the noise), and the same below 1 µm with another noise realisation and t_move.
+    fn assert_learned(reports: &[TrialReport], check: &TrialReport, before_m: f64) {
+        let peak = |r: &TrialReport| r.peak_error[..3].iter().fold(0.0f64, |a, v| a.max(*v));
+        assert!(peak(&reports[0]) > before_m, "{:?}", reports[0]);
+        for w in reports.windows(2) {
+            for a in 0..3 {
+                assert!(
+                    w[1].rms_error[a] <= 1.02 * w[0].rms_error[a],
+                    "axis {a}: trial {} rms {:e} after {:e}",
+                    w[1].trial,
+                    w[1].rms_error[a],
+                    w[0].rms_error[a]
+                );
+            }
+        }
+        for r in &reports[1..] {
+            assert!(peak(r) < 1e-6, "{r:?}");
+        }
+        assert!(peak(check) < 1e-6, "{check:?}");
+        assert!(
+            peak(&reports[1]) < peak(&reports[0]) / 5.0,
+            "{:?}",
+            reports[1]
+        );
+    }
+
+    /// CI variant (nominal tables, so no table build on a fresh cache): the §3.7 metrology
+    /// offset (the controller commutates 0.14 mm off) and the 5 kHz current loop, a 30 mm move
+    /// (0.69 s). Trial 1 tracks to ≈ 2–7 µm; the learned wrench brings every peak below 1 µm
+    /// after one trial, and holds with another noise seed and t_move. ≈ 10 s in the dev
+    /// profile.
+    #[test]
+    fn learned_feedforward_takes_the_metrology_offset_ripple_below_1_um_in_one_trial() {
+        let realism = Realism {
+            metrology_offset: Realism::typical().metrology_offset,
+            amplifier_bandwidth_hz: Realism::typical().amplifier_bandwidth_hz,
+            ..Realism::off()
+        };
+        let (reports, check) = learn_motion(realism, 0.03, 1.5, 0.985, 3);
+        assert_learned(&reports, &check, 2e-6);
+    }
+
+    /// The claim, full §3.7 realism (magnet scatter and the rest: the scattered
+    /// magnets' tables, built once, ~90 s, then cached) on the motion experiment (0.1 m, 2.085
+    /// s) at mode 1's position, 4 trials: 8.2 µm peak in trial 1, then below 1 µm. ≈ 30 s.
+    /// The same from the command line:
+    /// `dlpm ilc --realism --trials 4` (x −0.05, y −0.02 are its defaults).
+    #[test]
+    #[ignore]
+    fn learned_feedforward_takes_the_full_realism_motion_error_below_1_um() {
+        let (reports, check) = learn_motion(Realism::typical(), 0.1, SETTLE_DEFAULT_S, 3.085, 4);
+        assert_learned(&reports, &check, 5e-6);
+    }
+}

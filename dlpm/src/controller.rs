@@ -1382,6 +1382,70 @@ mod tests {
         assert!(e.contains("nf_ctrl") && e.contains("got 10"), "{e}");
     }
 
+    /// The learned wrench enters Ŵ (and only Ŵ: the feedback part is the same) at t − t_move,
+    /// in the first-sample path too; a learned_ff of another T_s or with NaN is refused with
+    /// its key, from a config file and from a struct alike.
+    #[test]
+    fn learned_feedforward_is_added_to_the_wrench_demand_and_a_bad_one_is_refused() {
+        let q = pose();
+        let y = readings(&q);
+        let learned = LearnedFeedforward {
+            ts_s: TS_S,
+            t_first_after_move_s: -2e-4,
+            wrench: vec![[0.5, -0.25, 1.0, 0.01, -0.02, 0.03]; 3],
+        };
+        let base = ControllerConfig {
+            t_move: 1e-3,
+            ..ControllerConfig::default()
+        };
+        let with = ControllerConfig {
+            learned_ff: Some(learned.clone()),
+            ..base.clone()
+        };
+        let (mut a, mut oa) = controller(&base);
+        let (mut b, mut ob) = controller(&with);
+        a.initial_outputs(0.0, &mut oa).unwrap();
+        b.initial_outputs(0.0, &mut ob).unwrap();
+        assert_eq!(oa.what, ob.what, "t = 0 is before the first learned sample");
+        for k in 0..15 {
+            let t = k as f64 * TS_S;
+            a.step(t, &y, &mut oa).unwrap();
+            b.step(t, &y, &mut ob).unwrap();
+            assert_eq!(oa.w_feedback, ob.w_feedback, "k = {k}: same feedback");
+            let want = learned.at(t - base.t_move);
+            assert_eq!(ob.w_learned, want, "k = {k}");
+            for d in 0..6 {
+                assert_eq!(ob.what[d], oa.what[d] + want[d], "k = {k}, dof {d}");
+            }
+            // before the first sample (k < 8) nothing, then the samples, then held
+            assert_eq!(want == [0.0; 6], k < 8, "k = {k}");
+        }
+        let mut early = with.clone();
+        early.t_move = 1e-4;
+        let (mut c, mut oc) = controller(&early);
+        c.initial_outputs(0.0, &mut oc).unwrap();
+        assert_eq!(oc.w_learned, learned.wrench[0], "first-sample path");
+        let text = r#"{"learned_ff": {"ts_s": 0.0002, "t_first_after_move_s": 0, "wrench": [[0,0,0,0,0,0]]}}"#;
+        let e = ControllerConfig::default()
+            .apply_overrides(text, false)
+            .unwrap_err();
+        assert!(e.contains("learned_ff.ts_s") && e.contains("0.0002"), "{e}");
+        let mut bad = learned;
+        bad.wrench[1][2] = f64::NAN;
+        let e = Controller::new(
+            &ControllerConfig {
+                learned_ff: Some(bad),
+                ..base
+            },
+            nominal(),
+        )
+        .unwrap_err();
+        assert!(
+            e.contains("learned_ff.wrench[1]") && e.contains("NaN"),
+            "{e}"
+        );
+    }
+
     #[test]
     fn config_overrides_by_key_and_bad_keys_or_values_are_named() {
         let mut c = ControllerConfig::default();

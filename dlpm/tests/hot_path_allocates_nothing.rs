@@ -110,7 +110,7 @@ fn commutation_feedback_and_trajectory_steps_do_not_allocate() {
 }
 
 /// The whole loop: `Controller::step` (estimation, reference, feedback, switching, Γ̂ lookup,
-/// overactuated solve with a disturbance and (13)) and `Plant::step` (amplifiers, Γ lookup,
+/// overactuated solve with a disturbance and (13), a learned feedforward) and `Plant::step` (amplifiers, Γ lookup,
 /// ZOH, limits, sensors), during a move across the switching line. Needs the nominal tables
 /// (`$DLPM_CACHE_DIR`, built on a miss).
 #[test]
@@ -125,6 +125,13 @@ fn controller_sample_and_plant_step_do_not_allocate() {
         dist_amp: 0.3,
         dist_freq: 226.5,
         ff_oa: true,
+        // a learned wrench (ILC) that starts and ends inside the armed steps: before, inside
+        // and held after its samples
+        learned_ff: Some(dlpm::learning::LearnedFeedforward {
+            ts_s: 1e-4,
+            t_first_after_move_s: 0.05,
+            wrench: vec![[1e-3, -1e-3, 2e-3, 0.0, 1e-5, 0.0]; 1000],
+        }),
         ..ControllerConfig::default()
     };
     let plant_cfg = PlantConfig {
