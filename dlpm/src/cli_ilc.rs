@@ -14,7 +14,7 @@ use crate::controller::{ControllerConfig, NominalModel};
 use crate::geometry::Geometry;
 use crate::learning::{
     update, IlcParams, LearnedFeedforward, TrialRecord, CUTOFF_DEFAULT_HZ, GAIN_DEFAULT,
-    ORDER_DEFAULT,
+    ORDER_DEFAULT, TAIL_HOLD_DEFAULT_S,
 };
 use crate::plant::{Plant, PlantConfig, Realism};
 use crate::trajectory::{Bounds, Profile};
@@ -73,6 +73,10 @@ pub struct IlcArgs {
     /// lead, 1.5).
     #[arg(long)]
     pub lead_samples: Option<f64>,
+    /// The learned wrench is held over this last part of the window (s): what it did there
+    /// would only show after the trial.
+    #[arg(long, default_value_t = TAIL_HOLD_DEFAULT_S)]
+    pub tail_hold: f64,
     /// How long after t_move to learn (s); default the move's duration + 1 s.
     #[arg(long)]
     pub window: Option<f64>,
@@ -358,6 +362,7 @@ pub fn ilc(a: &IlcArgs) -> Result<String, String> {
         order: a.order,
         gain: a.gain,
         lead_samples: a.lead_samples.unwrap_or(ctrl.ff_lead_samples),
+        tail_hold_s: a.tail_hold,
     };
     // Fail on bad filter parameters before the first trial.
     crate::learning::ZeroPhaseLowPass::butterworth(params.order, params.cutoff_hz, ctrl.ts_s)
@@ -482,7 +487,7 @@ mod tests {
 
     /// Trials of the motion experiment's profile over `dx` m from x = −0.05 m at mode 1's y on
     /// the plant with `realism`; returns the per-trial reports and the check run (noise seed 2,
-    /// t_move one second later than the trials').
+    /// t_move one second later than the trials', 0.5 s longer than the learned window).
     fn learn_motion(
         realism: Realism,
         dx: f64,
@@ -510,6 +515,7 @@ mod tests {
             order: ORDER_DEFAULT,
             gain: GAIN_DEFAULT,
             lead_samples: ctrl.ff_lead_samples,
+            tail_hold_s: TAIL_HOLD_DEFAULT_S,
         };
         let window = Window {
             from_after_move_s: -LEAD_IN_DEFAULT_S,
@@ -534,7 +540,12 @@ mod tests {
             learned_ff: Some(f),
             ..ctrl
         };
-        let (check, _) = trial(&machine, 2, &check_cfg, m, &window).unwrap();
+        // Half a second past the learned samples too: the last one held must be right.
+        let longer = Window {
+            to_after_move_s: after + 0.5,
+            ..window
+        };
+        let (check, _) = trial(&machine, 2, &check_cfg, m, &longer).unwrap();
         show(&check);
         (reports, check)
     }
@@ -571,9 +582,9 @@ mod tests {
 
     /// CI variant (nominal tables, so no table build on a fresh cache): the §3.7 metrology
     /// offset (the controller commutates 0.14 mm off) and the 5 kHz current loop, a 30 mm move
-    /// (0.69 s). Trial 1 tracks to ≈ 2–7 µm; the learned wrench brings every peak below 1 µm
-    /// after one trial, and holds with another noise seed and t_move. ≈ 10 s in the dev
-    /// profile.
+    /// (0.69 s), window to 0.5 s after it. Trial 1 tracks to ≈ 2–7 µm; the learned wrench
+    /// brings every peak below 1 µm after one trial, and holds with another noise seed and
+    /// t_move, and past its last sample. ≈ 10 s in the dev profile.
     #[test]
     fn learned_feedforward_takes_the_metrology_offset_ripple_below_1_um_in_one_trial() {
         let realism = Realism {
@@ -581,7 +592,7 @@ mod tests {
             amplifier_bandwidth_hz: Realism::typical().amplifier_bandwidth_hz,
             ..Realism::off()
         };
-        let (reports, check) = learn_motion(realism, 0.03, 1.5, 0.985, 3);
+        let (reports, check) = learn_motion(realism, 0.03, 1.5, 1.2, 3);
         assert_learned(&reports, &check, 2e-6);
     }
 

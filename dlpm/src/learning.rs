@@ -222,7 +222,18 @@ pub struct IlcParams {
     pub gain: f64,
     /// τ of P̂ in samples: m·ë is taken this far ahead.
     pub lead_samples: f64,
+    /// The learned wrench is held constant over this last part of the window, s (see
+    /// [`TAIL_HOLD_DEFAULT_S`]).
+    pub tail_hold_s: f64,
 }
+
+/// Default tail hold, s. What the wrench does in the last ~0.1 s of a trial shows in e only
+/// after the trial has ended (the loop's response to a force step peaks ≈ 65 ms later), so
+/// the update cannot see it and it drifts from trial to trial: measured, a 20 mN step in the
+/// last 50 ms that left 1.5 µm after the window in a longer run. Holding the wrench over the
+/// last 0.2 s (the plate is at rest there: the default window ends 1 s after the move) keeps
+/// every change the update makes observable inside the trial.
+pub const TAIL_HOLD_DEFAULT_S: f64 = 0.2;
 
 /// Default cut-off of Q, Hz: 3× the 9.5 Hz crossover (so what the loops leave, up to the
 /// jerk and snap content of the move, is learned; the ripple is at 0.6–2.5 Hz) and 7.5×
@@ -274,6 +285,14 @@ pub fn update(
     if !(p.gain.is_finite() && p.gain > 0.0 && p.gain <= 2.0) {
         return Err(format!("ILC gain: expected in (0, 2], got {}", p.gain));
     }
+    let hold = (p.tail_hold_s / trial.ts_s).round();
+    if !(hold.is_finite() && hold >= 0.0 && (hold as usize) < n) {
+        return Err(format!(
+            "ILC tail_hold_s: expected in [0, window) = [0, {}) s, got {}",
+            n as f64 * trial.ts_s,
+            p.tail_hold_s
+        ));
+    }
     if !(p.lead_samples.is_finite() && p.lead_samples >= 0.0) {
         return Err(format!(
             "ILC lead_samples: expected finite >= 0, got {}",
@@ -318,6 +337,9 @@ pub fn update(
             v.push(f_prev + p.gain * (plant_gains[d] * a + u_fb));
         }
         q.filtfilt(&mut v);
+        let last = n - 1 - hold as usize;
+        let held = v[last];
+        v[last..].iter_mut().for_each(|x| *x = held);
         for (o, x) in out.iter_mut().zip(&v) {
             o[d] = *x;
         }
@@ -452,6 +474,7 @@ mod tests {
             gain: 1.0,
             // the force of sample k shows in the central ë at k + 1 (explicit Euler)
             lead_samples: 1.0,
+            tail_hold_s: 0.2,
         };
         let gains = [m; 6];
         let trial = |f: Option<&LearnedFeedforward>| {
