@@ -432,7 +432,7 @@ pub fn ilc(a: &IlcArgs) -> Result<String, String> {
         return serde_json::to_string_pretty(&report).map_err(|e| e.to_string());
     }
     let mut o = format!(
-        "ILC: Q {}th-order Butterworth ×2 at {} Hz, α {}, τ {} samples; window t_move {:+.3} … {:+.3} s (move {:.3} s), settle {} s\n",
+        "ILC: Q Butterworth of order {} forward and backward at {} Hz, α {}, τ {} samples; window t_move {:+.3} … {:+.3} s (move {:.3} s), settle {} s\n",
         report.params.order,
         report.params.cutoff_hz,
         report.params.gain,
