@@ -23,6 +23,8 @@ def main():
     ap.add_argument("--nominal", action="store_true", help="realism off (plant = controller model)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--only", choices=["standstill", "motion"], help="one kind of experiment")
+    ap.add_argument("--learn-trials", type=int, default=1,
+                    help="trials of the learned feedforward (ILC) for the motion runs; 0: the paper's controller")
     a = ap.parse_args()
     t0 = time.perf_counter()
     out = pathlib.Path(a.out)
@@ -31,13 +33,17 @@ def main():
     # a figure is drawn as soon as the runs of its kind are done, while the pool goes on
     choices, results = experiments.run_all(a.dist, a.dlpm_bin, out, realism=not a.nominal,
                                            settle_s=a.settle, capture_s=a.capture, workers=a.workers,
-                                           kinds=kinds,
+                                           kinds=kinds, learn_trials=a.learn_trials,
                                            on_kind_done=lambda kind, c, r: experiments.figure(kind, c, r, out))
     t = experiments.tables(choices, results)
-    t["settings"] = {"realism": not a.nominal, "capture_s": a.capture, "settle_s": a.settle}
+    t["settings"] = {"realism": not a.nominal, "capture_s": a.capture, "settle_s": a.settle,
+                     "learn_trials": a.learn_trials}
+    t["learning"] = {k: r.get("report") for k, r in results.items() if k.startswith("learn_")}
     t["errors"] = {k: r["error"] for k, r in results.items() if r["error"]}
     t["tracking"] = {k: {"rms_qhat_minus_r": r.get("rms_error_qhat_minus_r"),
-                         "peak_qhat_minus_r": r.get("peak_error_qhat_minus_r")} for k, r in results.items()}
+                         "peak_qhat_minus_r": r.get("peak_error_qhat_minus_r"),
+                         "peak_below_100hz": r.get("peak_error_below_100hz")} for k, r in results.items()
+                     if not k.startswith("learn_")}
     (out / "tables.json").write_text(json.dumps(t, indent=2))
     print()
     print(experiments.format_tables(t))

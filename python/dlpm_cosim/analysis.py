@@ -27,6 +27,14 @@ def band_pass(z, fs, band=BAND_HZ, order=4):
     return signal.sosfiltfilt(sos, z, axis=0)
 
 
+def below_band(e, fs, order=4):
+    """The part of signals e (N, k) below the deformation band (low-pass at its 100 Hz edge,
+    Butterworth forward and backward): of a tracking error q̂ - r, the rigid-body motion
+    without the flexible modes that the interferometers see at their beam points."""
+    sos = signal.butter(order, BAND_HZ[0], btype="lowpass", fs=fs, output="sos")
+    return signal.sosfiltfilt(sos, e, axis=0)
+
+
 def deformation(z, x, y, fs):
     """The processed deformation signals (N, 25): mean and plane removed, band-passed."""
     return band_pass(remove_mean_and_plane(z, x, y), fs)

@@ -83,9 +83,59 @@ def _run_one(job):
         err = r["qhat"][n0:] - r["r"][n0:]
         out["rms_error_qhat_minus_r"] = np.sqrt(np.mean(err**2, axis=0)).tolist()
         out["peak_error_qhat_minus_r"] = np.max(np.abs(err), axis=0).tolist()
+        out["peak_error_below_100hz"] = np.max(np.abs(analysis.below_band(err, FS)), axis=0).tolist()
         out["t"] = r.t[n0:][:: 10].tolist()
         out["r_x"] = r["r"][n0:, 0][:: 10].tolist()
     return out
+
+
+# Learned feedforward (ILC, `dlpm ilc`, docs/controller.md §9): which motion runs use which
+# learning. The learned wrench depends on how the currents are distributed, so Exp. 1 and the
+# runs with the disturbance amplifier taken out of the commutation (Exp. 2, 3) learn apart.
+# Exp. 2 and 3 share one learned with that amplifier out but the disturbance OFF: its current
+# (at the mode's frequency, far above the learning filter's 30 Hz) does not change the ripple,
+# but the mode it drives is seen by the interferometers, and a learning trial with it on
+# learned a wrong step at the window's start from the m·ë of that resonance (measured: mode 1,
+# 10.6 um peak in z afterwards; learned with it off: 75 nm in Exp. 3). The rigid-body baseline
+# keeps the paper's controller (no learning): it is there for the flexible excitation, not for
+# the tracking.
+LEARNED_FROM = {"exp1": "exp1", "exp2": "exp2", "exp3": "exp2"}
+
+
+def _learn_one(job):
+    """`dlpm ilc` for one motion scenario (the in-process loop, bit-identical to the FMUs):
+    trials of the move on the same machine, then the learned feedforward written as a
+    controller `config` file."""
+    (key, dlpm_bin, plant, ctrl, path, trials) = job
+    cpu0 = time.process_time()
+    t0 = time.perf_counter()
+    keys = {k: v for k, v in ctrl.items() if k not in ("x_ref", "y_ref", "t_move")}
+    cmd = [str(dlpm_bin), "ilc", "--x", repr(ctrl["x_ref"]), "--y", repr(ctrl["y_ref"]), "--seed", str(plant["seed"]),
+           "--controller", json.dumps(keys), "--trials", str(trials), "--out", str(path), "--json", "--no-check"]
+    if plant["realism"]:
+        cmd.append("--realism")
+    out = subprocess.run(cmd, capture_output=True, text=True)
+    res = {"key": key, "error": None, "path": str(path), "wall_s": time.perf_counter() - t0}
+    if out.returncode != 0:
+        res["error"] = f"dlpm ilc failed ({out.returncode}): {out.stderr.strip()[-500:]}"
+    else:
+        res["report"] = json.loads(out.stdout)
+    # the CPU of the child process (the learning is all there)
+    res["cpu_s"] = time.process_time() - cpu0 + _children_cpu_s()
+    return res
+
+
+_children_seen = [0.0]
+
+
+def _children_cpu_s():
+    """CPU of the child processes of this worker since the last call."""
+    import resource
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    total = r.ru_utime + r.ru_stime
+    d = total - _children_seen[0]
+    _children_seen[0] = total
+    return d
 
 
 class _Job:
@@ -141,10 +191,13 @@ def _schedule(pool, jobs, workers, on_result):
 
 def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6.0, workers=2,
             kinds=("standstill", "motion"), modes=(1, 2), exps=("exp1", "exp2", "exp3", "rigid"),
-            progress=None, on_kind_done=None):
+            progress=None, on_kind_done=None, learn_trials=1):
     """Runs every (kind, mode, experiment) in `workers` processes; prints a line per finished
     run (its wall and CPU time) and the totals. `on_kind_done(kind, choices, results)` runs in
-    this process once every run of a kind is done, while the pool goes on with the others."""
+    this process once every run of a kind is done, while the pool goes on with the others.
+    With `learn_trials` > 0 the motion runs use a feedforward learned by `dlpm ilc` over that
+    many trials (LEARNED_FROM); the learning jobs run first in the same pool and their
+    results come back under the keys `learn_motion_mode{m}_{exp}`."""
     progress = progress or (lambda line: print(line, flush=True))
     out_dir = pathlib.Path(out_dir)
     csv_dir = out_dir / "traces"
@@ -158,15 +211,33 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
         pool.join()
         raise
     jobs = []
+    learn_dir = out_dir / "learned"
     for kind in kinds:
         for m in modes:
             for exp in exps:
                 plant, ctrl = scenario(kind, choices[m], exp, realism, settle_s, capture_s)
                 key = f"{kind}_mode{m}_{exp}"
+                deps, prepare = (), None
+                if kind == "motion" and learn_trials > 0 and exp in LEARNED_FROM:
+                    learn_key = f"learn_motion_mode{m}_{LEARNED_FROM[exp]}"
+                    if exp == LEARNED_FROM[exp]:
+                        learn_dir.mkdir(parents=True, exist_ok=True)
+                        # before any run: the motion runs wait for it (the cost orders the queue)
+                        learn_ctrl = dict(ctrl)
+                        if "dist_amp" in learn_ctrl:
+                            learn_ctrl.update(dist_amp=0.0, ff_oa=False)
+                        jobs.append(_Job(learn_key, _learn_one, (learn_key, str(dlpm_bin), dict(plant), learn_ctrl,
+                                                                 str(learn_dir / f"motion_mode{m}_{exp}.json"),
+                                                                 learn_trials), 1e3))
+                    deps = (learn_key,)
+
+                    def prepare(arg, done, learn_key=learn_key):
+                        if done[learn_key]["error"] is None:
+                            arg[3]["config"] = done[learn_key]["path"]
                 # at equal length motion first: its amplifier switching costs a little more
                 cost = settle_s + capture_s + (0.1 if kind == "motion" else 0.0)
                 jobs.append(_Job(key, _run_one, (key, str(dist_dir), plant, ctrl, settle_s, capture_s, str(csv_dir)),
-                                 cost))
+                                 cost, deps, prepare))
     runs_of = {kind: {j.key for j in jobs if j.key.startswith(kind)} for kind in kinds}
     results = {}
     t0 = time.perf_counter()
@@ -179,6 +250,9 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
         status = "ok" if res["error"] is None else f"ERROR: {res['error']}"
         progress(f"[{bar:<30}] {i}/{n} {res['key']}: {status} (run {res['wall_s']:.1f} s, "
                  f"CPU {res['cpu_s']:.1f} s; at {time.perf_counter() - t0:.1f} s)")
+        if res.get("report"):
+            peaks = [max(tr["peak_error"][:3]) * 1e9 for tr in res["report"]["trials"]]
+            progress(f"    learning trials, peak |q̂ - r| over x, y, z [nm]: {', '.join(f'{v:.1f}' for v in peaks)}")
         for kind, keys in runs_of.items():
             if on_kind_done is not None and res["key"] in keys and keys <= results.keys():
                 on_kind_done(kind, choices, results)
@@ -250,7 +324,9 @@ def format_tables(t):
 def format_tracking(t):
     """The rigid-body tracking of every run (capture window): RMS and peak of q̂ - r in x, y, z,
     against the issue's bars (standstill Exp. 1: < 10 nm RMS per translation; motion: peak
-    < 1 um)."""
+    < 1 um), for motion also the peak of its part below 100 Hz (`analysis.below_band`: without
+    the modes the interferometers see, which Exp. 2 drives at resonance), and the learning trials of the motion runs' learned feedforward."""
+    learned = t.get("settings", {}).get("learn_trials", 0) > 0
     lines = ["rigid-body tracking over the capture, q̂ - r:",
              f"  {'run':<26}{'RMS x / y / z [nm]':>26}{'peak x / y / z [nm]':>28}"]
     for key in sorted(t.get("tracking", {})):
@@ -263,9 +339,24 @@ def format_tracking(t):
         if key.endswith("_exp1") and key.startswith("standstill"):
             note = "  (bar < 10 nm RMS: " + ("met" if rms.max() < 10 else "NOT met") + ")"
         if key.startswith("motion"):
-            note = "  (bar peak < 1000 nm: " + ("met" if peak.max() < 1000 else "NOT met") + ")"
+            exp = key.rsplit("_", 1)[1]
+            low = np.array(r.get("peak_below_100hz") or [np.nan] * 3)[:3] * 1e9
+            note = f"  < 100 Hz: {' / '.join(f'{v:.1f}' for v in low)};"
+            if learned and exp in LEARNED_FROM:
+                note += " learned ff; bar peak < 1000 nm: " + ("met" if peak.max() < 1000 else "NOT met")
+            else:
+                note += " the paper's controller (no learned ff)"
         lines.append(f"  {key:<26}{' / '.join(f'{v:.2f}' for v in rms):>26}"
                      f"{' / '.join(f'{v:.1f}' for v in peak):>28}{note}")
+    if t.get("learning"):
+        lines.append("learned feedforward (dlpm ilc, in-process trials from the set point; trial 1 is the paper's "
+                     "controller), peak |q̂ - r| of x, y, z over the learning window [nm] per trial:")
+        for key in sorted(t["learning"]):
+            rep = t["learning"][key]
+            if rep:
+                peaks = [max(tr["peak_error"][:3]) * 1e9 for tr in rep["trials"]]
+                cpu = sum(tr["cpu_s"] for tr in rep["trials"])
+                lines.append(f"  {key:<28}" + " -> ".join(f"{v:.1f}" for v in peaks) + f"   ({cpu:.1f} s CPU)")
     return "\n".join(lines)
 
 
