@@ -33,3 +33,33 @@ def test_in_process_loop_is_bit_identical_to_the_fmus_through_fmpy(dlpm_bin, dis
     # and the plant's true pose at t_k (row k of the master) minus the same reference
     np.testing.assert_array_equal(d[:, 7:13], r["q"][:n] - r["r"][1 : n + 1])
     assert np.abs(d[:, 1:4]).max() > 1e-6  # it did something (the 0.1 mm offset transient)
+
+
+def test_a_learned_feedforward_file_acts_the_same_in_process_and_in_the_controller_fmu(dlpm_bin, dist_dir, tmp_path):
+    """`dlpm ilc --out F` writes a controller config file; given to the controller FMU's `config`
+    parameter it must act exactly as in the in-process loop (`closed-loop --controller-file F`),
+    and it must act at all (the currents differ from the same run without it)."""
+    ff = tmp_path / "learned.json"
+    x0, y0, move = -0.05, -0.02, {"traj_dx": 0.002}
+    subprocess.run(
+        [str(dlpm_bin), "ilc", "--x", str(x0), "--y", str(y0), "--realism", "--controller", json.dumps(move),
+         "--trials", "1", "--settle", "0.05", "--lead-in", "0.01", "--window", "0.15", "--tail-hold", "0.02", "--no-check", "--out", str(ff)],
+        check=True, capture_output=True, text=True,
+    )
+    t_move, duration = 0.03, 0.2
+    trace = tmp_path / "cl.csv"
+    ctrl = dict(move, t_move=t_move)
+    subprocess.run(
+        [str(dlpm_bin), "closed-loop", "--x", str(x0), "--y", str(y0), "--realism", "--duration", str(duration),
+         "--from", "0", "--controller", json.dumps(ctrl), "--controller-file", str(ff), "--trace", str(trace)],
+        check=True, capture_output=True, text=True,
+    )
+    d = np.loadtxt(trace, delimiter=",")
+    params = dict(x_ref=x0, y_ref=y0, **ctrl)
+    plant = dict(x0=x0, y0=y0, realism=True, seed=1)
+    r = master.run(dist_dir, duration, plant_params=plant, controller_params=dict(params, config=str(ff)))
+    plain = master.run(dist_dir, duration, plant_params=plant, controller_params=params)
+    assert r.error is None and plain.error is None
+    n = len(d)
+    np.testing.assert_array_equal(d[:, 1:7], r["qhat"][1 : n + 1] - r["r"][1 : n + 1])
+    assert np.abs(r["i"] - plain["i"]).max() > 1e-4  # A: the learned wrench is there
