@@ -291,7 +291,8 @@ impl Plant {
         if let Some(p) = realism.corner_mass_position_g_m {
             spec.corner_mass_position_g_m = p;
         }
-        let plate = PlateModel::new(&spec)?;
+        // shared: a master instantiating plant after plant solves each plate once
+        let plate = PlateModel::shared(&spec)?;
         let model = DirectModel::new(&geometry, Quadrature::default())?;
         let errors = magnet_errors(geometry.plate.magnets.len(), config.seed, realism);
         let tables = load_tables(

@@ -40,6 +40,7 @@ use faer::linalg::triangular_solve::{
 use faer::prelude::Solve;
 use faer::{Mat, Par, Side};
 use serde::{Deserialize, Serialize};
+use std::sync::Mutex;
 
 /// Face of the plate a side mirror is bonded to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -1228,6 +1229,10 @@ pub struct PlateModel {
     /// ζ_k, (3).
     pub zeta: Vec<f64>,
     pub update: Option<UpdateReport>,
+    /// The contact candidates of [`Self::lowest_point_z_m`] (frame T) with every mode's z
+    /// deflection there, n_f values each: fixed body points, so evaluated once here instead
+    /// of in every plant step (the same numbers: same function, same point).
+    contact: Vec<([f64; 3], [f64; MAX_MODES])>,
 }
 
 impl PlateModel {
@@ -1339,7 +1344,7 @@ impl PlateModel {
                 coeffs[i * nf + k] = eig.phi[(i, k)];
             }
         }
-        Ok(PlateModel {
+        let mut model = PlateModel {
             spec: spec.clone(),
             rigid,
             grid: disc.grid,
@@ -1348,7 +1353,44 @@ impl PlateModel {
             omega_rad_s: omega,
             zeta,
             update,
-        })
+            contact: Vec::new(),
+        };
+        model.contact = model
+            .contact_points()
+            .into_iter()
+            .map(|p| {
+                let mut w = [0.0; MAX_MODES];
+                model.mode_component(p, 2, &mut w);
+                (p, w)
+            })
+            .collect();
+        Ok(model)
+    }
+
+    /// The same model as [`Self::new`] of an equal spec built earlier in this process, else
+    /// `new` (and remembered). A co-simulation master that instantiates one plant after
+    /// another (`cargo xtask reproduce` runs 8 per worker process) then solves each distinct
+    /// plate once: the solve is deterministic, so the clone is what `new` would return. Keeps
+    /// the last few specs (a model is ≈ 40 kB).
+    pub fn shared(spec: &PlateSpec) -> Result<Self, String> {
+        static CACHE: Mutex<Vec<PlateModel>> = Mutex::new(Vec::new());
+        const KEEP: usize = 4;
+        let found = {
+            let cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
+            cache.iter().find(|m| m.spec == *spec).cloned()
+        };
+        if let Some(m) = found {
+            return Ok(m);
+        }
+        let m = PlateModel::new(spec)?;
+        let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
+        if !cache.iter().any(|c| c.spec == *spec) {
+            if cache.len() >= KEEP {
+                cache.remove(0);
+            }
+            cache.push(m.clone());
+        }
+        Ok(m)
     }
 
     /// n_f.
@@ -1399,29 +1441,31 @@ impl PlateModel {
     /// the rigid part (~10 µm across the plate) dominates the flexible one (nm–µm), whose
     /// extremes on a free plate sit at the corners for the low modes.
     pub fn lowest_point_z_m(&self, q_r: &[f64; 6], q_f: &[f64]) -> (f64, [f64; 3]) {
-        let (x0, x1, y0, y1) = self.planform_t_m();
-        let (_, zbot) = self.top_and_bottom_z_t_m();
         let r = crate::rigid_body::rotation(q_r[3], q_r[4], q_r[5]);
-        let mut w = [0.0; MAX_MODES];
         let nf = self.n_flexible();
-        // evaluated as the candidates come (no list: this runs in every plant step)
-        let mut best = (f64::INFINITY, [x0, y0, zbot]);
-        let mut consider = |p: [f64; 3]| {
-            self.mode_component(p, 2, &mut w);
+        let mut best = (f64::INFINITY, self.contact[0].0);
+        for (p, w) in &self.contact {
             let flex: f64 = w[..nf].iter().zip(q_f).map(|(a, b)| a * b).sum();
             let z = q_r[2] + r[(2, 0)] * p[0] + r[(2, 1)] * p[1] + r[(2, 2)] * p[2] + flex;
             if z < best.0 {
-                best = (z, p);
+                best = (z, *p);
             }
-        };
-        for p in [
+        }
+        best
+    }
+
+    /// The candidates of [`Self::lowest_point_z_m`] in frame T, in the order they are tried
+    /// (the first of equal heights wins): the bottom corners of the planform, then the outer
+    /// bottom corners of each side mirror.
+    fn contact_points(&self) -> Vec<[f64; 3]> {
+        let (x0, x1, y0, y1) = self.planform_t_m();
+        let (_, zbot) = self.top_and_bottom_z_t_m();
+        let mut points = vec![
             [x0, y0, zbot],
             [x1, y0, zbot],
             [x0, y1, zbot],
             [x1, y1, zbot],
-        ] {
-            consider(p);
-        }
+        ];
         for m in &self.spec.side_mirrors {
             let (lo, hi) = m.offset_range_m(self.spec.length_x_m, self.spec.width_y_m);
             let outer = if lo.abs() > hi.abs() { lo } else { hi };
@@ -1431,17 +1475,17 @@ impl PlateModel {
             match m.face {
                 MirrorFace::PlusX | MirrorFace::MinusX => {
                     let x = outer - self.rigid.com_g_m[0];
-                    consider([x, c[1] - half, z]);
-                    consider([x, c[1] + half, z]);
+                    points.push([x, c[1] - half, z]);
+                    points.push([x, c[1] + half, z]);
                 }
                 MirrorFace::PlusY | MirrorFace::MinusY => {
                     let y = outer - self.rigid.com_g_m[1];
-                    consider([c[0] - half, y, z]);
-                    consider([c[0] + half, y, z]);
+                    points.push([c[0] - half, y, z]);
+                    points.push([c[0] + half, y, z]);
                 }
             }
         }
-        best
+        points
     }
 
     /// z in frame T of the mid-height of layer `index` (0 = magnets: the depth of the magnet
@@ -2384,6 +2428,60 @@ mod tests {
         let mut w = [0.0; 9];
         m.mode_component(pf, 2, &mut w);
         assert!(zf < 0.001 && (zf - (0.001 + 1e-6 * w[0])).abs() < 1e-15);
+    }
+
+    /// The precomputed contact candidates give the heights that evaluating the modes at the
+    /// candidate points gives (bit for bit: the per-step work was only moved to `new`), and
+    /// the lowest of them.
+    #[test]
+    fn contact_check_equals_the_modes_evaluated_at_the_candidates_bit_for_bit() {
+        let m = updated_model();
+        let mut rng = crate::rng::Rng::new(7);
+        let nf = m.n_flexible();
+        for _ in 0..20 {
+            // mm and mrad: the tilt decides which candidate is lowest
+            let q: [f64; 6] = std::array::from_fn(|_| 1e-3 * rng.normal());
+            let qf: Vec<f64> = (0..nf).map(|_| 1e-5 * rng.normal()).collect();
+            let r = crate::rigid_body::rotation(q[3], q[4], q[5]);
+            let mut best = (f64::INFINITY, [0.0; 3]);
+            for p in m.contact_points() {
+                let mut w = [0.0; MAX_MODES];
+                m.mode_component(p, 2, &mut w);
+                let flex: f64 = w[..nf].iter().zip(&qf).map(|(a, b)| a * b).sum();
+                let z = q[2] + r[(2, 0)] * p[0] + r[(2, 1)] * p[1] + r[(2, 2)] * p[2] + flex;
+                if z < best.0 {
+                    best = (z, p);
+                }
+            }
+            let got = m.lowest_point_z_m(&q, &qf);
+            assert_eq!(got.0.to_bits(), best.0.to_bits(), "pose {q:?}");
+            assert_eq!(got.1, best.1);
+        }
+    }
+
+    /// `shared` hands out the model `new` builds (same frequencies, shapes and contact data)
+    /// and a different spec gets its own.
+    #[test]
+    fn shared_model_is_the_model_new_builds_and_is_keyed_by_the_whole_spec() {
+        let spec = PlateSpec {
+            basis_degree: 6,
+            ..PlateSpec::default()
+        };
+        let fresh = PlateModel::new(&spec).unwrap();
+        for _ in 0..2 {
+            let s = PlateModel::shared(&spec).unwrap();
+            assert_eq!(s.omega_rad_s, fresh.omega_rad_s);
+            assert_eq!(s.coeffs, fresh.coeffs);
+            assert_eq!(s.contact, fresh.contact);
+        }
+        let other = PlateSpec {
+            corner_mass_kg: 0.02,
+            ..spec.clone()
+        };
+        let s = PlateModel::shared(&other).unwrap();
+        assert_eq!(s.spec, other);
+        assert_eq!(s.omega_rad_s, PlateModel::new(&other).unwrap().omega_rad_s);
+        assert_ne!(s.omega_rad_s, fresh.omega_rad_s);
     }
 
     #[test]
