@@ -225,8 +225,8 @@ impl Actuation {
         let rt = r.transpose();
         let p = pose.translation();
         let mut clamped = false;
-        // One batched lookup of the connected amplifiers (the tables interleave their memory
-        // accesses), written to the front of `out`, then spread to the amplifiers' columns.
+        // One batched lookup of the connected amplifiers, written to the front of `out`, then
+        // spread to the amplifiers' columns.
         let mut queries = [(Layer::Top, [0.0; 3]); MAX_AMPLIFIERS];
         let mut index = [0usize; MAX_AMPLIFIERS];
         let mut n_active = 0;
@@ -249,7 +249,8 @@ impl Actuation {
             index[n_active] = k;
             n_active += 1;
         }
-        if let Err(e) = tables.eval_many(&queries[..n_active], &mut out[..n_active * n_out]) {
+        // warm: consecutive samples look up (nearly) the same nodes
+        if let Err(e) = tables.eval_many_warm(&queries[..n_active], &mut out[..n_active * n_out]) {
             // name the amplifier: find the first query outside
             let mut col = [0.0; 64];
             for (q, k) in queries[..n_active].iter().zip(&index) {

@@ -1237,6 +1237,28 @@ impl CouplingTables {
     /// `out.len()` must be n_out·queries.len(). Err naming the first query found outside its
     /// grid; `out` is then partly written (unspecified which columns).
     pub fn eval_many(&self, queries: &[(Layer, [f64; 3])], out: &mut [f64]) -> Result<(), String> {
+        self.eval_many_impl(queries, out, true)
+    }
+
+    /// [`Self::eval_many`] without the prefetch, for positions at or next to those of the
+    /// previous call (a time-stepping simulation: the plate moves a few µm per 10 kHz step,
+    /// a 2.08 mm cell in hundreds of steps), whose lines are still in the cache: there the 64
+    /// prefetches per lookup cost more than they save (docs/performance.md: 40 lookups 14.1
+    /// against 21.6 µs, and 0.25 s of CPU in 30 000 closed-loop samples). Same numbers.
+    pub fn eval_many_warm(
+        &self,
+        queries: &[(Layer, [f64; 3])],
+        out: &mut [f64],
+    ) -> Result<(), String> {
+        self.eval_many_impl(queries, out, false)
+    }
+
+    fn eval_many_impl(
+        &self,
+        queries: &[(Layer, [f64; 3])],
+        out: &mut [f64],
+        prefetch: bool,
+    ) -> Result<(), String> {
         let n_out = self.top.n_out;
         if out.len() != n_out * queries.len() {
             return Err(format!(
@@ -1257,7 +1279,9 @@ impl CouplingTables {
             let w = tab
                 .window(d)
                 .map_err(|e| format!("coupling eval_many query {q}: {e}"))?;
-            tab.prefetch(&w);
+            if prefetch {
+                tab.prefetch(&w);
+            }
             Ok(w)
         };
         let empty = || Window {
@@ -1658,16 +1682,26 @@ mod tests {
             })
             .collect();
         let mut many = vec![0.0; n_out * queries.len()];
+        let mut warm = vec![0.0; n_out * queries.len()];
         tables.eval_many(&queries, &mut many).unwrap();
+        tables.eval_many_warm(&queries, &mut warm).unwrap();
         let mut one = vec![0.0; n_out];
         for (q, (layer, d)) in queries.iter().enumerate() {
             tables.eval(*layer, d, &mut one).unwrap();
             assert_eq!(&many[q * n_out..(q + 1) * n_out], &one[..], "query {q}");
+            assert_eq!(
+                &warm[q * n_out..(q + 1) * n_out],
+                &one[..],
+                "warm query {q}"
+            );
         }
         assert!(tables.eval_many(&queries, &mut many[1..]).is_err());
+        assert!(tables.eval_many_warm(&queries, &mut many[1..]).is_err());
         let mut bad = queries.clone();
         bad[7].1[2] = 1.0;
         let e = tables.eval_many(&bad, &mut many).unwrap_err();
+        assert!(e.contains("query 7") && e.contains("Δz"), "{e}");
+        let e = tables.eval_many_warm(&bad, &mut many).unwrap_err();
         assert!(e.contains("query 7") && e.contains("Δz"), "{e}");
     }
 
