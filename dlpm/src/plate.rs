@@ -1690,8 +1690,12 @@ pub struct TopSurfaceTable {
     nx: usize,
     ny: usize,
     nf: usize,
-    /// [(iy·nx + ix)·4·n_f + c·n_f + k], c = w, w_x·dx, w_y·dy, w_xy·dx·dy.
-    data: Vec<f64>,
+    /// Lanes of 4 modes per component: ⌈n_f/4⌉ (the padding lanes are zero).
+    nq: usize,
+    /// [((iy·nx + ix)·4 + c)·nq + q][l] = mode 4q + l, c = w, w_x·dx, w_y·dy, w_xy·dx·dy:
+    /// fixed 4-wide lanes, so the sum over the 16 terms runs as packed multiplies and adds
+    /// (each lane the same operations in the same order as a scalar loop).
+    data: Vec<[f64; 4]>,
 }
 
 impl TopSurfaceTable {
@@ -1699,8 +1703,10 @@ impl TopSurfaceTable {
     pub fn eval(&self, x: f64, y: f64, out: &mut [f64]) {
         let fx = (x - self.x0) / self.dx;
         let fy = (y - self.y0) / self.dy;
-        let ix = (fx.floor().max(0.0) as usize).min(self.nx - 2);
-        let iy = (fy.floor().max(0.0) as usize).min(self.ny - 2);
+        // truncation after the clamp at 0 is floor() there (floor is a libm call without
+        // SSE4.1); NaN clamps to 0 as before
+        let ix = (fx.max(0.0) as usize).min(self.nx - 2);
+        let iy = (fy.max(0.0) as usize).min(self.ny - 2);
         let (u, v) = (fx - ix as f64, fy - iy as f64);
         let herm = |t: f64| {
             let (t2, t3) = (t * t, t * t * t);
@@ -1710,25 +1716,30 @@ impl TopSurfaceTable {
             ]
         };
         let (hu, hv) = (herm(u), herm(v));
-        let nf = self.nf;
-        let out = &mut out[..nf];
-        out.iter_mut().for_each(|o| *o = 0.0);
+        let (nf, nq) = (self.nf, self.nq);
+        let mut acc = [[0.0f64; 4]; MAX_MODES / 4];
+        let acc = &mut acc[..nq];
         for (b, hvb) in hv.iter().enumerate() {
             for (a, hua) in hu.iter().enumerate() {
-                let node = ((iy + b) * self.nx + ix + a) * 4 * nf;
+                let node = ((iy + b) * self.nx + ix + a) * 4 * nq;
                 let wts = [
                     hua[0] * hvb[0],
                     hua[1] * hvb[0],
                     hua[0] * hvb[1],
                     hua[1] * hvb[1],
                 ];
-                for (c, wt) in wts.iter().enumerate() {
-                    let vals = &self.data[node + c * nf..node + (c + 1) * nf];
-                    for (o, val) in out.iter_mut().zip(vals) {
-                        *o += wt * val;
+                let vals = &self.data[node..node + 4 * nq];
+                for (wt, comp) in wts.iter().zip(vals.chunks_exact(nq)) {
+                    for (aq, vq) in acc.iter_mut().zip(comp) {
+                        for l in 0..4 {
+                            aq[l] += wt * vq[l];
+                        }
                     }
                 }
             }
+        }
+        for (k, o) in out[..nf].iter_mut().enumerate() {
+            *o = acc[k / 4][k % 4];
         }
     }
 }
@@ -1747,7 +1758,9 @@ impl PlateModel {
         let (dx, dy) = ((x1 - x0) / (nx - 1) as f64, (y1 - y0) / (ny - 1) as f64);
         let g = &self.grid;
         let nf = self.n_flexible();
-        let mut data = vec![0.0; nx * ny * 4 * nf];
+        let nq = nf.div_ceil(4);
+        let mut data = vec![[0.0; 4]; nx * ny * 4 * nq];
+        let mut vals = [0.0; MAX_MODES];
         for iy in 0..ny {
             for ix in 0..nx {
                 let (x, y) = (x0 + ix as f64 * dx, y0 + iy as f64 * dy);
@@ -1755,16 +1768,15 @@ impl PlateModel {
                 let mut ly = [[0.0; MAX_BASIS]; 2];
                 legendre_into(g.p, g.xi(x), 1.0 / g.half_a, &mut lx);
                 legendre_into(g.p, g.eta(y), 1.0 / g.half_b, &mut ly);
-                let node = (iy * nx + ix) * 4 * nf;
+                let node = (iy * nx + ix) * 4 * nq;
                 let parts = [(0, 0, 1.0), (1, 0, dx), (0, 1, dy), (1, 1, dx * dy)];
                 for (c, (i, j, scale)) in parts.into_iter().enumerate() {
-                    self.accumulate(
-                        W,
-                        &lx[i],
-                        &ly[j],
-                        scale,
-                        &mut data[node + c * nf..node + (c + 1) * nf],
-                    );
+                    let v = &mut vals[..nf];
+                    v.iter_mut().for_each(|x| *x = 0.0);
+                    self.accumulate(W, &lx[i], &ly[j], scale, v);
+                    for (k, x) in v.iter().enumerate() {
+                        data[node + c * nq + k / 4][k % 4] = *x;
+                    }
                 }
             }
         }
@@ -1776,6 +1788,7 @@ impl PlateModel {
             nx,
             ny,
             nf,
+            nq,
             data,
         })
     }
@@ -1800,7 +1813,7 @@ impl EdgeTable {
     pub fn eval(&self, p: [f64; 3], out: &mut [f64]) {
         let along = if self.axis == 0 { p[1] } else { p[0] };
         let f = (along - self.s0) / self.ds;
-        let i = (f.floor().max(0.0) as usize).min(self.n - 2);
+        let i = (f.max(0.0) as usize).min(self.n - 2); // = floor() after the clamp
         let t = f - i as f64;
         let (t2, t3) = (t * t, t * t * t);
         let h = [
