@@ -1716,29 +1716,49 @@ impl TopSurfaceTable {
             ]
         };
         let (hu, hv) = (herm(u), herm(v));
-        let (nf, nq) = (self.nf, self.nq);
-        let mut acc = [[0.0f64; 4]; MAX_MODES / 4];
-        let acc = &mut acc[..nq];
+        let mut wts = [0.0; 16];
+        let mut nodes = [0usize; 4];
         for (b, hvb) in hv.iter().enumerate() {
             for (a, hua) in hu.iter().enumerate() {
-                let node = ((iy + b) * self.nx + ix + a) * 4 * nq;
-                let wts = [
+                let t = 2 * b + a;
+                nodes[t] = ((iy + b) * self.nx + ix + a) * 4 * self.nq;
+                wts[4 * t..4 * t + 4].copy_from_slice(&[
                     hua[0] * hvb[0],
                     hua[1] * hvb[0],
                     hua[0] * hvb[1],
                     hua[1] * hvb[1],
-                ];
-                let vals = &self.data[node..node + 4 * nq];
-                for (wt, comp) in wts.iter().zip(vals.chunks_exact(nq)) {
-                    for (aq, vq) in acc.iter_mut().zip(comp) {
-                        for l in 0..4 {
-                            aq[l] += wt * vq[l];
-                        }
+                ]);
+            }
+        }
+        // fixed lane counts keep the accumulators in registers (n_f = 9: 3 lanes)
+        match self.nq {
+            1 => self.sum_lanes::<1>(&nodes, &wts, out),
+            2 => self.sum_lanes::<2>(&nodes, &wts, out),
+            3 => self.sum_lanes::<3>(&nodes, &wts, out),
+            4 => self.sum_lanes::<4>(&nodes, &wts, out),
+            _ => self.sum_lanes::<{ MAX_MODES / 4 }>(&nodes, &wts, out),
+        }
+    }
+
+    /// out[k] = Σ over the 4 nodes and 4 components (in that order) of weight × value, in
+    /// NQ ≥ nq lanes of 4 modes (the lanes beyond nq stay zero).
+    #[inline(always)]
+    fn sum_lanes<const NQ: usize>(&self, nodes: &[usize; 4], wts: &[f64; 16], out: &mut [f64]) {
+        let nq = self.nq.min(NQ);
+        let mut acc = [[0.0f64; 4]; NQ];
+        for (t, node) in nodes.iter().enumerate() {
+            let vals = &self.data[*node..*node + 4 * self.nq];
+            for c in 0..4 {
+                let wt = wts[4 * t + c];
+                let comp = &vals[c * self.nq..c * self.nq + nq];
+                for (aq, vq) in acc.iter_mut().zip(comp) {
+                    for l in 0..4 {
+                        aq[l] += wt * vq[l];
                     }
                 }
             }
         }
-        for (k, o) in out[..nf].iter_mut().enumerate() {
+        for (k, o) in out[..self.nf].iter_mut().enumerate() {
             *o = acc[k / 4][k % 4];
         }
     }
