@@ -8,12 +8,14 @@
 //! - `contact_check`: the lowest point of the plate (`PlateModel::lowest_point_z_m`, §3.6);
 //! - `readings_34_beams`: 9 + 25 interferometers with noise (`Sensors::read`);
 //! - `propagation`: exact ZOH of the rigid body and 9 modes (`Propagator::step`);
-//! - `plate_model_new`: the plate's Ritz eigen solve (`PlateModel::new`), uncached.
+//! - `plate_model_new`: the plate's Ritz eigen solve (`PlateModel::new`), uncached;
+//! - printed: `Plant::new` (first, later), `NominalModel::reference`, `Controller::new`.
 //!
 //! Run: `DLPM_CACHE_DIR=$PWD/target/dlpm-cache cargo bench -p dlpm --bench plant_parts`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dlpm::actuation::load_tables;
+use dlpm::controller::{Controller, ControllerConfig, NominalModel};
 use dlpm::coupling::TableSpec;
 use dlpm::force::{minimum_norm_currents, DirectModel, Quadrature};
 use dlpm::geometry::{Geometry, Pose};
@@ -127,6 +129,22 @@ fn bench(c: &mut Criterion) {
     time_new("Plant::new (realism on), second (first alive)", &mut keep);
     keep.remove(0);
     time_new("Plant::new (realism on), third (one alive)", &mut keep);
+
+    // The controller FMU's instantiate: the nominal model once per process (the FMU keeps it
+    // in a static), then `Controller::new` per instance.
+    let t = Instant::now();
+    let nominal = NominalModel::reference(None, 2, &|_| {}).expect("nominal model");
+    println!(
+        "NominalModel::reference (controller FMU, once per process): {:.3} s wall",
+        t.elapsed().as_secs_f64()
+    );
+    let t = Instant::now();
+    let ctrl = Controller::new(&ControllerConfig::default(), &nominal).expect("controller");
+    println!(
+        "Controller::new (per controller instance): {:.4} s wall",
+        t.elapsed().as_secs_f64()
+    );
+    black_box(&ctrl);
 }
 
 criterion_group!(benches, bench);
