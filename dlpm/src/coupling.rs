@@ -202,6 +202,15 @@ impl CouplingTable {
         let wx: [f32; 4] = w.ws[0].map(|v| v as f32);
         if bpn == 1 {
             #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU has AVX-512F (checked just above).
+                let acc = unsafe { self.accumulate_one_block_avx512(w) };
+                for (o, a) in out.iter_mut().zip(&acc) {
+                    *o = *a as f64;
+                }
+                return;
+            }
+            #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("avx") {
                 // SAFETY: the CPU has AVX (checked just above).
                 let acc = unsafe { self.accumulate_one_block_avx(w) };
@@ -279,6 +288,19 @@ impl CouplingTable {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
     unsafe fn accumulate_one_block_avx(&self, w: &Window) -> [f32; BLOCK] {
+        self.accumulate_one_block(w)
+    }
+
+    /// [`Self::accumulate_one_block`] compiled for AVX-512F: a node's 16 f32 are one 512-bit
+    /// register, so each term is one multiply and one add for the whole node. Bit-identical to
+    /// the SSE2 and AVX paths for the same reason (same operations per lane, same order, no
+    /// fused multiply-add; tested).
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn accumulate_one_block_avx512(&self, w: &Window) -> [f32; BLOCK] {
         self.accumulate_one_block(w)
     }
 
@@ -1566,7 +1588,7 @@ mod tests {
     /// operations in the same order, no fused multiply-add): a table lookup does not depend
     /// on the CPU it runs on. Random node values, 2000 random windows.
     #[test]
-    fn avx_accumulation_is_bit_identical_to_the_baseline() {
+    fn avx_and_avx512_accumulation_is_bit_identical_to_the_baseline() {
         #[cfg(target_arch = "x86_64")]
         {
             if !std::arch::is_x86_feature_detected!("avx") {
@@ -1601,6 +1623,15 @@ mod tests {
                 // SAFETY: AVX detected above.
                 let avx = unsafe { tab.accumulate_one_block_avx(&w) };
                 assert_eq!(base.map(f32::to_bits), avx.map(f32::to_bits), "at {d:?}");
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    // SAFETY: AVX-512F detected just above.
+                    let avx512 = unsafe { tab.accumulate_one_block_avx512(&w) };
+                    assert_eq!(
+                        base.map(f32::to_bits),
+                        avx512.map(f32::to_bits),
+                        "AVX-512 at {d:?}"
+                    );
+                }
             }
         }
     }
