@@ -202,6 +202,15 @@ impl CouplingTable {
         let wx: [f32; 4] = w.ws[0].map(|v| v as f32);
         if bpn == 1 {
             #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU has AVX-512F (checked just above).
+                let acc = unsafe { self.accumulate_one_block_avx512(w) };
+                for (o, a) in out.iter_mut().zip(&acc) {
+                    *o = *a as f64;
+                }
+                return;
+            }
+            #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("avx") {
                 // SAFETY: the CPU has AVX (checked just above).
                 let acc = unsafe { self.accumulate_one_block_avx(w) };
@@ -279,6 +288,19 @@ impl CouplingTable {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
     unsafe fn accumulate_one_block_avx(&self, w: &Window) -> [f32; BLOCK] {
+        self.accumulate_one_block(w)
+    }
+
+    /// [`Self::accumulate_one_block`] compiled for AVX-512F: a node's 16 f32 are one 512-bit
+    /// register, so each term is one multiply and one add for the whole node. Bit-identical to
+    /// the SSE2 and AVX paths for the same reason (same operations per lane, same order, no
+    /// fused multiply-add; tested).
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn accumulate_one_block_avx512(&self, w: &Window) -> [f32; BLOCK] {
         self.accumulate_one_block(w)
     }
 
@@ -1237,6 +1259,28 @@ impl CouplingTables {
     /// `out.len()` must be n_out·queries.len(). Err naming the first query found outside its
     /// grid; `out` is then partly written (unspecified which columns).
     pub fn eval_many(&self, queries: &[(Layer, [f64; 3])], out: &mut [f64]) -> Result<(), String> {
+        self.eval_many_impl(queries, out, true)
+    }
+
+    /// [`Self::eval_many`] without the prefetch, for positions at or next to those of the
+    /// previous call (a time-stepping simulation: the plate moves a few µm per 10 kHz step,
+    /// a 2.08 mm cell in hundreds of steps), whose lines are still in the cache: there the 64
+    /// prefetches per lookup cost more than they save (docs/performance.md: 40 lookups 14.1
+    /// against 21.6 µs, and 0.25 s of CPU in 30 000 closed-loop samples). Same numbers.
+    pub fn eval_many_warm(
+        &self,
+        queries: &[(Layer, [f64; 3])],
+        out: &mut [f64],
+    ) -> Result<(), String> {
+        self.eval_many_impl(queries, out, false)
+    }
+
+    fn eval_many_impl(
+        &self,
+        queries: &[(Layer, [f64; 3])],
+        out: &mut [f64],
+        prefetch: bool,
+    ) -> Result<(), String> {
         let n_out = self.top.n_out;
         if out.len() != n_out * queries.len() {
             return Err(format!(
@@ -1257,7 +1301,9 @@ impl CouplingTables {
             let w = tab
                 .window(d)
                 .map_err(|e| format!("coupling eval_many query {q}: {e}"))?;
-            tab.prefetch(&w);
+            if prefetch {
+                tab.prefetch(&w);
+            }
             Ok(w)
         };
         let empty = || Window {
@@ -1542,7 +1588,7 @@ mod tests {
     /// operations in the same order, no fused multiply-add): a table lookup does not depend
     /// on the CPU it runs on. Random node values, 2000 random windows.
     #[test]
-    fn avx_accumulation_is_bit_identical_to_the_baseline() {
+    fn avx_and_avx512_accumulation_is_bit_identical_to_the_baseline() {
         #[cfg(target_arch = "x86_64")]
         {
             if !std::arch::is_x86_feature_detected!("avx") {
@@ -1577,6 +1623,15 @@ mod tests {
                 // SAFETY: AVX detected above.
                 let avx = unsafe { tab.accumulate_one_block_avx(&w) };
                 assert_eq!(base.map(f32::to_bits), avx.map(f32::to_bits), "at {d:?}");
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    // SAFETY: AVX-512F detected just above.
+                    let avx512 = unsafe { tab.accumulate_one_block_avx512(&w) };
+                    assert_eq!(
+                        base.map(f32::to_bits),
+                        avx512.map(f32::to_bits),
+                        "AVX-512 at {d:?}"
+                    );
+                }
             }
         }
     }
@@ -1658,16 +1713,26 @@ mod tests {
             })
             .collect();
         let mut many = vec![0.0; n_out * queries.len()];
+        let mut warm = vec![0.0; n_out * queries.len()];
         tables.eval_many(&queries, &mut many).unwrap();
+        tables.eval_many_warm(&queries, &mut warm).unwrap();
         let mut one = vec![0.0; n_out];
         for (q, (layer, d)) in queries.iter().enumerate() {
             tables.eval(*layer, d, &mut one).unwrap();
             assert_eq!(&many[q * n_out..(q + 1) * n_out], &one[..], "query {q}");
+            assert_eq!(
+                &warm[q * n_out..(q + 1) * n_out],
+                &one[..],
+                "warm query {q}"
+            );
         }
         assert!(tables.eval_many(&queries, &mut many[1..]).is_err());
+        assert!(tables.eval_many_warm(&queries, &mut many[1..]).is_err());
         let mut bad = queries.clone();
         bad[7].1[2] = 1.0;
         let e = tables.eval_many(&bad, &mut many).unwrap_err();
+        assert!(e.contains("query 7") && e.contains("Δz"), "{e}");
+        let e = tables.eval_many_warm(&bad, &mut many).unwrap_err();
         assert!(e.contains("query 7") && e.contains("Δz"), "{e}");
     }
 
