@@ -23,6 +23,7 @@ within about +-55 mm), starting `motion_start_s` into the capture.
 import json
 import math
 import multiprocessing
+import os
 import pathlib
 import subprocess
 import time
@@ -202,6 +203,11 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
     out_dir = pathlib.Path(out_dir)
     csv_dir = out_dir / "traces"
     csv_dir.mkdir(parents=True, exist_ok=True)
+    # One BLAS thread per worker: the workers are the parallelism, and an OpenBLAS pool (numpy's
+    # and scipy's each) would spin on the same 2 cores after every lstsq of the post-processing.
+    # The spawned workers read these when they import numpy; this process's numpy is loaded.
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
     # the workers start (interpreter, numpy, fmpy) while the modal choice is computed
     pool = multiprocessing.get_context("spawn").Pool(workers)
     try:
