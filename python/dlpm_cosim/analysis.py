@@ -42,7 +42,11 @@ def deformation(z, x, y, fs):
 
 def e_l2(z, x, y, fs):
     """Eq. (14): sqrt(sum_i ||y_i||^2 / (25 N)) of the processed signals, in the unit of z."""
-    d = deformation(z, x, y, fs)
+    return e_l2_of(deformation(z, x, y, fs))
+
+
+def e_l2_of(d):
+    """Eq. (14) of signals already processed by `deformation`."""
     n, m = d.shape
     return float(np.sqrt(np.sum(d**2) / (m * n)))
 
@@ -61,4 +65,9 @@ def static_deformation(z, x, y):
 
 def worst_case_map(z, x, y, fs):
     """Per beam the largest |deformation| over the run (what Figs. 6 and 7 plot)."""
-    return np.max(np.abs(deformation(z, x, y, fs)), axis=0)
+    return worst_case_map_of(deformation(z, x, y, fs))
+
+
+def worst_case_map_of(d):
+    """`worst_case_map` of signals already processed by `deformation`."""
+    return np.max(np.abs(d), axis=0)

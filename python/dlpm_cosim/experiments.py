@@ -78,8 +78,9 @@ def _run_one(job):
            "cpu_s": time.process_time() - cpu0}
     if r.error is None:
         z = r["zaux"][n0:]
-        out["e_l2_nm"] = analysis.e_l2(z, AUX_X, AUX_Y, FS) * 1e9
-        out["worst_map_nm"] = (analysis.worst_case_map(z, AUX_X, AUX_Y, FS) * 1e9).tolist()
+        d = analysis.deformation(z, AUX_X, AUX_Y, FS)  # once: 0.23 s of CPU per run
+        out["e_l2_nm"] = analysis.e_l2_of(d) * 1e9
+        out["worst_map_nm"] = (analysis.worst_case_map_of(d) * 1e9).tolist()
         out["static_nm"] = analysis.static_deformation(z, AUX_X, AUX_Y) * 1e9
         err = r["qhat"][n0:] - r["r"][n0:]
         out["rms_error_qhat_minus_r"] = np.sqrt(np.mean(err**2, axis=0)).tolist()
