@@ -18,7 +18,14 @@ auxiliary z signals of the capture are post-processed by `analysis` (mean, plane
 
 Motion: a 0.1 m fourth-order move along x (v 0.05 m/s, a 1 m/s^2, j 40 m/s^3, s 4000 m/s^4:
 2.085 s) from x = -0.05 to +0.05 m at the mode's y (the auxiliary grid stays on the top mirror
-within about +-55 mm), starting `motion_start_s` into the capture.
+within about +-55 mm), starting `motion_start_s` into the capture. The motion runs (except the
+rigid-body baseline) add a feedforward learned beforehand by `dlpm ilc` (iterative learning
+control on the in-process loop, one trial; `LEARNED_FROM`, docs/controller.md section 9): the
+paper's controller alone leaves 8-13 um of force-ripple tracking error during the move with
+the realism on, the learned feedforward 40-80 nm.
+
+Jobs run in a pool of worker processes (`_schedule`: dependencies, costliest ready job first);
+each worker has one BLAS thread.
 """
 import json
 import math
