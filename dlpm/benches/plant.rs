@@ -8,14 +8,15 @@
 //!
 //! Run: `cargo bench -p dlpm --bench plant`.
 
+mod common;
+
 use criterion::{criterion_group, criterion_main, Criterion};
 use dlpm::actuation::load_tables;
 use dlpm::coupling::TableSpec;
-use dlpm::force::{minimum_norm_currents, DirectModel, Quadrature};
-use dlpm::geometry::{Geometry, Pose};
-use dlpm::plant::{Plant, PlantConfig, PlantInputs, Realism, N_AMPLIFIERS};
+use dlpm::force::{DirectModel, Quadrature};
+use dlpm::geometry::Geometry;
+use dlpm::plant::{Plant, PlantConfig, PlantInputs, Realism};
 use dlpm::plate::{PlateModel, PlateSpec};
-use nalgebra::DMatrix;
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
@@ -34,22 +35,7 @@ fn bench(c: &mut Criterion) {
         ..PlantConfig::default()
     };
     let mut plant = Plant::from_parts(config, g.clone(), plate, tables).expect("plant");
-    let q0 = plant.state().plate.q_r;
-    let sel: Vec<i32> = g
-        .coils
-        .selection(&Pose::from_array(q0))
-        .iter()
-        .map(|s| *s as i32)
-        .collect();
-    let n = plant.actuation().n_out();
-    let mut gamma = vec![0.0; n * N_AMPLIFIERS];
-    plant
-        .actuation()
-        .gamma(plant.tables(), &q0, &sel, &mut gamma)
-        .expect("gamma");
-    let mr = DMatrix::from_fn(6, N_AMPLIFIERS, |r, k| gamma[k * n + r]);
-    let weight = plant.plate().rigid.mass_kg * 9.80665;
-    let i_lev = minimum_norm_currents(&mr, &[0.0, 0.0, weight, 0.0, 0.0, 0.0]).expect("currents");
+    let common::Hover { sel, i_lev, .. } = common::hover(&plant, &g);
     let start = plant.state().clone();
     let mut k = 0u64;
     c.bench_function("plant step: 40 coils (tables), 9 modes, 34 beams", |b| {

@@ -13,17 +13,18 @@
 //!
 //! Run: `DLPM_CACHE_DIR=$PWD/target/dlpm-cache cargo bench -p dlpm --bench plant_parts`.
 
+mod common;
+
 use criterion::{criterion_group, criterion_main, Criterion};
 use dlpm::actuation::load_tables;
 use dlpm::controller::{Controller, ControllerConfig, NominalModel};
 use dlpm::coupling::TableSpec;
-use dlpm::force::{minimum_norm_currents, DirectModel, Quadrature};
-use dlpm::geometry::{Geometry, Pose};
-use dlpm::plant::{Plant, PlantConfig, Realism, N_AMPLIFIERS};
+use dlpm::force::{DirectModel, Quadrature};
+use dlpm::geometry::Geometry;
+use dlpm::plant::{Plant, PlantConfig, Realism};
 use dlpm::plate::{PlateModel, PlateSpec};
 use dlpm::propagation::{PlateState, Propagator};
 use dlpm::sensors::{Readings, Sensors};
-use nalgebra::DMatrix;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -42,22 +43,13 @@ fn bench(c: &mut Criterion) {
     };
     let plant =
         Plant::from_parts(config.clone(), g.clone(), plate.clone(), tables.clone()).expect("plant");
-    let q0 = plant.state().plate.q_r;
-    let sel: Vec<i32> = g
-        .coils
-        .selection(&Pose::from_array(q0))
-        .iter()
-        .map(|s| *s as i32)
-        .collect();
+    let common::Hover {
+        q0,
+        sel,
+        mut gamma,
+        i_lev,
+    } = common::hover(&plant, &g);
     let n = plant.actuation().n_out();
-    let mut gamma = vec![0.0; n * N_AMPLIFIERS];
-    plant
-        .actuation()
-        .gamma(plant.tables(), &q0, &sel, &mut gamma)
-        .expect("gamma");
-    let mr = DMatrix::from_fn(6, N_AMPLIFIERS, |r, k| gamma[k * n + r]);
-    let weight = plant.plate().rigid.mass_kg * 9.80665;
-    let i_lev = minimum_norm_currents(&mr, &[0.0, 0.0, weight, 0.0, 0.0, 0.0]).expect("currents");
     let mut acc = vec![0.0; n];
     plant.actuation().apply_into(&gamma, &i_lev, &mut acc);
     let mut wrench = [0.0; 6];

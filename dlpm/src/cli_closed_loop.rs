@@ -53,27 +53,52 @@ pub struct ClosedLoopArgs {
     pub json: bool,
 }
 
-pub fn closed_loop(a: &ClosedLoopArgs) -> Result<String, String> {
+/// The two configurations of a scenario given on the command line (`closed-loop`, `ilc`): the
+/// plate at (x, y) in the stator frame at the nominal gap, the plant's seed and realism, then
+/// the `--plant` keys; the controller's set-point (x, y) over `ctrl_base`, then the
+/// `--controller` keys.
+pub fn scenario_configs(
+    x: f64,
+    y: f64,
+    seed: u64,
+    realism: bool,
+    plant_json: &str,
+    ctrl_base: ControllerConfig,
+    ctrl_json: &str,
+) -> Result<(PlantConfig, ControllerConfig), String> {
     let g = Geometry::reference();
-    let mut plant = PlantConfig {
-        initial_pose: g.nominal_pose(a.x, a.y).to_array(),
-        seed: a.seed,
-        realism: if a.realism {
+    let plant = PlantConfig {
+        initial_pose: g.nominal_pose(x, y).to_array(),
+        seed,
+        realism: if realism {
             Realism::typical()
         } else {
             Realism::off()
         },
         ..PlantConfig::default()
     };
-    plant =
-        crate::config::apply_text(&plant, &a.plant, false).map_err(|e| format!("--plant: {e}"))?;
+    let plant = crate::config::apply_text(&plant, plant_json, false)
+        .map_err(|e| format!("--plant: {e}"))?;
     let mut ctrl = ControllerConfig {
-        x_ref: a.x,
-        y_ref: a.y,
-        ..ControllerConfig::default()
+        x_ref: x,
+        y_ref: y,
+        ..ctrl_base
     };
-    ctrl.apply_overrides(&a.controller, false)
+    ctrl.apply_overrides(ctrl_json, false)
         .map_err(|e| format!("--controller: {e}"))?;
+    Ok((plant, ctrl))
+}
+
+pub fn closed_loop(a: &ClosedLoopArgs) -> Result<String, String> {
+    let (mut plant, mut ctrl) = scenario_configs(
+        a.x,
+        a.y,
+        a.seed,
+        a.realism,
+        &a.plant,
+        ControllerConfig::default(),
+        &a.controller,
+    )?;
     if let Some(p) = &a.controller_file {
         ctrl.apply_file(p)
             .map_err(|e| format!("--controller-file: {e}"))?;

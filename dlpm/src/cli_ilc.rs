@@ -11,12 +11,11 @@
 
 use crate::closed_loop::{run_plant, start_at_set_point, Sample, Span};
 use crate::controller::{ControllerConfig, NominalModel};
-use crate::geometry::Geometry;
 use crate::learning::{
     update, IlcParams, LearnedFeedforward, TrialRecord, CUTOFF_DEFAULT_HZ, GAIN_DEFAULT,
     ORDER_DEFAULT, TAIL_HOLD_DEFAULT_S,
 };
-use crate::plant::{Plant, PlantConfig, Realism};
+use crate::plant::{Plant, PlantConfig};
 use crate::trajectory::{Bounds, Profile};
 use serde::Serialize;
 
@@ -305,27 +304,18 @@ pub fn learn(
 }
 
 pub fn ilc(a: &IlcArgs) -> Result<String, String> {
-    let g = Geometry::reference();
-    let mut plant = PlantConfig {
-        initial_pose: g.nominal_pose(a.x, a.y).to_array(),
-        seed: a.seed,
-        realism: if a.realism {
-            Realism::typical()
-        } else {
-            Realism::off()
+    let (plant, mut ctrl) = crate::cli_closed_loop::scenario_configs(
+        a.x,
+        a.y,
+        a.seed,
+        a.realism,
+        &a.plant,
+        ControllerConfig {
+            traj_dx: 0.1,
+            ..ControllerConfig::default()
         },
-        ..PlantConfig::default()
-    };
-    plant =
-        crate::config::apply_text(&plant, &a.plant, false).map_err(|e| format!("--plant: {e}"))?;
-    let mut ctrl = ControllerConfig {
-        x_ref: a.x,
-        y_ref: a.y,
-        traj_dx: 0.1,
-        ..ControllerConfig::default()
-    };
-    ctrl.apply_overrides(&a.controller, false)
-        .map_err(|e| format!("--controller: {e}"))?;
+        &a.controller,
+    )?;
     if ctrl.learned_ff.is_some() {
         return Err("--controller: learned_ff is what dlpm ilc learns; give none".into());
     }
@@ -463,14 +453,9 @@ pub fn ilc(a: &IlcArgs) -> Result<String, String> {
 mod tests {
     use super::*;
     use crate::actuation::{strongest_modal_coupling, Actuation};
-    use std::sync::OnceLock;
+    use crate::plant::Realism;
 
-    fn nominal() -> &'static NominalModel {
-        static M: OnceLock<NominalModel> = OnceLock::new();
-        M.get_or_init(|| {
-            NominalModel::reference(None, 2, &|s| eprintln!("{s}")).expect("nominal tables")
-        })
-    }
+    use crate::controller::nominal_for_tests as nominal;
 
     /// y of mode 1's plate position by the experiments' rule (highest computed coupling,
     /// DESIGN.md §6; `dlpm coupling --modal-choice` gives (0, −0.02) m).

@@ -221,14 +221,8 @@ mod tests {
     use super::*;
     use crate::estimation::MetrologyOffset;
     use crate::plant::Realism;
-    use std::sync::OnceLock;
 
-    fn nominal() -> &'static NominalModel {
-        static M: OnceLock<NominalModel> = OnceLock::new();
-        M.get_or_init(|| {
-            NominalModel::reference(None, 2, &|s| eprintln!("{s}")).expect("nominal tables")
-        })
-    }
+    use crate::controller::nominal_for_tests as nominal;
 
     /// Standstill on the switching line x = 0 with the unknown metrology offset of §3.7 (so Γ̂
     /// is evaluated 0.14 mm off and the two copies of an amplifier carry different model

@@ -883,6 +883,16 @@ impl Controller {
     }
 }
 
+/// The full nominal model and tables, loaded (or built, ~90 s the first time, then cached in
+/// `actuation::cache_dir()`) once per test binary, for the tests of every module.
+#[cfg(test)]
+pub(crate) fn nominal_for_tests() -> &'static NominalModel {
+    static M: std::sync::OnceLock<NominalModel> = std::sync::OnceLock::new();
+    M.get_or_init(|| {
+        NominalModel::reference(None, 2, &|s| eprintln!("{s}")).expect("nominal model and tables")
+    })
+}
+
 #[cfg(test)]
 // Index loops over several pose arrays at once read like the claims they check.
 #[allow(clippy::needless_range_loop)]
@@ -891,17 +901,8 @@ mod tests {
     use crate::propagation::{PlateState, Propagator};
     use crate::rng::Rng;
     use crate::sensors::Readings;
-    use std::sync::OnceLock;
 
-    /// The full nominal model and tables, loaded (or built, ~90 s the first time, then cached
-    /// in `actuation::cache_dir()`) once per test binary.
-    fn nominal() -> &'static NominalModel {
-        static M: OnceLock<NominalModel> = OnceLock::new();
-        M.get_or_init(|| {
-            NominalModel::reference(None, 2, &|s| eprintln!("{s}"))
-                .expect("nominal model and tables")
-        })
-    }
+    use super::nominal_for_tests as nominal;
 
     /// Noise-free beams, no table tilt, the auxiliary grid shrunk to ±20 mm: the default
     /// ±120 mm grid leaves the top mirror beyond ~±40 mm of stroke and `read_exact` then
