@@ -35,6 +35,21 @@ def below_band(e, fs, order=4):
     return signal.sosfiltfilt(sos, e, axis=0)
 
 
+EDGE_S = 0.05
+
+
+def peak_below_band(e, fs, edge_s=EDGE_S):
+    """Per column the peak |below_band(e)| without the first and last `edge_s` seconds: there
+    the forward-backward filter starts from its padding, and a resonance in e leaves a
+    transient (measured: a 1 um oscillation at 226.5 Hz gave 0.73 um in the first samples,
+    0.27 um from 20 ms on; the 100 Hz filter's impulse response has decayed by then)."""
+    n = int(round(edge_s * fs))
+    low = below_band(e, fs)
+    if low.shape[0] <= 2 * n:
+        raise ValueError(f"peak_below_band: {low.shape[0]} samples, need more than 2 x {n} (edge_s = {edge_s} s)")
+    return np.max(np.abs(low[n : low.shape[0] - n]), axis=0)
+
+
 def deformation(z, x, y, fs):
     """The processed deformation signals (N, 25): mean and plane removed, band-passed."""
     return band_pass(remove_mean_and_plane(z, x, y), fs)

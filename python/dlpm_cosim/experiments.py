@@ -92,7 +92,7 @@ def _run_one(job):
         err = r["qhat"][n0:] - r["r"][n0:]
         out["rms_error_qhat_minus_r"] = np.sqrt(np.mean(err**2, axis=0)).tolist()
         out["peak_error_qhat_minus_r"] = np.max(np.abs(err), axis=0).tolist()
-        out["peak_error_below_100hz"] = np.max(np.abs(analysis.below_band(err, FS)), axis=0).tolist()
+        out["peak_error_below_100hz"] = analysis.peak_below_band(err, FS).tolist()
         out["t"] = r.t[n0:][:: 10].tolist()
         out["r_x"] = r["r"][n0:, 0][:: 10].tolist()
     return out
@@ -338,7 +338,7 @@ def format_tables(t):
 def format_tracking(t):
     """The rigid-body tracking of every run (capture window): RMS and peak of q̂ - r in x, y, z,
     against the issue's bars (standstill Exp. 1: < 10 nm RMS per translation; motion: peak
-    < 1 um), for motion also the peak of its part below 100 Hz (`analysis.below_band`: without
+    < 1 um), for motion also the peak of its part below 100 Hz (`analysis.peak_below_band`: without
     the modes the interferometers see, which Exp. 2 drives at resonance), and the learning trials of the motion runs' learned feedforward."""
     learned = t.get("settings", {}).get("learn_trials", 0) > 0
     lines = ["rigid-body tracking over the capture, q̂ - r:",
