@@ -131,6 +131,22 @@ pub struct TrialReport {
     pub wall_s: f64,
 }
 
+impl TrialReport {
+    /// One line: RMS and peak of q̂ − r in x, y, z (nm) and the CPU time.
+    pub fn line(&self) -> String {
+        format!(
+            "rms q̂−r x y z {:8.1} {:8.1} {:8.1} nm  peak {:8.1} {:8.1} {:8.1} nm  cpu {:.2} s",
+            self.rms_error[0] * 1e9,
+            self.rms_error[1] * 1e9,
+            self.rms_error[2] * 1e9,
+            self.peak_error[0] * 1e9,
+            self.peak_error[1] * 1e9,
+            self.peak_error[2] * 1e9,
+            self.cpu_s
+        )
+    }
+}
+
 /// What `dlpm ilc` reports.
 #[derive(Clone, Debug, Serialize)]
 pub struct IlcReport {
@@ -265,10 +281,9 @@ pub fn trial(
 
 /// [m m m I_xx I_yy I_zz] of the controller's rigid-body model, kg and kg·m².
 pub fn plant_gains(model: &NominalModel) -> [f64; 6] {
-    let mp = model.geometry.plate.mass_properties();
-    let m = mp.mass_kg;
-    let i = mp.inertia_kg_m2;
-    [m, m, m, i[(0, 0)], i[(1, 1)], i[(2, 2)]]
+    // the sample time and crossover do not enter the gains
+    crate::feedback::ControllerSpec::for_plate(&model.geometry.plate, crate::feedback::TS_S, 9.5)
+        .plant_gains()
 }
 
 /// The learning: `trials` runs of `ctrl` (t_move = `settle_s`), each followed by an update.
@@ -365,20 +380,8 @@ pub fn ilc(a: &IlcArgs) -> Result<String, String> {
     let log = |m: &str| eprintln!("dlpm: {m}");
     let model = NominalModel::reference(None, 2, &log)?;
     let machine = Machine::new(plant, &log)?;
-    let line = |r: &TrialReport| {
-        format!(
-            "rms q̂−r x y z {:8.1} {:8.1} {:8.1} nm  peak {:8.1} {:8.1} {:8.1} nm  cpu {:.2} s",
-            r.rms_error[0] * 1e9,
-            r.rms_error[1] * 1e9,
-            r.rms_error[2] * 1e9,
-            r.peak_error[0] * 1e9,
-            r.peak_error[1] * 1e9,
-            r.peak_error[2] * 1e9,
-            r.cpu_s
-        )
-    };
     let progress =
-        |r: &TrialReport| eprintln!("dlpm: ilc trial {}/{}: {}", r.trial, a.trials, line(r));
+        |r: &TrialReport| eprintln!("dlpm: ilc trial {}/{}: {}", r.trial, a.trials, r.line());
     let (learned, trials) = learn(
         &machine, a.seed, &ctrl, &model, &params, &window, a.trials, &progress,
     )?;
@@ -394,7 +397,7 @@ pub fn ilc(a: &IlcArgs) -> Result<String, String> {
         eprintln!(
             "dlpm: ilc check (noise seed {seed}, t_move {} s): {}",
             c.t_move,
-            line(&r)
+            r.line()
         );
         Some(r)
     };
@@ -433,14 +436,14 @@ pub fn ilc(a: &IlcArgs) -> Result<String, String> {
         a.settle
     );
     for r in &report.trials {
-        o += &format!("  trial {:2}: {}\n", r.trial, line(r));
+        o += &format!("  trial {:2}: {}\n", r.trial, r.line());
     }
     if let Some(r) = &report.check {
         o += &format!(
             "  check (noise seed {}, t_move {} s): {}\n",
             r.noise_seed,
             r.t_move_s,
-            line(r)
+            r.line()
         );
     }
     if let Some(p) = &report.out {
@@ -506,19 +509,7 @@ mod tests {
             from_after_move_s: -LEAD_IN_DEFAULT_S,
             to_after_move_s: after,
         };
-        let show = |r: &TrialReport| {
-            println!(
-                "trial {}: peak x y z {:.1} {:.1} {:.1} nm, rms {:.1} {:.1} {:.1} nm, cpu {:.2} s",
-                r.trial,
-                r.peak_error[0] * 1e9,
-                r.peak_error[1] * 1e9,
-                r.peak_error[2] * 1e9,
-                r.rms_error[0] * 1e9,
-                r.rms_error[1] * 1e9,
-                r.rms_error[2] * 1e9,
-                r.cpu_s
-            )
-        };
+        let show = |r: &TrialReport| println!("trial {}: {}", r.trial, r.line());
         let (f, reports) = learn(&machine, 1, &ctrl, m, &params, &window, trials, &show).unwrap();
         let check_cfg = ControllerConfig {
             t_move: settle + 1.0,

@@ -35,7 +35,7 @@ use crate::commutation::{
 };
 use crate::coupling::{CouplingTables, TableSpec};
 use crate::estimation::{Estimator, MetrologyOffset};
-use crate::feedback::{ControllerSpec, Feedback, LoopShape, FEEDFORWARD_LEAD_SAMPLES, TS_S};
+use crate::feedback::{ControllerSpec, Feedback, FEEDFORWARD_LEAD_SAMPLES, TS_S};
 use crate::force::{DirectModel, Quadrature};
 use crate::geometry::{Geometry, Pose};
 use crate::learning::LearnedFeedforward;
@@ -561,15 +561,11 @@ impl Controller {
                 .check(&pose, com_height)
                 .map_err(|e| format!("config keys {what}: {e}"))?;
         }
-        let mp = g.plate.mass_properties();
-        let i = mp.inertia_kg_m2;
-        let feedback = Feedback::new(&ControllerSpec {
-            ts_s: cfg.ts_s,
-            bandwidth_hz: cfg.bandwidth,
-            mass_kg: mp.mass_kg,
-            inertia_kg_m2: [i[(0, 0)], i[(1, 1)], i[(2, 2)]],
-            shape: LoopShape::default(),
-        })
+        let feedback = Feedback::new(&ControllerSpec::for_plate(
+            &g.plate,
+            cfg.ts_s,
+            cfg.bandwidth,
+        ))
         .map_err(|e| format!("config key bandwidth = {} Hz: {e}", cfg.bandwidth))?;
         // The estimator needs only the beams and the mirror planes; no surface tables.
         let layout = SensorLayout {

@@ -86,24 +86,31 @@ pub struct ControllerSpec {
 }
 
 impl Default for ControllerSpec {
-    /// Mass and principal inertias of the reference plate, computed by the geometry from its
-    /// volumes and densities (`geometry::MagnetPlate::mass_properties`).
+    /// The reference plate at T_s = 100 µs and 9.5 Hz.
     fn default() -> Self {
-        let mp = crate::geometry::Geometry::reference()
-            .plate
-            .mass_properties();
+        ControllerSpec::for_plate(&crate::geometry::Geometry::reference().plate, TS_S, 9.5)
+    }
+}
+
+impl ControllerSpec {
+    /// Loops for `plate`: its mass and principal inertias, computed by the geometry from its
+    /// volumes and densities (`geometry::MagnetPlate::mass_properties`).
+    pub fn for_plate(
+        plate: &crate::geometry::MagnetPlate,
+        ts_s: f64,
+        bandwidth_hz: f64,
+    ) -> ControllerSpec {
+        let mp = plate.mass_properties();
         let i = mp.inertia_kg_m2;
         ControllerSpec {
-            ts_s: TS_S,
-            bandwidth_hz: 9.5,
+            ts_s,
+            bandwidth_hz,
             mass_kg: mp.mass_kg,
             inertia_kg_m2: [i[(0, 0)], i[(1, 1)], i[(2, 2)]],
             shape: LoopShape::default(),
         }
     }
-}
 
-impl ControllerSpec {
     /// Plant gain of each DOF in pose order: m, m, m, I_xx, I_yy, I_zz.
     pub fn plant_gains(&self) -> [f64; 6] {
         let [ixx, iyy, izz] = self.inertia_kg_m2;
