@@ -69,7 +69,31 @@ fn run(cmd: &mut Command) -> Result<(), String> {
 fn cargo() -> Command {
     let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
     c.current_dir(root());
+    if let Some(driver) = LINT_IN_BUILD.get() {
+        c.env("RUSTC_WORKSPACE_WRAPPER", driver)
+            .env("CLIPPY_ARGS", CLIPPY_DENY_WARNINGS);
+    }
     c
+}
+
+/// `test` lints while it builds: clippy-driver (rustc plus clippy's lints; what `cargo clippy`
+/// runs, but here with code generation) as the compiler of the workspace's own crates, for every
+/// cargo call of `test`. A separate `cargo clippy` type-checks the whole dependency tree once
+/// more in check mode: 290 of the 1215 s of a fresh-clone CI run here. Set once, by `test`.
+static LINT_IN_BUILD: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+
+/// `-D warnings` in the form cargo-clippy hands it to clippy-driver.
+const CLIPPY_DENY_WARNINGS: &str = "-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__";
+
+/// clippy-driver of the toolchain that runs this cargo (beside its `cargo` binary), if any.
+fn clippy_driver() -> Option<PathBuf> {
+    let cargo = PathBuf::from(std::env::var_os("CARGO")?);
+    let driver = cargo.with_file_name("clippy-driver");
+    let ok = Command::new(&driver)
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    ok.then_some(driver)
 }
 
 /// Build the cdylibs and zip the FMUs into `out_dir`. Returns the FMU paths.
@@ -265,6 +289,10 @@ fn model_descriptions() -> Result<(), String> {
 
 /// `.venv` with the pinned requirements; reinstalled only when the requirements change.
 fn venv() -> Result<PathBuf, String> {
+    // `test` sets it up on a thread while `dist` may ask for it too: one at a time, so the
+    // second caller finds it installed.
+    static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let venv = root().join(".venv");
     let py = venv.join("bin/python");
     if !py.exists() {
@@ -292,15 +320,26 @@ fn venv() -> Result<PathBuf, String> {
 
 fn test() -> Result<(), String> {
     run(cargo().args(["fmt", "--all", "--check"]))?;
-    run(cargo().args([
-        "clippy",
-        "--workspace",
-        "--all-targets",
-        "--quiet",
-        "--",
-        "-D",
-        "warnings",
-    ]))?;
+    // The pinned .venv (pip: downloads, mostly waiting) while the Rust side builds and tests.
+    let venv_job = std::thread::spawn(venv);
+    match clippy_driver() {
+        Some(driver) => {
+            eprintln!(
+                "xtask: linting during the build (clippy-driver {}, -D warnings)",
+                driver.display()
+            );
+            let _ = LINT_IN_BUILD.set(driver);
+        }
+        None => run(cargo().args([
+            "clippy",
+            "--workspace",
+            "--all-targets",
+            "--quiet",
+            "--",
+            "-D",
+            "warnings",
+        ]))?,
+    }
     // The default coupling tables first (built once, ~90 s, then cached), so that the Rust
     // tests that need them load instead of each building their own.
     // (the same selection as `cargo test --workspace` and `dist --dev`: nothing is built twice)
@@ -316,9 +355,11 @@ fn test() -> Result<(), String> {
     // also builds the `dlpm` CLI the Python tests call.
     let fmu_dir = root().join("target/fmu-test");
     dist(false, &fmu_dir, true, true)?;
-    let py = venv()?;
+    let py = venv_job
+        .join()
+        .map_err(|_| "the .venv set-up thread panicked".to_string())??;
     let st = Command::new(&py)
-        .args(["-m", "pytest", "-q", "tests"])
+        .args(["-m", "pytest", "-q", "-n", &pytest_workers(), "tests"])
         .current_dir(root())
         .env("DLPM_BIN", root().join("target/debug/dlpm"))
         .env("DLPM_DIST", &fmu_dir)
@@ -332,6 +373,13 @@ fn test() -> Result<(), String> {
         return Err(format!("pytest failed ({st})"));
     }
     Ok(())
+}
+
+/// pytest-xdist workers: one per core, at most 4 (each loads its own FMUs and tables).
+fn pytest_workers() -> String {
+    std::thread::available_parallelism()
+        .map_or(1, |n| n.get().min(4))
+        .to_string()
 }
 
 /// Release FMUs into dist/, the pinned .venv, then the experiments through fmpy
@@ -411,8 +459,11 @@ fn fuzz(args: &[String]) -> Result<(), String> {
     // fuzz/.cargo/config.toml: target-dir ../target (shared with the workspace's dev build)
     // and the rustc wrapper that adds the sanitizer-coverage passes to our crates only.
     let mut build = cargo();
+    // Its own workspace and compiler wrapper (fuzz/.cargo/config.toml): no lint pass there.
     build
         .current_dir(&fuzz_dir)
+        .env_remove("RUSTC_WORKSPACE_WRAPPER")
+        .env_remove("CLIPPY_ARGS")
         .args(["build", "--locked", "--quiet"]);
     for t in TARGETS
         .iter()
