@@ -69,32 +69,14 @@ fn run(cmd: &mut Command) -> Result<(), String> {
 fn cargo() -> Command {
     let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
     c.current_dir(root());
-    if let Some(driver) = LINT_IN_BUILD.get() {
-        c.env("RUSTC_WORKSPACE_WRAPPER", driver)
-            .env("CLIPPY_ARGS", CLIPPY_DENY_WARNINGS);
-    }
     c
 }
 
-/// `test` lints while it builds: clippy-driver (rustc plus clippy's lints; what `cargo clippy`
-/// runs, but here with code generation) as the compiler of the workspace's own crates, for every
-/// cargo call of `test`. A separate `cargo clippy` type-checks the whole dependency tree once
-/// more in check mode: 290 of the 1215 s of a fresh-clone CI run here. Set once, by `test`.
-static LINT_IN_BUILD: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
-
-/// `-D warnings` in the form cargo-clippy hands it to clippy-driver.
-const CLIPPY_DENY_WARNINGS: &str = "-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__";
-
-/// clippy-driver of the toolchain that runs this cargo (beside its `cargo` binary), if any.
-fn clippy_driver() -> Option<PathBuf> {
-    let cargo = PathBuf::from(std::env::var_os("CARGO")?);
-    let driver = cargo.with_file_name("clippy-driver");
-    let ok = Command::new(&driver)
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    ok.then_some(driver)
-}
+/// What `test` and `dist --dev` build: what `cargo test --workspace` needs (dev-dependencies
+/// on, so the same features and the same compiled dependencies), with every library (the FMUs'
+/// cdylibs) and binary, but not the benches (clippy checks them; building them cost ≈ 50 s of
+/// a fresh CI run here).
+const DEV_SELECTION: &[&str] = &["--workspace", "--lib", "--bins", "--tests", "--examples"];
 
 /// Build the cdylibs and zip the FMUs into `out_dir`. Returns the FMU paths.
 fn dist(
@@ -113,9 +95,7 @@ fn dist(
         // the CLI that builds the shipped coupling tables
         build.args(["-p", "dlpm"]);
     } else {
-        // The same package and feature selection as `cargo test --workspace`, so that the
-        // libraries it already built are reused instead of rebuilt with other features.
-        build.args(["--workspace", "--all-targets"]);
+        build.args(DEV_SELECTION);
     }
     run(&mut build)?;
     let target = std::env::var("CARGO_TARGET_DIR")
@@ -322,28 +302,21 @@ fn test() -> Result<(), String> {
     run(cargo().args(["fmt", "--all", "--check"]))?;
     // The pinned .venv (pip: downloads, mostly waiting) while the Rust side builds and tests.
     let venv_job = std::thread::spawn(venv);
-    match clippy_driver() {
-        Some(driver) => {
-            eprintln!(
-                "xtask: linting during the build (clippy-driver {}, -D warnings)",
-                driver.display()
-            );
-            let _ = LINT_IN_BUILD.set(driver);
-        }
-        None => run(cargo().args([
-            "clippy",
-            "--workspace",
-            "--all-targets",
-            "--quiet",
-            "--",
-            "-D",
-            "warnings",
-        ]))?,
-    }
+    // Lints in check mode over every target, benches included; the build below leaves the
+    // benches out (nothing runs them here).
+    run(cargo().args([
+        "clippy",
+        "--workspace",
+        "--all-targets",
+        "--quiet",
+        "--",
+        "-D",
+        "warnings",
+    ]))?;
     // The default coupling tables first (built once, ~90 s, then cached), so that the Rust
     // tests that need them load instead of each building their own.
     // (the same selection as `cargo test --workspace` and `dist --dev`: nothing is built twice)
-    run(cargo().args(["build", "--workspace", "--all-targets", "--quiet"]))?;
+    run(cargo().arg("build").args(DEV_SELECTION).arg("--quiet"))?;
     default_tables(&root().join("target/debug"))?;
     run(cargo()
         .args(["test", "--workspace", "--quiet"])
@@ -459,11 +432,8 @@ fn fuzz(args: &[String]) -> Result<(), String> {
     // fuzz/.cargo/config.toml: target-dir ../target (shared with the workspace's dev build)
     // and the rustc wrapper that adds the sanitizer-coverage passes to our crates only.
     let mut build = cargo();
-    // Its own workspace and compiler wrapper (fuzz/.cargo/config.toml): no lint pass there.
     build
         .current_dir(&fuzz_dir)
-        .env_remove("RUSTC_WORKSPACE_WRAPPER")
-        .env_remove("CLIPPY_ARGS")
         .args(["build", "--locked", "--quiet"]);
     for t in TARGETS
         .iter()
