@@ -69,8 +69,16 @@ fn run(cmd: &mut Command) -> Result<(), String> {
 fn cargo() -> Command {
     let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
     c.current_dir(root());
+    if NOT_INCREMENTAL.load(std::sync::atomic::Ordering::Relaxed) {
+        c.env("CARGO_INCREMENTAL", "0");
+    }
     c
 }
+
+/// Set by `test`: its builds without incremental compilation (cargo's dev default). A test run
+/// mostly builds from scratch (CI: a fresh clone), where writing the incremental caches of our
+/// crates is work that is never used.
+static NOT_INCREMENTAL: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 /// What `test` and `dist --dev` build: what `cargo test --workspace` needs (dev-dependencies
 /// on, so the same features and the same compiled dependencies), with every library (the FMUs'
@@ -299,6 +307,7 @@ fn venv() -> Result<PathBuf, String> {
 }
 
 fn test() -> Result<(), String> {
+    NOT_INCREMENTAL.store(true, std::sync::atomic::Ordering::Relaxed);
     run(cargo().args(["fmt", "--all", "--check"]))?;
     // The pinned .venv (pip: downloads, mostly waiting) while the Rust side builds and tests.
     let venv_job = std::thread::spawn(venv);
