@@ -4,6 +4,12 @@ the CSV trace per row, old way against new.
 
 Usage: python python/bench_master.py DIST_DIR [--steps N]
 (mode-1 Exp. 2 scenario at (0, -20) mm with realism on: the work of a reproduce run.)
+
+The per-call figures are upper bounds: the timer around each group is a system call, after which
+the next foreign call pays for its TLB misses (the FMUs' 34 MB tables in 4 KiB pages; with
+transparent huge pages `always` the doSteps read 12 instead of 18 us). The last line, a whole
+`master.run` with no timer inside, is the cost that counts (docs/cosim.md, "Caution on the
+breakdown").
 """
 import argparse
 import ctypes
