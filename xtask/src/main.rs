@@ -66,6 +66,13 @@ fn run(cmd: &mut Command) -> Result<(), String> {
     }
 }
 
+/// Cargo's target directory: `CARGO_TARGET_DIR`, else `target/` of the repository.
+fn target_dir() -> PathBuf {
+    std::env::var("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| root().join("target"))
+}
+
 fn cargo() -> Command {
     let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
     c.current_dir(root());
@@ -108,9 +115,7 @@ fn dist(
         build.args(DEV_SELECTION);
     }
     run(&mut build)?;
-    let target = std::env::var("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| root().join("target"));
+    let target = target_dir();
     let lib_dir = target.join(if release { "release" } else { "debug" });
     std::fs::create_dir_all(out_dir)
         .map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
@@ -263,10 +268,7 @@ fn model_descriptions() -> Result<(), String> {
     std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
     let fmu_dir = root().join("target/fmu-test");
     dist(false, &fmu_dir, false, false)?;
-    let lib_dir = std::env::var("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| root().join("target"))
-        .join("debug");
+    let lib_dir = target_dir().join("debug");
     for f in FMUS.iter().filter(|f| f.product) {
         let p = dir.join(format!("{}.xml", f.id));
         let (xml, _) =
@@ -310,10 +312,7 @@ fn venv() -> Result<PathBuf, String> {
 
 /// Whether the dev profile has built the `dlpm` crate in this target directory.
 fn dlpm_built_before() -> bool {
-    let target = std::env::var("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| root().join("target"));
-    std::fs::read_dir(target.join("debug/.fingerprint")).is_ok_and(|dir| {
+    std::fs::read_dir(target_dir().join("debug/.fingerprint")).is_ok_and(|dir| {
         dir.flatten()
             .any(|e| e.file_name().to_string_lossy().starts_with("dlpm-"))
     })
@@ -450,9 +449,7 @@ fn fuzz(args: &[String]) -> Result<(), String> {
         }
     }
     let fuzz_dir = root().join("fuzz");
-    let target_dir = std::env::var("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| root().join("target"));
+    let target_dir = target_dir();
     let out = target_dir.join("fuzz");
     // fuzz/.cargo/config.toml: target-dir ../target (shared with the workspace's dev build)
     // and the rustc wrapper that adds the sanitizer-coverage passes to our crates only.
