@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{9df38467-af4d-d245-7f8f-55e6b2a7bc5b}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{573891ef-a251-64d7-58f5-7a05b0dba824}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -51,6 +51,7 @@
     <Unit name="1">
       <BaseUnit/>
     </Unit>
+    <Unit name="m.kg0.5"/>
   </UnitDefinitions>
   <TypeDefinitions>
     <SimpleType name="Length">
@@ -103,6 +104,9 @@
     </SimpleType>
     <SimpleType name="Dimensionless">
       <Real quantity="Dimensionless" unit="1"/>
+    </SimpleType>
+    <SimpleType name="ModalCoordinate">
+      <Real quantity="ModalCoordinate" unit="m.kg0.5"/>
     </SimpleType>
   </TypeDefinitions>
   <LogCategories>
@@ -705,6 +709,18 @@
     <ScalarVariable name="switch_hysteresis" valueReference="196" description="Switching hysteresis: an amplifier changes coil copy only once the plate is this far past the line where the two copies are equally near (0: plain nearest copy)" causality="parameter" variability="fixed" initial="exact">
       <Real declaredType="Length" start="0.0005"/>
     </ScalarVariable>
+    <ScalarVariable name="nf_est" valueReference="197" description="Number of flexible modes estimated next to the pose from the nine interferometers (0: rigid-body fit; at most 3, the redundant readings)" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="2"/>
+    </ScalarVariable>
+    <ScalarVariable name="qfhat[1]" valueReference="198" description="Estimated modal coordinate of flexible mode 1 (mass-normalised; zero beyond nf_est)" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalCoordinate"/>
+    </ScalarVariable>
+    <ScalarVariable name="qfhat[2]" valueReference="199" description="Estimated modal coordinate of flexible mode 2 (mass-normalised; zero beyond nf_est)" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalCoordinate"/>
+    </ScalarVariable>
+    <ScalarVariable name="qfhat[3]" valueReference="200" description="Estimated modal coordinate of flexible mode 3 (mass-normalised; zero beyond nf_est)" causality="output" variability="discrete" initial="calculated">
+      <Real declaredType="ModalCoordinate"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -830,6 +846,9 @@
       <Unknown index="194"/>
       <Unknown index="195"/>
       <Unknown index="196"/>
+      <Unknown index="199"/>
+      <Unknown index="200"/>
+      <Unknown index="201"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="10"/>
@@ -1002,6 +1021,9 @@
       <Unknown index="194"/>
       <Unknown index="195"/>
       <Unknown index="196"/>
+      <Unknown index="199"/>
+      <Unknown index="200"/>
+      <Unknown index="201"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -34,7 +34,7 @@ use crate::commutation::{
     RCOND_MIN_DEFAULT,
 };
 use crate::coupling::{CouplingTables, TableSpec};
-use crate::estimation::{Estimator, MetrologyOffset};
+use crate::estimation::{Estimator, MetrologyOffset, PoseEstimate, MAX_EST_MODES};
 use crate::feedback::{ControllerSpec, Feedback, FEEDFORWARD_LEAD_SAMPLES, TS_S};
 use crate::force::{DirectModel, Quadrature};
 use crate::geometry::{Geometry, Pose};
@@ -122,6 +122,10 @@ pub struct ControllerConfig {
     pub nf_ctrl: usize,
     /// Overactuation feedforward (13) on.
     pub ff_oa: bool,
+    /// Flexible modes 1..nf_est estimated next to q̂_r from the nine readings (0..=3: the
+    /// three redundant readings), so that their deflection at the beams is not read as a
+    /// rigid-body motion (`Estimator::estimate_with_modes`). 0: the rigid fit of the paper.
+    pub nf_est: usize,
     /// Disturbance current amplitude, A.
     pub dist_amp: f64,
     /// Disturbance frequency, Hz (below the Nyquist frequency 1/(2 T_s)).
@@ -177,6 +181,7 @@ impl Default for ControllerConfig {
             commutation: Commutation::Overactuated,
             nf_ctrl: 4,
             ff_oa: false,
+            nf_est: NF_EST_DEFAULT,
             dist_amp: 0.0,
             dist_freq: 0.0,
             dist_coil: 0,
@@ -202,6 +207,11 @@ impl Default for ControllerConfig {
         }
     }
 }
+
+/// Default `nf_est`: modes 1 and 2, the two the experiments drive. Costs in noise (the three
+/// redundant readings now carry the modes): at the mode-1 standstill position ψ 3.6 → 20.6 nrad
+/// RMS, z 0.18 → 0.25 nm (`dlpm closed-loop`, realism on).
+pub const NF_EST_DEFAULT: usize = 2;
 
 /// Default switching hysteresis, m.
 pub const SWITCH_HYSTERESIS_DEFAULT_M: f64 = 0.5e-3;
@@ -398,6 +408,8 @@ pub struct ControllerOutputs {
     pub sel: Vec<i32>,
     /// q̂_r in the stator frame, [m m m rad rad rad].
     pub qhat: [f64; 6],
+    /// q̂_f of modes 1..nf_est (√kg·m), zero beyond.
+    pub qfhat: [f64; MAX_EST_MODES],
     /// Reference pose r(t_k).
     pub r: [f64; 6],
     /// Wrench demand Ŵ (feedback + feedforward + gravity + learned), N and N·m, before (13).
@@ -429,6 +441,7 @@ impl ControllerOutputs {
             i: vec![0.0; n_c],
             sel: vec![1; n_c],
             qhat: [0.0; 6],
+            qfhat: [0.0; MAX_EST_MODES],
             r: [0.0; 6],
             what: [0.0; 6],
             w_feedback: [0.0; 6],
@@ -458,6 +471,8 @@ pub struct Controller {
     tables: Arc<CouplingTables>,
     actuation: Actuation,
     estimator: Estimator,
+    /// The nominal plate's mode shapes at the nine beams (surface tables) when `nf_est` > 0.
+    modal_sensors: Option<Sensors>,
     motion: Move,
     /// Per amplifier its four coil copies (x, y, quadrant), for the switching.
     copies: Vec<Copies>,
@@ -579,6 +594,27 @@ impl Controller {
         estimator
             .set_metrology_offset(cfg.metrology_offset)
             .map_err(|e| format!("config key metrology_offset: {e}"))?;
+        if cfg.nf_est > MAX_EST_MODES.min(n_f) {
+            return Err(format!(
+                "config key nf_est: expected 0..={} (9 readings − 6 rigid-body coordinates, and at most the plate model's {n_f} modes), got {}",
+                MAX_EST_MODES.min(n_f),
+                cfg.nf_est
+            ));
+        }
+        let modal_sensors = if cfg.nf_est > 0 {
+            let spacing = if cfg.sensors.top_table_spacing_m > 0.0 {
+                cfg.sensors.top_table_spacing_m
+            } else {
+                SensorLayout::default().top_table_spacing_m
+            };
+            let layout = SensorLayout {
+                top_table_spacing_m: spacing,
+                ..cfg.sensors.clone()
+            };
+            Some(Sensors::new(plate, layout, 0).map_err(|e| format!("config key sensors: {e}"))?)
+        } else {
+            None
+        };
         let actuation = Actuation::new(&g.coils, &tables)?;
         let mut copies = Vec::with_capacity(n_c);
         for k in 1..=n_c {
@@ -615,6 +651,7 @@ impl Controller {
             tables,
             actuation,
             estimator,
+            modal_sensors,
             motion,
             copies,
             solver,
@@ -750,8 +787,7 @@ impl Controller {
         y: &[f64; N_LIFM],
         out: &mut ControllerOutputs,
     ) -> Result<(), String> {
-        let start = self.state.warm_start.unwrap_or([0.0; 6]);
-        let est = self.estimator.estimate_from(y, &start)?;
+        let est = self.estimate(y)?;
         let qhat = est.q_stator;
         let (r, acc, advance) = self.reference(t);
         // Commutate for where the plate will be while these currents act (1.5 samples on).
@@ -781,8 +817,29 @@ impl Controller {
         self.state.warm_start = Some(est.q_metrology);
         self.state.samples += 1;
         out.qhat = qhat;
+        out.qfhat = est.q_flexible;
         out.r = r;
         self.commutate(t, &what, out)
+    }
+
+    /// q̂_r, and q̂_f of modes 1..nf_est, from this sample's readings, warm-started at the last
+    /// estimate. The modes' Φ_f^O is taken at the warm start (on the first sample, at a rigid
+    /// fit's pose).
+    fn estimate(&mut self, y: &[f64; N_LIFM]) -> Result<PoseEstimate, String> {
+        let start = self.state.warm_start.unwrap_or([0.0; 6]);
+        let Some(sensors) = self.modal_sensors.as_mut() else {
+            return self.estimator.estimate_from(y, &start);
+        };
+        let at = match self.state.warm_start {
+            Some(q) => q,
+            None => self.estimator.estimate_from(y, &start)?.q_metrology,
+        };
+        let mut flex = [[0.0; N_LIFM]; MAX_EST_MODES];
+        let flex = &mut flex[..self.cfg.nf_est];
+        sensors
+            .flexible_output_matrix(&at, flex)
+            .map_err(|e| format!("controller: modal estimation at {at:?}: {e}"))?;
+        self.estimator.estimate_with_modes(y, &at, flex)
     }
 
     /// The currents at t_0 before any reading: feedforward only (gravity and m·r̈) at the

@@ -82,9 +82,19 @@ pub struct PoseEstimate {
     pub iterations: usize,
     /// RMS of the 9 residuals y − h(q), m, at the last linearisation point (within one
     /// sub-tolerance step of q̂): ≈ noise (0.3 nm) plus the plate's unmodelled
-    /// deformation as the rigid fit sees it.
+    /// deformation as the rigid fit sees it. With modes estimated, of the residuals after
+    /// their part is removed.
     pub residual_rms_m: f64,
+    /// q̂_f: the modal coordinates estimated next to q̂_r (√kg·m, the plate's mass-normalised
+    /// modes), the first `n_modes` of them; zero beyond and without modes.
+    pub q_flexible: [f64; MAX_EST_MODES],
+    /// How many modes the estimate includes (0: rigid fit only).
+    pub n_modes: usize,
 }
+
+/// The most flexible modes the nine readings can estimate next to the six rigid-body
+/// coordinates: 9 − 6.
+pub const MAX_EST_MODES: usize = N_LIFM - 6;
 
 /// One main beam: axis a, origin o (o_a = 0) in M, and the offset c of its mirror plane in T.
 #[derive(Clone, Copy, Debug)]
@@ -247,8 +257,32 @@ impl Estimator {
         Ok(e)
     }
 
-    /// Estimate from readings `y` starting at `q0` (metrology frame); no state.
+    /// Estimate from readings `y` starting at `q0` (metrology frame); no state. The rigid fit:
+    /// the plate's deformation at the beams is left in the residual (and in q̂ as far as it
+    /// looks like a rigid motion).
     pub fn estimate_from(&self, y: &[f64; N_LIFM], q0: &[f64; 6]) -> Result<PoseEstimate, String> {
+        self.estimate_with_modes(y, q0, &[])
+    }
+
+    /// Estimate q̂_r and the first `flex.len()` ≤ 3 modal coordinates q̂_f jointly from the
+    /// whole output equation (3), y = h(q_r) + Φ_f^O q_f, by variable projection: Gauss–Newton
+    /// on ‖P (y − h(q_r))‖², P the projector onto the complement of the columns of Φ_f^O,
+    /// then q̂_f = (Φ_f^Oᵀ Φ_f^O)⁻¹ Φ_f^Oᵀ (y − h(q̂_r)). That is the least-squares (for white
+    /// noise, maximum-likelihood) estimate of both, so a mode the rigid fit would read as a
+    /// translation or tilt no longer enters q̂_r; the price is the noise of the three redundant
+    /// readings now spent on the modes (`covariance_with_modes`).
+    ///
+    /// `flex[k][i]`: Φ_f^O of mode k at beam i (m per √kg·m, `Sensors::flexible_output_matrix`),
+    /// taken as constant over the iterations: it changes with the hit points, which move by
+    /// µm within a sample, so evaluate it at the warm-start pose. Errors on more than 3 modes,
+    /// non-finite columns, a mode the beams cannot tell from the others or from a rigid motion
+    /// (its column in the span of the rest), and everything `estimate_from` errors on.
+    pub fn estimate_with_modes(
+        &self,
+        y: &[f64; N_LIFM],
+        q0: &[f64; 6],
+        flex: &[[f64; N_LIFM]],
+    ) -> Result<PoseEstimate, String> {
         if let Some(i) = y.iter().position(|v| !v.is_finite()) {
             return Err(format!(
                 "estimation: reading y[{}]: expected a finite value, got {}",
@@ -261,16 +295,31 @@ impl Estimator {
                 "estimation: start pose: expected finite, got {q0:?}"
             ));
         }
+        let basis = ModalBasis::new(flex)?;
         let mut q = *q0;
         let mut last_step = f64::INFINITY;
         for it in 1..=self.max_iterations {
-            let (h, j) = self.readings_and_jacobian(&q);
-            let res = SMatrix::<f64, 9, 1>::from_fn(|i, _| y[i] - h[i]);
+            let (h, mut j) = self.readings_and_jacobian(&q);
+            if it == 1 {
+                basis.check_apart_from_rigid_motion(&j, &q)?;
+            }
+            let full = SMatrix::<f64, 9, 1>::from_fn(|i, _| y[i] - h[i]);
+            let mut res = full;
+            basis.project(&mut res);
+            for c in 0..6 {
+                let mut col = j.column(c).into_owned();
+                basis.project(&mut col);
+                j.set_column(c, &col);
+            }
             let jt = j.transpose();
             let normal: Matrix6<f64> = jt * j;
             let rhs: Vector6<f64> = jt * res;
             let chol = normal.cholesky().ok_or_else(|| {
-                format!("estimation: normal matrix JᵀJ not positive definite at pose {q:?} (iteration {it})")
+                if basis.n == 0 {
+                    format!("estimation: normal matrix JᵀJ not positive definite at pose {q:?} (iteration {it})")
+                } else {
+                    format!("estimation: the six rigid-body coordinates are not observable next to {} modes at pose {q:?} (projected JᵀJ not positive definite, iteration {it})", basis.n)
+                }
             })?;
             let dq = chol.solve(&rhs);
             for (qk, d) in q.iter_mut().zip(dq.iter()) {
@@ -288,14 +337,14 @@ impl Estimator {
                 .fold(0.0, f64::max);
             last_step = step;
             if step <= self.tolerance_m {
-                // Residual at the last linearisation point, one step (≤ tolerance) before q̂:
-                // saves a model evaluation and differs by ~|J|·tolerance.
                 let ss = res.norm_squared();
                 return Ok(PoseEstimate {
                     q_metrology: q,
                     q_stator: self.offset.to_stator(&q),
                     iterations: it,
                     residual_rms_m: (ss / N_LIFM as f64).sqrt(),
+                    q_flexible: basis.coordinates(&full),
+                    n_modes: basis.n,
                 });
             }
         }
@@ -303,6 +352,151 @@ impl Estimator {
             "estimation: Gauss–Newton did not converge in {} iterations (last step {last_step:.3e} m, tolerance {:.1e} m) at pose {q:?}",
             self.max_iterations, self.tolerance_m
         ))
+    }
+
+    /// σ² of (q̂_r, q̂_f) for white reading noise of `noise_rms_m` with the modes of `flex`
+    /// estimated too: the diagonal of σ²(CᵀC)⁻¹, C = [J Φ_f^O] (9 × (6 + k)), rigid first.
+    /// Errors if C has not full column rank.
+    pub fn covariance_with_modes(
+        &self,
+        q: &[f64; 6],
+        flex: &[[f64; N_LIFM]],
+        noise_rms_m: f64,
+    ) -> Result<Vec<f64>, String> {
+        let (_, j) = self.readings_and_jacobian(q);
+        let n = 6 + flex.len();
+        let c = nalgebra::DMatrix::<f64>::from_fn(N_LIFM, n, |i, k| {
+            if k < 6 {
+                j[(i, k)]
+            } else {
+                flex[k - 6][i]
+            }
+        });
+        let inv = (c.transpose() * &c)
+            .try_inverse()
+            .ok_or_else(|| format!("estimation: [J Φ_f] has not full column rank at pose {q:?}"))?;
+        Ok((0..n).map(|k| inv[(k, k)] * noise_rms_m * noise_rms_m).collect())
+    }
+}
+
+/// The columns of Φ_f^O made orthonormal (modified Gram–Schmidt, F = U R) for the
+/// projection of `Estimator::estimate_with_modes`; on the stack.
+struct ModalBasis {
+    n: usize,
+    u: [SMatrix<f64, 9, 1>; MAX_EST_MODES],
+    /// R, upper triangular.
+    r: [[f64; MAX_EST_MODES]; MAX_EST_MODES],
+}
+
+/// A column whose part outside the span of the columns before it is below this fraction of
+/// its length is a mode the beams cannot tell apart.
+const MODAL_COLUMN_RTOL: f64 = 1e-6;
+
+impl ModalBasis {
+    fn new(flex: &[[f64; N_LIFM]]) -> Result<Self, String> {
+        if flex.len() > MAX_EST_MODES {
+            return Err(format!(
+                "estimation: at most {MAX_EST_MODES} modes can be estimated next to the rigid body from {N_LIFM} readings, got {}",
+                flex.len()
+            ));
+        }
+        let mut b = ModalBasis {
+            n: flex.len(),
+            u: [SMatrix::zeros(); MAX_EST_MODES],
+            r: [[0.0; MAX_EST_MODES]; MAX_EST_MODES],
+        };
+        for (k, col) in flex.iter().enumerate() {
+            if col.iter().any(|v| !v.is_finite()) {
+                return Err(format!(
+                    "estimation: Φ_f^O of mode {}: expected finite values, got {col:?}",
+                    k + 1
+                ));
+            }
+            let mut v = SMatrix::<f64, 9, 1>::from_column_slice(col);
+            let len = v.norm();
+            for m in 0..k {
+                let c = b.u[m].dot(&v);
+                b.r[m][k] = c;
+                v -= b.u[m] * c;
+            }
+            let rest = v.norm();
+            if !(rest > MODAL_COLUMN_RTOL * len) {
+                return Err(format!(
+                    "estimation: mode {} is invisible to the nine beams or indistinguishable from the modes before it (|Φ_f^O| = {len:.3e}, independent part {rest:.3e})",
+                    k + 1
+                ));
+            }
+            b.r[k][k] = rest;
+            b.u[k] = v / rest;
+        }
+        Ok(b)
+    }
+
+    /// Errors if a mode's column is (to `MODAL_COLUMN_RTOL`) a combination of the rigid-body
+    /// columns of `j` and the modes before it: the beams would read it as a rigid motion.
+    fn check_apart_from_rigid_motion(
+        &self,
+        j: &SMatrix<f64, 9, 6>,
+        q: &[f64; 6],
+    ) -> Result<(), String> {
+        if self.n == 0 {
+            return Ok(());
+        }
+        let mut basis: [SMatrix<f64, 9, 1>; 6 + MAX_EST_MODES] = [SMatrix::zeros(); 6 + MAX_EST_MODES];
+        let mut m = 0;
+        for c in 0..6 {
+            let mut v = j.column(c).into_owned();
+            for b in &basis[..m] {
+                v -= b * b.dot(&v);
+            }
+            let len = v.norm();
+            if len > 0.0 {
+                basis[m] = v / len;
+                m += 1;
+            }
+        }
+        for k in 0..self.n {
+            // u_k spans column k within the modes before it; its length is the column's.
+            let mut v = self.u[k] * self.r[k][k];
+            for m2 in 0..k {
+                v += self.u[m2] * self.r[m2][k];
+            }
+            let len = v.norm();
+            for b in &basis[..m] {
+                v -= b * b.dot(&v);
+            }
+            let rest = v.norm();
+            if !(rest > MODAL_COLUMN_RTOL * len) {
+                return Err(format!(
+                    "estimation: mode {} is not observable next to the rigid body at pose {q:?}: its deflection at the nine beams is a rigid-body motion (|Φ_f^O| = {len:.3e}, independent part {rest:.3e})",
+                    k + 1
+                ));
+            }
+            basis[m] = v / rest;
+            m += 1;
+        }
+        Ok(())
+    }
+
+    /// v ← (I − U Uᵀ) v.
+    fn project(&self, v: &mut SMatrix<f64, 9, 1>) {
+        for u in &self.u[..self.n] {
+            let c = u.dot(v);
+            *v -= u * c;
+        }
+    }
+
+    /// The least-squares coordinates R⁻¹ Uᵀ v (zero beyond n).
+    fn coordinates(&self, v: &SMatrix<f64, 9, 1>) -> [f64; MAX_EST_MODES] {
+        let mut q = [0.0; MAX_EST_MODES];
+        for k in (0..self.n).rev() {
+            let mut acc = self.u[k].dot(v);
+            for m in k + 1..self.n {
+                acc -= self.r[k][m] * q[m];
+            }
+            q[k] = acc / self.r[k][k];
+        }
+        q
     }
 }
 
@@ -592,5 +786,83 @@ mod tests {
                 ..off
             })
             .is_err());
+    }
+
+    /// Sensors of the same beams with surface tables (what `flexible_output_matrix` needs) and
+    /// the same shrunk auxiliary grid.
+    fn tabled_sensors() -> Sensors {
+        let layout = SensorLayout {
+            top_table_spacing_m: SensorLayout::default().top_table_spacing_m,
+            ..sensors(0.0, 1).layout().clone()
+        };
+        Sensors::new(model(), layout, 1).unwrap()
+    }
+
+    #[test]
+    fn modes_estimated_next_to_the_pose_leave_it_exact_where_the_rigid_fit_is_pulled_off() {
+        let mut exact = sensors(0.0, 1);
+        let mut tabled = tabled_sensors();
+        let est = Estimator::from_sensors(&exact).unwrap();
+        let nf = model().n_flexible();
+        let mut rng = Rng::new(5);
+        let mut r = Readings::default();
+        let (mut rigid_worst, mut modal_worst, mut qf_worst) = (0.0f64, 0.0f64, 0.0f64);
+        for _ in 0..50 {
+            let q = random_pose(&mut rng);
+            // Modes 1 and 2 at up to 20 um (modal), the size Exp. 2 drives mode 1 to; the rest 0.
+            let mut qf = vec![0.0; nf];
+            qf[0] = 2e-5 * (2.0 * rng.uniform() - 1.0);
+            qf[1] = 2e-5 * (2.0 * rng.uniform() - 1.0);
+            exact.read_exact(model(), &q, &qf, &mut r).unwrap();
+            let rigid = est.estimate_from(&r.y, &q).unwrap();
+            let mut flex = [[0.0; N_LIFM]; 2];
+            tabled.flexible_output_matrix(&q, &mut flex).unwrap();
+            let modal = est.estimate_with_modes(&r.y, &q, &flex).unwrap();
+            assert_eq!((rigid.n_modes, modal.n_modes), (0, 2));
+            rigid_worst = rigid_worst.max(err_m_rad(&rigid.q_metrology, &q).0);
+            modal_worst = modal_worst.max(err_m_rad(&modal.q_metrology, &q).0);
+            for k in 0..2 {
+                qf_worst = qf_worst.max((modal.q_flexible[k] - qf[k]).abs());
+            }
+            assert_eq!(modal.q_flexible[2], 0.0);
+        }
+        println!(
+            "worst translation error: rigid fit {rigid_worst:.3e} m, with modes 1-2 {modal_worst:.3e} m; worst |q̂_f − q_f| {qf_worst:.3e}"
+        );
+        // The rigid fit reads the deflection as motion (~1e-7 m); the joint fit is exact to the
+        // tables' interpolation (~1e-6 of the deflection).
+        assert!(rigid_worst > 1e-8, "{rigid_worst}");
+        assert!(modal_worst < 1e-11, "{modal_worst}");
+        assert!(qf_worst < 1e-9, "{qf_worst}");
+    }
+
+    #[test]
+    fn modal_estimation_refuses_what_the_beams_cannot_tell_apart() {
+        let s = sensors(0.0, 1);
+        let mut tabled = tabled_sensors();
+        let est = Estimator::from_sensors(&s).unwrap();
+        let q = [0.02, -0.01, nominal_z(), 0.0, 0.0, 0.0];
+        let y = est.rigid_readings(&q);
+        let mut flex = [[0.0; N_LIFM]; 4];
+        tabled.flexible_output_matrix(&q, &mut flex).unwrap();
+        let e = est.estimate_with_modes(&y, &q, &flex).unwrap_err();
+        assert!(e.contains("at most 3 modes"), "{e}");
+        // A mode whose deflection at the beams is a rigid motion: z translation.
+        let mut as_z = [[0.0; N_LIFM]; 1];
+        as_z[0][6..9].copy_from_slice(&[1e-1; 3]);
+        let e = est.estimate_with_modes(&y, &q, &as_z).unwrap_err();
+        assert!(e.contains("mode 1 is not observable next to the rigid body"), "{e}");
+        let e = est.estimate_with_modes(&y, &q, &[flex[0], flex[0]]).unwrap_err();
+        assert!(e.contains("mode 2 is invisible"), "{e}");
+        let mut nan = [flex[0]];
+        nan[0][4] = f64::NAN;
+        let e = est.estimate_with_modes(&y, &q, &nan).unwrap_err();
+        assert!(e.contains("mode 1: expected finite"), "{e}");
+        // Noise cost of the redundancy spent on the modes (printed for docs/controller.md §6).
+        for n in 0..=3 {
+            let var = est.covariance_with_modes(&q, &flex[..n], 0.3e-9).unwrap();
+            let sd: Vec<String> = var.iter().map(|v| format!("{:.3}", v.sqrt() * 1e9)).collect();
+            println!("{n} modes: σ (nm, nrad, then modal ×1e9) {}", sd.join(" "));
+        }
     }
 }

@@ -265,6 +265,51 @@ impl Sensors {
         ([pb.x, pb.y, pb.z], p[a] - mirror.offset_m, n[a])
     }
 
+    /// Every mode's deflection along beam i (0-based reading index) at its hit point on the
+    /// rigidly moved mirror, into `self.buf`: from the tables when built, else from the exact
+    /// polynomial modes of `model` (an error if there is none). Returns (rigid reading, cosine
+    /// between beam and mirror normal). Errors if the beam misses its mirror (naming the beam
+    /// and the hit point).
+    fn modes_at_hit(
+        &mut self,
+        model: Option<&PlateModel>,
+        i: usize,
+        q_r: &[f64; 6],
+        rot: &Matrix3<f64>,
+    ) -> Result<(f64, f64), String> {
+        let (beam, mi) = self.beams[i];
+        let mirror = *self.mirror(mi);
+        let (pb, rigid, cosine) = Self::rigid_hit(&beam, &mirror, q_r, rot);
+        let (u, v) = match mirror.axis {
+            0 => (pb[1], pb[2]),
+            1 => (pb[0], pb[2]),
+            _ => (pb[0], pb[1]),
+        };
+        let tol = 1e-12;
+        if !(u >= mirror.lo[0] - tol
+            && u <= mirror.hi[0] + tol
+            && v >= mirror.lo[1] - tol
+            && v <= mirror.hi[1] + tol)
+        {
+            return Err(format!(
+                "sensors: beam {} misses the {} mirror at pose {:?} (hit at ({u:.4}, {v:.4}) m in the plate, mirror spans ({:.4}..{:.4}, {:.4}..{:.4}))",
+                beam_name(i), mirror.name, q_r, mirror.lo[0], mirror.hi[0], mirror.lo[1], mirror.hi[1]
+            ));
+        }
+        match (&self.table, &self.edge_tables, mirror.axis, model) {
+            (Some(t), _, 2, _) => t.eval(pb[0], pb[1], &mut self.buf),
+            (_, Some(e), a, _) if a < 2 => e[a].eval(pb, &mut self.buf),
+            (_, _, a, Some(m)) => m.mode_component(pb, a, &mut self.buf),
+            _ => {
+                return Err(
+                    "sensors: mode shapes without a plate model need the surface tables (top_table_spacing_m > 0)"
+                        .to_string(),
+                )
+            }
+        }
+        Ok((rigid, cosine))
+    }
+
     /// Noise-free readings at pose q_r with modal coordinates q_f. Errors if a beam misses its
     /// mirror (naming the beam and the hit point).
     pub fn read_exact(
@@ -286,32 +331,10 @@ impl Sensors {
         }
         let rot = rotation(q_r[3], q_r[4], q_r[5]);
         let mut values = [0.0; N_LIFM + N_AUX];
-        for (i, (beam, mi)) in self.beams.iter().enumerate() {
-            let mirror = *self.mirror(*mi);
-            let (pb, rigid, cosine) = Self::rigid_hit(beam, &mirror, q_r, &rot);
-            let (u, v) = match mirror.axis {
-                0 => (pb[1], pb[2]),
-                1 => (pb[0], pb[2]),
-                _ => (pb[0], pb[1]),
-            };
-            let tol = 1e-12;
-            if !(u >= mirror.lo[0] - tol
-                && u <= mirror.hi[0] + tol
-                && v >= mirror.lo[1] - tol
-                && v <= mirror.hi[1] + tol)
-            {
-                return Err(format!(
-                    "sensors: beam {} misses the {} mirror at pose {:?} (hit at ({u:.4}, {v:.4}) m in the plate, mirror spans ({:.4}..{:.4}, {:.4}..{:.4}))",
-                    beam_name(i), mirror.name, q_r, mirror.lo[0], mirror.hi[0], mirror.lo[1], mirror.hi[1]
-                ));
-            }
-            match (&self.table, &self.edge_tables, mirror.axis) {
-                (Some(t), _, 2) => t.eval(pb[0], pb[1], &mut self.buf),
-                (_, Some(e), a) if a < 2 => e[a].eval(pb, &mut self.buf),
-                _ => model.mode_component(pb, mirror.axis, &mut self.buf),
-            }
+        for (i, v) in values.iter_mut().enumerate() {
+            let (rigid, cosine) = self.modes_at_hit(Some(model), i, q_r, &rot)?;
             let normal_shift: f64 = self.buf.iter().zip(q_f).map(|(d, q)| d * q).sum();
-            values[i] = rigid + normal_shift / cosine;
+            *v = rigid + normal_shift / cosine;
         }
         out.y.copy_from_slice(&values[..N_LIFM]);
         out.zaux.copy_from_slice(&values[N_LIFM..]);
@@ -381,23 +404,32 @@ impl Sensors {
         m
     }
 
-    /// Φ_f^O(q_r) of (3): for every reading (9 main, then 25 auxiliary), the mirror's
-    /// deflection along the beam per unit modal coordinate at the current hit point.
+    /// Φ_f^O(q_r) of (3) for the nine main readings and the first `out.len()` modes:
+    /// `out[k][i]` = deflection of the mirror along beam i per unit modal coordinate k at its
+    /// current hit point (m per √kg·m, the plate's mass-normalised modes). From the surface
+    /// tables, so the system must have been built with `top_table_spacing_m` > 0; no
+    /// allocation (the controller's modal estimator calls it every sample). Errors if a beam
+    /// misses its mirror or more modes are asked than the plate has.
     pub fn flexible_output_matrix(
         &mut self,
-        model: &PlateModel,
         q_r: &[f64; 6],
-    ) -> Result<Vec<Vec<f64>>, String> {
-        let nf = model.n_flexible();
-        let rot = rotation(q_r[3], q_r[4], q_r[5]);
-        let mut rows = Vec::with_capacity(N_LIFM + N_AUX);
-        for (beam, mi) in &self.beams {
-            let mirror = *self.mirror(*mi);
-            let (pb, _, cosine) = Self::rigid_hit(beam, &mirror, q_r, &rot);
-            model.mode_component(pb, mirror.axis, &mut self.buf);
-            rows.push((0..nf).map(|k| self.buf[k] / cosine).collect());
+        out: &mut [[f64; N_LIFM]],
+    ) -> Result<(), String> {
+        if out.len() > self.buf.len() {
+            return Err(format!(
+                "sensors: Φ_f^O of {} modes asked, the plate has {}",
+                out.len(),
+                self.buf.len()
+            ));
         }
-        Ok(rows)
+        let rot = rotation(q_r[3], q_r[4], q_r[5]);
+        for i in 0..N_LIFM {
+            let (_, cosine) = self.modes_at_hit(None, i, q_r, &rot)?;
+            for (col, d) in out.iter_mut().zip(&self.buf) {
+                col[i] = d / cosine;
+            }
+        }
+        Ok(())
     }
 }
 

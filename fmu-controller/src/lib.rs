@@ -62,6 +62,8 @@ pub struct Vars {
     pub wpred: RealArray,
     pub ffpred: RealArray,
     pub switch_hysteresis: Real,
+    pub nf_est: Integer,
+    pub qfhat: RealArray,
 }
 
 /// The feedback design, per DOF in pose order, as FMI calculatedParameters: any tool can
@@ -229,6 +231,7 @@ fn config(v: &Vars, view: &View, ctx: &Context) -> Result<ControllerConfig, Mode
         s_max: view.real(v.s_max),
         t_move: view.real(v.t_move),
         switch_hysteresis_m: view.real(v.switch_hysteresis),
+        nf_est: non_negative("nf_est", view.integer(v.nf_est))?,
         ..ControllerConfig::default()
     };
     c.validate().map_err(e)?;
@@ -251,6 +254,7 @@ fn write_outputs(v: &Vars, view: &mut View, out: &ControllerOutputs) {
     view.reals_mut(v.ffhat).copy_from_slice(&out.ffhat);
     view.reals_mut(v.wpred).copy_from_slice(&out.w_pred);
     view.reals_mut(v.ffpred).copy_from_slice(&out.ff_pred);
+    view.reals_mut(v.qfhat).copy_from_slice(&out.qfhat);
 }
 
 /// z of the centre of mass at nominal levitation (1 mm air gap) at x = y = 0, m.
@@ -504,6 +508,23 @@ impl Slave for Controller {
                 .unit("m")
                 .range(0.0, dlpm::controller::SWITCH_HYSTERESIS_MAX_M),
                 dlpm::controller::SWITCH_HYSTERESIS_DEFAULT_M,
+            ),
+            nf_est: t.integer(
+                "nf_est",
+                Decl::parameter(
+                    "Number of flexible modes estimated next to the pose from the nine interferometers (0: rigid-body fit; at most 3, the redundant readings)",
+                )
+                .range(0.0, dlpm::estimation::MAX_EST_MODES as f64),
+                dlpm::controller::NF_EST_DEFAULT as i32,
+            ),
+            qfhat: t.real_array(
+                "qfhat",
+                dlpm::estimation::MAX_EST_MODES,
+                Decl::discrete_output(
+                    "Estimated modal coordinate of flexible mode {k} (mass-normalised; zero beyond nf_est)",
+                )
+                .unit("m.kg0.5"),
+                |_| 0.0,
             ),
         }
     }
