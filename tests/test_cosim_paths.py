@@ -76,6 +76,23 @@ def test_python_master_levitates_the_plate_and_the_feedforward_removes_the_defor
     assert e3 < 0.05 * e2
 
 
+def test_controller_estimates_the_driven_mode_next_to_the_pose(master_runs):
+    # Exp. 2 on the nominal plant (= the controller's model): the disturbance drives mode 1 to
+    # micrometres, and the controller's q̂_f[1] (nf_est = 2 by default) follows the plant's true
+    # modal coordinate from the nine interferometers alone, one sample late (the controller's
+    # output of y(t_k) is read at t_k+1).
+    r = master_runs[False]
+    n0 = int(round(T_SKIP / 1e-4))
+    qf, qfhat = r["qf"][n0:-1, 0], r["qfhat"][n0 + 1 :, 0]
+    rel = np.sqrt(np.mean((qfhat - qf) ** 2) / np.mean(qf**2))
+    gain = np.dot(qfhat, qf) / np.dot(qf, qf)
+    print(f"mode 1: RMS q_f {np.sqrt(np.mean(qf**2)):.3e} m kg^0.5, estimate/true {gain:.5f}, relative RMS error {rel:.2e}")
+    assert np.sqrt(np.mean(qf**2)) > 1e-6
+    # What is left is the modes not estimated (4-9, up to 0.2 um) seen through the beams: 2.2 %.
+    assert abs(gain - 1.0) < 0.005 and rel < 0.05
+    assert np.all(r["qfhat"][:, 2] == 0.0)  # mode 3 is not estimated
+
+
 class _ParameterSet:
     """What fmpy's SSP runner reads of a parameter set: .parameters with .name and .value."""
 

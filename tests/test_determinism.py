@@ -32,10 +32,10 @@ N_MID = N // 2
 PLANT = {"realism": True, "seed": 7}
 # Recorded per communication point, in master.RECORDED's order.
 PLANT_OUT = ["y", "zaux", "q", "qf", "gap"]
-CTRL_OUT = ["qhat", "r", "i"]
+CTRL_OUT = ["qhat", "r", "qfhat", "i"]
 
 
-SIZES = {"y": 9, "zaux": 25, "q": 6, "qf": 9, "gap": 1, "qhat": 6, "r": 6, "i": 40}
+SIZES = {"y": 9, "zaux": 25, "q": 6, "qf": 9, "gap": 1, "qhat": 6, "r": 6, "qfhat": 3, "i": 40}
 
 
 def indexed(base, n):

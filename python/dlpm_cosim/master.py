@@ -237,9 +237,10 @@ RECORDED = [
     ("gap", "plant", ["gap"]),
     ("qhat", "controller", indexed("qhat", 6)),
     ("r", "controller", indexed("r", 6)),
+    ("qfhat", "controller", indexed("qfhat", 3)),
     ("i", "controller", indexed("i", 40)),
 ]
-# What the CSV trace holds by default (the currents only when asked: 40 of the 104 columns).
+# What the CSV trace holds by default (the currents only when asked: 40 of the 106 columns; the estimated modes neither).
 CSV_DEFAULT = ("y", "zaux", "q", "qf", "gap", "qhat", "r")
 
 
