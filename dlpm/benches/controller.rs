@@ -133,18 +133,27 @@ fn bench(c: &mut Criterion) {
         })
     });
     // The same sample with the rigid fit only (nf_est = 0): the cost of estimating the modes.
-    let mut rigid_fit = Controller::new(&ControllerConfig { nf_est: 0, ..cfg.clone() }, &model)
-        .expect("controller");
-    c.bench_function("controller_step_overactuated_39_coils_4_modes_rigid_fit", |b| {
-        b.iter(|| {
-            let y = &ys[k % n];
-            rigid_fit
-                .step(k as f64 * 1e-4, black_box(y), &mut out)
-                .expect("controller step");
-            k += 1;
-            black_box(&out.i);
-        })
-    });
+    let mut rigid_fit = Controller::new(
+        &ControllerConfig {
+            nf_est: 0,
+            ..cfg.clone()
+        },
+        &model,
+    )
+    .expect("controller");
+    c.bench_function(
+        "controller_step_overactuated_39_coils_4_modes_rigid_fit",
+        |b| {
+            b.iter(|| {
+                let y = &ys[k % n];
+                rigid_fit
+                    .step(k as f64 * 1e-4, black_box(y), &mut out)
+                    .expect("controller step");
+                k += 1;
+                black_box(&out.i);
+            })
+        },
+    );
     let act = Actuation::new(&model.geometry.coils, &model.tables).expect("actuation");
     let mut g = vec![0.0; act.n_out() * act.n_amplifiers()];
     let q = out.qhat;

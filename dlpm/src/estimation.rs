@@ -375,7 +375,9 @@ impl Estimator {
         let inv = (c.transpose() * &c)
             .try_inverse()
             .ok_or_else(|| format!("estimation: [J Φ_f] has not full column rank at pose {q:?}"))?;
-        Ok((0..n).map(|k| inv[(k, k)] * noise_rms_m * noise_rms_m).collect())
+        Ok((0..n)
+            .map(|k| inv[(k, k)] * noise_rms_m * noise_rms_m)
+            .collect())
     }
 }
 
@@ -420,7 +422,8 @@ impl ModalBasis {
                 v -= b.u[m] * c;
             }
             let rest = v.norm();
-            if !(rest > MODAL_COLUMN_RTOL * len) {
+            // finite: the columns were checked, the Jacobian is of a finite pose
+            if rest <= MODAL_COLUMN_RTOL * len {
                 return Err(format!(
                     "estimation: mode {} is invisible to the nine beams or indistinguishable from the modes before it (|Φ_f^O| = {len:.3e}, independent part {rest:.3e})",
                     k + 1
@@ -442,7 +445,8 @@ impl ModalBasis {
         if self.n == 0 {
             return Ok(());
         }
-        let mut basis: [SMatrix<f64, 9, 1>; 6 + MAX_EST_MODES] = [SMatrix::zeros(); 6 + MAX_EST_MODES];
+        let mut basis: [SMatrix<f64, 9, 1>; 6 + MAX_EST_MODES] =
+            [SMatrix::zeros(); 6 + MAX_EST_MODES];
         let mut m = 0;
         for c in 0..6 {
             let mut v = j.column(c).into_owned();
@@ -466,7 +470,8 @@ impl ModalBasis {
                 v -= b * b.dot(&v);
             }
             let rest = v.norm();
-            if !(rest > MODAL_COLUMN_RTOL * len) {
+            // finite: the columns were checked, the Jacobian is of a finite pose
+            if rest <= MODAL_COLUMN_RTOL * len {
                 return Err(format!(
                     "estimation: mode {} is not observable next to the rigid body at pose {q:?}: its deflection at the nine beams is a rigid-body motion (|Φ_f^O| = {len:.3e}, independent part {rest:.3e})",
                     k + 1
@@ -491,8 +496,8 @@ impl ModalBasis {
         let mut q = [0.0; MAX_EST_MODES];
         for k in (0..self.n).rev() {
             let mut acc = self.u[k].dot(v);
-            for m in k + 1..self.n {
-                acc -= self.r[k][m] * q[m];
+            for (r_km, q_m) in self.r[k][k + 1..self.n].iter().zip(&q[k + 1..self.n]) {
+                acc -= r_km * q_m;
             }
             q[k] = acc / self.r[k][k];
         }
@@ -821,8 +826,8 @@ mod tests {
             assert_eq!((rigid.n_modes, modal.n_modes), (0, 2));
             rigid_worst = rigid_worst.max(err_m_rad(&rigid.q_metrology, &q).0);
             modal_worst = modal_worst.max(err_m_rad(&modal.q_metrology, &q).0);
-            for k in 0..2 {
-                qf_worst = qf_worst.max((modal.q_flexible[k] - qf[k]).abs());
+            for (est, truth) in modal.q_flexible[..2].iter().zip(&qf) {
+                qf_worst = qf_worst.max((est - truth).abs());
             }
             assert_eq!(modal.q_flexible[2], 0.0);
         }
@@ -851,8 +856,13 @@ mod tests {
         let mut as_z = [[0.0; N_LIFM]; 1];
         as_z[0][6..9].copy_from_slice(&[1e-1; 3]);
         let e = est.estimate_with_modes(&y, &q, &as_z).unwrap_err();
-        assert!(e.contains("mode 1 is not observable next to the rigid body"), "{e}");
-        let e = est.estimate_with_modes(&y, &q, &[flex[0], flex[0]]).unwrap_err();
+        assert!(
+            e.contains("mode 1 is not observable next to the rigid body"),
+            "{e}"
+        );
+        let e = est
+            .estimate_with_modes(&y, &q, &[flex[0], flex[0]])
+            .unwrap_err();
         assert!(e.contains("mode 2 is invisible"), "{e}");
         let mut nan = [flex[0]];
         nan[0][4] = f64::NAN;
@@ -861,7 +871,10 @@ mod tests {
         // Noise cost of the redundancy spent on the modes (printed for docs/controller.md §6).
         for n in 0..=3 {
             let var = est.covariance_with_modes(&q, &flex[..n], 0.3e-9).unwrap();
-            let sd: Vec<String> = var.iter().map(|v| format!("{:.3}", v.sqrt() * 1e9)).collect();
+            let sd: Vec<String> = var
+                .iter()
+                .map(|v| format!("{:.3}", v.sqrt() * 1e9))
+                .collect();
             println!("{n} modes: σ (nm, nrad, then modal ×1e9) {}", sd.join(" "));
         }
     }
