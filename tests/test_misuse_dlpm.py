@@ -360,6 +360,7 @@ def test_controller_refuses_bad_parameters_at_initialisation_naming_them_and_run
         for name, func_type, v, needle in [
             ("commutation", "Integer", 0, "below its minimum"), ("commutation", "Integer", 3, "above its maximum"),
             ("nf_ctrl", "Integer", -1, "below its minimum"), ("nf_ctrl", "Integer", 10, "above its maximum"),
+            ("nf_est", "Integer", -1, "below its minimum"), ("nf_est", "Integer", 4, "above its maximum"),
             ("dist_coil", "Integer", -1, "below its minimum"), ("dist_coil", "Integer", 41, "above its maximum"),
             ("bandwidth", "Real", -1.0, "below its minimum"), ("bandwidth", "Real", NAN, "finite"),
             ("v_max", "Real", 0.0, "below its minimum"), ("x_ref", "Real", 1.0, "above its maximum"),
