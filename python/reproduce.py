@@ -10,7 +10,7 @@ import sys
 import time
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from dlpm_cosim import experiments  # noqa: E402
+from dlpm_cosim import csvfast, experiments  # noqa: E402
 
 
 def main():
@@ -30,6 +30,7 @@ def main():
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     kinds = (a.only,) if a.only else ("standstill", "motion")
+    print(f"trace CSV formatter: {csvfast.BACKEND}")
     # a figure is drawn as soon as the runs of its kind are done, while the pool goes on
     choices, results = experiments.run_all(a.dist, a.dlpm_bin, out, realism=not a.nominal,
                                            settle_s=a.settle, capture_s=a.capture, workers=a.workers,
@@ -37,7 +38,7 @@ def main():
                                            on_kind_done=lambda kind, c, r: experiments.figure(kind, c, r, out))
     t = experiments.tables(choices, results)
     t["settings"] = {"realism": not a.nominal, "capture_s": a.capture, "settle_s": a.settle,
-                     "learn_trials": a.learn_trials}
+                     "learn_trials": a.learn_trials, "trace_csv_formatter": csvfast.BACKEND}
     t["learning"] = {k: r.get("report") for k, r in results.items() if k.startswith("learn_")}
     t["errors"] = {k: r["error"] for k, r in results.items() if r["error"]}
     t["tracking"] = {k: {"rms_qhat_minus_r": r.get("rms_error_qhat_minus_r"),

@@ -8,8 +8,8 @@ import io
 import numpy as np
 import pytest
 
-from dlpm_cosim import master
-from dlpm_cosim.csvfast import format_rows
+from dlpm_cosim import csvfast, master
+from dlpm_cosim.csvfast import format_rows, format_rows_numpy
 
 
 def parse(text):
@@ -29,6 +29,23 @@ def test_fast_formatter_parses_back_to_exactly_the_values_of_percent_9g():
     want = np.array([[float(f"{x:.9g}") for x in row] for row in a])
     assert back.shape == a.shape
     assert np.array_equal(back, want)
+
+
+def test_the_rust_formatter_is_loaded_and_writes_the_bytes_of_the_numpy_one():
+    # `cargo xtask test` names the library it built (DLPM_TRACE_CSV_LIB); the two formatters
+    # must agree byte for byte: on levitation-scale values, signed zeros, magnitudes over the
+    # whole range they handle, and the roundings next to powers of ten.
+    assert csvfast.BACKEND.startswith("rust"), csvfast.BACKEND
+    rng = np.random.default_rng(11)
+    wide = rng.uniform(-1, 1, size=(3000, 7)) * 10.0 ** rng.uniform(-285, 285, size=(3000, 7))
+    trace_like = 7.8e-3 + rng.normal(size=(3000, 63)) * 1e-9
+    trace_like[::3, 5] = 0.0
+    trace_like[::4, 6] = -0.0
+    edges = np.array([10.0**k * (1 - f) for k in range(-289, 290) for f in (0, 1e-9, 4.9e-9, 5e-9, 5.1e-9, 5e-10)])
+    for a in (wide, trace_like, edges.reshape(-1, 6), -edges.reshape(-1, 6)):
+        rust, numpy = format_rows(a), format_rows_numpy(a)
+        assert rust is not None and rust == numpy
+    assert format_rows(np.empty((0, 3))) == b""
 
 
 def test_fast_formatter_declines_what_it_cannot_write_and_the_writer_falls_back(tmp_path):

@@ -1,14 +1,75 @@
-"""A vectorised CSV formatter for float64 tables (the master's traces).
+"""A CSV formatter for float64 tables (the master's traces).
+
+Two implementations of one format, byte for byte the same (`tests/test_master_trace.py`):
+- the Rust library `trace-csv` (`trace-csv/src/lib.rs`) through ctypes, about 1.3 us per
+  63-column row, used when it is built: `$DLPM_TRACE_CSV_LIB`, else `libtrace_csv.so` in
+  `$CARGO_TARGET_DIR` or `target/` (release, then debug) of this checkout;
+- numpy in bulk (below), the fallback for a checkout where it is not built, about 8 us per row.
 
 `np.savetxt(fmt="%.9g")` formats each value with Python's `%` operator: about 0.5 us per value,
-33 us per row of the 64 trace columns (measured, docs in `master.py`). `format_rows` does the
-same with numpy in bulk (table look-ups of 4-digit groups, then the padding bytes squeezed out):
-about 8 us per 64-column row, with the same 9 significant digits. The text differs from
-`%.9g` only in form (always `d.dddddddde±XX`, trailing zeros of the mantissa dropped, `0` for
-zero); the values it parses back to are those of `%.9g` (nearest 9-digit decimal; only a value
-within ~1e-7 of a unit of the 9th digit from a tie could round the other way).
+33 us per row of the 64 trace columns (measured, docs in `master.py`). The numpy formatter does
+the same in bulk (table look-ups of 4-digit groups, then the padding bytes squeezed out), with
+the same 9 significant digits. The text differs from `%.9g` only in form (always
+`d.dddddddde±XX`, trailing zeros of the mantissa dropped, `0` for zero); the values it parses
+back to are those of `%.9g` (nearest 9-digit decimal; only a value within ~1e-7 of a unit of the
+9th digit from a tie could round the other way).
 """
+import ctypes
+import os
+import pathlib
+
 import numpy as np
+
+# `trace_csv::MAX_BYTES_PER_VALUE`: `-d.dddddddde-XXX,`
+_MAX_BYTES_PER_VALUE = 17
+
+
+def _find_library():
+    env = os.environ.get("DLPM_TRACE_CSV_LIB")
+    if env:
+        return pathlib.Path(env)  # asked for by name: an error below if it is not there
+    repo = pathlib.Path(__file__).resolve().parents[2]
+    target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR") or repo / "target")
+    for profile in ("release", "debug"):
+        p = target / profile / "libtrace_csv.so"
+        if p.exists():
+            return p
+    return None
+
+
+def _load():
+    path = _find_library()
+    if path is None:
+        return None, "numpy"
+    lib = ctypes.CDLL(str(path))
+    f = lib.trace_csv_format_rows
+    f.restype = ctypes.c_int64
+    f.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_size_t, ctypes.c_void_p, ctypes.c_size_t]
+    return f, f"rust ({path})"
+
+
+_RUST, BACKEND = _load()
+
+
+def format_rows(a):
+    """CSV text (bytes, one line per row, comma separated, 9 significant digits) of the 2-D
+    float array `a`, or None when it holds a value this formatter does not handle (non-finite,
+    or magnitude outside [1e-290, 1e290]): the caller then uses `%.9g`. By the Rust library
+    when it is built (`BACKEND` says which), else by numpy."""
+    if _RUST is None:
+        return format_rows_numpy(a)
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    n, m = a.shape
+    if n == 0:
+        return b""
+    cap = a.size * _MAX_BYTES_PER_VALUE
+    buf = np.empty(cap, dtype=np.uint8)
+    k = _RUST(a.ctypes.data, a.size, m, buf.ctypes.data, cap)
+    if k == -1:
+        return None
+    if k < 0:
+        raise ValueError(f"trace_csv_format_rows: bad arguments (shape {a.shape}, capacity {cap})")
+    return buf[:k].tobytes()
 
 
 def _lut4(strip):
@@ -43,10 +104,9 @@ _P10 = np.array([10.0**k for k in range(-308, 301)])
 _ZERO = (_word("\x000"), 0, 0, 0, _word("\0,"))
 
 
-def format_rows(a):
-    """CSV text (bytes, one line per row, comma separated, 9 significant digits) of the 2-D
-    float array `a`, or None when it holds a value this formatter does not handle (non-finite,
-    or magnitude outside [1e-290, 1e290]): the caller then uses `%.9g`."""
+def format_rows_numpy(a):
+    """`format_rows` by numpy alone (the fallback, and the reference the Rust library is
+    tested against)."""
     a = np.asarray(a, dtype=np.float64)
     n, m = a.shape
     if n == 0:

@@ -67,6 +67,11 @@ fn run(cmd: &mut Command) -> Result<(), String> {
 }
 
 /// Cargo's target directory: `CARGO_TARGET_DIR`, else `target/` of the repository.
+/// The CSV formatter of the traces (crate `trace-csv`) and the variable that tells
+/// `python/dlpm_cosim/csvfast.py` where it is.
+const TRACE_CSV_LIB: &str = "libtrace_csv.so";
+const TRACE_CSV_ENV: &str = "DLPM_TRACE_CSV_LIB";
+
 fn target_dir() -> PathBuf {
     std::env::var("CARGO_TARGET_DIR")
         .map(PathBuf::from)
@@ -109,8 +114,9 @@ fn dist(
         for f in FMUS {
             build.args(["-p", f.package]);
         }
-        // the CLI that builds the shipped coupling tables
-        build.args(["-p", "dlpm"]);
+        // the CLI that builds the shipped coupling tables, and the trace formatter the
+        // Python master loads (python/dlpm_cosim/csvfast.py)
+        build.args(["-p", "dlpm", "-p", "trace-csv"]);
     } else {
         build.args(DEV_SELECTION);
     }
@@ -341,7 +347,7 @@ fn test() -> Result<(), String> {
     // tests that need them load instead of each building their own.
     // (the same selection as `cargo test --workspace` and `dist --dev`: nothing is built twice)
     run(cargo().arg("build").args(DEV_SELECTION).arg("--quiet"))?;
-    default_tables(&root().join("target/debug"))?;
+    default_tables(&target_dir().join("debug"))?;
     run(cargo()
         .args(["test", "--workspace", "--quiet"])
         .env("DLPM_CACHE_DIR", cache_dir()))?;
@@ -358,9 +364,13 @@ fn test() -> Result<(), String> {
     let st = Command::new(&py)
         .args(["-m", "pytest", "-q", "-n", &pytest_workers(), "tests"])
         .current_dir(root())
-        .env("DLPM_BIN", root().join("target/debug/dlpm"))
+        .env("DLPM_BIN", target_dir().join("debug/dlpm"))
         .env("DLPM_DIST", &fmu_dir)
-        .env("DLPM_ABI_DIR", root().join("target/fmi2-abi"))
+        .env("DLPM_ABI_DIR", target_dir().join("fmi2-abi"))
+        .env(
+            TRACE_CSV_ENV,
+            target_dir().join("debug").join(TRACE_CSV_LIB),
+        )
         // `dlpm modes --shapes` draws with this Python's matplotlib.
         .env("DLPM_PYTHON", &py)
         .env("DLPM_CACHE_DIR", cache_dir())
@@ -390,11 +400,15 @@ fn reproduce(extra: &[String]) -> Result<(), String> {
     let st = Command::new(&py)
         .arg(root().join("python/reproduce.py"))
         .arg(&dist_dir)
-        .arg(root().join("target/release/dlpm"))
+        .arg(target_dir().join("release/dlpm"))
         .arg(root().join("out"))
         .args(extra)
         .current_dir(root())
         .env("DLPM_CACHE_DIR", cache_dir())
+        .env(
+            TRACE_CSV_ENV,
+            target_dir().join("release").join(TRACE_CSV_LIB),
+        )
         .status()
         .map_err(|e| format!("cannot run python/reproduce.py: {e}"))?;
     eprintln!(
