@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{573891ef-a251-64d7-58f5-7a05b0dba824}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{21c5da73-cbcf-bc80-7d32-ca9a1f66c003}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -107,6 +107,54 @@
     </SimpleType>
     <SimpleType name="ModalCoordinate">
       <Real quantity="ModalCoordinate" unit="m.kg0.5"/>
+    </SimpleType>
+    <SimpleType name="Integer [1, 2]">
+      <Integer min="1" max="2"/>
+    </SimpleType>
+    <SimpleType name="Integer [0, 9]">
+      <Integer min="0" max="9"/>
+    </SimpleType>
+    <SimpleType name="Current [0, 10]">
+      <Real quantity="Current" unit="A" min="0" max="10"/>
+    </SimpleType>
+    <SimpleType name="Frequency [0, 5000]">
+      <Real quantity="Frequency" unit="Hz" min="0" max="5000"/>
+    </SimpleType>
+    <SimpleType name="Integer [0, 40]">
+      <Integer min="0" max="40"/>
+    </SimpleType>
+    <SimpleType name="Frequency [0.1, 500]">
+      <Real quantity="Frequency" unit="Hz" min="0.1" max="500"/>
+    </SimpleType>
+    <SimpleType name="Length [-0.2, 0.2]">
+      <Real quantity="Length" unit="m" min="-0.2" max="0.2"/>
+    </SimpleType>
+    <SimpleType name="Length [0, 0.05]">
+      <Real quantity="Length" unit="m" min="0" max="0.05"/>
+    </SimpleType>
+    <SimpleType name="Length [-0.4, 0.4]">
+      <Real quantity="Length" unit="m" min="-0.4" max="0.4"/>
+    </SimpleType>
+    <SimpleType name="Velocity [0.000001, 10]">
+      <Real quantity="Velocity" unit="m/s" min="0.000001" max="10"/>
+    </SimpleType>
+    <SimpleType name="Acceleration [0.000001, 100]">
+      <Real quantity="Acceleration" unit="m/s2" min="0.000001" max="100"/>
+    </SimpleType>
+    <SimpleType name="Jerk [0.000001, 100000]">
+      <Real quantity="Jerk" unit="m/s3" min="0.000001" max="100000"/>
+    </SimpleType>
+    <SimpleType name="Snap [0.000001, 100000000]">
+      <Real quantity="Snap" unit="m/s4" min="0.000001" max="100000000"/>
+    </SimpleType>
+    <SimpleType name="Time [0, 10000]">
+      <Real quantity="Time" unit="s" min="0" max="10000"/>
+    </SimpleType>
+    <SimpleType name="Length [0, 0.0008]">
+      <Real quantity="Length" unit="m" min="0" max="0.0008"/>
+    </SimpleType>
+    <SimpleType name="Integer [0, 3]">
+      <Integer min="0" max="3"/>
     </SimpleType>
   </TypeDefinitions>
   <LogCategories>
@@ -467,52 +515,52 @@
       <Real declaredType="ModalForce"/>
     </ScalarVariable>
     <ScalarVariable name="commutation" valueReference="116" description="Commutation: 1 rigid-body, eqs. (5)-(6); 2 overactuated, eqs. (10)-(12)" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="2"/>
+      <Integer declaredType="Integer [1, 2]" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="nf_ctrl" valueReference="117" description="Number of flexible modes controlled by the overactuated commutation (S_f)" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="4"/>
+      <Integer declaredType="Integer [0, 9]" start="4"/>
     </ScalarVariable>
     <ScalarVariable name="ff_oa" valueReference="118" description="Overactuation feedforward -Gamma_d(q) i_d of eq. (13) on" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
     <ScalarVariable name="dist_amp" valueReference="119" description="Disturbance current amplitude" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [0, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="dist_freq" valueReference="120" description="Disturbance current frequency" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Frequency" start="0"/>
+      <Real declaredType="Frequency [0, 5000]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="dist_coil" valueReference="121" description="Amplifier carrying the disturbance, taken out of the commutation (0: none)" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="0"/>
+      <Integer declaredType="Integer [0, 40]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="bandwidth" valueReference="122" description="Crossover frequency of the feedback loops" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Frequency" start="9.5"/>
+      <Real declaredType="Frequency [0.1, 500]" start="9.5"/>
     </ScalarVariable>
     <ScalarVariable name="x_ref" valueReference="123" description="Set-point x (start of the move)" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Length" start="0"/>
+      <Real declaredType="Length [-0.2, 0.2]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="y_ref" valueReference="124" description="Set-point y" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Length" start="0"/>
+      <Real declaredType="Length [-0.2, 0.2]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="z_ref" valueReference="125" description="Set-point z of the centre of mass (default: nominal levitation, 1 mm air gap)" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Length" start="0.00780866963139961"/>
+      <Real declaredType="Length [0, 0.05]" start="0.00780866963139961"/>
     </ScalarVariable>
     <ScalarVariable name="traj_dx" valueReference="126" description="Length of the x move of the fourth-order trajectory (0: standstill)" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Length" start="0"/>
+      <Real declaredType="Length [-0.4, 0.4]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="v_max" valueReference="127" description="Trajectory velocity bound" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Velocity" start="0.05"/>
+      <Real declaredType="Velocity [0.000001, 10]" start="0.05"/>
     </ScalarVariable>
     <ScalarVariable name="a_max" valueReference="128" description="Trajectory acceleration bound" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Acceleration" start="1"/>
+      <Real declaredType="Acceleration [0.000001, 100]" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="j_max" valueReference="129" description="Trajectory jerk bound" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Jerk" start="40"/>
+      <Real declaredType="Jerk [0.000001, 100000]" start="40"/>
     </ScalarVariable>
     <ScalarVariable name="s_max" valueReference="130" description="Trajectory snap bound" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Snap" start="4000"/>
+      <Real declaredType="Snap [0.000001, 100000000]" start="4000"/>
     </ScalarVariable>
     <ScalarVariable name="t_move" valueReference="131" description="Start time of the move" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Time" start="0.5"/>
+      <Real declaredType="Time [0, 10000]" start="0.5"/>
     </ScalarVariable>
     <ScalarVariable name="config" valueReference="132" description="JSON/TOML file overriding any default (empty: defaults)" causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
@@ -707,10 +755,10 @@
       <Real declaredType="ModalForce"/>
     </ScalarVariable>
     <ScalarVariable name="switch_hysteresis" valueReference="196" description="Switching hysteresis: an amplifier changes coil copy only once the plate is this far past the line where the two copies are equally near (0: plain nearest copy)" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Length" start="0.0005"/>
+      <Real declaredType="Length [0, 0.0008]" start="0.0005"/>
     </ScalarVariable>
     <ScalarVariable name="nf_est" valueReference="197" description="Number of flexible modes estimated next to the pose from the nine interferometers (0: rigid-body fit; at most 3, the redundant readings)" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="2"/>
+      <Integer declaredType="Integer [0, 3]" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="qfhat[1]" valueReference="198" description="Estimated modal coordinate of flexible mode 1 (mass-normalised; zero beyond nf_est)" causality="output" variability="discrete" initial="calculated">
       <Real declaredType="ModalCoordinate"/>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMPlant" guid="{837e5ae4-c9da-cc36-f7ae-04c254847e84}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. Outputs at the end of each step; inputs held over it (zero-order hold)." author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMPlant" guid="{6b6bc912-0ef9-f9c8-9bc1-6d3d335e4e21}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. Outputs at the end of each step; inputs held over it (zero-order hold)." author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="A">
@@ -48,6 +48,24 @@
     <SimpleType name="Dimensionless">
       <Real quantity="Dimensionless" unit="1"/>
     </SimpleType>
+    <SimpleType name="Current [-10, 10]">
+      <Real quantity="Current" unit="A" min="-10" max="10"/>
+    </SimpleType>
+    <SimpleType name="Integer [0, 4]">
+      <Integer min="0" max="4"/>
+    </SimpleType>
+    <SimpleType name="Length [-0.2, 0.2]">
+      <Real quantity="Length" unit="m" min="-0.2" max="0.2"/>
+    </SimpleType>
+    <SimpleType name="Length [0, 0.05]">
+      <Real quantity="Length" unit="m" min="0" max="0.05"/>
+    </SimpleType>
+    <SimpleType name="Length [0, 0.000001]">
+      <Real quantity="Length" unit="m" min="0" max="0.000001"/>
+    </SimpleType>
+    <SimpleType name="Dimensionless [0, 1]">
+      <Real quantity="Dimensionless" unit="1" min="0" max="1"/>
+    </SimpleType>
   </TypeDefinitions>
   <LogCategories>
     <Category name="logStatusWarning" description="Warnings (on unless switched off by fmi2SetDebugLogging)"/>
@@ -59,244 +77,244 @@
   <DefaultExperiment startTime="0" stopTime="1" stepSize="0.0001"/>
   <ModelVariables>
     <ScalarVariable name="i[1]" valueReference="0" description="Current of amplifier 1, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[2]" valueReference="1" description="Current of amplifier 2, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[3]" valueReference="2" description="Current of amplifier 3, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[4]" valueReference="3" description="Current of amplifier 4, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[5]" valueReference="4" description="Current of amplifier 5, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[6]" valueReference="5" description="Current of amplifier 6, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[7]" valueReference="6" description="Current of amplifier 7, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[8]" valueReference="7" description="Current of amplifier 8, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[9]" valueReference="8" description="Current of amplifier 9, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[10]" valueReference="9" description="Current of amplifier 10, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[11]" valueReference="10" description="Current of amplifier 11, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[12]" valueReference="11" description="Current of amplifier 12, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[13]" valueReference="12" description="Current of amplifier 13, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[14]" valueReference="13" description="Current of amplifier 14, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[15]" valueReference="14" description="Current of amplifier 15, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[16]" valueReference="15" description="Current of amplifier 16, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[17]" valueReference="16" description="Current of amplifier 17, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[18]" valueReference="17" description="Current of amplifier 18, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[19]" valueReference="18" description="Current of amplifier 19, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[20]" valueReference="19" description="Current of amplifier 20, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[21]" valueReference="20" description="Current of amplifier 21, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[22]" valueReference="21" description="Current of amplifier 22, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[23]" valueReference="22" description="Current of amplifier 23, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[24]" valueReference="23" description="Current of amplifier 24, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[25]" valueReference="24" description="Current of amplifier 25, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[26]" valueReference="25" description="Current of amplifier 26, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[27]" valueReference="26" description="Current of amplifier 27, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[28]" valueReference="27" description="Current of amplifier 28, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[29]" valueReference="28" description="Current of amplifier 29, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[30]" valueReference="29" description="Current of amplifier 30, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[31]" valueReference="30" description="Current of amplifier 31, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[32]" valueReference="31" description="Current of amplifier 32, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[33]" valueReference="32" description="Current of amplifier 33, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[34]" valueReference="33" description="Current of amplifier 34, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[35]" valueReference="34" description="Current of amplifier 35, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[36]" valueReference="35" description="Current of amplifier 36, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[37]" valueReference="36" description="Current of amplifier 37, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[38]" valueReference="37" description="Current of amplifier 38, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[39]" valueReference="38" description="Current of amplifier 39, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="i[40]" valueReference="39" description="Current of amplifier 40, held over the step" causality="input" variability="continuous">
-      <Real declaredType="Current" start="0"/>
+      <Real declaredType="Current [-10, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="sel[1]" valueReference="40" description="Quadrant (1..4) whose copy of coil 1 amplifier 1 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="1"/>
+      <Integer declaredType="Integer [0, 4]" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="sel[2]" valueReference="41" description="Quadrant (1..4) whose copy of coil 2 amplifier 2 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="1"/>
+      <Integer declaredType="Integer [0, 4]" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="sel[3]" valueReference="42" description="Quadrant (1..4) whose copy of coil 3 amplifier 3 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="2"/>
+      <Integer declaredType="Integer [0, 4]" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="sel[4]" valueReference="43" description="Quadrant (1..4) whose copy of coil 4 amplifier 4 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="2"/>
+      <Integer declaredType="Integer [0, 4]" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="sel[5]" valueReference="44" description="Quadrant (1..4) whose copy of coil 5 amplifier 5 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="1"/>
+      <Integer declaredType="Integer [0, 4]" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="sel[6]" valueReference="45" description="Quadrant (1..4) whose copy of coil 6 amplifier 6 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="1"/>
+      <Integer declaredType="Integer [0, 4]" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="sel[7]" valueReference="46" description="Quadrant (1..4) whose copy of coil 7 amplifier 7 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="2"/>
+      <Integer declaredType="Integer [0, 4]" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="sel[8]" valueReference="47" description="Quadrant (1..4) whose copy of coil 8 amplifier 8 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="2"/>
+      <Integer declaredType="Integer [0, 4]" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="sel[9]" valueReference="48" description="Quadrant (1..4) whose copy of coil 9 amplifier 9 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="1"/>
+      <Integer declaredType="Integer [0, 4]" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="sel[10]" valueReference="49" description="Quadrant (1..4) whose copy of coil 10 amplifier 10 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="1"/>
+      <Integer declaredType="Integer [0, 4]" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="sel[11]" valueReference="50" description="Quadrant (1..4) whose copy of coil 11 amplifier 11 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="2"/>
+      <Integer declaredType="Integer [0, 4]" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="sel[12]" valueReference="51" description="Quadrant (1..4) whose copy of coil 12 amplifier 12 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="2"/>
+      <Integer declaredType="Integer [0, 4]" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="sel[13]" valueReference="52" description="Quadrant (1..4) whose copy of coil 13 amplifier 13 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="4"/>
+      <Integer declaredType="Integer [0, 4]" start="4"/>
     </ScalarVariable>
     <ScalarVariable name="sel[14]" valueReference="53" description="Quadrant (1..4) whose copy of coil 14 amplifier 14 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="4"/>
+      <Integer declaredType="Integer [0, 4]" start="4"/>
     </ScalarVariable>
     <ScalarVariable name="sel[15]" valueReference="54" description="Quadrant (1..4) whose copy of coil 15 amplifier 15 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="3"/>
+      <Integer declaredType="Integer [0, 4]" start="3"/>
     </ScalarVariable>
     <ScalarVariable name="sel[16]" valueReference="55" description="Quadrant (1..4) whose copy of coil 16 amplifier 16 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="3"/>
+      <Integer declaredType="Integer [0, 4]" start="3"/>
     </ScalarVariable>
     <ScalarVariable name="sel[17]" valueReference="56" description="Quadrant (1..4) whose copy of coil 17 amplifier 17 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="4"/>
+      <Integer declaredType="Integer [0, 4]" start="4"/>
     </ScalarVariable>
     <ScalarVariable name="sel[18]" valueReference="57" description="Quadrant (1..4) whose copy of coil 18 amplifier 18 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="4"/>
+      <Integer declaredType="Integer [0, 4]" start="4"/>
     </ScalarVariable>
     <ScalarVariable name="sel[19]" valueReference="58" description="Quadrant (1..4) whose copy of coil 19 amplifier 19 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="3"/>
+      <Integer declaredType="Integer [0, 4]" start="3"/>
     </ScalarVariable>
     <ScalarVariable name="sel[20]" valueReference="59" description="Quadrant (1..4) whose copy of coil 20 amplifier 20 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="3"/>
+      <Integer declaredType="Integer [0, 4]" start="3"/>
     </ScalarVariable>
     <ScalarVariable name="sel[21]" valueReference="60" description="Quadrant (1..4) whose copy of coil 21 amplifier 21 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="1"/>
+      <Integer declaredType="Integer [0, 4]" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="sel[22]" valueReference="61" description="Quadrant (1..4) whose copy of coil 22 amplifier 22 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="1"/>
+      <Integer declaredType="Integer [0, 4]" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="sel[23]" valueReference="62" description="Quadrant (1..4) whose copy of coil 23 amplifier 23 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="4"/>
+      <Integer declaredType="Integer [0, 4]" start="4"/>
     </ScalarVariable>
     <ScalarVariable name="sel[24]" valueReference="63" description="Quadrant (1..4) whose copy of coil 24 amplifier 24 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="4"/>
+      <Integer declaredType="Integer [0, 4]" start="4"/>
     </ScalarVariable>
     <ScalarVariable name="sel[25]" valueReference="64" description="Quadrant (1..4) whose copy of coil 25 amplifier 25 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="1"/>
+      <Integer declaredType="Integer [0, 4]" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="sel[26]" valueReference="65" description="Quadrant (1..4) whose copy of coil 26 amplifier 26 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="1"/>
+      <Integer declaredType="Integer [0, 4]" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="sel[27]" valueReference="66" description="Quadrant (1..4) whose copy of coil 27 amplifier 27 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="4"/>
+      <Integer declaredType="Integer [0, 4]" start="4"/>
     </ScalarVariable>
     <ScalarVariable name="sel[28]" valueReference="67" description="Quadrant (1..4) whose copy of coil 28 amplifier 28 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="4"/>
+      <Integer declaredType="Integer [0, 4]" start="4"/>
     </ScalarVariable>
     <ScalarVariable name="sel[29]" valueReference="68" description="Quadrant (1..4) whose copy of coil 29 amplifier 29 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="1"/>
+      <Integer declaredType="Integer [0, 4]" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="sel[30]" valueReference="69" description="Quadrant (1..4) whose copy of coil 30 amplifier 30 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="1"/>
+      <Integer declaredType="Integer [0, 4]" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="sel[31]" valueReference="70" description="Quadrant (1..4) whose copy of coil 31 amplifier 31 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="3"/>
+      <Integer declaredType="Integer [0, 4]" start="3"/>
     </ScalarVariable>
     <ScalarVariable name="sel[32]" valueReference="71" description="Quadrant (1..4) whose copy of coil 32 amplifier 32 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="3"/>
+      <Integer declaredType="Integer [0, 4]" start="3"/>
     </ScalarVariable>
     <ScalarVariable name="sel[33]" valueReference="72" description="Quadrant (1..4) whose copy of coil 33 amplifier 33 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="2"/>
+      <Integer declaredType="Integer [0, 4]" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="sel[34]" valueReference="73" description="Quadrant (1..4) whose copy of coil 34 amplifier 34 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="2"/>
+      <Integer declaredType="Integer [0, 4]" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="sel[35]" valueReference="74" description="Quadrant (1..4) whose copy of coil 35 amplifier 35 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="3"/>
+      <Integer declaredType="Integer [0, 4]" start="3"/>
     </ScalarVariable>
     <ScalarVariable name="sel[36]" valueReference="75" description="Quadrant (1..4) whose copy of coil 36 amplifier 36 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="3"/>
+      <Integer declaredType="Integer [0, 4]" start="3"/>
     </ScalarVariable>
     <ScalarVariable name="sel[37]" valueReference="76" description="Quadrant (1..4) whose copy of coil 37 amplifier 37 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="2"/>
+      <Integer declaredType="Integer [0, 4]" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="sel[38]" valueReference="77" description="Quadrant (1..4) whose copy of coil 38 amplifier 38 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="2"/>
+      <Integer declaredType="Integer [0, 4]" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="sel[39]" valueReference="78" description="Quadrant (1..4) whose copy of coil 39 amplifier 39 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="3"/>
+      <Integer declaredType="Integer [0, 4]" start="3"/>
     </ScalarVariable>
     <ScalarVariable name="sel[40]" valueReference="79" description="Quadrant (1..4) whose copy of coil 40 amplifier 40 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
-      <Integer start="3"/>
+      <Integer declaredType="Integer [0, 4]" start="3"/>
     </ScalarVariable>
     <ScalarVariable name="y[1]" valueReference="80" description="Interferometer 1 (1-3 along x, 4-6 along y, 7-9 along z), with noise" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
@@ -494,22 +512,22 @@
       <Real declaredType="Length"/>
     </ScalarVariable>
     <ScalarVariable name="x0" valueReference="145" description="Initial x of the centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Length" start="0"/>
+      <Real declaredType="Length [-0.2, 0.2]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="y0" valueReference="146" description="Initial y of the centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Length" start="0"/>
+      <Real declaredType="Length [-0.2, 0.2]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="z0" valueReference="147" description="Initial z of the centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Length" start="0.00780866963139961"/>
+      <Real declaredType="Length [0, 0.05]" start="0.00780866963139961"/>
     </ScalarVariable>
     <ScalarVariable name="seed" valueReference="148" description="Seed of the measurement noise and of the manufacturing scatter" causality="parameter" variability="fixed" initial="exact">
       <Integer start="1"/>
     </ScalarVariable>
     <ScalarVariable name="noise_lifm" valueReference="149" description="Interferometer white noise, RMS" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Length" start="0.0000000003"/>
+      <Real declaredType="Length [0, 0.000001]" start="0.0000000003"/>
     </ScalarVariable>
     <ScalarVariable name="zeta" valueReference="150" description="Modal damping ratio of the flexible modes" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Dimensionless" start="0.01"/>
+      <Real declaredType="Dimensionless [0, 1]" start="0.01"/>
     </ScalarVariable>
     <ScalarVariable name="realism" valueReference="151" description="Differences between plant and controller model on (DESIGN.md 3.7: magnet scatter, metrology offset, plate modulus and corner mass, amplifier bandwidth); false = the nominal model, exactly the controller&apos;s" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>

@@ -139,6 +139,29 @@ def test_interface_contract_of_design_section_5(dist_dir, name):
     assert float(md.defaultExperiment.stepSize) == 1e-4
 
 
+# What the layer checks on every set, as a tool reads it from the description (through the
+# variable's declaredType: fmi-schema's ScalarVariable has no min/max of its own).
+RANGES = {
+    "DLPMPlant": {"i[1]": (-10, 10), "i[40]": (-10, 10), "sel[7]": (0, 4), "x0": (-0.2, 0.2), "z0": (0, 0.05)},
+    "DLPMController": {"commutation": (1, 2), "nf_ctrl": (0, 9), "nf_est": (0, 3), "dist_coil": (0, 40),
+                       "x_ref": (-0.2, 0.2), "switch_hysteresis": (0, 0.0008)},
+}
+
+
+@pytest.mark.parametrize("name", ["DLPMPlant", "DLPMController"])
+def test_declared_ranges_reach_the_model_description(dist_dir, name):
+    md = read_model_description(str(dist_dir / f"{name}.fmu"))
+    by_name = {v.name: v for v in md.modelVariables}
+    for var, (lo, hi) in RANGES[name].items():
+        t = by_name[var].declaredType
+        assert t is not None and (float(t.min), float(t.max)) == (lo, hi), (var, t and (t.min, t.max))
+    # every parameter's start lies in its range
+    for v in md.modelVariables:
+        t = v.declaredType
+        if v.causality == "parameter" and t is not None and t.min is not None and v.start is not None:
+            assert float(t.min) <= float(v.start) <= float(t.max), (v.name, v.start, t.min, t.max)
+
+
 @pytest.mark.parametrize("name", ["DLPMPlant", "DLPMController"])
 def test_dlpm_fmus_run_in_simulate_fmu(dist_dir, name):
     res = simulate_fmu(str(dist_dir / f"{name}.fmu"), stop_time=0.01)

@@ -4,10 +4,15 @@
 //! `<Unit>` (with SI base exponents) and a `<SimpleType>` named after its quantity, and each Real
 //! variable with a unit declares that type. The GUID is a hash of everything else in the file, so
 //! it changes whenever the interface does, and an FMU binary only accepts its own description.
+//!
+//! Ranges: fmi-schema's ScalarVariable elements have no `min`/`max`, so a variable with a range
+//! declares a `SimpleType` that carries it, named after its quantity and the range (e.g.
+//! `Length [-0.2, 0.2]`, `Integer [0, 3]`), one per distinct unit and range. The bounds are
+//! those the layer checks on every set.
 
 use crate::instance::LAYER_CATEGORIES;
 use crate::units::{self, Unit};
-use crate::variables::{Causality, Initial, Table, TableBuilder, Value, VarType, Variability};
+use crate::variables::{Causality, Initial, Table, TableBuilder, Value, Var, VarType, Variability};
 use crate::Slave;
 use fmi_schema::fmi2 as md;
 use sha2::{Digest, Sha256};
@@ -60,6 +65,39 @@ fn used_units(table: &Table) -> Vec<&'static Unit> {
     out
 }
 
+/// The declared type of a variable with a range: (name, element), or None without a range.
+fn ranged_type(v: &Var) -> Option<(String, md::SimpleTypeElement)> {
+    if v.min.is_none() && v.max.is_none() {
+        return None;
+    }
+    let bound = |b: Option<f64>| b.map_or(String::new(), |x| x.to_string());
+    let range = format!("[{}, {}]", bound(v.min), bound(v.max));
+    match v.vtype {
+        VarType::Real => {
+            let u = v.unit.and_then(units::lookup);
+            Some((
+                format!("{} {range}", u.map_or("Real", |u| u.quantity)),
+                md::SimpleTypeElement::Real(md::RealAttributes {
+                    quantity: u.map(|u| u.quantity.to_string()),
+                    unit: u.map(|u| u.name.to_string()),
+                    min: v.min,
+                    max: v.max,
+                    ..Default::default()
+                }),
+            ))
+        }
+        VarType::Integer => Some((
+            format!("Integer {range}"),
+            md::SimpleTypeElement::Integer(md::IntegerAttributes {
+                quantity: None,
+                min: v.min,
+                max: v.max,
+            }),
+        )),
+        VarType::Boolean | VarType::String => None,
+    }
+}
+
 /// The description without its UnitDefinitions and TypeDefinitions, which come separately (see
 /// [`to_xml`]).
 fn description_with_guid<S: Slave>(
@@ -92,29 +130,38 @@ fn description_with_guid<S: Slave>(
             })
             .collect(),
     };
-    let type_definitions = md::TypeDefinitions {
-        types: units_used
-            .iter()
-            .map(|u| md::SimpleType {
-                name: u.quantity.to_string(),
+    let mut types: Vec<md::SimpleType> = units_used
+        .iter()
+        .map(|u| md::SimpleType {
+            name: u.quantity.to_string(),
+            description: None,
+            elem: md::SimpleTypeElement::Real(md::RealAttributes {
+                quantity: Some(u.quantity.to_string()),
+                unit: Some(u.name.to_string()),
+                ..Default::default()
+            }),
+        })
+        .collect();
+    for (name, elem) in table.vars.iter().filter_map(ranged_type) {
+        if !types.iter().any(|t| t.name == name) {
+            types.push(md::SimpleType {
+                name,
                 description: None,
-                elem: md::SimpleTypeElement::Real(md::RealAttributes {
-                    quantity: Some(u.quantity.to_string()),
-                    unit: Some(u.name.to_string()),
-                    ..Default::default()
-                }),
-            })
-            .collect(),
-    };
+                elem,
+            });
+        }
+    }
+    let type_definitions = md::TypeDefinitions { types };
     let variables = table
         .vars
         .iter()
         .enumerate()
         .map(|(vr, v)| {
-            let declared_type = v
-                .unit
-                .and_then(units::lookup)
-                .map(|u| u.quantity.to_string());
+            let declared_type = ranged_type(v).map(|(name, _)| name).or_else(|| {
+                v.unit
+                    .and_then(units::lookup)
+                    .map(|u| u.quantity.to_string())
+            });
             let elem = match (v.vtype, &v.start) {
                 (VarType::Real, s) => md::ScalarVariableElement::Real(md::Real {
                     declared_type,
@@ -125,7 +172,7 @@ fn description_with_guid<S: Slave>(
                     ..Default::default()
                 }),
                 (VarType::Integer, s) => md::ScalarVariableElement::Integer(md::Integer {
-                    declared_type: None,
+                    declared_type,
                     start: match s {
                         Some(Value::Integer(x)) => Some(*x),
                         _ => None,
