@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{21c5da73-cbcf-bc80-7d32-ca9a1f66c003}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{01cfd0b4-0622-2502-3cbe-85247b26a292}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -155,6 +155,9 @@
     </SimpleType>
     <SimpleType name="Integer [0, 3]">
       <Integer min="0" max="3"/>
+    </SimpleType>
+    <SimpleType name="Dimensionless [0, 1]">
+      <Real quantity="Dimensionless" unit="1" min="0" max="1"/>
     </SimpleType>
   </TypeDefinitions>
   <LogCategories>
@@ -768,6 +771,9 @@
     </ScalarVariable>
     <ScalarVariable name="qfhat[3]" valueReference="200" description="Estimated modal coordinate of flexible mode 3 (mass-normalised; zero beyond nf_est)" causality="output" variability="discrete" initial="calculated">
       <Real declaredType="ModalCoordinate"/>
+    </ScalarVariable>
+    <ScalarVariable name="modal_damping" valueReference="201" description="Damping ratio added to the estimated flexible modes 1..min(nf_est, nf_ctrl) by modal feedback through the overactuated commutation (0: off, the paper&apos;s controller)" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Dimensionless [0, 1]" start="0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

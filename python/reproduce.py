@@ -23,6 +23,8 @@ def main():
     ap.add_argument("--nominal", action="store_true", help="realism off (plant = controller model)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--only", choices=["standstill", "motion"], help="one kind of experiment")
+    ap.add_argument("--beyond", action="store_true",
+                    help="also Exp. 4 (beyond the paper): the disturbance damped by modal feedback, no feedforward")
     ap.add_argument("--learn-trials", type=int, default=1,
                     help="trials of the learned feedforward (ILC) for the motion runs; 0: the paper's controller")
     a = ap.parse_args()
@@ -35,10 +37,12 @@ def main():
     choices, results = experiments.run_all(a.dist, a.dlpm_bin, out, realism=not a.nominal,
                                            settle_s=a.settle, capture_s=a.capture, workers=a.workers,
                                            kinds=kinds, learn_trials=a.learn_trials,
+                                           exps=("exp1", "exp2", "exp3", "rigid") + (("exp4",) if a.beyond else ()),
                                            on_kind_done=lambda kind, c, r: experiments.figure(kind, c, r, out))
     t = experiments.tables(choices, results)
     t["settings"] = {"realism": not a.nominal, "capture_s": a.capture, "settle_s": a.settle,
-                     "learn_trials": a.learn_trials, "trace_csv_formatter": csvfast.BACKEND}
+                     "learn_trials": a.learn_trials, "trace_csv_formatter": csvfast.BACKEND,
+                     "beyond": a.beyond}
     t["learning"] = {k: r.get("report") for k, r in results.items() if k.startswith("learn_")}
     t["errors"] = {k: r["error"] for k, r in results.items() if r["error"]}
     t["tracking"] = {k: {"rms_qhat_minus_r": r.get("rms_error_qhat_minus_r"),

@@ -93,6 +93,19 @@ def test_controller_estimates_the_driven_mode_next_to_the_pose(master_runs):
     assert np.all(r["qfhat"][:, 2] == 0.0)  # mode 3 is not estimated
 
 
+def test_modal_damping_through_fmpy_reduces_the_deformation_without_knowing_the_disturbance(dist_dir, choice, master_runs):
+    # Beyond the paper: Exp. 2's disturbance, no feedforward, the estimated modes damped by
+    # modal feedback (`modal_damping` 0.1 on top of the plate's 0.01). Driven at resonance the
+    # nominal plate's mode 1 then responds 0.01 / 0.11 as much once settled (6 ms); over this
+    # short run the undamped resonance is still building up (tau = 70 ms), so less than that.
+    plant, ctrl = params(choice, False)
+    r = master.run(dist_dir, T_END, plant_params=plant, controller_params={**ctrl, "modal_damping": 0.1})
+    assert r.error is None, r.error
+    e2, e4 = e_l2(master_runs[False]["zaux"]), e_l2(r["zaux"])
+    print(f"e_l2 Exp. 2 {e2 * 1e9:.1f} nm, with modal damping {e4 * 1e9:.1f} nm ({100 * (1 - e4 / e2):.1f} % less)")
+    assert e4 < 0.2 * e2
+
+
 class _ParameterSet:
     """What fmpy's SSP runner reads of a parameter set: .parameters with .name and .value."""
 

@@ -353,6 +353,8 @@ def test_controller_refuses_bad_parameters_at_initialisation_naming_them_and_run
             ({"config": str(unknown)}, ["bandwith", "unknown"]),
             # 40 mm above nominal: outside the stroke's gap range.
             ({"z_ref": z_nominal + 0.04}, ["z_ref", "gap", "outside the stroke"]),
+            # modal damping with no mode estimated: nothing it could act on
+            ({"modal_damping": 0.1, "nf_est": 0}, ["modal_damping", "nf_est = 0"]),
         ]:
             c.expect(f"init with {params}", c.init(**params), ERROR, *needles)
             c.reset()
@@ -361,6 +363,7 @@ def test_controller_refuses_bad_parameters_at_initialisation_naming_them_and_run
             ("commutation", "Integer", 0, "below its minimum"), ("commutation", "Integer", 3, "above its maximum"),
             ("nf_ctrl", "Integer", -1, "below its minimum"), ("nf_ctrl", "Integer", 10, "above its maximum"),
             ("nf_est", "Integer", -1, "below its minimum"), ("nf_est", "Integer", 4, "above its maximum"),
+            ("modal_damping", "Real", -0.1, "below its minimum"), ("modal_damping", "Real", NAN, "finite"),
             ("dist_coil", "Integer", -1, "below its minimum"), ("dist_coil", "Integer", 41, "above its maximum"),
             ("bandwidth", "Real", -1.0, "below its minimum"), ("bandwidth", "Real", NAN, "finite"),
             ("v_max", "Real", 0.0, "below its minimum"), ("x_ref", "Real", 1.0, "above its maximum"),

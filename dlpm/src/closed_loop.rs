@@ -318,4 +318,58 @@ mod tests {
         println!("|q_1| {peak:.4e} against |Γ_f1,d| i_d/(2ζω²) = {want:.4e} (coupling {coupling:.3} N/√kg per A)");
         assert!((peak / want - 1.0).abs() < 0.01, "{peak} vs {want}");
     }
+
+    /// The modal damping (`modal_damping` ζ_a, from q̂_f of the nine beams, delay compensated
+    /// at ω_1) adds ζ_a to mode 1's damping ratio: driven at resonance, |q_1| =
+    /// |Γ_f1,d| i_d / (2(ζ + ζ_a)ω²), 11× below the undamped amplitude for ζ_a = 0.1.
+    #[test]
+    fn modal_damping_adds_its_ratio_to_the_driven_mode() {
+        use crate::actuation::Actuation;
+        let m = nominal();
+        let (x, y, amp, i_d, zeta_a) = (0.0, -0.02, 11usize, 0.3, 0.1);
+        let f1 = m.plate.omega_rad_s[0] / (2.0 * std::f64::consts::PI);
+        let ctrl = ControllerConfig {
+            x_ref: x,
+            y_ref: y,
+            dist_amp: i_d,
+            dist_freq: f1,
+            dist_coil: amp,
+            modal_damping: zeta_a,
+            ..ControllerConfig::default()
+        };
+        let plant = PlantConfig {
+            realism: Realism::off(),
+            initial_pose: m.geometry.nominal_pose(x, y).to_array(),
+            ..PlantConfig::default()
+        };
+        let zeta = plant.damping_ratio;
+        let act = Actuation::new(&m.geometry.coils, &m.tables).unwrap();
+        let sel = m.geometry.coils.selection(&m.geometry.nominal_pose(x, y));
+        let sel: Vec<i32> = sel.iter().map(|q| *q as i32).collect();
+        let mut g = vec![0.0; act.n_out() * sel.len()];
+        act.gamma(&m.tables, &plant.initial_pose, &sel, &mut g)
+            .unwrap();
+        let coupling = g[(amp - 1) * act.n_out() + 6];
+        let w1 = m.plate.omega_rad_s[0];
+        let want = coupling.abs() * i_d / (2.0 * (zeta + zeta_a) * w1 * w1);
+        // 1/((ζ + ζ_a)ω) = 6.4 ms: steady after 0.2 s
+        let (t_end, from) = (0.3, 0.2);
+        let mut peak = 0.0f64;
+        let span = Span {
+            duration_s: t_end,
+            from_s: 0.0,
+            step_s: ctrl.ts_s,
+        };
+        let s = run(plant, &ctrl, m, span, &|_| {}, &mut |smp| {
+            if smp.t >= from {
+                peak = peak.max(smp.plant.outputs().q_f[0].abs());
+            }
+        })
+        .unwrap();
+        assert!(s.error.is_none(), "{s:?}");
+        println!(
+            "|q_1| {peak:.4e} with ζ_a = {zeta_a} against |Γ_f1,d| i_d/(2(ζ+ζ_a)ω²) = {want:.4e}"
+        );
+        assert!((peak / want - 1.0).abs() < 0.03, "{peak} vs {want}");
+    }
 }

@@ -126,6 +126,11 @@ pub struct ControllerConfig {
     /// three redundant readings), so that their deflection at the beams is not read as a
     /// rigid-body motion (`Estimator::estimate_with_modes`). 0: the rigid fit of the paper.
     pub nf_est: usize,
+    /// ζ_a: damping ratio added to the estimated modes 1..min(nf_est, nf_ctrl) by modal
+    /// feedback through the overactuated commutation (beyond the paper, which names it as the
+    /// next step in its conclusion): F̂_f,k = −2 ζ_a ω_k q̂̇_f,k, with the loop's delay
+    /// compensated at ω_k (`Controller::modal_damping_demand`). 0: off, the paper's controller.
+    pub modal_damping: f64,
     /// Disturbance current amplitude, A.
     pub dist_amp: f64,
     /// Disturbance frequency, Hz (below the Nyquist frequency 1/(2 T_s)).
@@ -182,6 +187,7 @@ impl Default for ControllerConfig {
             nf_ctrl: 4,
             ff_oa: false,
             nf_est: NF_EST_DEFAULT,
+            modal_damping: 0.0,
             dist_amp: 0.0,
             dist_freq: 0.0,
             dist_coil: 0,
@@ -264,6 +270,12 @@ impl ControllerConfig {
             finite(k, v, v > 0.0, "a finite value > 0")?;
         }
         finite("t_move", self.t_move, self.t_move >= 0.0, "finite >= 0 s")?;
+        finite(
+            "modal_damping",
+            self.modal_damping,
+            (0.0..=1.0).contains(&self.modal_damping),
+            "a damping ratio in [0, 1]",
+        )?;
         finite(
             "switch_hysteresis_m",
             self.switch_hysteresis_m,
@@ -396,6 +408,9 @@ pub struct ControllerState {
     /// sample): what the switching hysteresis holds on to.
     #[serde(default)]
     pub sel: Vec<i32>,
+    /// q̂_f of the last sample (for the modal damping's difference); None before the first.
+    #[serde(default)]
+    pub qf_last: Option<[f64; MAX_EST_MODES]>,
 }
 
 /// One sample's outputs; sized once by [`ControllerOutputs::new`], overwritten by every step.
@@ -485,6 +500,10 @@ pub struct Controller {
     /// 0-based disturbance amplifier.
     dist: Option<usize>,
     n_flexible: usize,
+    /// Modes 1..damped get the modal damping (0: off).
+    damped: usize,
+    /// ω_k of the nominal plate's first modes, rad/s.
+    mode_omega: [f64; MAX_EST_MODES],
     state: ControllerState,
     initial: ControllerState,
 }
@@ -615,6 +634,25 @@ impl Controller {
         } else {
             None
         };
+        let damped = if cfg.modal_damping > 0.0 {
+            let n = match cfg.commutation {
+                Commutation::Overactuated => cfg.nf_est.min(cfg.nf_ctrl),
+                Commutation::RigidBody => 0,
+            };
+            if n == 0 {
+                return Err(format!(
+                    "config key modal_damping = {}: needs modes both estimated and controlled (nf_est >= 1, overactuated commutation with nf_ctrl >= 1), got nf_est = {}, nf_ctrl = {}, commutation {:?}",
+                    cfg.modal_damping, cfg.nf_est, cfg.nf_ctrl, cfg.commutation
+                ));
+            }
+            n
+        } else {
+            0
+        };
+        let mut mode_omega = [0.0; MAX_EST_MODES];
+        for (w, f) in mode_omega.iter_mut().zip(plate.frequencies_hz()) {
+            *w = 2.0 * std::f64::consts::PI * f;
+        }
         let actuation = Actuation::new(&g.coils, &tables)?;
         let mut copies = Vec::with_capacity(n_c);
         for k in 1..=n_c {
@@ -643,6 +681,7 @@ impl Controller {
             rank_warned: false,
             samples: 0,
             sel: Vec::with_capacity(n_c),
+            qf_last: None,
         };
         Ok(Controller {
             cfg: cfg.clone(),
@@ -658,6 +697,8 @@ impl Controller {
             rows,
             dist,
             n_flexible: n_f,
+            damped,
+            mode_omega,
             initial: state.clone(),
             state,
         })
@@ -819,7 +860,37 @@ impl Controller {
         out.qhat = qhat;
         out.qfhat = est.q_flexible;
         out.r = r;
-        self.commutate(t, &what, out)
+        let modal = self.modal_damping_demand(&est.q_flexible);
+        self.state.qf_last = Some(est.q_flexible);
+        self.commutate(t, &what, &modal, out)
+    }
+
+    /// The modal damping's force demand F̂_f,k (N/√kg) for modes 1..damped, zero beyond: the
+    /// velocity of q̂_f by a backward difference, and its lag at ω_k compensated. The currents of
+    /// the sample at t_k act from t_k + T_s on, held over a sample (`ff_lead_samples` = 1.5 of
+    /// delay in all), and the difference adds half a sample: τ = (ff_lead_samples + 0.5) T_s. A
+    /// velocity measured τ late at ω is v_m = v e^{−jωτ}, so v = cos θ v_m − ω sin θ q_m with
+    /// θ = ω τ, exactly at ω_k (the difference's and the midpoint's gains at ω_k divided out);
+    /// then F = −2 ζ_a ω_k v. Modal coordinates are mass-normalised,
+    /// so this adds ζ_a to the mode's damping ratio at its frequency (mode equation (3)).
+    fn modal_damping_demand(&self, qf: &[f64; MAX_EST_MODES]) -> [f64; MAX_EST_MODES] {
+        let mut f = [0.0; MAX_EST_MODES];
+        let Some(last) = self.state.qf_last else {
+            return f;
+        };
+        let ts = self.cfg.ts_s;
+        let tau = (self.cfg.ff_lead_samples + 0.5) * ts;
+        for k in 0..self.damped {
+            let w = self.mode_omega[k];
+            // the difference and the midpoint: the same half-sample lag, and at ω_k the gains
+            // sin(x)/x and cos(x), x = ω_k T_s/2 (up to 1.5 % at mode 2), divided out
+            let x = 0.5 * w * ts;
+            let v_m = (qf[k] - last[k]) / ts * x / x.sin();
+            let q_m = 0.5 * (qf[k] + last[k]) / x.cos();
+            let (s, c) = (w * tau).sin_cos();
+            f[k] = -2.0 * self.cfg.modal_damping * w * (c * v_m - w * s * q_m);
+        }
+        f
     }
 
     /// q̂_r, and q̂_f of modes 1..nf_est, from this sample's readings, warm-started at the last
@@ -857,7 +928,7 @@ impl Controller {
         out.qhat = r;
         out.r = r;
         let warned = self.state.rank_warned;
-        let res = self.commutate(t, &what, out);
+        let res = self.commutate(t, &what, &[0.0; MAX_EST_MODES], out);
         self.state.rank_warned = warned;
         res
     }
@@ -880,6 +951,7 @@ impl Controller {
         &mut self,
         t: f64,
         what: &[f64; 6],
+        modal: &[f64; MAX_EST_MODES],
         out: &mut ControllerOutputs,
     ) -> Result<(), String> {
         let n_out = self.actuation.n_out();
@@ -889,6 +961,9 @@ impl Controller {
         let d = &mut self.demand[..rows];
         d[..N_RIGID].copy_from_slice(what);
         d[N_RIGID..].iter_mut().for_each(|v| *v = 0.0);
+        for (dk, m) in d[N_RIGID..].iter_mut().zip(&modal[..self.damped]) {
+            *dk = *m;
+        }
         let gamma = MatRef::from_column_major_slice_with_stride(&self.gamma, n_out, n_c, n_out);
         let ext = gamma.subrows(0, rows);
         if let (true, Some(k)) = (self.cfg.ff_oa, self.dist) {
@@ -905,6 +980,7 @@ impl Controller {
         }
         out.what = *what;
         out.ffhat.iter_mut().for_each(|v| *v = 0.0);
+        out.ffhat[..self.damped].copy_from_slice(&modal[..self.damped]);
         out.i_dist = i_d;
         // Γ̂ i, all rows and all amplifiers.
         let mut pred = [0.0; 6];
@@ -988,6 +1064,70 @@ mod tests {
         let c = Controller::new(cfg, nominal()).unwrap();
         let o = ControllerOutputs::new(&c);
         (c, o)
+    }
+
+    /// The modal damping's force for a mode vibrating at its own frequency is −2ζ_aω times the
+    /// velocity at the time the force acts (1.5 samples after the reading), exactly; without
+    /// the delay compensation it would be 16° (mode 1) and 39° (mode 2) late.
+    #[test]
+    fn modal_damping_demands_the_velocity_at_the_time_the_force_acts() {
+        let cfg = ControllerConfig {
+            modal_damping: 0.1,
+            ..ControllerConfig::default()
+        };
+        let (mut c, _) = controller(&cfg);
+        assert_eq!(c.damped, 2);
+        let ts = cfg.ts_s;
+        let act = cfg.ff_lead_samples * ts;
+        let mut worst = 0.0f64;
+        for k in 0..2 {
+            let w = c.mode_omega[k];
+            let a = 1e-5;
+            for n in 1..200 {
+                let q = |t: f64| a * (w * t).sin();
+                let (t, t_last) = (n as f64 * ts, (n - 1) as f64 * ts);
+                let mut last = [0.0; MAX_EST_MODES];
+                let mut now = [0.0; MAX_EST_MODES];
+                last[k] = q(t_last);
+                now[k] = q(t);
+                c.state.qf_last = Some(last);
+                let f = c.modal_damping_demand(&now);
+                let want = -2.0 * cfg.modal_damping * w * (a * w * (w * (t + act)).cos());
+                let scale = 2.0 * cfg.modal_damping * w * a * w;
+                worst = worst.max((f[k] - want).abs() / scale);
+                assert_eq!(f[1 - k], 0.0);
+            }
+        }
+        println!("worst |F − F_wanted| / amplitude: {worst:.2e}");
+        assert!(worst < 1e-9, "{worst}");
+        c.state.qf_last = None;
+        assert_eq!(
+            c.modal_damping_demand(&[1.0; MAX_EST_MODES]),
+            [0.0; MAX_EST_MODES]
+        );
+        // refused where it cannot act
+        for bad in [
+            ControllerConfig {
+                modal_damping: 0.1,
+                nf_est: 0,
+                ..ControllerConfig::default()
+            },
+            ControllerConfig {
+                modal_damping: 0.1,
+                commutation: Commutation::RigidBody,
+                ..ControllerConfig::default()
+            },
+        ] {
+            let e = Controller::new(&bad, nominal()).unwrap_err();
+            assert!(e.contains("config key modal_damping"), "{e}");
+        }
+        let e = ControllerConfig {
+            modal_damping: -0.1,
+            ..ControllerConfig::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(e.contains("modal_damping"), "{e}");
     }
 
     /// Γ̂ of the last step, recomputed independently through `Actuation` at the output q̂, sel.

@@ -64,6 +64,7 @@ pub struct Vars {
     pub switch_hysteresis: Real,
     pub nf_est: Integer,
     pub qfhat: RealArray,
+    pub modal_damping: Real,
 }
 
 /// The feedback design, per DOF in pose order, as FMI calculatedParameters: any tool can
@@ -232,6 +233,7 @@ fn config(v: &Vars, view: &View, ctx: &Context) -> Result<ControllerConfig, Mode
         t_move: view.real(v.t_move),
         switch_hysteresis_m: view.real(v.switch_hysteresis),
         nf_est: non_negative("nf_est", view.integer(v.nf_est))?,
+        modal_damping: view.real(v.modal_damping),
         ..ControllerConfig::default()
     };
     c.validate().map_err(e)?;
@@ -525,6 +527,15 @@ impl Slave for Controller {
                 )
                 .unit("m.kg0.5"),
                 |_| 0.0,
+            ),
+            modal_damping: t.real(
+                "modal_damping",
+                Decl::parameter(
+                    "Damping ratio added to the estimated flexible modes 1..min(nf_est, nf_ctrl) by modal feedback through the overactuated commutation (0: off, the paper's controller)",
+                )
+                .unit("1")
+                .range(0.0, 1.0),
+                0.0,
             ),
         }
     }

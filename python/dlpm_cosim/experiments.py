@@ -8,7 +8,11 @@ largest modal force per ampere on m over the stroke the auxiliary grid covers (c
   commutation), modal forces zero, no feedforward;
 - Exp. 3: as Exp. 2 with the overactuation feedforward (13);
 - rigid-body baseline: rigid-body commutation (5)-(6), no disturbance: the flexible excitation
-  of commutation that ignores the modes, against Exp. 1.
+  of commutation that ignores the modes, against Exp. 1;
+- Exp. 4 (beyond the paper, `reproduce --beyond`): as Exp. 2, no feedforward, with modal
+  damping: the controller adds MODAL_DAMPING to the damping ratio of the modes it estimates
+  (modes 1-2) by modal feedback through the overactuated commutation, which the paper's
+  conclusion names as the next step. It needs no knowledge of the disturbance.
 Each run settles for `settle_s` (the disturbance and the loops start at t = 0 from rest, and
 with realism on the plate starts 100 um from where the controller, which does not know the
 metrology offset, wants it: the slowest closed-loop pole, tau ~ 0.18 s, needs about 2 s to bring
@@ -44,6 +48,8 @@ TS = 1e-4
 AUX_X = np.tile([-0.1, -0.05, 0.0, 0.05, 0.1], 5)
 AUX_Y = np.repeat([-0.1, -0.05, 0.0, 0.05, 0.1], 5)
 DIST_A = 0.3
+# ζ_a of Exp. 4: ten times the plate's own 1 % (the controller's `modal_damping`)
+MODAL_DAMPING = 0.1
 MOVE_DX = 0.1
 
 
@@ -64,10 +70,12 @@ def scenario(kind, choice, exp, realism, settle_s, capture_s, seed=1, motion_sta
     ctrl = dict(x_ref=x, y_ref=y, commutation=2, nf_ctrl=4)
     if kind == "motion":
         ctrl.update(traj_dx=MOVE_DX, t_move=settle_s + motion_start_s)
-    if exp in ("exp2", "exp3"):
+    if exp in ("exp2", "exp3", "exp4"):
         ctrl.update(dist_amp=DIST_A, dist_freq=choice["frequency_hz"], dist_coil=choice["amplifier"])
     if exp == "exp3":
         ctrl.update(ff_oa=True)
+    if exp == "exp4":
+        ctrl.update(modal_damping=MODAL_DAMPING)
     if exp == "rigid":
         ctrl.update(commutation=1)
     return plant, ctrl
@@ -108,7 +116,7 @@ def _run_one(job):
 # 10.6 um peak in z afterwards; learned with it off: 75 nm in Exp. 3). The rigid-body baseline
 # keeps the paper's controller (no learning): it is there for the flexible excitation, not for
 # the tracking.
-LEARNED_FROM = {"exp1": "exp1", "exp2": "exp2", "exp3": "exp2"}
+LEARNED_FROM = {"exp1": "exp1", "exp2": "exp2", "exp3": "exp2", "exp4": "exp2"}
 
 
 def _learn_one(job):
@@ -292,6 +300,11 @@ def tables(choices, results):
                    "frequency_hz": choices[m]["frequency_hz"]}
             if None not in e:
                 row["reduction_pct"] = analysis.relative_reduction_pct(*e)
+            e4 = results.get(f"{kind}_mode{m}_exp4", {}).get("e_l2_nm")
+            if e4 is not None:
+                # beyond the paper: modal damping instead of the feedforward, eq. (15) likewise
+                row["exp4_modal_damping_nm"] = e4
+                row["exp4_reduction_pct"] = analysis.relative_reduction_pct(e[0], e[1], e4)
             out[kind][f"mode{m}"] = row
     out["rigid_body_baseline"] = {}
     for kind in ("standstill", "motion"):
@@ -323,6 +336,16 @@ def format_tables(t):
             f = lambda v, w=12, p=2: f"{v:>{w}.{p}f}" if v is not None else f"{'-':>{w}}"
             p = PAPER[kind][f"mode{m}"]
             lines.append(f"{m:<6}{f(r['exp1_nm'])}{f(r['exp2_nm'])}{f(r['exp3_nm'])}{f(r['reduction_pct'], 15)}   {p[0]}/{p[1]}/{p[2]}, {p[3]}")
+        lines.append("")
+    beyond = [(kind, m, t[kind][f"mode{m}"]) for kind in ("standstill", "motion") for m in (1, 2)
+              if t[kind][f"mode{m}"].get("exp4_modal_damping_nm") is not None]
+    if beyond:
+        lines.append(f"BEYOND THE PAPER  Exp. 4: the disturbance of Exp. 2, no feedforward, modal damping "
+                     f"zeta_a = {MODAL_DAMPING} on the estimated modes 1-2")
+        lines.append(f"{'':<17}{'Exp. 2 [nm]':>12}{'Exp. 4 [nm]':>12}{'reduction [%]':>15}   (Exp. 3, feedforward: reduction [%])")
+        for kind, m, r in beyond:
+            lines.append(f"{kind:<10} mode {m}{r['exp2_nm']:>12.2f}{r['exp4_modal_damping_nm']:>12.2f}"
+                         f"{r['exp4_reduction_pct']:>15.2f}   ({r['reduction_pct']:.2f})")
         lines.append("")
     lines.append("rigid-body commutation baseline (no disturbance), e_l2 [nm]: rigid-body vs overactuated (Exp. 1)")
     for kind in ("standstill", "motion"):
