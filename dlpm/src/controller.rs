@@ -1463,6 +1463,8 @@ mod tests {
             ff_oa: true,
             traj_dx: 0.002,
             t_move: 0.001,
+            // its differentiator's last q̂_f is state too
+            modal_damping: 0.1,
             ..ControllerConfig::default()
         };
         let (mut a, mut oa) = controller(&cfg);
