@@ -266,73 +266,20 @@ mod tests {
         assert!(plain.rms_error[..3].iter().any(|e| *e > 20e-9), "{plain:?}");
     }
 
-    /// Exp. 2 from first principles: 0.3 A at mode 1's frequency on the amplifier that couples
-    /// most to it, nominal plant, overactuated commutation holding the modal forces of the
-    /// other 39 at zero. In steady state the mode is a driven oscillator at resonance:
-    /// |q_1| = |Γ_{f1,d}| i_d / (2 ζ ω_1²) (3). The coupling Γ_{f1,d} is read from the tables at
-    /// the pose (not from the run), so this ties the tables, the modal propagation, the
-    /// disturbance generator and the commutation together; measured 0.07 % apart.
-    #[test]
-    fn disturbance_at_resonance_drives_mode_1_to_the_closed_form_amplitude() {
+    /// Mode 1 driven at resonance, nominal plant: 0.3 A at its frequency on amplifier 11 at
+    /// (0, −20) mm, the controller's `modal_damping` ζ_a. Returns (peak |q_1| over
+    /// [from, t_end], the closed form |Γ_f1,d| i_d / (2(ζ + ζ_a)ω_1²)). The coupling is read from
+    /// the tables at the pose, not from the run.
+    fn mode_1_at_resonance(zeta_a: f64, t_end: f64, from: f64) -> (f64, f64) {
         use crate::actuation::Actuation;
         let m = nominal();
         let (x, y, amp, i_d) = (0.0, -0.02, 11usize, 0.3);
-        let f1 = m.plate.omega_rad_s[0] / (2.0 * std::f64::consts::PI);
+        let w1 = m.plate.omega_rad_s[0];
         let ctrl = ControllerConfig {
             x_ref: x,
             y_ref: y,
             dist_amp: i_d,
-            dist_freq: f1,
-            dist_coil: amp,
-            ..ControllerConfig::default()
-        };
-        let plant = PlantConfig {
-            realism: Realism::off(),
-            initial_pose: m.geometry.nominal_pose(x, y).to_array(),
-            ..PlantConfig::default()
-        };
-        let zeta = plant.damping_ratio;
-        let act = Actuation::new(&m.geometry.coils, &m.tables).unwrap();
-        let sel = m.geometry.coils.selection(&m.geometry.nominal_pose(x, y));
-        let sel: Vec<i32> = sel.iter().map(|q| *q as i32).collect();
-        let mut g = vec![0.0; act.n_out() * sel.len()];
-        act.gamma(&m.tables, &plant.initial_pose, &sel, &mut g)
-            .unwrap();
-        let coupling = g[(amp - 1) * act.n_out() + 6]; // N/√kg per A on mode 1
-        let want = coupling.abs() * i_d / (2.0 * zeta * m.plate.omega_rad_s[0].powi(2));
-        // 6 time constants 1/(ζω) ≈ 0.42 s to steady state, then the peak over 0.1 s
-        let (t_end, from) = (0.55, 0.45);
-        let mut peak = 0.0f64;
-        let span = Span {
-            duration_s: t_end,
-            from_s: 0.0,
-            step_s: ctrl.ts_s,
-        };
-        let s = run(plant, &ctrl, m, span, &|_| {}, &mut |smp| {
-            if smp.t >= from {
-                peak = peak.max(smp.plant.outputs().q_f[0].abs());
-            }
-        })
-        .unwrap();
-        assert!(s.error.is_none(), "{s:?}");
-        println!("|q_1| {peak:.4e} against |Γ_f1,d| i_d/(2ζω²) = {want:.4e} (coupling {coupling:.3} N/√kg per A)");
-        assert!((peak / want - 1.0).abs() < 0.01, "{peak} vs {want}");
-    }
-
-    /// The modal damping (`modal_damping` ζ_a, from q̂_f of the nine beams, delay compensated
-    /// at ω_1) adds ζ_a to mode 1's damping ratio: driven at resonance, |q_1| =
-    /// |Γ_f1,d| i_d / (2(ζ + ζ_a)ω²), 11× below the undamped amplitude for ζ_a = 0.1.
-    #[test]
-    fn modal_damping_adds_its_ratio_to_the_driven_mode() {
-        use crate::actuation::Actuation;
-        let m = nominal();
-        let (x, y, amp, i_d, zeta_a) = (0.0, -0.02, 11usize, 0.3, 0.1);
-        let f1 = m.plate.omega_rad_s[0] / (2.0 * std::f64::consts::PI);
-        let ctrl = ControllerConfig {
-            x_ref: x,
-            y_ref: y,
-            dist_amp: i_d,
-            dist_freq: f1,
+            dist_freq: w1 / (2.0 * std::f64::consts::PI),
             dist_coil: amp,
             modal_damping: zeta_a,
             ..ControllerConfig::default()
@@ -349,11 +296,8 @@ mod tests {
         let mut g = vec![0.0; act.n_out() * sel.len()];
         act.gamma(&m.tables, &plant.initial_pose, &sel, &mut g)
             .unwrap();
-        let coupling = g[(amp - 1) * act.n_out() + 6];
-        let w1 = m.plate.omega_rad_s[0];
+        let coupling = g[(amp - 1) * act.n_out() + 6]; // N/√kg per A on mode 1
         let want = coupling.abs() * i_d / (2.0 * (zeta + zeta_a) * w1 * w1);
-        // 1/((ζ + ζ_a)ω) = 6.4 ms: steady after 0.2 s
-        let (t_end, from) = (0.3, 0.2);
         let mut peak = 0.0f64;
         let span = Span {
             duration_s: t_end,
@@ -367,9 +311,30 @@ mod tests {
         })
         .unwrap();
         assert!(s.error.is_none(), "{s:?}");
-        println!(
-            "|q_1| {peak:.4e} with ζ_a = {zeta_a} against |Γ_f1,d| i_d/(2(ζ+ζ_a)ω²) = {want:.4e}"
-        );
+        println!("ζ_a = {zeta_a}: |q_1| {peak:.4e} against |Γ_f1,d| i_d/(2(ζ+ζ_a)ω²) = {want:.4e} (coupling {coupling:.3} N/√kg per A)");
+        (peak, want)
+    }
+
+    /// Exp. 2 from first principles: the overactuated commutation holds the modal forces of the
+    /// other 39 amplifiers at zero, so in steady state the mode is a driven oscillator at
+    /// resonance, |q_1| = |Γ_{f1,d}| i_d / (2 ζ ω_1²) (3). This ties the tables, the modal
+    /// propagation, the disturbance generator and the commutation together; measured 0.07 %
+    /// apart.
+    #[test]
+    fn disturbance_at_resonance_drives_mode_1_to_the_closed_form_amplitude() {
+        // 6 time constants 1/(ζω) ≈ 0.42 s to steady state, then the peak over 0.1 s
+        let (peak, want) = mode_1_at_resonance(0.0, 0.55, 0.45);
+        assert!((peak / want - 1.0).abs() < 0.01, "{peak} vs {want}");
+    }
+
+    /// The modal damping (`modal_damping` ζ_a, from q̂_f of the nine beams, delay compensated
+    /// at ω_1) adds ζ_a to mode 1's damping ratio: 11× below the undamped amplitude for
+    /// ζ_a = 0.1. (At resonance this does not tell the delay compensation apart, the lost
+    /// damping and the added stiffness nearly cancel there; the controller's own test does.)
+    #[test]
+    fn modal_damping_adds_its_ratio_to_the_driven_mode() {
+        // 1/((ζ + ζ_a)ω) = 6.4 ms: steady after 0.2 s
+        let (peak, want) = mode_1_at_resonance(0.1, 0.3, 0.2);
         assert!((peak / want - 1.0).abs() < 0.03, "{peak} vs {want}");
     }
 }
