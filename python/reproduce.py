@@ -37,7 +37,7 @@ def main():
     choices, results = experiments.run_all(a.dist, a.dlpm_bin, out, realism=not a.nominal,
                                            settle_s=a.settle, capture_s=a.capture, workers=a.workers,
                                            kinds=kinds, learn_trials=a.learn_trials,
-                                           exps=("exp1", "exp2", "exp3", "rigid") + (("exp4",) if a.beyond else ()),
+                                           exps=experiments.PAPER_EXPS + (("exp4",) if a.beyond else ()),
                                            on_kind_done=lambda kind, c, r: experiments.figure(kind, c, r, out))
     t = experiments.tables(choices, results)
     t["settings"] = {"realism": not a.nominal, "capture_s": a.capture, "settle_s": a.settle,

@@ -214,6 +214,24 @@ impl Default for ControllerConfig {
     }
 }
 
+/// The modal damping's gains (g_d, g_s) of a mode at ω (rad/s): F̂_f = g_d (q[n] − q[n−1]) +
+/// g_s (q[n] + q[n−1]). The velocity of q̂_f by a backward difference, its lag at ω
+/// compensated. The currents of the sample at t_n act from t_n + T_s on, held over a sample
+/// (`ff_lead_samples` = 1.5 of delay in all), and the difference adds half a sample:
+/// τ = (ff_lead_samples + 0.5) T_s. A velocity measured τ late at ω is v_m = v e^{−jωτ}, so
+/// v = cos θ v_m − ω sin θ q_m with θ = ω τ, q_m the midpoint (the same half-sample lag), exactly
+/// at ω once the difference's and the midpoint's gains there, sin(x)/x and cos(x) with
+/// x = ω T_s/2 (up to 1.5 % at mode 2), are divided out; then F = −2 ζ_a ω v. Modal
+/// coordinates are mass-normalised, so this adds ζ_a to the mode's damping ratio at its
+/// frequency (mode equation (3)).
+fn modal_damping_gains(cfg: &ControllerConfig, w: f64) -> (f64, f64) {
+    let ts = cfg.ts_s;
+    let (s, c) = (w * (cfg.ff_lead_samples + 0.5) * ts).sin_cos();
+    let x = 0.5 * w * ts;
+    let k = -2.0 * cfg.modal_damping * w;
+    (k * c * x / (x.sin() * ts), -k * w * s * 0.5 / x.cos())
+}
+
 /// Default `nf_est`: modes 1 and 2, the two the experiments drive. Costs in noise (the three
 /// redundant readings now carry the modes): at the mode-1 standstill position ψ 3.6 → 20.6 nrad
 /// RMS, z 0.18 → 0.25 nm (`dlpm closed-loop`, realism on).
@@ -502,8 +520,9 @@ pub struct Controller {
     n_flexible: usize,
     /// Modes 1..damped get the modal damping (0: off).
     damped: usize,
-    /// ω_k of the nominal plate's first modes, rad/s.
-    mode_omega: [f64; MAX_EST_MODES],
+    /// Per damped mode (g_d, g_s): F̂_f,k = g_d (q̂_f[n] − q̂_f[n−1]) + g_s (q̂_f[n] + q̂_f[n−1])
+    /// (`modal_damping_gains`), fixed by the parameters.
+    damping_gains: [(f64, f64); MAX_EST_MODES],
     state: ControllerState,
     initial: ControllerState,
 }
@@ -649,9 +668,13 @@ impl Controller {
         } else {
             0
         };
-        let mut mode_omega = [0.0; MAX_EST_MODES];
-        for (w, f) in mode_omega.iter_mut().zip(plate.frequencies_hz()) {
-            *w = 2.0 * std::f64::consts::PI * f;
+        let mut damping_gains = [(0.0, 0.0); MAX_EST_MODES];
+        for (g, w) in damping_gains
+            .iter_mut()
+            .zip(&plate.omega_rad_s)
+            .take(damped)
+        {
+            *g = modal_damping_gains(cfg, *w);
         }
         let actuation = Actuation::new(&g.coils, &tables)?;
         let mut copies = Vec::with_capacity(n_c);
@@ -698,7 +721,7 @@ impl Controller {
             dist,
             n_flexible: n_f,
             damped,
-            mode_omega,
+            damping_gains,
             initial: state.clone(),
             state,
         })
@@ -865,30 +888,16 @@ impl Controller {
         self.commutate(t, &what, &modal, out)
     }
 
-    /// The modal damping's force demand F̂_f,k (N/√kg) for modes 1..damped, zero beyond: the
-    /// velocity of q̂_f by a backward difference, and its lag at ω_k compensated. The currents of
-    /// the sample at t_k act from t_k + T_s on, held over a sample (`ff_lead_samples` = 1.5 of
-    /// delay in all), and the difference adds half a sample: τ = (ff_lead_samples + 0.5) T_s. A
-    /// velocity measured τ late at ω is v_m = v e^{−jωτ}, so v = cos θ v_m − ω sin θ q_m with
-    /// θ = ω τ, exactly at ω_k (the difference's and the midpoint's gains at ω_k divided out);
-    /// then F = −2 ζ_a ω_k v. Modal coordinates are mass-normalised,
-    /// so this adds ζ_a to the mode's damping ratio at its frequency (mode equation (3)).
+    /// The modal damping's force demand F̂_f,k (N/√kg) for modes 1..damped, zero beyond (and
+    /// on the first sample): `modal_damping_gains` on the last two q̂_f.
     fn modal_damping_demand(&self, qf: &[f64; MAX_EST_MODES]) -> [f64; MAX_EST_MODES] {
         let mut f = [0.0; MAX_EST_MODES];
         let Some(last) = self.state.qf_last else {
             return f;
         };
-        let ts = self.cfg.ts_s;
-        let tau = (self.cfg.ff_lead_samples + 0.5) * ts;
         for k in 0..self.damped {
-            let w = self.mode_omega[k];
-            // the difference and the midpoint: the same half-sample lag, and at ω_k the gains
-            // sin(x)/x and cos(x), x = ω_k T_s/2 (up to 1.5 % at mode 2), divided out
-            let x = 0.5 * w * ts;
-            let v_m = (qf[k] - last[k]) / ts * x / x.sin();
-            let q_m = 0.5 * (qf[k] + last[k]) / x.cos();
-            let (s, c) = (w * tau).sin_cos();
-            f[k] = -2.0 * self.cfg.modal_damping * w * (c * v_m - w * s * q_m);
+            let (g_d, g_s) = self.damping_gains[k];
+            f[k] = g_d * (qf[k] - last[k]) + g_s * (qf[k] + last[k]);
         }
         f
     }
@@ -1081,7 +1090,7 @@ mod tests {
         let act = cfg.ff_lead_samples * ts;
         let mut worst = 0.0f64;
         for k in 0..2 {
-            let w = c.mode_omega[k];
+            let w = nominal().plate.omega_rad_s[k];
             let a = 1e-5;
             for n in 1..200 {
                 let q = |t: f64| a * (w * t).sin();

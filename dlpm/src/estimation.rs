@@ -301,7 +301,7 @@ impl Estimator {
         for it in 1..=self.max_iterations {
             let (h, mut j) = self.readings_and_jacobian(&q);
             if it == 1 {
-                basis.check_apart_from_rigid_motion(&j, &q)?;
+                basis.check_apart_from_rigid_motion(&j, flex, &q)?;
             }
             let full = SMatrix::<f64, 9, 1>::from_fn(|i, _| y[i] - h[i]);
             let mut res = full;
@@ -337,6 +337,8 @@ impl Estimator {
                 .fold(0.0, f64::max);
             last_step = step;
             if step <= self.tolerance_m {
+                // Residual at the last linearisation point, one step (≤ tolerance) before q̂:
+                // saves a model evaluation and differs by ~|J|·tolerance.
                 let ss = res.norm_squared();
                 return Ok(PoseEstimate {
                     q_metrology: q,
@@ -435,11 +437,13 @@ impl ModalBasis {
         Ok(b)
     }
 
-    /// Errors if a mode's column is (to `MODAL_COLUMN_RTOL`) a combination of the rigid-body
-    /// columns of `j` and the modes before it: the beams would read it as a rigid motion.
+    /// Errors if a mode's column of `flex` (the columns this basis was built from) is (to
+    /// `MODAL_COLUMN_RTOL`) a combination of the rigid-body columns of `j` and the modes before
+    /// it: the beams would read it as a rigid motion.
     fn check_apart_from_rigid_motion(
         &self,
         j: &SMatrix<f64, 9, 6>,
+        flex: &[[f64; N_LIFM]],
         q: &[f64; 6],
     ) -> Result<(), String> {
         if self.n == 0 {
@@ -459,12 +463,8 @@ impl ModalBasis {
                 m += 1;
             }
         }
-        for k in 0..self.n {
-            // u_k spans column k within the modes before it; its length is the column's.
-            let mut v = self.u[k] * self.r[k][k];
-            for m2 in 0..k {
-                v += self.u[m2] * self.r[m2][k];
-            }
+        for (k, col) in flex.iter().enumerate() {
+            let mut v = SMatrix::<f64, 9, 1>::from_column_slice(col);
             let len = v.norm();
             for b in &basis[..m] {
                 v -= b * b.dot(&v);

@@ -1,10 +1,10 @@
 """A CSV formatter for float64 tables (the master's traces).
 
 Two implementations of one format, byte for byte the same (`tests/test_master_trace.py`):
-- the Rust library `trace-csv` (`trace-csv/src/lib.rs`) through ctypes, about 1.3 us per
-  63-column row, used when it is built: `$DLPM_TRACE_CSV_LIB`, else `libtrace_csv.so` in
+- the Rust library `trace-csv` (`trace-csv/src/lib.rs`) through ctypes, about 1.8 us per
+  63-column row (the call 1.6 us), used when it is built: `$DLPM_TRACE_CSV_LIB`, else `libtrace_csv.so` in
   `$CARGO_TARGET_DIR` or `target/` (release, then debug) of this checkout;
-- numpy in bulk (below), the fallback for a checkout where it is not built, about 8 us per row.
+- numpy in bulk (below), the fallback for a checkout where it is not built, about 6-9 us per row.
 
 `np.savetxt(fmt="%.9g")` formats each value with Python's `%` operator: about 0.5 us per value,
 33 us per row of the 64 trace columns (measured, docs in `master.py`). The numpy formatter does

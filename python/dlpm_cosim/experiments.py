@@ -51,6 +51,8 @@ DIST_A = 0.3
 # ζ_a of Exp. 4: ten times the plate's own 1 % (the controller's `modal_damping`)
 MODAL_DAMPING = 0.1
 MOVE_DX = 0.1
+# The paper's experiments and the baseline (what `reproduce` runs); Exp. 4 only when asked.
+PAPER_EXPS = ("exp1", "exp2", "exp3", "rigid")
 
 
 def modal_choice(dlpm_bin, half_range=0.05, step=0.005):
@@ -207,7 +209,7 @@ def _schedule(pool, jobs, workers, on_result):
 
 
 def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6.0, workers=2,
-            kinds=("standstill", "motion"), modes=(1, 2), exps=("exp1", "exp2", "exp3", "rigid"),
+            kinds=("standstill", "motion"), modes=(1, 2), exps=PAPER_EXPS,
             progress=None, on_kind_done=None, learn_trials=1):
     """Runs every (kind, mode, experiment) in `workers` processes; prints a line per finished
     run (its wall and CPU time) and the totals. `on_kind_done(kind, choices, results)` runs in

@@ -66,12 +66,12 @@ fn run(cmd: &mut Command) -> Result<(), String> {
     }
 }
 
-/// Cargo's target directory: `CARGO_TARGET_DIR`, else `target/` of the repository.
 /// The CSV formatter of the traces (crate `trace-csv`) and the variable that tells
 /// `python/dlpm_cosim/csvfast.py` where it is.
 const TRACE_CSV_LIB: &str = "libtrace_csv.so";
 const TRACE_CSV_ENV: &str = "DLPM_TRACE_CSV_LIB";
 
+/// Cargo's target directory: `CARGO_TARGET_DIR`, else `target/` of the repository.
 fn target_dir() -> PathBuf {
     std::env::var("CARGO_TARGET_DIR")
         .map(PathBuf::from)
