@@ -26,7 +26,8 @@ import numpy as np  # noqa: E402
 from isal import isal_zlib  # noqa: E402
 
 from dlpm_cosim import experiments, master  # noqa: E402
-from dlpm_cosim.csvfast import format_rows  # noqa: E402
+from dlpm_cosim import csvfast  # noqa: E402
+from dlpm_cosim.csvfast import format_rows, format_rows_numpy  # noqa: E402
 
 CHOICE = {"x_m": 0.0, "y_m": -0.02, "frequency_hz": 226.5, "amplifier": 11}
 
@@ -138,7 +139,9 @@ def main():
     text = per_row(f"np.savetxt %.9g, {rows.shape[1]} columns (the old master)", n, lambda: savetxt(rows))
     per_row("gzip level 9 of that (the old master)", n, lambda: gzip.compress(text, 9), reps=1)
     r64 = np.ascontiguousarray(rows[:, :cols64])
-    text = per_row(f"csvfast.format_rows, {cols64} columns (default, no currents)", n, lambda: format_rows(r64))
+    text = per_row(f"csvfast.format_rows, {cols64} columns (default, no currents; {csvfast.BACKEND})", n,
+                   lambda: format_rows(r64))
+    per_row(f"csvfast.format_rows_numpy, {cols64} columns (the fallback)", n, lambda: format_rows_numpy(r64))
     per_row("zlib level 1 of that (the master before ISA-L)", n, lambda: zlib.compress(text, 1))
     per_row("ISA-L gzip level 1 of that (the master)", n, lambda: isal_zlib.compress(text, 1))
     per_row(f"csvfast.format_rows, {rows.shape[1]} columns (with the currents)", n, lambda: format_rows(rows))

@@ -877,5 +877,18 @@ mod tests {
                 .collect();
             println!("{n} modes: σ (nm, nrad, then modal ×1e9) {}", sd.join(" "));
         }
+        // What the rigid fit reads as z per unit of mode 1 (m per √kg·m) along the motion
+        // experiment's line (docs/controller.md §6).
+        for x in [-0.05, 0.0, 0.05] {
+            let qm = [x, -0.02, nominal_z(), 0.0, 0.0, 0.0];
+            let mut f1 = [[0.0; N_LIFM]; 1];
+            tabled.flexible_output_matrix(&qm, &mut f1).unwrap();
+            let (_, j) = est.readings_and_jacobian(&qm);
+            let jt = j.transpose();
+            let dz = ((jt * j).try_inverse().unwrap()
+                * jt
+                * SMatrix::<f64, 9, 1>::from_column_slice(&f1[0]))[2];
+            println!("rigid fit at x = {x} m, y = -0.02 m: z {dz:+.4} m per unit of mode 1");
+        }
     }
 }
