@@ -1,12 +1,12 @@
-//! Hot-path costs of the controller (DESIGN.md §7: a controller doStep well under 100 µs,
+//! Hot-path costs of the controller (docs/design.md §7: a controller doStep well under 100 µs,
 //! aim ≤ 10 µs): the overactuated commutation solve (10)–(12) with 39 of 40 coils and
 //! 6 + 4 rows, and one feedback step of all six DOFs.
 //!
 //! Run: `cargo bench -p dlpm --bench commutation`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dlpm::commutation::{add_disturbance_feedforward, overactuated, MinNormSolver};
-use dlpm::feedback::{ControllerSpec, Feedback};
+use dlpm::control::commutation::{add_disturbance_feedforward, overactuated, MinNormSolver};
+use dlpm::control::feedback::{ControllerSpec, Feedback};
 use dlpm::rng::Rng;
 use faer::Mat;
 use std::hint::black_box;

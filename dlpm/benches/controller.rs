@@ -1,5 +1,5 @@
-//! Cost of one controller sample (`dlpm::controller::Controller::step`, the body of the
-//! controller FMU's doStep at h = T_s; DESIGN.md §7, aim ≤ 10 µs): position estimation (warm
+//! Cost of one controller sample (`dlpm::control::controller::Controller::step`, the body of the
+//! controller FMU's doStep at h = T_s; docs/design.md §7, aim ≤ 10 µs): position estimation (warm
 //! start), reference, feedback + feedforward of 6 DOFs, switching, Γ̂(q̂) of the 40 active coils
 //! from the nominal coupling tables, the overactuation feedforward (13) and the overactuated
 //! commutation (10)–(12) with 39 coils (one disturbance amplifier removed) and 6 + 4 rows.
@@ -23,9 +23,9 @@
 //! Run: `DLPM_CACHE_DIR=$PWD/target/dlpm-cache cargo bench -p dlpm --bench controller`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dlpm::actuation::Actuation;
-use dlpm::controller::{Controller, ControllerConfig, ControllerOutputs, NominalModel};
-use dlpm::sensors::{Readings, SensorLayout, Sensors};
+use dlpm::em::actuation::Actuation;
+use dlpm::control::controller::{Controller, ControllerConfig, ControllerOutputs, NominalModel};
+use dlpm::metrology::sensors::{Readings, SensorLayout, Sensors};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::hint::black_box;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};

@@ -1,4 +1,4 @@
-//! Cost of the coupling-table lookup (`dlpm::coupling`): the 6 wrench and 9 modal-force outputs
+//! Cost of the coupling-table lookup (`dlpm::em::coupling`): the 6 wrench and 9 modal-force outputs
 //! per ampere of one coil at a relative position Δ (eqs. (2), (9)), C¹ cubic Hermite in a 3-D
 //! grid. The plant and the controller need 40 per 100 µs step.
 //!
@@ -12,10 +12,10 @@
 //! Run: `cargo bench -p dlpm --bench coupling`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dlpm::coupling::{CouplingTables, TableSpec};
-use dlpm::force::{DirectModel, Quadrature};
+use dlpm::em::coupling::{CouplingTables, TableSpec};
+use dlpm::em::force::{DirectModel, Quadrature};
 use dlpm::geometry::{Geometry, Layer};
-use dlpm::plate::{PlateModel, PlateSpec};
+use dlpm::mechanics::plate::{PlateModel, PlateSpec};
 use dlpm::rng::Rng;
 use std::hint::black_box;
 
@@ -28,7 +28,7 @@ fn bench(c: &mut Criterion) {
         .unwrap_or_else(|| {
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/coupling-cache")
         });
-    let key = dlpm::coupling::table_key(&direct, &plate, &TableSpec::default()).expect("key");
+    let key = dlpm::em::coupling::table_key(&direct, &plate, &TableSpec::default()).expect("key");
     if !CouplingTables::cache_path(&dir, key).exists() {
         eprintln!("coupling bench: no cached default tables in {dir:?}: building them (~90 s)");
     }

@@ -3,8 +3,8 @@
 //! `tests/bench_magpylib.py` times magpylib on the same work and prints the ratio.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dlpm::field::cuboid_b;
-use dlpm::force::{DirectModel, Quadrature};
+use dlpm::em::field::cuboid_b;
+use dlpm::em::force::{DirectModel, Quadrature};
 use dlpm::geometry::Geometry;
 use nalgebra::Vector3;
 use std::hint::black_box;

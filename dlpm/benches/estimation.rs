@@ -1,5 +1,5 @@
 //! Cost of one position estimate (geometric least squares of the nine interferometers,
-//! `dlpm::estimation`), part of the controller's doStep (DESIGN.md §7, aim ≤ 10 µs in all).
+//! `dlpm::metrology::estimation`), part of the controller's doStep (docs/design.md §7, aim ≤ 10 µs in all).
 //!
 //! `estimate_warm_start`: the usual case, started from the previous sample's estimate (pose
 //! 0.1 mm, 10 µrad, 1 mrad away: one sample at 1 m/s, 0.1 rad/s, 10 rad/s) — 2–3 Gauss–Newton
@@ -9,9 +9,9 @@
 //! Run: `cargo bench -p dlpm --bench estimation`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dlpm::estimation::Estimator;
-use dlpm::plate::{PlateModel, PlateSpec};
-use dlpm::sensors::{Readings, SensorLayout, Sensors};
+use dlpm::metrology::estimation::Estimator;
+use dlpm::mechanics::plate::{PlateModel, PlateSpec};
+use dlpm::metrology::sensors::{Readings, SensorLayout, Sensors};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {

@@ -11,12 +11,12 @@
 mod common;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dlpm::actuation::load_tables;
-use dlpm::coupling::TableSpec;
-use dlpm::force::{DirectModel, Quadrature};
+use dlpm::em::actuation::load_tables;
+use dlpm::em::coupling::TableSpec;
+use dlpm::em::force::{DirectModel, Quadrature};
 use dlpm::geometry::Geometry;
 use dlpm::plant::{Plant, PlantConfig, PlantInputs, Realism};
-use dlpm::plate::{PlateModel, PlateSpec};
+use dlpm::mechanics::plate::{PlateModel, PlateSpec};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {

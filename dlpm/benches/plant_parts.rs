@@ -1,4 +1,4 @@
-//! Where a plant step's time goes (issue 7, docs/performance.md): the parts of
+//! Where a plant step's time goes (docs/performance.md): the parts of
 //! `dlpm::plant::Plant::step` timed one by one on the plant of `benches/plant.rs` (nominal
 //! plate, full default tables, hovering on its levitation currents), plus the set-up
 //! (`Plant::new` with realism on, the FMU's instantiate path) cold and with the process-wide
@@ -16,15 +16,15 @@
 mod common;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dlpm::actuation::load_tables;
-use dlpm::controller::{Controller, ControllerConfig, NominalModel};
-use dlpm::coupling::TableSpec;
-use dlpm::force::{DirectModel, Quadrature};
+use dlpm::em::actuation::load_tables;
+use dlpm::control::controller::{Controller, ControllerConfig, NominalModel};
+use dlpm::em::coupling::TableSpec;
+use dlpm::em::force::{DirectModel, Quadrature};
 use dlpm::geometry::Geometry;
 use dlpm::plant::{Plant, PlantConfig, Realism};
-use dlpm::plate::{PlateModel, PlateSpec};
-use dlpm::propagation::{PlateState, Propagator};
-use dlpm::sensors::{Readings, Sensors};
+use dlpm::mechanics::plate::{PlateModel, PlateSpec};
+use dlpm::mechanics::propagation::{PlateState, Propagator};
+use dlpm::metrology::sensors::{Readings, Sensors};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 

@@ -3,9 +3,9 @@
 //! `cargo bench -p dlpm --bench plate`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dlpm::plate::{PlateModel, PlateSpec};
-use dlpm::propagation::{PlateState, Propagator};
-use dlpm::sensors::{Readings, SensorLayout, Sensors};
+use dlpm::mechanics::plate::{PlateModel, PlateSpec};
+use dlpm::mechanics::propagation::{PlateState, Propagator};
+use dlpm::metrology::sensors::{Readings, SensorLayout, Sensors};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {

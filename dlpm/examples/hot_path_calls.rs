@@ -10,8 +10,8 @@
 //!
 //! Also prints the wall-clock time per call (meaningful only on an idle machine).
 
-use dlpm::commutation::{overactuated, MinNormSolver};
-use dlpm::feedback::{ControllerSpec, Feedback};
+use dlpm::control::commutation::{overactuated, MinNormSolver};
+use dlpm::control::feedback::{ControllerSpec, Feedback};
 use std::hint::black_box;
 
 fn main() -> Result<(), String> {

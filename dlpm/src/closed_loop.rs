@@ -1,11 +1,11 @@
 //! The assembled loop without FMI: [`Plant`] and [`Controller`] stepped in-process with the
-//! communication order of the Python master (Jacobi, DESIGN.md §5): at t_k the controller
+//! communication order of the Python master (Jacobi, docs/design.md §5): at t_k the controller
 //! reads y(t_k) and computes currents that the plant applies over [t_{k+1}, t_{k+2}] — one
 //! sample of computational delay. The same scenario through the FMUs must give the same numbers
 //! (the FMUs wrap these two structs); this runner is ~4× faster than any FMI master and is
 //! what `dlpm closed-loop` uses to look into a scenario.
 
-use crate::controller::{Controller, ControllerConfig, ControllerOutputs, NominalModel};
+use crate::control::controller::{Controller, ControllerConfig, ControllerOutputs, NominalModel};
 use crate::plant::{Plant, PlantConfig, PlantInputs, N_AMPLIFIERS};
 use serde::Serialize;
 
@@ -219,15 +219,15 @@ pub fn run_plant(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::estimation::MetrologyOffset;
+    use crate::metrology::estimation::MetrologyOffset;
     use crate::plant::Realism;
 
-    use crate::controller::nominal_for_tests as nominal;
+    use crate::control::controller::nominal_for_tests as nominal;
 
     /// Standstill on the switching line x = 0 with the unknown metrology offset of §3.7 (so Γ̂
     /// is evaluated 0.14 mm off and the two copies of an amplifier carry different model
     /// errors): with the switching hysteresis the coils stay put and the rigid-body error is
-    /// noise-level (< 10 nm RMS per translation, the bar); without it the selection
+    /// noise-level (< 10 nm RMS per translation); without it the selection
     /// flips with the noise and every flip leaves a transient of some 100 nm.
     #[test]
     fn hysteresis_keeps_the_standstill_error_at_noise_level_on_a_switching_line() {
@@ -256,7 +256,7 @@ mod tests {
             };
             run(plant, &ctrl, nominal(), span, &|_| {}, &mut |_| {}).unwrap()
         };
-        let held = run_with(crate::controller::SWITCH_HYSTERESIS_DEFAULT_M);
+        let held = run_with(crate::control::controller::SWITCH_HYSTERESIS_DEFAULT_M);
         let plain = run_with(0.0);
         println!("with hysteresis {held:?}\nwithout {plain:?}");
         assert!(held.error.is_none() && plain.error.is_none());
@@ -271,7 +271,7 @@ mod tests {
     /// [from, t_end], the closed form |Γ_f1,d| i_d / (2(ζ + ζ_a)ω_1²)). The coupling is read from
     /// the tables at the pose, not from the run.
     fn mode_1_at_resonance(zeta_a: f64, t_end: f64, from: f64) -> (f64, f64) {
-        use crate::actuation::Actuation;
+        use crate::em::actuation::Actuation;
         let m = nominal();
         let (x, y, amp, i_d) = (0.0, -0.02, 11usize, 0.3);
         let w1 = m.plate.omega_rad_s[0];

@@ -1,34 +1,34 @@
-//! Physics and control of the double layer planar motor (DLPM), with no FMI in it.
+//! Physics and control of the double layer planar motor (DLPM), with no FMI in it: the plant
+//! (electromagnetics, modal mechanics, interferometers) and the controller (estimation,
+//! trajectory, feedback, feedforward, overactuated commutation) that the FMUs wrap.
 //!
-//! Equation numbers `(n)` refer to Proimadis et al., "Active Deformation Control for a
-//! Magnetically Levitated Planar Motor Mover", IEEE Trans. Ind. Appl. 58(1), 2022
-//! (`../shared/paper/`), and section numbers `§n` to `DESIGN.md`.
+//! Equation numbers `(n)`, tables and figures refer to M. Proimadis, C. H. H. M. Custers,
+//! R. Tóth, J. W. Jansen, H. Butler, E. A. Lomonova and P. M. J. Van den Hof, "Active Deformation
+//! Control for a Magnetically Levitated Planar Motor Mover", IEEE Transactions on Industry
+//! Applications, vol. 58, no. 1, 2022; section numbers `§n` to the project's design reference,
+//! `docs/design.md`.
+//!
+//! Layout, one concern per folder:
+//! - [`geometry`]: the magnet plate, the coil array and its switching, the stroke, the pose;
+//! - [`em`]: magnet field, direct force model, coupling tables, Γ(q) of the active coils;
+//! - [`mechanics`]: the flexible plate's modal model and its updating, the rigid body, the
+//!   exact propagation over a step;
+//! - [`metrology`]: the interferometers and the pose estimation from them;
+//! - [`control`]: trajectory, feedback, commutation, learned feedforward, the controller's sample;
+//! - [`plant`] and [`closed_loop`]: where the pieces meet, the plant of the plant FMU and the
+//!   two in one process; [`config`] and [`rng`]: configuration files and seeded noise.
 //!
 //! Frames: stator/coil frame C (z up, top of the coil array at z = 0); plate frame T at the
 //! plate's centre of mass. Pose q_r = [x y z χ ψ ζ] (4): metres and (small) radians.
-pub mod actuation;
-pub mod cli_closed_loop;
-pub mod cli_controller;
-pub mod cli_em;
-pub mod cli_ilc;
 pub mod closed_loop;
-pub mod commutation;
 pub mod config;
-pub mod controller;
-pub mod coupling;
-pub mod estimation;
-pub mod feedback;
-pub mod field;
-pub mod force;
+pub mod control;
+pub mod em;
 pub mod geometry;
-pub mod learning;
+pub mod mechanics;
+pub mod metrology;
 pub mod plant;
-pub mod plate;
-pub mod propagation;
-pub mod rigid_body;
 pub mod rng;
-pub mod sensors;
-pub mod trajectory;
 
 /// FMI unit names of the pose q_r = [x y z χ ψ ζ], eq. (4).
 pub const POSE_UNITS: [&str; 6] = ["m", "m", "m", "rad", "rad", "rad"];

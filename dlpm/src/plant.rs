@@ -1,4 +1,4 @@
-//! The plant (issue 5, DESIGN.md §3): the levitated, flexible magnet plate driven by the 40
+//! The plant (docs/design.md §3): the levitated, flexible magnet plate driven by the 40
 //! active coils, seen through the interferometers.
 //!
 //! State: rigid pose q_r and rate (4), the n_f modal coordinates q_f and rates of (3), the
@@ -24,15 +24,15 @@
 //! `PlateModel`: true frequencies and shapes), the metrology offset, the amplifier bandwidth,
 //! and the magnets' remanence and placement scatter (drawn from `seed`).
 
-use crate::actuation::{load_tables, Actuation};
-use crate::coupling::{CouplingTables, MagnetErrors, TableSpec, N_WRENCH};
-use crate::estimation::MetrologyOffset;
-use crate::force::{DirectModel, Quadrature};
+use crate::em::actuation::{load_tables, Actuation};
+use crate::em::coupling::{CouplingTables, MagnetErrors, TableSpec, N_WRENCH};
+use crate::metrology::estimation::MetrologyOffset;
+use crate::em::force::{DirectModel, Quadrature};
 use crate::geometry::Geometry;
-use crate::plate::{PlateModel, PlateSpec};
-use crate::propagation::{PlateState, Propagator};
+use crate::mechanics::plate::{PlateModel, PlateSpec};
+use crate::mechanics::propagation::{PlateState, Propagator};
 use crate::rng::Rng;
-use crate::sensors::{Readings, SensorLayout, Sensors};
+use crate::metrology::sensors::{Readings, SensorLayout, Sensors};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::Arc;
@@ -77,7 +77,7 @@ impl Realism {
         }
     }
 
-    /// The physically typical magnitudes of DESIGN.md §3.7 (the experiments' default).
+    /// The physically typical magnitudes of docs/design.md §3.7 (the experiments' default).
     pub fn typical() -> Self {
         Realism {
             remanence_scatter: 0.01,
@@ -227,7 +227,7 @@ pub struct PlantInputs<'a> {
     pub sel: &'a [i32],
 }
 
-/// The outputs after a step (DESIGN.md §5 names in the comments).
+/// The outputs after a step (docs/design.md §5 names in the comments).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PlantOutputs {
     /// y[1..9] and zaux[1..25], m.
@@ -580,7 +580,7 @@ impl Plant {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::force::minimum_norm_currents;
+    use crate::em::force::minimum_norm_currents;
     use nalgebra::DMatrix;
 
     /// The nominal plant (realism off, no noise), its tables loaded or built once per test
@@ -634,7 +634,7 @@ pub(crate) mod tests {
         let w = [
             0.0,
             0.0,
-            p.plate().rigid.mass_kg * crate::rigid_body::GRAVITY_M_PER_S2,
+            p.plate().rigid.mass_kg * crate::mechanics::rigid_body::GRAVITY_M_PER_S2,
             0.0,
             0.0,
             0.0,
@@ -685,7 +685,7 @@ pub(crate) mod tests {
         let w = [
             0.0,
             0.0,
-            p.plate().rigid.mass_kg * crate::rigid_body::GRAVITY_M_PER_S2,
+            p.plate().rigid.mass_kg * crate::mechanics::rigid_body::GRAVITY_M_PER_S2,
             0.0,
             0.0,
             0.0,
@@ -714,7 +714,7 @@ pub(crate) mod tests {
         let mut p = nominal_plant(0.0);
         let sel = sel_of(&p);
         let gap0 = p.outputs().gap_m;
-        let expected = (2.0 * gap0 / crate::rigid_body::GRAVITY_M_PER_S2).sqrt();
+        let expected = (2.0 * gap0 / crate::mechanics::rigid_body::GRAVITY_M_PER_S2).sqrt();
         let zero = [0.0; N_AMPLIFIERS];
         let mut err = None;
         for _ in 0..1000 {

@@ -2,12 +2,12 @@
 //! workspaces exist (STYLE.md: "doStep allocates nothing"): counted with a global allocator
 //! wrapper in this test binary.
 
-use dlpm::commutation::{add_disturbance_feedforward, overactuated, rigid_body, MinNormSolver};
-use dlpm::controller::{Controller, ControllerConfig, ControllerOutputs, NominalModel};
-use dlpm::feedback::{ControllerSpec, Feedback};
+use dlpm::control::commutation::{add_disturbance_feedforward, overactuated, rigid_body, MinNormSolver};
+use dlpm::control::controller::{Controller, ControllerConfig, ControllerOutputs, NominalModel};
+use dlpm::control::feedback::{ControllerSpec, Feedback};
 use dlpm::plant::{Plant, PlantConfig, PlantInputs, Realism};
 use dlpm::rng::Rng;
-use dlpm::trajectory::{Bounds, Profile};
+use dlpm::control::trajectory::{Bounds, Profile};
 use faer::Mat;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -127,7 +127,7 @@ fn controller_sample_and_plant_step_do_not_allocate() {
         ff_oa: true,
         // a learned wrench (ILC) that starts and ends inside the armed steps: before, inside
         // and held after its samples
-        learned_ff: Some(dlpm::learning::LearnedFeedforward {
+        learned_ff: Some(dlpm::control::learning::LearnedFeedforward {
             ts_s: 1e-4,
             t_first_after_move_s: 0.05,
             wrench: vec![[1e-3, -1e-3, 2e-3, 0.0, 1e-5, 0.0]; 1000],

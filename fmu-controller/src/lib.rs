@@ -1,9 +1,9 @@
 //! `DLPMController.fmu`: estimation, trajectory, feedback/feedforward and overactuated
 //! commutation of the double layer planar motor behind FMI 2.0 Co-Simulation.
 //!
-//! The interface is the contract of DESIGN.md §5 (names are fixed; add, don't rename).
+//! The interface is the contract of docs/design.md §5 (names are fixed; add, don't rename).
 //!
-//! The control is `dlpm::controller::Controller` (estimation, reference, feedback and
+//! The control is `dlpm::control::controller::Controller` (estimation, reference, feedback and
 //! feedforward, switching, Γ̂ from the nominal coupling tables, rigid-body or overactuated
 //! commutation, disturbance generator); this crate only maps the FMU variables onto it. The
 //! feedback design is also exposed as calculatedParameters (`plant_gain`, `kp`, `ki`, `kd`,
@@ -19,7 +19,7 @@
 //! into, ~90 s, logged in `logProgress`) the cache directory `$DLPM_CACHE_DIR`; loaded once per
 //! process and shared by all instances.
 
-use dlpm::controller::{
+use dlpm::control::controller::{
     Commutation, Controller as Ctrl, ControllerConfig, ControllerOutputs, ControllerState,
     NominalModel,
 };
@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex};
 
 /// Default trajectory bounds: those of the motion experiment.
-const MOTION: dlpm::trajectory::Bounds = dlpm::trajectory::Bounds::MOTION_EXPERIMENT;
+const MOTION: dlpm::control::trajectory::Bounds = dlpm::control::trajectory::Bounds::MOTION_EXPERIMENT;
 
 use dlpm::{POSE_NAMES, POSE_UNITS, WRENCH_NAMES, WRENCH_UNITS};
 
@@ -81,7 +81,7 @@ pub struct DesignVars {
 }
 
 /// Reads one design figure of a DOF.
-type DesignField = fn(&dlpm::feedback::DofDesign) -> f64;
+type DesignField = fn(&dlpm::control::feedback::DofDesign) -> f64;
 
 const TRANSLATION: [bool; 6] = [true, true, true, false, false, false];
 
@@ -148,7 +148,7 @@ impl DesignVars {
 
     /// Design the six loops for the crossover in `bandwidth` and write the calculated parameters.
     fn write(&self, view: &mut View, bandwidth_hz: f64, ts_s: f64) -> Result<(), ModelError> {
-        let spec = dlpm::feedback::ControllerSpec {
+        let spec = dlpm::control::feedback::ControllerSpec {
             bandwidth_hz,
             ts_s,
             ..Default::default()
@@ -271,7 +271,7 @@ fn nominal_z_m() -> f64 {
 const GRID_TOLERANCE: f64 = 1e-6;
 
 /// Most controller samples one fmi2DoStep computes (10⁵: 10 s at T_s = 100 µs, longer than
-/// any experiment of DESIGN.md §6 in one step, about a second of CPU). The controller runs
+/// any experiment of docs/design.md §6 in one step, about a second of CPU). The controller runs
 /// sample by sample, so a communication step of, say, 1e9 s would otherwise look like a hung
 /// FMU (the fuzzer found one that ran past its 120 s timeout); such a step is refused instead.
 pub const MAX_SAMPLES_PER_STEP: f64 = 1e5;
@@ -508,20 +508,20 @@ impl Slave for Controller {
                     "Switching hysteresis: an amplifier changes coil copy only once the plate is this far past the line where the two copies are equally near (0: plain nearest copy)",
                 )
                 .unit("m")
-                .range(0.0, dlpm::controller::SWITCH_HYSTERESIS_MAX_M),
-                dlpm::controller::SWITCH_HYSTERESIS_DEFAULT_M,
+                .range(0.0, dlpm::control::controller::SWITCH_HYSTERESIS_MAX_M),
+                dlpm::control::controller::SWITCH_HYSTERESIS_DEFAULT_M,
             ),
             nf_est: t.integer(
                 "nf_est",
                 Decl::parameter(
                     "Number of flexible modes estimated next to the pose from the nine interferometers (0: rigid-body fit; at most 3, the redundant readings)",
                 )
-                .range(0.0, dlpm::estimation::MAX_EST_MODES as f64),
-                dlpm::controller::NF_EST_DEFAULT as i32,
+                .range(0.0, dlpm::metrology::estimation::MAX_EST_MODES as f64),
+                dlpm::control::controller::NF_EST_DEFAULT as i32,
             ),
             qfhat: t.real_array(
                 "qfhat",
-                dlpm::estimation::MAX_EST_MODES,
+                dlpm::metrology::estimation::MAX_EST_MODES,
                 Decl::discrete_output(
                     "Estimated modal coordinate of flexible mode {k} (mass-normalised; zero beyond nf_est)",
                 )

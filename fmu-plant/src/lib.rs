@@ -1,7 +1,7 @@
 //! `DLPMPlant.fmu`: the plant of the double layer planar motor behind FMI 2.0 Co-Simulation:
 //! `dlpm::plant` (coupling tables, rigid and modal mechanics, interferometers, realism).
 //!
-//! The interface is the contract of DESIGN.md §5 (names are fixed; add, don't rename).
+//! The interface is the contract of docs/design.md §5 (names are fixed; add, don't rename).
 //! Parameters map onto `dlpm::plant::PlantConfig`; a `config` file (JSON/TOML) then overrides
 //! any of its keys (a key in the file wins over the parameter of the same meaning). The
 //! coupling tables of the nominal plate are shipped in `resources/`; other configurations
@@ -167,7 +167,7 @@ impl Slave for Plant {
             seed: t.integer("seed", Decl::parameter("Seed of the measurement noise and of the manufacturing scatter"), 1),
             noise_lifm: t.real("noise_lifm", Decl::parameter("Interferometer white noise, RMS").unit("m").range(0.0, 1e-6), 0.3e-9),
             zeta: t.real("zeta", Decl::parameter("Modal damping ratio of the flexible modes").unit("1").range(0.0, 1.0), 0.01),
-            realism: t.boolean("realism", Decl::parameter("Differences between plant and controller model on (DESIGN.md 3.7: magnet scatter, metrology offset, plate modulus and corner mass, amplifier bandwidth); false = the nominal model, exactly the controller's"), false),
+            realism: t.boolean("realism", Decl::parameter("Differences between plant and controller model on (docs/design.md §3.7: magnet scatter, metrology offset, plate modulus and corner mass, amplifier bandwidth); false = the nominal model, exactly the controller's"), false),
             config: t.string("config", Decl::parameter("JSON/TOML file overriding any default (empty: defaults)"), ""),
         }
     }

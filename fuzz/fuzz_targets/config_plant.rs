@@ -5,7 +5,7 @@
 use dlpm::config::apply_text;
 use dlpm::geometry::Geometry;
 use dlpm::plant::PlantConfig;
-use dlpm::plate::PlateSpec;
+use dlpm::mechanics::plate::PlateSpec;
 use std::sync::OnceLock;
 
 fn base() -> &'static (PlantConfig, Option<PlateSpec>) {

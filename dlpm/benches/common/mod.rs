@@ -1,6 +1,6 @@
 //! What the plant benches share: the plate hovering at its initial pose.
 
-use dlpm::force::minimum_norm_currents;
+use dlpm::em::force::minimum_norm_currents;
 use dlpm::geometry::{Geometry, Pose};
 use dlpm::plant::{Plant, N_AMPLIFIERS};
 use nalgebra::DMatrix;

@@ -74,7 +74,7 @@ pub struct Coil {
     pub corner_inner_radius_m: f64,
 }
 
-/// The parameters that generate the reference array (DESIGN.md §3.2).
+/// The parameters that generate the reference array (docs/design.md §3.2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CoilArrayDesign {
@@ -241,7 +241,7 @@ impl CoilArray {
         best.into_iter().flatten().map(|(_, id)| id).collect()
     }
 
-    /// The `sel[1..40]` vector of DESIGN.md §5 (quadrant per amplifier) for a pose.
+    /// The `sel[1..40]` vector of docs/design.md §5 (quadrant per amplifier) for a pose.
     pub fn selection(&self, pose: &Pose) -> Vec<usize> {
         self.active_coils(pose)
             .iter()

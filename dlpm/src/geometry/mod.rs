@@ -89,9 +89,9 @@ impl Pose {
     }
 
     /// R = Rz(ζ)·Ry(ψ)·Rx(χ): maps plate-frame vectors to stator-frame vectors
-    /// ([`crate::rigid_body::rotation`], the one implementation).
+    /// ([`crate::mechanics::rigid_body::rotation`], the one implementation).
     pub fn rotation(&self) -> Matrix3<f64> {
-        crate::rigid_body::rotation(self.rx_rad, self.ry_rad, self.rz_rad)
+        crate::mechanics::rigid_body::rotation(self.rx_rad, self.ry_rad, self.rz_rad)
     }
 
     /// Maps a point from the plate frame T to the stator frame C (m).
@@ -122,7 +122,7 @@ impl Default for Geometry {
 }
 
 impl Geometry {
-    /// The DLPM reference design (`/work/briefs/reference-numbers.md`, DESIGN.md §3.1–3.2).
+    /// The DLPM reference design (docs/design.md §3.1–3.2).
     pub fn reference() -> Self {
         Geometry {
             plate: MagnetPlate::reference(),

@@ -1,0 +1,74 @@
+//! The controller's model of the motor [`NominalModel`]: nominal geometry, nominal plate and the
+//! coupling tables built from them.
+
+use crate::em::actuation::{load_tables, Actuation};
+use crate::control::commutation::{
+    add_disturbance_feedforward, overactuated, rigid_body, MinNormSolver, SolveStatus, N_RIGID,
+    RCOND_MIN_DEFAULT,
+};
+use crate::em::coupling::{CouplingTables, TableSpec};
+use crate::metrology::estimation::{Estimator, MetrologyOffset, PoseEstimate, MAX_EST_MODES};
+use crate::control::feedback::{ControllerSpec, Feedback, FEEDFORWARD_LEAD_SAMPLES, TS_S};
+use crate::em::force::{DirectModel, Quadrature};
+use crate::geometry::{Geometry, Pose};
+use crate::control::learning::LearnedFeedforward;
+use crate::mechanics::plate::{PlateModel, PlateSpec};
+use crate::metrology::sensors::{SensorLayout, Sensors, N_LIFM};
+use crate::control::trajectory::{Bounds, Move};
+use faer::MatRef;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::sync::Arc;
+use super::*;
+
+/// The controller's model of the motor: nominal geometry, nominal plate and the coupling tables
+/// built from them (docs/design.md §3.3: the controller uses the nominal magnets). Shared between
+/// controllers (the tables are ~30 MB).
+#[derive(Debug)]
+pub struct NominalModel {
+    pub geometry: Geometry,
+    pub plate: PlateModel,
+    pub tables: Arc<CouplingTables>,
+}
+
+impl NominalModel {
+    /// The reference geometry, the default (nominal) plate and default table grid; tables from
+    /// `shipped` (an FMU's resources) if there, else the cache directory (built on a miss:
+    /// ~90 s on 2 threads, progress through `log`).
+    pub fn reference(
+        shipped: Option<&Path>,
+        threads: usize,
+        log: &dyn Fn(&str),
+    ) -> Result<Self, String> {
+        let geometry = Geometry::reference();
+        let plate = PlateModel::new(&PlateSpec::default())?;
+        let model = DirectModel::new(&geometry, Quadrature::default())?;
+        let tables = load_tables(
+            shipped,
+            &model,
+            &plate,
+            &TableSpec::default(),
+            None,
+            threads,
+            log,
+        )?;
+        Ok(NominalModel {
+            geometry,
+            plate,
+            tables,
+        })
+    }
+}
+
+
+
+/// The full nominal model and tables, loaded (or built, ~90 s the first time, then cached in
+/// `actuation::cache_dir()`) once per process: for the tests of every module, the library's and
+/// the command-line tool's (which is why it is public, though not part of the API).
+#[doc(hidden)]
+pub fn nominal_for_tests() -> &'static NominalModel {
+    static M: std::sync::OnceLock<NominalModel> = std::sync::OnceLock::new();
+    M.get_or_init(|| {
+        NominalModel::reference(None, 2, &|s| eprintln!("{s}")).expect("nominal model and tables")
+    })
+}

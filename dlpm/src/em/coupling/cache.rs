@@ -1,0 +1,337 @@
+//! The tables on disk: keys of everything the tables depend on, the framed and checksummed file
+//! format, and the atomic write (a temporary file renamed), so that a truncated or concurrent
+//! file is never read as valid and a bad one is rebuilt.
+
+use crate::em::force::{DirectModel, Quadrature};
+use crate::geometry::{Geometry, Layer, Pose};
+use crate::mechanics::plate::{PlateModel, PlateSpec};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use super::*;
+
+/// Cache file format version: bump when the table layout or the build changes.
+pub(super) const FORMAT_VERSION: u64 = 2;
+pub(super) const MAGIC: &[u8; 8] = b"DLPMCPL2";
+/// Pair-lattice (stage 1) file format version and magic.
+pub(super) const PAIR_FORMAT_VERSION: u64 = 1;
+pub(super) const PAIR_MAGIC: &[u8; 8] = b"DLPMPAR1";
+
+
+/// FNV-1a, 64 bit: the cache key and the payload checksum (not cryptographic; it detects
+/// truncation and corruption, and distinguishes configurations).
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// Hash of everything the pair lattices (stage 1) depend on: the geometry (magnet types,
+/// lattice, coils, stroke: it fixes the grid), the quadrature, the table spec, the format.
+/// Not the plate model and not the magnet errors: those enter in stage 2 only.
+pub fn pair_key_of(
+    geometry: &Geometry,
+    quadrature: &Quadrature,
+    spec: &TableSpec,
+) -> Result<u64, String> {
+    let g = serde_json::to_string(geometry).map_err(|e| format!("geometry: {e}"))?;
+    let t = serde_json::to_string(spec).map_err(|e| format!("table spec: {e}"))?;
+    let text = format!("pairs v{PAIR_FORMAT_VERSION}|{g}|{quadrature:?}|{t}");
+    Ok(fnv1a64(text.as_bytes()))
+}
+
+/// Hash of everything the final tables depend on: the pair key, the plate spec (mode shapes
+/// Φ_f^I), the magnet errors (`None` or nominal errors: "nominal") and the format version.
+/// Needs no `DirectModel` or `PlateModel` (≈ 0.1 ms: a JSON of the geometry), so an FMU can
+/// name its shipped file without building anything.
+pub fn table_key_of(
+    geometry: &Geometry,
+    quadrature: &Quadrature,
+    plate: &PlateSpec,
+    spec: &TableSpec,
+    errors: Option<&MagnetErrors>,
+) -> Result<u64, String> {
+    let pk = pair_key_of(geometry, quadrature, spec)?;
+    let p = serde_json::to_string(plate).map_err(|e| format!("plate spec: {e}"))?;
+    let e = match errors {
+        Some(e) if !e.is_nominal() => {
+            serde_json::to_string(e).map_err(|e| format!("magnet errors: {e}"))?
+        }
+        _ => "nominal".to_string(),
+    };
+    let text = format!("v{FORMAT_VERSION}|{pk:016x}|{p}|{e}");
+    Ok(fnv1a64(text.as_bytes()))
+}
+
+/// Key of the nominal tables of this configuration (`table_key_of` with no magnet errors).
+pub fn table_key(model: &DirectModel, plate: &PlateModel, spec: &TableSpec) -> Result<u64, String> {
+    table_key_of(
+        model.geometry(),
+        model.quadrature(),
+        &plate.spec,
+        spec,
+        None,
+    )
+}
+
+/// Key of the default tables: reference geometry, default quadrature, default plate spec,
+/// default table spec, nominal magnets (what `dlpm coupling --build-tables` writes).
+pub fn default_tables_key() -> Result<u64, String> {
+    table_key_of(
+        &Geometry::reference(),
+        &Quadrature::default(),
+        &PlateSpec::default(),
+        &TableSpec::default(),
+        None,
+    )
+}
+
+/// File name (in a cache or resources directory) of the default tables,
+/// `coupling-<default_tables_key>.bin`.
+pub fn default_tables_file_name() -> Result<String, String> {
+    Ok(format!("coupling-{:016x}.bin", default_tables_key()?))
+}
+
+
+/// Cache framing: magic, key, payload length, payload, FNV-1a checksum of the payload.
+pub(super) fn frame(magic: &[u8; 8], key: u64, payload: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(payload.len() + 32);
+    out.extend_from_slice(magic);
+    out.extend_from_slice(&key.to_le_bytes());
+    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(payload);
+    out.extend_from_slice(&fnv1a64(payload).to_le_bytes());
+    out
+}
+
+/// The payload of a framed file; Err (with the reason) on a wrong magic, key, length or
+/// checksum.
+pub(super) fn unframe<'a>(bytes: &'a [u8], magic: &[u8; 8], expected_key: u64) -> Result<&'a [u8], String> {
+    let u64_at = |o: usize| -> Result<u64, String> {
+        bytes
+            .get(o..o + 8)
+            .and_then(|s| s.try_into().ok())
+            .map(u64::from_le_bytes)
+            .ok_or_else(|| format!("coupling cache: truncated at byte {o} of {}", bytes.len()))
+    };
+    if bytes.get(..8) != Some(magic.as_slice()) {
+        return Err("coupling cache: bad magic".into());
+    }
+    let key = u64_at(8)?;
+    if key != expected_key {
+        return Err(format!(
+            "coupling cache key: expected {expected_key:016x}, got {key:016x}"
+        ));
+    }
+    let len = u64_at(16)? as usize;
+    if bytes.len() != 24 + len + 8 {
+        return Err(format!(
+            "coupling cache length: expected {} bytes, got {}",
+            24usize.saturating_add(len).saturating_add(8),
+            bytes.len()
+        ));
+    }
+    let payload = &bytes[24..24 + len];
+    if u64_at(24 + len)? != fnv1a64(payload) {
+        return Err("coupling cache: checksum mismatch".into());
+    }
+    Ok(payload)
+}
+
+/// Writes atomically: a unique temporary file in `dir`, synced, then renamed over `path`
+/// (a reader sees the old file, the new one, or none, never a partial file).
+pub(super) fn save_atomic(dir: &Path, path: &Path, key: u64, bytes: &[u8]) -> Result<(), String> {
+    use std::io::Write;
+    std::fs::create_dir_all(dir).map_err(|e| format!("coupling cache dir {dir:?}: {e}"))?;
+    static COUNTER: AtomicUsize = AtomicUsize::new(0);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos())
+        .unwrap_or(0);
+    let tmp = dir.join(format!(
+        ".coupling-{key:016x}.{}.{}.{}.tmp",
+        std::process::id(),
+        nanos,
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    ));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(format!("coupling cache write {path:?}: {e}"));
+    }
+    Ok(())
+}
+
+
+impl PairLattices {
+
+    /// Cache path of a pair key in `dir`.
+    pub fn cache_path(dir: &Path, key: u64) -> PathBuf {
+        dir.join(format!("coupling-pairs-{key:016x}.bin"))
+    }
+
+    pub fn to_bytes(&self) -> Result<Vec<u8>, String> {
+        let payload = postcard::to_stdvec(self).map_err(|e| format!("coupling pairs: {e}"))?;
+        Ok(frame(PAIR_MAGIC, self.key, &payload))
+    }
+
+    pub fn from_bytes(bytes: &[u8], expected_key: u64) -> Result<Self, String> {
+        let payload = unframe(bytes, PAIR_MAGIC, expected_key)?;
+        let t: PairLattices =
+            postcard::from_bytes(payload).map_err(|e| format!("coupling pairs payload: {e}"))?;
+        if t.key != expected_key {
+            return Err("coupling pairs: payload key differs from the header".into());
+        }
+        for l in [&t.top, &t.bottom] {
+            for ty in &l.types {
+                if ty.force.len() != ty.nk[0] * ty.nk[1] * l.grid.n[2]
+                    || l.grid.n.iter().any(|n| *n < 4)
+                {
+                    return Err("coupling pairs: inconsistent lattice dimensions".into());
+                }
+            }
+        }
+        Ok(t)
+    }
+
+    /// Loads stage 1 from `dir` or builds and saves it (the reason is logged).
+    pub fn load_or_build(
+        dir: &Path,
+        model: &DirectModel,
+        spec: &TableSpec,
+        threads: usize,
+        log: &dyn Fn(&str),
+    ) -> Result<Self, String> {
+        let key = pair_key_of(model.geometry(), model.quadrature(), spec)?;
+        let path = Self::cache_path(dir, key);
+        match std::fs::read(&path) {
+            Ok(bytes) => match Self::from_bytes(&bytes, key) {
+                Ok(t) => {
+                    log(&format!("coupling pair lattices loaded from {path:?}"));
+                    return Ok(t);
+                }
+                Err(e) => log(&format!("{e}: rebuilding {path:?}")),
+            },
+            Err(e) => log(&format!("coupling pair cache {path:?}: {e}: building")),
+        }
+        std::fs::create_dir_all(dir).map_err(|e| format!("coupling cache dir {dir:?}: {e}"))?;
+        let t = Self::build(model, spec, threads, log)?;
+        save_atomic(dir, &path, key, &t.to_bytes()?)?;
+        log(&format!("coupling pair lattices saved to {path:?}"));
+        Ok(t)
+    }
+
+
+}
+impl CouplingTables {
+    /// Cache file framing: magic, key, payload length, payload, checksum of the payload.
+    pub fn to_bytes(&self) -> Result<Vec<u8>, String> {
+        let payload = postcard::to_stdvec(self).map_err(|e| format!("coupling cache: {e}"))?;
+        Ok(frame(MAGIC, self.key, &payload))
+    }
+
+    /// Parses a cache file; Err (with the reason) on a wrong magic, key, length or checksum.
+    pub fn from_bytes(bytes: &[u8], expected_key: u64) -> Result<Self, String> {
+        let payload = unframe(bytes, MAGIC, expected_key)?;
+        let t: CouplingTables =
+            postcard::from_bytes(payload).map_err(|e| format!("coupling cache payload: {e}"))?;
+        if t.key != expected_key {
+            return Err("coupling cache: payload key differs from the header".into());
+        }
+        for tab in [&t.top, &t.bottom] {
+            if tab.blocks_per_node != tab.n_out.div_ceil(BLOCK).max(1)
+                || tab.values.len() != tab.grid.n_nodes() * tab.blocks_per_node
+                || tab.n_out != N_WRENCH + t.n_flexible
+                || tab.grid.n.iter().any(|n| *n < 4)
+            {
+                return Err("coupling cache: inconsistent table dimensions".into());
+            }
+        }
+        Ok(t)
+    }
+
+    /// Cache path of a key in `dir`.
+    pub fn cache_path(dir: &Path, key: u64) -> PathBuf {
+        dir.join(format!("coupling-{key:016x}.bin"))
+    }
+
+    /// Writes atomically (temporary file, sync, rename) to `cache_path(dir, key)`.
+    pub fn save(&self, dir: &Path) -> Result<PathBuf, String> {
+        let path = Self::cache_path(dir, self.key);
+        save_atomic(dir, &path, self.key, &self.to_bytes()?)?;
+        Ok(path)
+    }
+
+    /// Loads the cached nominal tables of this configuration from `dir`, or builds them
+    /// (stage 1 from its own cache in `dir` when there) and saves them.
+    pub fn load_or_build(
+        dir: &Path,
+        model: &DirectModel,
+        plate: &PlateModel,
+        spec: &TableSpec,
+        threads: usize,
+        log: &dyn Fn(&str),
+    ) -> Result<Self, String> {
+        Self::load_or_build_with(dir, model, plate, spec, None, threads, log)
+    }
+
+    /// The tables of `key` from `dir` when its file is there and valid; what was wrong (missing,
+    /// truncated, other key, bad checksum) is logged and gives None.
+    pub fn load_valid(dir: &Path, key: u64, log: &dyn Fn(&str)) -> Option<Self> {
+        let path = Self::cache_path(dir, key);
+        match std::fs::read(&path) {
+            Ok(bytes) => match Self::from_bytes(&bytes, key) {
+                Ok(t) => {
+                    log(&format!("coupling tables loaded from {path:?}"));
+                    return Some(t);
+                }
+                Err(e) => log(&format!("{e}: rebuilding {path:?}")),
+            },
+            Err(e) => log(&format!("coupling cache {path:?}: {e}: building")),
+        }
+        None
+    }
+
+    /// Loads the cached tables of this configuration and magnet errors from `dir`, or
+    /// assembles them from the pair lattices (loaded from `dir`, or built and saved there:
+    /// the expensive stage) and saves them. A missing or bad file is logged and rebuilt.
+    pub fn load_or_build_with(
+        dir: &Path,
+        model: &DirectModel,
+        plate: &PlateModel,
+        spec: &TableSpec,
+        errors: Option<&MagnetErrors>,
+        threads: usize,
+        log: &dyn Fn(&str),
+    ) -> Result<Self, String> {
+        let key = table_key_of(
+            model.geometry(),
+            model.quadrature(),
+            &plate.spec,
+            spec,
+            errors,
+        )?;
+        if let Some(t) = Self::load_valid(dir, key, log) {
+            return Ok(t);
+        }
+        // fail before minutes of building if the tables could not be saved
+        std::fs::create_dir_all(dir).map_err(|e| format!("coupling cache dir {dir:?}: {e}"))?;
+        let pairs = PairLattices::load_or_build(dir, model, spec, threads, log)?;
+        let t = Self::assemble(&pairs, model, plate, errors, threads, log)?;
+        t.save(dir)?;
+        log(&format!(
+            "coupling tables saved to {:?}",
+            Self::cache_path(dir, key)
+        ));
+        Ok(t)
+    }
+}
