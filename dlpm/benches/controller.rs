@@ -23,8 +23,8 @@
 //! Run: `DLPM_CACHE_DIR=$PWD/target/dlpm-cache cargo bench -p dlpm --bench controller`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dlpm::em::actuation::Actuation;
 use dlpm::control::controller::{Controller, ControllerConfig, ControllerOutputs, NominalModel};
+use dlpm::em::actuation::Actuation;
 use dlpm::metrology::sensors::{Readings, SensorLayout, Sensors};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::hint::black_box;

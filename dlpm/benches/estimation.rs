@@ -9,8 +9,8 @@
 //! Run: `cargo bench -p dlpm --bench estimation`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dlpm::metrology::estimation::Estimator;
 use dlpm::mechanics::plate::{PlateModel, PlateSpec};
+use dlpm::metrology::estimation::Estimator;
 use dlpm::metrology::sensors::{Readings, SensorLayout, Sensors};
 use std::hint::black_box;
 

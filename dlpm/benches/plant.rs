@@ -15,8 +15,8 @@ use dlpm::em::actuation::load_tables;
 use dlpm::em::coupling::TableSpec;
 use dlpm::em::force::{DirectModel, Quadrature};
 use dlpm::geometry::Geometry;
-use dlpm::plant::{Plant, PlantConfig, PlantInputs, Realism};
 use dlpm::mechanics::plate::{PlateModel, PlateSpec};
+use dlpm::plant::{Plant, PlantConfig, PlantInputs, Realism};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {

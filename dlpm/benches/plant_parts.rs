@@ -16,15 +16,15 @@
 mod common;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dlpm::em::actuation::load_tables;
 use dlpm::control::controller::{Controller, ControllerConfig, NominalModel};
+use dlpm::em::actuation::load_tables;
 use dlpm::em::coupling::TableSpec;
 use dlpm::em::force::{DirectModel, Quadrature};
 use dlpm::geometry::Geometry;
-use dlpm::plant::{Plant, PlantConfig, Realism};
 use dlpm::mechanics::plate::{PlateModel, PlateSpec};
 use dlpm::mechanics::propagation::{PlateState, Propagator};
 use dlpm::metrology::sensors::{Readings, Sensors};
+use dlpm::plant::{Plant, PlantConfig, Realism};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 

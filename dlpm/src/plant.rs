@@ -26,13 +26,13 @@
 
 use crate::em::actuation::{load_tables, Actuation};
 use crate::em::coupling::{CouplingTables, MagnetErrors, TableSpec, N_WRENCH};
-use crate::metrology::estimation::MetrologyOffset;
 use crate::em::force::{DirectModel, Quadrature};
 use crate::geometry::Geometry;
 use crate::mechanics::plate::{PlateModel, PlateSpec};
 use crate::mechanics::propagation::{PlateState, Propagator};
-use crate::rng::Rng;
+use crate::metrology::estimation::MetrologyOffset;
 use crate::metrology::sensors::{Readings, SensorLayout, Sensors};
+use crate::rng::Rng;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::Arc;

@@ -2,12 +2,14 @@
 //! workspaces exist (STYLE.md: "doStep allocates nothing"): counted with a global allocator
 //! wrapper in this test binary.
 
-use dlpm::control::commutation::{add_disturbance_feedforward, overactuated, rigid_body, MinNormSolver};
+use dlpm::control::commutation::{
+    add_disturbance_feedforward, overactuated, rigid_body, MinNormSolver,
+};
 use dlpm::control::controller::{Controller, ControllerConfig, ControllerOutputs, NominalModel};
 use dlpm::control::feedback::{ControllerSpec, Feedback};
+use dlpm::control::trajectory::{Bounds, Profile};
 use dlpm::plant::{Plant, PlantConfig, PlantInputs, Realism};
 use dlpm::rng::Rng;
-use dlpm::control::trajectory::{Bounds, Profile};
 use faer::Mat;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

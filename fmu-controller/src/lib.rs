@@ -29,7 +29,8 @@ use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex};
 
 /// Default trajectory bounds: those of the motion experiment.
-const MOTION: dlpm::control::trajectory::Bounds = dlpm::control::trajectory::Bounds::MOTION_EXPERIMENT;
+const MOTION: dlpm::control::trajectory::Bounds =
+    dlpm::control::trajectory::Bounds::MOTION_EXPERIMENT;
 
 use dlpm::{POSE_NAMES, POSE_UNITS, WRENCH_NAMES, WRENCH_UNITS};
 

@@ -509,8 +509,8 @@ impl ModalBasis {
 mod tests {
     use super::*;
     use crate::mechanics::plate::{PlateModel, PlateSpec};
-    use crate::rng::Rng;
     use crate::metrology::sensors::Readings;
+    use crate::rng::Rng;
     use std::sync::OnceLock;
 
     fn model() -> &'static PlateModel {

@@ -77,8 +77,8 @@ pub fn scenario_configs(
         },
         ..PlantConfig::default()
     };
-    let plant = dlpm::config::apply_text(&plant, plant_json, false)
-        .map_err(|e| format!("--plant: {e}"))?;
+    let plant =
+        dlpm::config::apply_text(&plant, plant_json, false).map_err(|e| format!("--plant: {e}"))?;
     let mut ctrl = ControllerConfig {
         x_ref: x,
         y_ref: y,

@@ -15,8 +15,8 @@ use dlpm::control::learning::{
     update, IlcParams, LearnedFeedforward, TrialRecord, CUTOFF_DEFAULT_HZ, GAIN_DEFAULT,
     ORDER_DEFAULT, TAIL_HOLD_DEFAULT_S,
 };
-use dlpm::plant::{Plant, PlantConfig};
 use dlpm::control::trajectory::{Bounds, Profile};
+use dlpm::plant::{Plant, PlantConfig};
 use serde::Serialize;
 
 /// Default settle before the move in a trial, s. The plate starts at the set point, but the
@@ -282,8 +282,12 @@ pub fn trial(
 /// [m m m I_xx I_yy I_zz] of the controller's rigid-body model, kg and kg·m².
 pub fn plant_gains(model: &NominalModel) -> [f64; 6] {
     // the sample time and crossover do not enter the gains
-    dlpm::control::feedback::ControllerSpec::for_plate(&model.geometry.plate, dlpm::control::feedback::TS_S, 9.5)
-        .plant_gains()
+    dlpm::control::feedback::ControllerSpec::for_plate(
+        &model.geometry.plate,
+        dlpm::control::feedback::TS_S,
+        9.5,
+    )
+    .plant_gains()
 }
 
 /// The learning: `trials` runs of `ctrl` (t_move = `settle_s`), each followed by an update.
@@ -370,8 +374,12 @@ pub fn ilc(a: &IlcArgs) -> Result<String, String> {
         tail_hold_s: a.tail_hold,
     };
     // Fail on bad filter parameters before the first trial.
-    dlpm::control::learning::ZeroPhaseLowPass::butterworth(params.order, params.cutoff_hz, ctrl.ts_s)
-        .map_err(|e| format!("--cutoff/--order: {e}"))?;
+    dlpm::control::learning::ZeroPhaseLowPass::butterworth(
+        params.order,
+        params.cutoff_hz,
+        ctrl.ts_s,
+    )
+    .map_err(|e| format!("--cutoff/--order: {e}"))?;
     if !(params.gain.is_finite() && params.gain > 0.0 && params.gain <= 2.0) {
         return Err(format!("--gain: expected in (0, 2], got {}", params.gain));
     }

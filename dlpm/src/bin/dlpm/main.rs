@@ -127,9 +127,7 @@ fn main() -> ExitCode {
             }
         }
         Command::Modes(args) => modes::run(&args),
-        Command::ClosedLoop(args) => {
-            closed_loop::closed_loop(&args).map(|s| println!("{s}"))
-        }
+        Command::ClosedLoop(args) => closed_loop::closed_loop(&args).map(|s| println!("{s}")),
         Command::Ilc(args) => ilc::ilc(&args).map(|s| println!("{s}")),
     };
     match result {

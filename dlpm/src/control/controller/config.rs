@@ -2,25 +2,15 @@
 //! the commutation law, set point and move, the modes controlled and estimated, the disturbance,
 //! the feedforward options, with their defaults and checks.
 
-use crate::em::actuation::{load_tables, Actuation};
-use crate::control::commutation::{
-    add_disturbance_feedforward, overactuated, rigid_body, MinNormSolver, SolveStatus, N_RIGID,
-    RCOND_MIN_DEFAULT,
-};
-use crate::em::coupling::{CouplingTables, TableSpec};
-use crate::metrology::estimation::{Estimator, MetrologyOffset, PoseEstimate, MAX_EST_MODES};
-use crate::control::feedback::{ControllerSpec, Feedback, FEEDFORWARD_LEAD_SAMPLES, TS_S};
-use crate::em::force::{DirectModel, Quadrature};
-use crate::geometry::{Geometry, Pose};
+use crate::control::commutation::RCOND_MIN_DEFAULT;
+use crate::control::feedback::{FEEDFORWARD_LEAD_SAMPLES, TS_S};
 use crate::control::learning::LearnedFeedforward;
-use crate::mechanics::plate::{PlateModel, PlateSpec};
-use crate::metrology::sensors::{SensorLayout, Sensors, N_LIFM};
-use crate::control::trajectory::{Bounds, Move};
-use faer::MatRef;
+use crate::control::trajectory::Bounds;
+use crate::geometry::Geometry;
+use crate::metrology::estimation::MetrologyOffset;
+use crate::metrology::sensors::SensorLayout;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-use std::sync::Arc;
-use super::*;
 
 /// Commutation law, the FMU's `commutation` parameter (1 or 2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

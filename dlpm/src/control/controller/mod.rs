@@ -30,13 +30,13 @@
 
 mod config;
 mod model;
-mod state;
 mod sample;
+mod state;
 
 pub use config::*;
 pub use model::*;
-pub use state::*;
 pub use sample::*;
+pub use state::*;
 
 #[cfg(test)]
 mod tests;

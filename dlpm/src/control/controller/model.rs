@@ -1,25 +1,13 @@
 //! The controller's model of the motor [`NominalModel`]: nominal geometry, nominal plate and the
 //! coupling tables built from them.
 
-use crate::em::actuation::{load_tables, Actuation};
-use crate::control::commutation::{
-    add_disturbance_feedforward, overactuated, rigid_body, MinNormSolver, SolveStatus, N_RIGID,
-    RCOND_MIN_DEFAULT,
-};
+use crate::em::actuation::load_tables;
 use crate::em::coupling::{CouplingTables, TableSpec};
-use crate::metrology::estimation::{Estimator, MetrologyOffset, PoseEstimate, MAX_EST_MODES};
-use crate::control::feedback::{ControllerSpec, Feedback, FEEDFORWARD_LEAD_SAMPLES, TS_S};
 use crate::em::force::{DirectModel, Quadrature};
-use crate::geometry::{Geometry, Pose};
-use crate::control::learning::LearnedFeedforward;
+use crate::geometry::Geometry;
 use crate::mechanics::plate::{PlateModel, PlateSpec};
-use crate::metrology::sensors::{SensorLayout, Sensors, N_LIFM};
-use crate::control::trajectory::{Bounds, Move};
-use faer::MatRef;
-use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::Arc;
-use super::*;
 
 /// The controller's model of the motor: nominal geometry, nominal plate and the coupling tables
 /// built from them (docs/design.md §3.3: the controller uses the nominal magnets). Shared between
@@ -59,8 +47,6 @@ impl NominalModel {
         })
     }
 }
-
-
 
 /// The full nominal model and tables, loaded (or built, ~90 s the first time, then cached in
 /// `actuation::cache_dir()`) once per process: for the tests of every module, the library's and

@@ -1,25 +1,19 @@
 //! The discrete-time [`Controller`] and its sample: estimation, reference, feedback, switching,
 //! Γ̂, commutation and disturbance, in that order (the steps listed in the module above).
 
-use crate::em::actuation::{load_tables, Actuation};
-use crate::control::commutation::{
-    add_disturbance_feedforward, overactuated, rigid_body, MinNormSolver, SolveStatus, N_RIGID,
-    RCOND_MIN_DEFAULT,
-};
-use crate::em::coupling::{CouplingTables, TableSpec};
-use crate::metrology::estimation::{Estimator, MetrologyOffset, PoseEstimate, MAX_EST_MODES};
-use crate::control::feedback::{ControllerSpec, Feedback, FEEDFORWARD_LEAD_SAMPLES, TS_S};
-use crate::em::force::{DirectModel, Quadrature};
-use crate::geometry::{Geometry, Pose};
-use crate::control::learning::LearnedFeedforward;
-use crate::mechanics::plate::{PlateModel, PlateSpec};
-use crate::metrology::sensors::{SensorLayout, Sensors, N_LIFM};
-use crate::control::trajectory::{Bounds, Move};
-use faer::MatRef;
-use serde::{Deserialize, Serialize};
-use std::path::Path;
-use std::sync::Arc;
 use super::*;
+use crate::control::commutation::{
+    add_disturbance_feedforward, overactuated, rigid_body, MinNormSolver, N_RIGID,
+};
+use crate::control::feedback::{ControllerSpec, Feedback};
+use crate::control::trajectory::{Bounds, Move};
+use crate::em::actuation::Actuation;
+use crate::em::coupling::CouplingTables;
+use crate::geometry::Pose;
+use crate::metrology::estimation::{Estimator, PoseEstimate, MAX_EST_MODES};
+use crate::metrology::sensors::{SensorLayout, Sensors, N_LIFM};
+use faer::MatRef;
+use std::sync::Arc;
 
 /// One amplifier's four coil copies in coil-id order: (x, y, quadrant).
 pub(super) type Copies = [(f64, f64, i32); 4];

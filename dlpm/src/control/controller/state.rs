@@ -1,25 +1,11 @@
 //! What the controller keeps between samples ([`ControllerState`], serialisable: the FMU's
 //! state) and what one sample writes ([`ControllerOutputs`]).
 
-use crate::em::actuation::{load_tables, Actuation};
-use crate::control::commutation::{
-    add_disturbance_feedforward, overactuated, rigid_body, MinNormSolver, SolveStatus, N_RIGID,
-    RCOND_MIN_DEFAULT,
-};
-use crate::em::coupling::{CouplingTables, TableSpec};
-use crate::metrology::estimation::{Estimator, MetrologyOffset, PoseEstimate, MAX_EST_MODES};
-use crate::control::feedback::{ControllerSpec, Feedback, FEEDFORWARD_LEAD_SAMPLES, TS_S};
-use crate::em::force::{DirectModel, Quadrature};
-use crate::geometry::{Geometry, Pose};
-use crate::control::learning::LearnedFeedforward;
-use crate::mechanics::plate::{PlateModel, PlateSpec};
-use crate::metrology::sensors::{SensorLayout, Sensors, N_LIFM};
-use crate::control::trajectory::{Bounds, Move};
-use faer::MatRef;
-use serde::{Deserialize, Serialize};
-use std::path::Path;
-use std::sync::Arc;
 use super::*;
+use crate::control::commutation::SolveStatus;
+use crate::control::feedback::Feedback;
+use crate::metrology::estimation::MAX_EST_MODES;
+use serde::{Deserialize, Serialize};
 
 /// Everything that evolves from sample to sample (what get/set FMU state saves): the feedback
 /// filters (integrators, lead and low-pass states; the struct carries its coefficients, which

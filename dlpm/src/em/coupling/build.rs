@@ -3,14 +3,13 @@
 //! node for a plate model and optional magnet errors (seconds); and the direct outputs the tables
 //! are checked against.
 
-use crate::em::force::{DirectModel, Quadrature};
+use super::*;
+use crate::em::force::DirectModel;
 use crate::geometry::{Geometry, Layer, Pose};
-use crate::mechanics::plate::{PlateModel, PlateSpec};
+use crate::mechanics::plate::PlateModel;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
-use super::*;
 
 /// Grid of the tables. The xy spacing must divide the magnet lattice (`build` checks it).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -295,7 +294,10 @@ pub fn layer_grid(model: &DirectModel, spec: &TableSpec, layer: Layer) -> Result
 
 /// Magnet centres (frame T of the geometry) and Φ_f^I rows (frame T of the plate model; the
 /// geometry's build frame B and the plate spec's frame G are the same frame) per magnet.
-pub(super) fn magnet_data(model: &DirectModel, plate: &PlateModel) -> (Vec<Vector3<f64>>, Vec<Vec<[f64; 3]>>) {
+pub(super) fn magnet_data(
+    model: &DirectModel,
+    plate: &PlateModel,
+) -> (Vec<Vector3<f64>>, Vec<Vec<[f64; 3]>>) {
     let g = model.geometry();
     let com = g.plate.mass_properties().com_build_m;
     let centers = g.plate.magnet_centers_plate_m();
@@ -607,7 +609,6 @@ pub fn build_layer(
     assemble_layer(model, plate, &pairs, None, threads, log)
 }
 
-
 impl PairLattices {
     /// Stage 1 for both layers (`threads` threads, progress through `log`).
     pub fn build(
@@ -631,7 +632,6 @@ impl PairLattices {
             bottom,
         })
     }
-
 }
 impl CouplingTables {
     /// Builds both tables (stage 1 and 2, nominal magnets, nothing cached) on `threads`
@@ -699,8 +699,6 @@ impl CouplingTables {
             bottom,
         })
     }
-
-
 }
 /// Reference outputs from the direct model at Δ: [W; Φ_f^Iᵀ F_M] (the check of the tables).
 pub fn direct_outputs(

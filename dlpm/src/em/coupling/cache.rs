@@ -2,14 +2,12 @@
 //! format, and the atomic write (a temporary file renamed), so that a truncated or concurrent
 //! file is never read as valid and a bad one is rebuilt.
 
+use super::*;
 use crate::em::force::{DirectModel, Quadrature};
-use crate::geometry::{Geometry, Layer, Pose};
+use crate::geometry::Geometry;
 use crate::mechanics::plate::{PlateModel, PlateSpec};
-use nalgebra::Vector3;
-use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
-use super::*;
 
 /// Cache file format version: bump when the table layout or the build changes.
 pub(super) const FORMAT_VERSION: u64 = 2;
@@ -17,7 +15,6 @@ pub(super) const MAGIC: &[u8; 8] = b"DLPMCPL2";
 /// Pair-lattice (stage 1) file format version and magic.
 pub(super) const PAIR_FORMAT_VERSION: u64 = 1;
 pub(super) const PAIR_MAGIC: &[u8; 8] = b"DLPMPAR1";
-
 
 /// FNV-1a, 64 bit: the cache key and the payload checksum (not cryptographic; it detects
 /// truncation and corruption, and distinguishes configurations).
@@ -96,7 +93,6 @@ pub fn default_tables_file_name() -> Result<String, String> {
     Ok(format!("coupling-{:016x}.bin", default_tables_key()?))
 }
 
-
 /// Cache framing: magic, key, payload length, payload, FNV-1a checksum of the payload.
 pub(super) fn frame(magic: &[u8; 8], key: u64, payload: &[u8]) -> Vec<u8> {
     let mut out = Vec::with_capacity(payload.len() + 32);
@@ -110,7 +106,11 @@ pub(super) fn frame(magic: &[u8; 8], key: u64, payload: &[u8]) -> Vec<u8> {
 
 /// The payload of a framed file; Err (with the reason) on a wrong magic, key, length or
 /// checksum.
-pub(super) fn unframe<'a>(bytes: &'a [u8], magic: &[u8; 8], expected_key: u64) -> Result<&'a [u8], String> {
+pub(super) fn unframe<'a>(
+    bytes: &'a [u8],
+    magic: &[u8; 8],
+    expected_key: u64,
+) -> Result<&'a [u8], String> {
     let u64_at = |o: usize| -> Result<u64, String> {
         bytes
             .get(o..o + 8)
@@ -171,9 +171,7 @@ pub(super) fn save_atomic(dir: &Path, path: &Path, key: u64, bytes: &[u8]) -> Re
     Ok(())
 }
 
-
 impl PairLattices {
-
     /// Cache path of a pair key in `dir`.
     pub fn cache_path(dir: &Path, key: u64) -> PathBuf {
         dir.join(format!("coupling-pairs-{key:016x}.bin"))
@@ -229,8 +227,6 @@ impl PairLattices {
         log(&format!("coupling pair lattices saved to {path:?}"));
         Ok(t)
     }
-
-
 }
 impl CouplingTables {
     /// Cache file framing: magic, key, payload length, payload, checksum of the payload.

@@ -1,18 +1,12 @@
 //! The tables at run time: the grid, the node blocks laid out one cache line each, and the C¹
 //! cubic Hermite lookup of a coil's outputs per ampere at its offset from the plate.
 
-use crate::em::force::{DirectModel, Quadrature};
-use crate::geometry::{Geometry, Layer, Pose};
-use crate::mechanics::plate::{PlateModel, PlateSpec};
-use nalgebra::Vector3;
-use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use super::*;
+use crate::geometry::Layer;
+use serde::{Deserialize, Serialize};
 
 /// Number of wrench outputs [Fx Fy Fz τx τy τz] (N/A, N·m/A).
 pub const N_WRENCH: usize = 6;
-
 
 /// Regular 3-D grid: node (i, j, k) at (x0 + i·hx, y0 + j·hy, z0 + k·hz), m.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -292,7 +286,6 @@ pub struct CouplingTables {
     pub bottom: CouplingTable,
 }
 
-
 impl PairLattices {
     pub fn layer(&self, layer: Layer) -> &PairLattice {
         match layer {
@@ -324,7 +317,6 @@ impl CouplingTable {
         }
     }
 }
-
 
 impl CouplingTables {
     pub fn table(&self, layer: Layer) -> &CouplingTable {
@@ -417,6 +409,4 @@ impl CouplingTables {
         }
         Ok(())
     }
-
-
 }

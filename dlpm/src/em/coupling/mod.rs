@@ -23,12 +23,12 @@
 //! valid; a bad file is rebuilt.
 
 mod build;
-mod lookup;
 mod cache;
+mod lookup;
 
 pub use build::*;
-pub use lookup::*;
 pub use cache::*;
+pub use lookup::*;
 
 #[cfg(test)]
 mod tests;

@@ -1,10 +1,10 @@
 //! The direct force model [`DirectModel`]: the magnets placed at a pose, the force per ampere of
 //! a coil on each magnet, and M^M(q) (eq. (7)) and M^r(q) = T(q)·M^M(q) (eq. (2)) of a coil set.
 
+use super::*;
 use crate::em::field::cuboid_b;
 use crate::geometry::{Coil, Geometry, Layer, Pose};
 use nalgebra::{DMatrix, Matrix3, Vector3};
-use super::*;
 
 /// A magnet placed at a pose: stator-frame centre, rotation (own axes → stator), half sizes,
 /// own-axes polarisation, and a conservative footprint radius for the distance test.
@@ -84,7 +84,12 @@ pub(super) fn clean_small(v: Vector3<f64>) -> Vector3<f64> {
 /// of the true distance: vertical gap to the magnet's lowest point combined with the x–y
 /// distance of its footprint. The cheap bounding-circle bound is tried first: when it already
 /// selects the far rule the exact footprint distance (≥ it) would too.
-pub(super) fn segment_distance(m: &PlacedMagnet, seg: &Segment, c: &Vector3<f64>, q: &Quadrature) -> f64 {
+pub(super) fn segment_distance(
+    m: &PlacedMagnet,
+    seg: &Segment,
+    c: &Vector3<f64>,
+    q: &Quadrature,
+) -> f64 {
     let (lo, hi) = (seg.lo + c, seg.hi + c);
     let dz = (m.z_min_m - hi.z).max(0.0);
     let ex = (lo.x - m.center_m.x).max(m.center_m.x - hi.x).max(0.0);

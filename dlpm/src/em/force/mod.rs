@@ -25,12 +25,12 @@
 //! Threading: `DirectModel` is immutable after construction (Send + Sync); every evaluation takes
 //! `&self` and its own output buffers, so it can be called from many threads at once.
 
-mod quadrature;
 mod direct;
+mod quadrature;
 mod rank;
 
-pub use quadrature::*;
 pub use direct::*;
+pub use quadrature::*;
 pub use rank::*;
 
 #[cfg(test)]

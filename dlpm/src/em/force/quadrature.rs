@@ -2,10 +2,8 @@
 //! Gauss–Legendre rules, and each coil cut into straight and corner segments with their
 //! distance-adaptive panels.
 
-use crate::em::field::cuboid_b;
-use crate::geometry::{Coil, Geometry, Layer, Pose};
-use nalgebra::{DMatrix, Matrix3, Vector3};
-use super::*;
+use crate::geometry::Coil;
+use nalgebra::Vector3;
 
 /// Parameters of the quadrature of ∫ J × B dV over a coil.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,10 +1,9 @@
 //! The active coils' matrices at a pose, minimum-norm levitation currents, and the rank check
 //! rank M^r = 6 (with any one coil removed) over a grid of the stroke.
 
-use crate::em::field::cuboid_b;
-use crate::geometry::{Coil, Geometry, Layer, Pose};
-use nalgebra::{DMatrix, Matrix3, Vector3};
 use super::*;
+use crate::geometry::{Geometry, Pose};
+use nalgebra::DMatrix;
 
 /// The coupling of the active coil set at one pose.
 #[derive(Clone, Debug)]

@@ -32,17 +32,17 @@
 //! bottom face) and T (origin at the centre of mass, parallel to G); all public evaluation
 //! points are in T.
 
+mod model;
+mod ritz;
+mod shapes;
 mod spec;
 mod updating;
-mod ritz;
-mod model;
-mod shapes;
 
+pub use model::*;
+pub use ritz::*;
+pub use shapes::*;
 pub use spec::*;
 pub use updating::*;
-pub use ritz::*;
-pub use model::*;
-pub use shapes::*;
 
 #[cfg(test)]
 mod tests;

@@ -1,16 +1,9 @@
 //! The flexible plate's modal model [`PlateModel`]: built from a spec (assembly, eigenproblem,
 //! updating), shared between instances of one process, and its geometric queries.
 
-use crate::geometry::{Body, Geometry, MagnetPlate};
-use crate::mechanics::rigid_body::RigidBody;
-use faer::linalg::triangular_solve::{
-    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
-};
-use faer::prelude::Solve;
-use faer::{Mat, Par, Side};
-use serde::{Deserialize, Serialize};
-use std::sync::Mutex;
 use super::*;
+use crate::mechanics::rigid_body::RigidBody;
+use std::sync::Mutex;
 
 /// The flexible plate's modal model.
 #[derive(Clone, Debug)]
@@ -255,7 +248,6 @@ impl PlateModel {
         let c = self.rigid.com_g_m;
         [p_g[0] - c[0], p_g[1] - c[1], p_g[2] - c[2]]
     }
-
 }
 /// Frequency parameters λ_k = ω_k a² √(ρh/D) of the first flexible modes of a homogeneous free
 /// square plate of side a (Leissa's normalisation), from this Ritz model with degree p.

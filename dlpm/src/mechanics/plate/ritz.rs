@@ -2,16 +2,13 @@
 //! Gauss–Legendre quadrature, the stiffness and mass assembly, the analytic rigid modes and the
 //! generalised eigenproblem with the rigid modes deflated.
 
-use crate::geometry::{Body, Geometry, MagnetPlate};
+use super::*;
 use crate::mechanics::rigid_body::RigidBody;
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_upper_triangular_in_place,
 };
 use faer::prelude::Solve;
 use faer::{Mat, Par, Side};
-use serde::{Deserialize, Serialize};
-use std::sync::Mutex;
-use super::*;
 
 // ---------------------------------------------------------------------------------------------
 // Legendre basis and quadrature
@@ -161,7 +158,15 @@ impl BasisAt {
     }
 
     /// Adds scale · ∂^(i+j) field / ∂x^i ∂y^j to the coefficient row.
-    pub(super) fn add(&self, g: &Grid, row: &mut [f64], field: usize, i: usize, j: usize, scale: f64) {
+    pub(super) fn add(
+        &self,
+        g: &Grid,
+        row: &mut [f64],
+        field: usize,
+        i: usize,
+        j: usize,
+        scale: f64,
+    ) {
         let nb = g.nb;
         let off = field * nb * nb;
         for m in 0..nb {
@@ -588,7 +593,10 @@ pub(super) fn solve_eigen(d: &Discrete, n_keep: usize) -> Result<Eigen, String> 
 
 /// Generalised symmetric eigenproblem of a small (Ritz) pencil: K v = λ M v, M positive
 /// definite; λ ascending, V M-orthonormal.
-pub(super) fn small_generalised_eigen(k: &Mat<f64>, m: &Mat<f64>) -> Result<(Vec<f64>, Mat<f64>), String> {
+pub(super) fn small_generalised_eigen(
+    k: &Mat<f64>,
+    m: &Mat<f64>,
+) -> Result<(Vec<f64>, Mat<f64>), String> {
     let llt = m
         .llt(Side::Lower)
         .map_err(|e| format!("plate Ritz mass matrix is singular ({e:?})"))?;

@@ -2,16 +2,8 @@
 //! interferometer hit points (eq. (3)), slopes, modal forces, and the Hermite tables of the top
 //! surface and side mirrors that the interferometers read fast.
 
-use crate::geometry::{Body, Geometry, MagnetPlate};
-use crate::mechanics::rigid_body::RigidBody;
-use faer::linalg::triangular_solve::{
-    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
-};
-use faer::prelude::Solve;
-use faer::{Mat, Par, Side};
-use serde::{Deserialize, Serialize};
-use std::sync::Mutex;
 use super::*;
+use faer::Mat;
 
 impl PlateModel {
     /// Displacement (x, y, z) of every flexible mode at a body point p (frame T), per unit modal
@@ -254,7 +246,12 @@ impl TopSurfaceTable {
     /// out[k] = Σ over the 4 nodes and 4 components (in that order) of weight × value, in
     /// NQ ≥ nq lanes of 4 modes (the lanes beyond nq stay zero).
     #[inline(always)]
-    pub(super) fn sum_lanes<const NQ: usize>(&self, nodes: &[usize; 4], wts: &[f64; 16], out: &mut [f64]) {
+    pub(super) fn sum_lanes<const NQ: usize>(
+        &self,
+        nodes: &[usize; 4],
+        wts: &[f64; 16],
+        out: &mut [f64],
+    ) {
         let nq = self.nq.min(NQ);
         let mut acc = [[0.0f64; 4]; NQ];
         for (t, node) in nodes.iter().enumerate() {

@@ -1,16 +1,10 @@
 //! The plate's specification [`PlateSpec`]: planform, layered section, side mirrors, corner
 //! mass, Ritz basis and damping, with its checks and its derivation from the magnet-plate geometry.
 
+use super::*;
 use crate::geometry::{Body, Geometry, MagnetPlate};
 use crate::mechanics::rigid_body::RigidBody;
-use faer::linalg::triangular_solve::{
-    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
-};
-use faer::prelude::Solve;
-use faer::{Mat, Par, Side};
 use serde::{Deserialize, Serialize};
-use std::sync::Mutex;
-use super::*;
 
 /// Face of the plate a side mirror is bonded to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -70,7 +64,6 @@ impl SideMirror {
         }
     }
 }
-
 
 /// Everything the plate's mechanics depend on. Defaults are the reference design numbers
 /// (docs/design.md §3.4). Serde: any subset of keys may be given; unknown keys are

@@ -1,16 +1,7 @@
 //! Model updating to the measured frequencies of Table I: the settings ([`Updating`]), what was
 //! done ([`UpdateReport`]) and the frequency update itself.
 
-use crate::geometry::{Body, Geometry, MagnetPlate};
-use crate::mechanics::rigid_body::RigidBody;
-use faer::linalg::triangular_solve::{
-    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
-};
-use faer::prelude::Solve;
-use faer::{Mat, Par, Side};
 use serde::{Deserialize, Serialize};
-use std::sync::Mutex;
-use super::*;
 
 /// Model updating to measured frequencies (Table I).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -33,7 +24,6 @@ impl Default for Updating {
         }
     }
 }
-
 
 /// What the updating did (reported by `dlpm modes`).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
