@@ -25,7 +25,7 @@ pub enum Commutation {
 /// Accepted spellings in a config file: 1, 2, "rigid_body", "overactuated".
 #[derive(Serialize, Deserialize)]
 #[serde(untagged)]
-pub(super) enum CommutationRepr {
+enum CommutationRepr {
     Code(i64),
     Name(String),
 }
@@ -211,7 +211,7 @@ pub const SWITCH_HYSTERESIS_DEFAULT_M: f64 = 0.5e-3;
 /// about half of that margin.
 pub const SWITCH_HYSTERESIS_MAX_M: f64 = 0.8e-3;
 
-pub(super) fn finite(key: &str, v: f64, ok: bool, expected: &str) -> Result<(), String> {
+fn finite(key: &str, v: f64, ok: bool, expected: &str) -> Result<(), String> {
     if v.is_finite() && ok {
         Ok(())
     } else {

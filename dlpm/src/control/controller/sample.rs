@@ -16,34 +16,34 @@ use faer::MatRef;
 use std::sync::Arc;
 
 /// One amplifier's four coil copies in coil-id order: (x, y, quadrant).
-pub(super) type Copies = [(f64, f64, i32); 4];
+type Copies = [(f64, f64, i32); 4];
 
 /// The discrete-time controller. Build with [`Controller::new`], call [`Controller::step`] once
 /// per sample; nothing is allocated per sample.
 pub struct Controller {
-    pub(super) cfg: ControllerConfig,
-    pub(super) tables: Arc<CouplingTables>,
-    pub(super) actuation: Actuation,
-    pub(super) estimator: Estimator,
+    cfg: ControllerConfig,
+    tables: Arc<CouplingTables>,
+    actuation: Actuation,
+    estimator: Estimator,
     /// The nominal plate's mode shapes at the nine beams (surface tables) when `nf_est` > 0.
-    pub(super) modal_sensors: Option<Sensors>,
+    modal_sensors: Option<Sensors>,
     pub(super) motion: Move,
     /// Per amplifier its four coil copies (x, y, quadrant), for the switching.
-    pub(super) copies: Vec<Copies>,
-    pub(super) solver: MinNormSolver,
+    copies: Vec<Copies>,
+    solver: MinNormSolver,
     /// Γ̂(q̂_r, sel), column-major n_out × n_c.
-    pub(super) gamma: Vec<f64>,
-    pub(super) demand: Vec<f64>,
+    gamma: Vec<f64>,
+    demand: Vec<f64>,
     /// Rows used by the commutation: 6, or 6 + nf_ctrl.
-    pub(super) rows: usize,
+    rows: usize,
     /// 0-based disturbance amplifier.
-    pub(super) dist: Option<usize>,
-    pub(super) n_flexible: usize,
+    dist: Option<usize>,
+    n_flexible: usize,
     /// Modes 1..damped get the modal damping (0: off).
     pub(super) damped: usize,
     /// Per damped mode (g_d, g_s): F̂_f,k = g_d (q̂_f[n] − q̂_f[n−1]) + g_s (q̂_f[n] + q̂_f[n−1])
     /// (`modal_damping_gains`), fixed by the parameters.
-    pub(super) damping_gains: [(f64, f64); MAX_EST_MODES],
+    damping_gains: [(f64, f64); MAX_EST_MODES],
     pub(super) state: ControllerState,
     pub(super) initial: ControllerState,
 }
@@ -298,7 +298,7 @@ impl Controller {
     /// Reference pose r(t) (m, rad) and reference acceleration for the feedforward, taken
     /// `ff_lead_samples` ahead.
     /// The third value is how far the reference moves along x over that lead, m.
-    pub(super) fn reference(&self, t: f64) -> ([f64; 6], [f64; 6], f64) {
+    fn reference(&self, t: f64) -> ([f64; 6], [f64; 6], f64) {
         let now = self.motion.at(t);
         let ahead = self.motion.at(t + self.cfg.ff_lead_samples * self.cfg.ts_s);
         (
@@ -327,7 +327,7 @@ impl Controller {
     /// an amplifier keeps the copy of the last sample unless the plate at (x, y) is more than
     /// `switch_hysteresis_m` past the bisector of that copy and the nearest one, i.e.
     /// d²(held) − d²(nearest) > 2·|held − nearest|·hysteresis.
-    pub(super) fn hold_selection(&self, x_m: f64, y_m: f64, sel: &mut [i32]) {
+    fn hold_selection(&self, x_m: f64, y_m: f64, sel: &mut [i32]) {
         let h = self.cfg.switch_hysteresis_m;
         if h <= 0.0 || self.state.sel.len() != sel.len() {
             return;
@@ -426,7 +426,7 @@ impl Controller {
     /// q̂_r, and q̂_f of modes 1..nf_est, from this sample's readings, warm-started at the last
     /// estimate. The modes' Φ_f^O is taken at the warm start (on the first sample, at a rigid
     /// fit's pose).
-    pub(super) fn estimate(&mut self, y: &[f64; N_LIFM]) -> Result<PoseEstimate, String> {
+    fn estimate(&mut self, y: &[f64; N_LIFM]) -> Result<PoseEstimate, String> {
         let start = self.state.warm_start.unwrap_or([0.0; 6]);
         let Some(sensors) = self.modal_sensors.as_mut() else {
             return self.estimator.estimate_from(y, &start);
@@ -465,7 +465,7 @@ impl Controller {
 
     /// Adds the learned feedforward at t to `what`; returns it (zero without one).
     #[inline]
-    pub(super) fn add_learned(&self, t: f64, what: &mut [f64; 6]) -> [f64; 6] {
+    fn add_learned(&self, t: f64, what: &mut [f64; 6]) -> [f64; 6] {
         let Some(f) = &self.cfg.learned_ff else {
             return [0.0; 6];
         };
@@ -477,7 +477,7 @@ impl Controller {
     }
 
     /// Steps 4, 7, 8 of the module doc on the current Γ̂.
-    pub(super) fn commutate(
+    fn commutate(
         &mut self,
         t: f64,
         what: &[f64; 6],

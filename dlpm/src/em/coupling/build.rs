@@ -79,11 +79,11 @@ impl MagnetErrors {
             && self.shift_m.iter().all(|d| d.iter().all(|x| *x == 0.0))
     }
 
-    pub(super) fn scale(&self, j: usize) -> f64 {
+    fn scale(&self, j: usize) -> f64 {
         self.remanence_scale.get(j).copied().unwrap_or(1.0)
     }
 
-    pub(super) fn shift(&self, j: usize) -> [f64; 3] {
+    fn shift(&self, j: usize) -> [f64; 3] {
         self.shift_m.get(j).copied().unwrap_or([0.0; 3])
     }
 
@@ -124,13 +124,13 @@ impl MagnetErrors {
 }
 
 /// A group of magnets with the same shape, orientation, height and polarisation axis.
-pub(super) struct MagnetType {
-    pub(super) rep: usize,
+struct MagnetType {
+    rep: usize,
     /// (magnet index, lattice offset (m_x, m_y) from the representative in cells, scale s_j).
-    pub(super) members: Vec<(usize, [i64; 2], f64)>,
+    members: Vec<(usize, [i64; 2], f64)>,
 }
 
-pub(super) fn group_magnets(geometry: &Geometry, h: f64) -> Result<Vec<MagnetType>, String> {
+fn group_magnets(geometry: &Geometry, h: f64) -> Result<Vec<MagnetType>, String> {
     let mags = &geometry.plate.magnets;
     let mut types: Vec<MagnetType> = Vec::new();
     for (j, m) in mags.iter().enumerate() {
@@ -175,7 +175,7 @@ pub(super) fn group_magnets(geometry: &Geometry, h: f64) -> Result<Vec<MagnetTyp
 }
 
 /// Runs `work(i)` for i in 0..n on `threads` threads; the calling thread logs progress.
-pub(super) fn parallel_for<T: Send>(
+fn parallel_for<T: Send>(
     n: usize,
     threads: usize,
     log: &dyn Fn(&str),
@@ -443,7 +443,7 @@ pub fn build_pairs_layer(
 /// h·f′ at index i of a sampled function (n ≥ 3 samples): central difference inside,
 /// second-order one-sided at the ends (the same stencils as the interpolation's derivatives).
 #[inline]
-pub(super) fn h_derivative(get: impl Fn(usize) -> [f64; 3], i: usize, n: usize) -> [f64; 3] {
+fn h_derivative(get: impl Fn(usize) -> [f64; 3], i: usize, n: usize) -> [f64; 3] {
     let (c, k) = if i == 0 {
         ([-1.5, 2.0, -0.5], 0)
     } else if i == n - 1 {

@@ -10,11 +10,11 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Cache file format version: bump when the table layout or the build changes.
-pub(super) const FORMAT_VERSION: u64 = 2;
-pub(super) const MAGIC: &[u8; 8] = b"DLPMCPL2";
+const FORMAT_VERSION: u64 = 2;
+const MAGIC: &[u8; 8] = b"DLPMCPL2";
 /// Pair-lattice (stage 1) file format version and magic.
-pub(super) const PAIR_FORMAT_VERSION: u64 = 1;
-pub(super) const PAIR_MAGIC: &[u8; 8] = b"DLPMPAR1";
+const PAIR_FORMAT_VERSION: u64 = 1;
+const PAIR_MAGIC: &[u8; 8] = b"DLPMPAR1";
 
 /// FNV-1a, 64 bit: the cache key and the payload checksum (not cryptographic; it detects
 /// truncation and corruption, and distinguishes configurations).
@@ -94,7 +94,7 @@ pub fn default_tables_file_name() -> Result<String, String> {
 }
 
 /// Cache framing: magic, key, payload length, payload, FNV-1a checksum of the payload.
-pub(super) fn frame(magic: &[u8; 8], key: u64, payload: &[u8]) -> Vec<u8> {
+fn frame(magic: &[u8; 8], key: u64, payload: &[u8]) -> Vec<u8> {
     let mut out = Vec::with_capacity(payload.len() + 32);
     out.extend_from_slice(magic);
     out.extend_from_slice(&key.to_le_bytes());
@@ -106,11 +106,7 @@ pub(super) fn frame(magic: &[u8; 8], key: u64, payload: &[u8]) -> Vec<u8> {
 
 /// The payload of a framed file; Err (with the reason) on a wrong magic, key, length or
 /// checksum.
-pub(super) fn unframe<'a>(
-    bytes: &'a [u8],
-    magic: &[u8; 8],
-    expected_key: u64,
-) -> Result<&'a [u8], String> {
+fn unframe<'a>(bytes: &'a [u8], magic: &[u8; 8], expected_key: u64) -> Result<&'a [u8], String> {
     let u64_at = |o: usize| -> Result<u64, String> {
         bytes
             .get(o..o + 8)
@@ -144,7 +140,7 @@ pub(super) fn unframe<'a>(
 
 /// Writes atomically: a unique temporary file in `dir`, synced, then renamed over `path`
 /// (a reader sees the old file, the new one, or none, never a partial file).
-pub(super) fn save_atomic(dir: &Path, path: &Path, key: u64, bytes: &[u8]) -> Result<(), String> {
+fn save_atomic(dir: &Path, path: &Path, key: u64, bytes: &[u8]) -> Result<(), String> {
     use std::io::Write;
     std::fs::create_dir_all(dir).map_err(|e| format!("coupling cache dir {dir:?}: {e}"))?;
     static COUNTER: AtomicUsize = AtomicUsize::new(0);

@@ -50,7 +50,7 @@ pub struct CouplingTable {
 
 /// Hermite weights on the 4-node window starting at `start` for coordinate u (in cells).
 #[inline]
-pub(super) fn axis_weights(u: f64, n: usize) -> (usize, [f64; 4]) {
+fn axis_weights(u: f64, n: usize) -> (usize, [f64; 4]) {
     // truncation, not floor(): floor is a libm call without SSE4.1 (x86_64 baseline), and for
     // u < 0 (within the tolerance) both give cell 0 after the clamp
     let i = (u as isize).clamp(0, n as isize - 2) as usize;
@@ -94,8 +94,8 @@ pub(super) fn axis_weights(u: f64, n: usize) -> (usize, [f64; 4]) {
 
 /// Window of one lookup: first node per axis and the 4 Hermite weights per axis.
 pub(super) struct Window {
-    pub(super) starts: [usize; 3],
-    pub(super) ws: [[f64; 4]; 3],
+    starts: [usize; 3],
+    ws: [[f64; 4]; 3],
 }
 
 impl CouplingTable {
@@ -248,7 +248,7 @@ impl CouplingTable {
 
     /// Asks the cache for the lines of a window (a hint: no effect on the result).
     #[inline]
-    pub(super) fn prefetch(&self, w: &Window) {
+    fn prefetch(&self, w: &Window) {
         #[cfg(target_arch = "x86_64")]
         {
             let (g, bpn) = (&self.grid, self.blocks_per_node);
@@ -353,7 +353,7 @@ impl CouplingTables {
         self.eval_many_impl(queries, out, false)
     }
 
-    pub(super) fn eval_many_impl(
+    fn eval_many_impl(
         &self,
         queries: &[(Layer, [f64; 3])],
         out: &mut [f64],

@@ -17,18 +17,18 @@ pub struct PlacedMagnet {
     /// Lever arm r_j = R(q)·p_j about the centre of mass (m), stator axes.
     pub lever_m: Vector3<f64>,
     /// Lowest z of the magnet (m).
-    pub(super) z_min_m: f64,
+    z_min_m: f64,
     /// Footprint corners in x–y (m, stator frame, rotation about z only) and how much the tilt
     /// can move the true outline beyond them (m): the distance test subtracts that margin.
-    pub(super) footprint_m: [[f64; 2]; 4],
-    pub(super) tilt_margin_m: f64,
+    footprint_m: [[f64; 2]; 4],
+    tilt_margin_m: f64,
     /// Radius of a vertical cylinder about the centre containing the magnet (m).
-    pub(super) r_xy_m: f64,
+    r_xy_m: f64,
 }
 
 /// Distance (m) between the convex quadrilateral `quad` and the axis-aligned rectangle
 /// [lo, hi] in the plane; 0 if they intersect.
-pub(super) fn quad_box_distance(quad: &[[f64; 2]; 4], lo: [f64; 2], hi: [f64; 2]) -> f64 {
+fn quad_box_distance(quad: &[[f64; 2]; 4], lo: [f64; 2], hi: [f64; 2]) -> f64 {
     let rect = [
         [lo[0], lo[1]],
         [hi[0], lo[1]],
@@ -75,7 +75,7 @@ pub(super) fn quad_box_distance(quad: &[[f64; 2]; 4], lo: [f64; 2], hi: [f64; 2]
 
 /// Zeroes components below 1e-12 of the largest: a Halbach magnet polarised along its own x
 /// axis then costs one field evaluation, not two (the 45° rotation leaves ~1e-17 T in y).
-pub(super) fn clean_small(v: Vector3<f64>) -> Vector3<f64> {
+fn clean_small(v: Vector3<f64>) -> Vector3<f64> {
     let tol = 1e-12 * v.amax();
     v.map(|c| if c.abs() <= tol { 0.0 } else { c })
 }
@@ -84,12 +84,7 @@ pub(super) fn clean_small(v: Vector3<f64>) -> Vector3<f64> {
 /// of the true distance: vertical gap to the magnet's lowest point combined with the x–y
 /// distance of its footprint. The cheap bounding-circle bound is tried first: when it already
 /// selects the far rule the exact footprint distance (≥ it) would too.
-pub(super) fn segment_distance(
-    m: &PlacedMagnet,
-    seg: &Segment,
-    c: &Vector3<f64>,
-    q: &Quadrature,
-) -> f64 {
+fn segment_distance(m: &PlacedMagnet, seg: &Segment, c: &Vector3<f64>, q: &Quadrature) -> f64 {
     let (lo, hi) = (seg.lo + c, seg.hi + c);
     let dz = (m.z_min_m - hi.z).max(0.0);
     let ex = (lo.x - m.center_m.x).max(m.center_m.x - hi.x).max(0.0);
@@ -114,13 +109,13 @@ pub struct PlacedPlate {
 /// Immutable direct model: magnets in the plate frame and coil quadrature templates.
 #[derive(Clone, Debug)]
 pub struct DirectModel {
-    pub(super) geometry: Geometry,
-    pub(super) quadrature: Quadrature,
+    geometry: Geometry,
+    quadrature: Quadrature,
     /// Magnet centres p_j in the plate frame (m).
-    pub(super) magnet_centers_plate_m: Vec<Vector3<f64>>,
-    pub(super) templates: Vec<CoilTemplate>,
+    magnet_centers_plate_m: Vec<Vector3<f64>>,
+    templates: Vec<CoilTemplate>,
     /// The plate at the identity pose (centre of mass at the origin), for `relative_forces`.
-    pub(super) plate_at_origin: PlacedPlate,
+    plate_at_origin: PlacedPlate,
 }
 
 impl DirectModel {
@@ -260,7 +255,7 @@ impl DirectModel {
         Ok(self.force_on_placed_magnet(tpl, m, &Vector3::from(coil.center_m)))
     }
 
-    pub(super) fn force_on_placed_magnet(
+    fn force_on_placed_magnet(
         &self,
         tpl: &CoilTemplate,
         m: &PlacedMagnet,

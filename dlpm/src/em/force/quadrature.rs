@@ -95,7 +95,7 @@ pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// Composite Gauss–Legendre rule on [a, b]: `panels` panels of `n` points.
-pub(super) fn composite(a: f64, b: f64, panels: usize, n: usize) -> Vec<(f64, f64)> {
+fn composite(a: f64, b: f64, panels: usize, n: usize) -> Vec<(f64, f64)> {
     let (x, w) = gauss_legendre(n);
     let h = (b - a) / panels as f64;
     let mut out = Vec::with_capacity(panels * n);
@@ -118,7 +118,7 @@ pub(super) struct QPoint {
 
 /// Shape of a coil segment in the coil frame.
 #[derive(Clone, Copy, Debug)]
-pub(super) enum Shape {
+enum Shape {
     /// Box [lo, hi] with the current along `dir` (unit vector).
     Bar {
         lo: Vector3<f64>,
@@ -144,7 +144,7 @@ pub(super) struct Segment {
     pub(super) lo: Vector3<f64>,
     pub(super) hi: Vector3<f64>,
     /// Panel edge (m) of each rule; the last one is the far rule.
-    pub(super) panel_m: Vec<f64>,
+    panel_m: Vec<f64>,
     pub(super) rules: Vec<Vec<QPoint>>,
 }
 
@@ -168,7 +168,7 @@ impl Segment {
 }
 
 impl Shape {
-    pub(super) fn bbox(&self) -> (Vector3<f64>, Vector3<f64>) {
+    fn bbox(&self) -> (Vector3<f64>, Vector3<f64>) {
         match *self {
             Shape::Bar { lo, hi, .. } => (lo, hi),
             Shape::Corner {
@@ -198,7 +198,7 @@ impl Shape {
     }
 
     /// Rule with panels no larger than `panel_m` and `n` points per panel and direction.
-    pub(super) fn rule(&self, panel_m: f64, n: usize, j_per_a: f64) -> Vec<QPoint> {
+    fn rule(&self, panel_m: f64, n: usize, j_per_a: f64) -> Vec<QPoint> {
         let panels = |len: f64| ((len / panel_m) - 1e-9).ceil().max(1.0) as usize;
         let mut pts = Vec::new();
         match *self {

@@ -133,9 +133,9 @@ impl Grid {
 }
 
 /// Basis values at one planform point: per direction (value, d/dx, d²/dx²) in physical units.
-pub(super) struct BasisAt {
-    pub(super) x: [Vec<f64>; 3],
-    pub(super) y: [Vec<f64>; 3],
+struct BasisAt {
+    x: [Vec<f64>; 3],
+    y: [Vec<f64>; 3],
 }
 
 impl BasisAt {
@@ -158,15 +158,7 @@ impl BasisAt {
     }
 
     /// Adds scale · ∂^(i+j) field / ∂x^i ∂y^j to the coefficient row.
-    pub(super) fn add(
-        &self,
-        g: &Grid,
-        row: &mut [f64],
-        field: usize,
-        i: usize,
-        j: usize,
-        scale: f64,
-    ) {
+    fn add(&self, g: &Grid, row: &mut [f64], field: usize, i: usize, j: usize, scale: f64) {
         let nb = g.nb;
         let off = field * nb * nb;
         for m in 0..nb {
@@ -181,7 +173,7 @@ impl BasisAt {
 
 /// Rows (over the Ritz coefficients) of the generalised kinematic quantities
 /// g = [u0, v0, w, ∂w/∂x, ∂w/∂y, θ_z] at a planform point, θ_z = (∂v0/∂x − ∂u0/∂y)/2.
-pub(super) fn kinematic_rows(g: &Grid, b: &BasisAt) -> [Vec<f64>; 6] {
+fn kinematic_rows(g: &Grid, b: &BasisAt) -> [Vec<f64>; 6] {
     let n = g.n_dof();
     let mut r: [Vec<f64>; 6] = std::array::from_fn(|_| vec![0.0; n]);
     b.add(g, &mut r[0], U, 0, 0, 1.0);
@@ -197,7 +189,7 @@ pub(super) fn kinematic_rows(g: &Grid, b: &BasisAt) -> [Vec<f64>; 6] {
 /// 3×6 map from g to the displacement of a body point at depth z and horizontal offset
 /// (s_x, s_y) from its nearest planform point: plate kinematics plus a rigid lever for the
 /// side mirrors, d = (u0 − z w_x − θ_z s_y, v0 − z w_y + θ_z s_x, w + w_x s_x + w_y s_y).
-pub(super) fn lever(z: f64, sx: f64, sy: f64) -> [[f64; 6]; 3] {
+fn lever(z: f64, sx: f64, sy: f64) -> [[f64; 6]; 3] {
     [
         [1.0, 0.0, 0.0, -z, 0.0, -sy],
         [0.0, 1.0, 0.0, 0.0, -z, sx],
@@ -206,7 +198,7 @@ pub(super) fn lever(z: f64, sx: f64, sy: f64) -> [[f64; 6]; 3] {
 }
 
 /// Plane-stress stiffness of an isotropic material, Pa (Voigt order xx, yy, xy-engineering).
-pub(super) fn q_matrix(e: f64, nu: f64) -> [[f64; 3]; 3] {
+fn q_matrix(e: f64, nu: f64) -> [[f64; 3]; 3] {
     let c = e / (1.0 - nu * nu);
     [
         [c, c * nu, 0.0],
@@ -216,10 +208,10 @@ pub(super) fn q_matrix(e: f64, nu: f64) -> [[f64; 3]; 3] {
 }
 
 /// Collects weighted quadratic forms Σ w·Gᵀ C G and builds the matrix with one product.
-pub(super) struct FormSum {
-    pub(super) n: usize,
-    pub(super) rows: Vec<Vec<f64>>,
-    pub(super) crows: Vec<Vec<f64>>,
+struct FormSum {
+    n: usize,
+    rows: Vec<Vec<f64>>,
+    crows: Vec<Vec<f64>>,
 }
 
 impl FormSum {
@@ -231,7 +223,7 @@ impl FormSum {
         }
     }
     /// Adds weight · Gᵀ C G, G given by its rows, C symmetric.
-    pub(super) fn add(&mut self, g: &[Vec<f64>], c: &[Vec<f64>], weight: f64) {
+    fn add(&mut self, g: &[Vec<f64>], c: &[Vec<f64>], weight: f64) {
         for (i, ci) in c.iter().enumerate() {
             let mut cr = vec![0.0; self.n];
             for (j, gj) in g.iter().enumerate() {
@@ -246,7 +238,7 @@ impl FormSum {
             self.crows.push(cr);
         }
     }
-    pub(super) fn build(&self) -> Mat<f64> {
+    fn build(&self) -> Mat<f64> {
         let r = self.rows.len();
         let g = Mat::from_fn(r, self.n, |i, j| self.rows[i][j]);
         let cg = Mat::from_fn(r, self.n, |i, j| self.crows[i][j]);
@@ -474,7 +466,7 @@ pub(super) fn point_rows(g: &Grid, p: [f64; 3]) -> ([Vec<f64>; 3], bool) {
 
 /// Ritz coefficients of the six rigid motions about the T origin (unit translation / unit
 /// rotation): x: u0 = 1; y: v0 = 1; z: w = 1; χ: w = y; ψ: w = −x; ζ: u0 = −y, v0 = x.
-pub(super) fn rigid_modes(g: &Grid) -> Mat<f64> {
+fn rigid_modes(g: &Grid) -> Mat<f64> {
     let nb = g.nb;
     let n = g.n_dof();
     // 1 = 2·P̃0(ξ)P̃0(η); ξ = √(2/3)·P̃1(ξ) so ξ·1 = (2/√3)·P̃1(ξ)P̃0(η).
@@ -593,10 +585,7 @@ pub(super) fn solve_eigen(d: &Discrete, n_keep: usize) -> Result<Eigen, String> 
 
 /// Generalised symmetric eigenproblem of a small (Ritz) pencil: K v = λ M v, M positive
 /// definite; λ ascending, V M-orthonormal.
-pub(super) fn small_generalised_eigen(
-    k: &Mat<f64>,
-    m: &Mat<f64>,
-) -> Result<(Vec<f64>, Mat<f64>), String> {
+fn small_generalised_eigen(k: &Mat<f64>, m: &Mat<f64>) -> Result<(Vec<f64>, Mat<f64>), String> {
     let llt = m
         .llt(Side::Lower)
         .map_err(|e| format!("plate Ritz mass matrix is singular ({e:?})"))?;

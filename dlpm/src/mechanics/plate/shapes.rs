@@ -186,19 +186,19 @@ impl PlateModel {
 /// 16·n_f operations per point instead of (p+1)²·n_f, for fast interferometer reads.
 #[derive(Clone, Debug)]
 pub struct TopSurfaceTable {
-    pub(super) x0: f64,
-    pub(super) y0: f64,
-    pub(super) dx: f64,
-    pub(super) dy: f64,
-    pub(super) nx: usize,
-    pub(super) ny: usize,
-    pub(super) nf: usize,
+    x0: f64,
+    y0: f64,
+    dx: f64,
+    dy: f64,
+    nx: usize,
+    ny: usize,
+    nf: usize,
     /// Lanes of 4 modes per component: ⌈n_f/4⌉ (the padding lanes are zero).
-    pub(super) nq: usize,
+    nq: usize,
     /// [((iy·nx + ix)·4 + c)·nq + q][l] = mode 4q + l, c = w, w_x·dx, w_y·dy, w_xy·dx·dy:
     /// fixed 4-wide lanes, so the sum over the 16 terms runs as packed multiplies and adds
     /// (each lane the same operations in the same order as a scalar loop).
-    pub(super) data: Vec<[f64; 4]>,
+    data: Vec<[f64; 4]>,
 }
 
 impl TopSurfaceTable {
@@ -246,12 +246,7 @@ impl TopSurfaceTable {
     /// out[k] = Σ over the 4 nodes and 4 components (in that order) of weight × value, in
     /// NQ ≥ nq lanes of 4 modes (the lanes beyond nq stay zero).
     #[inline(always)]
-    pub(super) fn sum_lanes<const NQ: usize>(
-        &self,
-        nodes: &[usize; 4],
-        wts: &[f64; 16],
-        out: &mut [f64],
-    ) {
+    fn sum_lanes<const NQ: usize>(&self, nodes: &[usize; 4], wts: &[f64; 16], out: &mut [f64]) {
         let nq = self.nq.min(NQ);
         let mut acc = [[0.0f64; 4]; NQ];
         for (t, node) in nodes.iter().enumerate() {
@@ -327,13 +322,13 @@ impl PlateModel {
 /// edge, so that d_axis = f₁ − z·f₂ (the lever adds nothing along the face normal).
 #[derive(Clone, Debug)]
 pub struct EdgeTable {
-    pub(super) axis: usize,
-    pub(super) s0: f64,
-    pub(super) ds: f64,
-    pub(super) n: usize,
-    pub(super) nf: usize,
+    axis: usize,
+    s0: f64,
+    ds: f64,
+    n: usize,
+    nf: usize,
     /// [(i·4 + c)·n_f + k], c = f₁, f₁'·ds, f₂, f₂'·ds.
-    pub(super) data: Vec<f64>,
+    data: Vec<f64>,
 }
 
 impl EdgeTable {

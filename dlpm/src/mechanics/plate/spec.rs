@@ -134,9 +134,9 @@ pub fn plate_frame_origin_b_m(plate: &MagnetPlate) -> Result<[f64; 3], String> {
 }
 
 /// Length tolerance of the layered-section checks of `from_magnet_plate`, m.
-pub(super) const LAYER_TOL_M: f64 = 1e-9;
+const LAYER_TOL_M: f64 = 1e-9;
 
-pub(super) fn near(key: &str, got: f64, expected: f64, what: &str) -> Result<(), String> {
+fn near(key: &str, got: f64, expected: f64, what: &str) -> Result<(), String> {
     if (got - expected).abs() <= LAYER_TOL_M {
         Ok(())
     } else {
@@ -314,7 +314,7 @@ impl Default for PlateSpec {
     }
 }
 
-pub(super) fn check(key: &str, ok: bool, expected: &str, got: f64) -> Result<(), String> {
+fn check(key: &str, ok: bool, expected: &str, got: f64) -> Result<(), String> {
     if ok {
         Ok(())
     } else {
