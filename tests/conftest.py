@@ -12,13 +12,17 @@ import pytest
 
 REPO = pathlib.Path(__file__).resolve().parent.parent
 
+# scope="package": tests/ has no __init__.py, so no Package node encloses the tests and pytest
+# scopes a package fixture of this top-level conftest to the whole run (one value per run, and
+# per worker under pytest-xdist).
 
-@pytest.fixture(scope="session")
+
+@pytest.fixture(scope="package")
 def repo_root() -> pathlib.Path:
     return REPO
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")
 def dlpm_bin() -> pathlib.Path:
     path = pathlib.Path(os.environ.get("DLPM_BIN", REPO / "target" / "debug" / "dlpm"))
     if not path.exists():
@@ -26,12 +30,12 @@ def dlpm_bin() -> pathlib.Path:
     return path
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")
 def dist_dir() -> pathlib.Path:
     return pathlib.Path(os.environ.get("DLPM_DIST", REPO / "dist"))
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")
 def dlpm_json(dlpm_bin):
     """Run `dlpm ARGS... --json` and return the parsed output."""
 
