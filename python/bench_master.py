@@ -1,4 +1,4 @@
-"""Per-step cost of the Python master (issue 7): CPU time (`time.thread_time`, so that other
+"""Per-step cost of the Python master: CPU time (`time.thread_time`, so that other
 processes on a loaded machine count less) of each part of a 10 kHz communication step, and of
 the CSV trace per row, old way against new.
 

@@ -1,4 +1,4 @@
-"""The assembled system through the three ways fmpy runs it (issue 7): the plain Python master
+"""The assembled system through the three ways fmpy runs it: the plain Python master
 (`python/dlpm_cosim/master.py`), the SSP file (`fmpy.ssp.simulation.simulate_ssp`) and the
 container FMU (`fmpy.simulate_fmu`). Short standstill runs of the mode-1 disturbance scenario on
 the nominal plant: the plate levitates, the overactuation feedforward (13) removes the

@@ -1,4 +1,4 @@
-"""`dlpm coupling --build-tables DIR` (issue 5): loads or builds the default coupling tables.
+"""`dlpm coupling --build-tables DIR`: loads or builds the default coupling tables.
 
 The "loaded" test uses the cache directory `cargo xtask test` fills before the tests
 (`DLPM_CACHE_DIR`, default target/dlpm-cache). Run alone on a clean tree it first builds the

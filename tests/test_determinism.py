@@ -1,5 +1,5 @@
-"""Determinism and isolation of the assembled system (issue 8, item 3), realism of DESIGN.md §3.7
-on and the interferometer noise on (seeded):
+"""Determinism and isolation of the assembled system, realism of docs/design.md §3.7 on
+and the interferometer noise on (seeded):
 
 - the same seed gives bit-identical recorded arrays in two runs of the Python master
   (`dlpm_cosim.master.run`), another seed different ones;
@@ -9,7 +9,7 @@ on and the interferometer noise on (seeded):
   fmi2SerializeFMUstate) continue bit-identically when restored into the same instances and
   when deserialised into fresh ones.
 
-The loop of `Pair` is the master's own communication scheme (Jacobi, DESIGN.md §5
+The loop of `Pair` is the master's own communication scheme (Jacobi, docs/design.md §5
 connections); the first test checks that it records the same arrays as `master.run`, bit for
 bit, so the thread and state checks are about the same assembled run. "Alone" is each pair
 run by itself from its state right after initialisation (restored with fmi2SetFMUstate), so

@@ -1,5 +1,5 @@
-"""The electromagnetic CLI of `dlpm`: the JSON schema of `dlpm geometry` and `dlpm force`
-(issue 3), and that bad input is rejected with a message naming the field (no panic)."""
+"""The electromagnetic CLI of `dlpm`: the JSON schema of `dlpm geometry` and `dlpm force`,
+and that bad input is rejected with a message naming the field (no panic)."""
 import json
 import subprocess
 

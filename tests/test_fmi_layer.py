@@ -1,5 +1,5 @@
 """The FMI layer end to end through fmpy: validation, the Dahlquist test model against its
-analytic solution, misuse cases through a real master, FMU states, and the DESIGN.md §5
+analytic solution, misuse cases through a real master, FMU states, and the docs/design.md §5
 interface contract of the two DLPM FMUs."""
 import ctypes
 import math

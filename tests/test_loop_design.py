@@ -1,4 +1,4 @@
-"""Independent check of the feedback design (issue 6, "Must show"; DESIGN.md §4, §7).
+"""Independent check of the feedback design (docs/design.md §4, §7).
 
 Builds each DOF's open loop from `dlpm controller --json` with python-control (PyPI): the
 continuous controller (num/den, descending powers of s) times the rigid-body plant 1/(m s²),

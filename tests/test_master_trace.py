@@ -1,7 +1,7 @@
 """The Python master's CSV traces (python/dlpm_cosim/master.py, csvfast.py): the fast formatter
 gives the values %.9g gives, a complete run writes the capture window only, and a stopped run
 keeps every row up to where it stopped (including the settling rows held in memory) and ends
-the file with a line saying when and why (issue 8)."""
+the file with a line saying when and why."""
 import gzip
 import io
 

@@ -12,7 +12,8 @@ key or file, and the bound or the value), and that the process is alive (the tes
 the run that follows is bit-identical to the same run without the misuse (set-level cases:
 in the same instance, from a saved FMU state; initialisation cases: after fmi2Reset).
 
-The counts per FMU are printed (`-s`) and stated in the README ("Reliability")."""
+The counts per FMU are printed (`-s`) and stated in docs/fuzzing.md ("Misuse, determinism,
+no data lost")."""
 import math
 import pathlib
 from ctypes import byref, c_char_p, c_double, c_int, c_size_t, c_uint, c_void_p
@@ -171,7 +172,7 @@ def test_plant_refuses_bad_currents_sel_types_and_fixed_parameters_and_runs_on_b
         after = run(4, misuse)
         assert after == reference
         # A step that is not a multiple of the controller's T_s: the plant propagates exactly
-        # for any step size (DESIGN.md §3.4), so 0.37 T_s + 0.63 T_s is two normal steps and
+        # for any step size (docs/design.md §3.4), so 0.37 T_s + 0.63 T_s is two normal steps and
         # ends where one T_s step ends. From the state after the run above, where the
         # amplifiers (5 kHz, first order) have settled on the held currents: while they
         # still move, the mechanics get each step's average current, and two sub-steps time

@@ -1,4 +1,4 @@
-"""`dlpm modes`: the plate's modal model through the CLI (issue 4).
+"""`dlpm modes`: the plate's modal model through the CLI.
 
 Claims: the JSON lists the flexible modes ascending with damping; the reference plate is
 updated to Table I; a homogeneous free square plate (--plate) reproduces the published frequency
@@ -58,7 +58,7 @@ def test_reference_plate_reports_the_near_pair_after_mode_4(dlpm_json):
     out = dlpm_json("modes")
     f = [m["frequency_hz"] for m in out["modes"]]
     assert out["gap_mode4_to_mode5"] == pytest.approx(f[4] / f[3] - 1, rel=1e-9)
-    # The reference plate is symmetric about x = y: modes 4/5 stay a near pair (DESIGN.md §3.4).
+    # The reference plate is symmetric about x = y: modes 4/5 stay a near pair (docs/design.md §3.4).
     assert [4, 5] in out["near_degenerate_pairs"]
 
 

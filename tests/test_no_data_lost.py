@@ -1,4 +1,4 @@
-"""No data lost (issue 8, item 4): a run stopped by a real FMU error keeps every row up to the
+"""No data lost: a run stopped by a real FMU error keeps every row up to the
 error in its trace file and ends it with a line saying when and why it stopped; a complete run
 says so with its row count."""
 import gzip

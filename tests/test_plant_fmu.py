@@ -1,4 +1,4 @@
-"""Open-loop physics of DLPMPlant.fmu through fmpy (issue 5): hover, free fall to contact, and
+"""Open-loop physics of DLPMPlant.fmu through fmpy: hover, free fall to contact, and
 the shape of a mode driven at its frequency on the 25 auxiliary beams.
 
 The coupling the tests need is measured through the FMU itself: from a saved FMU state, one

@@ -1,5 +1,5 @@
-//! Drives an FMU's exported FMI 2.0 C functions with call sequences decoded from fuzzer bytes
-//! (issue 8). No equation of the paper here: this checks the `fmi2` layer's robustness against
+//! Drives an FMU's exported FMI 2.0 C functions with call sequences decoded from fuzzer bytes.
+//! No equation of the paper here: this checks the `fmi2` layer's robustness against
 //! bad values and bad call order (FMI 2.0 standard §2.1.3 state machine, §2.1.8 FMU states),
 //! not memory unsafety that a caller would cause: every pointer passed is valid for the length
 //! it is passed with (non-null arrays of `nvr` elements, NUL-terminated strings), as the

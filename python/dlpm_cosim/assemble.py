@@ -11,7 +11,7 @@
   after each step: the controller (first) sees y(t_k) and its new currents reach the plant
   (second) within the same step, i.e. no sample of delay beyond the controller's own.
 
-Connections (DESIGN.md section 5): plant y[1..9] -> controller y[1..9]; controller i[1..40] ->
+Connections (docs/design.md section 5): plant y[1..9] -> controller y[1..9]; controller i[1..40] ->
 plant i[1..40]; controller sel[1..40] -> plant sel[1..40].
 """
 import pathlib
@@ -121,7 +121,7 @@ def make_container(dist_dir, out_path, exposed=None, parameters=None, step=1e-4)
     var = {k: {v.name: v for v in md.modelVariables} for k, md in mds.items()}
 
     def typed(v):
-        # DESIGN.md section 8: the container binary expects Float64/Int32 in connections
+        # docs/design.md section 8: the container binary expects Float64/Int32 in connections
         c = ModelVariable(name=v.name, causality=v.causality, variability=v.variability)
         c.type = {"Real": "Float64", "Integer": "Int32"}.get(v.type, v.type)
         c.valueReference = v.valueReference

@@ -1,4 +1,4 @@
-"""The paper's experiments (Section IV; DESIGN.md section 6) through the plain fmpy master.
+"""The paper's experiments (Section IV; docs/design.md section 6) through the plain fmpy master.
 
 Per flexible mode m = 1, 2 the plate position and the disturbance amplifier are those with the
 largest modal force per ampere on m over the stroke the auxiliary grid covers (computed by
@@ -362,7 +362,7 @@ def format_tables(t):
 
 def format_tracking(t):
     """The rigid-body tracking of every run (capture window): RMS and peak of q̂ - r in x, y, z,
-    against the issue's bars (standstill Exp. 1: < 10 nm RMS per translation; motion: peak
+    against the quality bars of docs/design.md section 7 (standstill Exp. 1: < 10 nm RMS per translation; motion: peak
     < 1 um), for motion also the peak of its part below 100 Hz (`analysis.peak_below_band`: without
     the modes the interferometers see, which Exp. 2 drives at resonance), and the learning trials of the motion runs' learned feedforward."""
     learned = t.get("settings", {}).get("learn_trials", 0) > 0

@@ -1,16 +1,16 @@
 """A plain Python co-simulation master for DLPMPlant + DLPMController on fmpy's FMU2Slave.
 
-Connections (DESIGN.md section 5): plant y[1..9] -> controller y[1..9]; controller i[1..40] ->
+Connections (docs/design.md section 5): plant y[1..9] -> controller y[1..9]; controller i[1..40] ->
 plant i[1..40]; controller sel[1..40] -> plant sel[1..40].
 
 Communication order (Jacobi): at every communication point t_k the master reads both FMUs'
 outputs, hands each the other's, then steps both over [t_k, t_k + h]. The controller's outputs
 at t_k were computed from y(t_{k-1}) during its previous step, so the currents the plant holds
 over [t_k, t_{k+1}] are based on the measurement one sample old: exactly one sample of delay,
-the computational delay of a real-time controller (DESIGN.md section 3.7), independent of the
+the computational delay of a real-time controller (docs/design.md section 3.7), independent of the
 step order.
 
-Speed (issue 7). CPU time per 10 kHz step (`python python/bench_master.py dist`, machine shared,
+Speed. CPU time per 10 kHz step (`python python/bench_master.py dist`, machine shared,
 load 4-7): the FMUs' doSteps cost 25-35 us (controller) + 42-65 us (plant). The
 master that came before this one added ~57 us (8 gets and 4 sets, each through a Python
 wrapper, and the copies into the table) and, above all, its CSV trace: np.savetxt (%.9g, 103
