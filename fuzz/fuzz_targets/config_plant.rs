@@ -4,8 +4,8 @@
 
 use dlpm::config::apply_text;
 use dlpm::geometry::Geometry;
-use dlpm::plant::PlantConfig;
 use dlpm::mechanics::plate::PlateSpec;
+use dlpm::plant::PlantConfig;
 use std::sync::OnceLock;
 
 fn base() -> &'static (PlantConfig, Option<PlateSpec>) {
