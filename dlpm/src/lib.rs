@@ -2,7 +2,7 @@
 //! (electromagnetics, modal mechanics, interferometers) and the controller (estimation,
 //! trajectory, feedback, feedforward, overactuated commutation) that the FMUs wrap.
 //!
-//! Equation numbers `(n)`, tables and figures refer to M. Proimadis, C. H. H. M. Custers,
+//! Equation numbers `(n)`, tables and figures refer to I. Proimadis, C. H. H. M. Custers,
 //! R. Tóth, J. W. Jansen, H. Butler, E. A. Lomonova and P. M. J. Van den Hof, "Active Deformation
 //! Control for a Magnetically Levitated Planar Motor Mover", IEEE Transactions on Industry
 //! Applications, vol. 58, no. 1, 2022; section numbers `§n` to the project's design reference,
