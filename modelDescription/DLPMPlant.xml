@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMPlant" guid="{6b6bc912-0ef9-f9c8-9bc1-6d3d335e4e21}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. Outputs at the end of each step; inputs held over it (zero-order hold)." author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMPlant" guid="{b7ae5c02-22e0-eebd-562a-1f555c07667a}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. Outputs at the end of each step; inputs held over it (zero-order hold)." author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="A">
@@ -529,7 +529,7 @@
     <ScalarVariable name="zeta" valueReference="150" description="Modal damping ratio of the flexible modes" causality="parameter" variability="fixed" initial="exact">
       <Real declaredType="Dimensionless [0, 1]" start="0.01"/>
     </ScalarVariable>
-    <ScalarVariable name="realism" valueReference="151" description="Differences between plant and controller model on (DESIGN.md 3.7: magnet scatter, metrology offset, plate modulus and corner mass, amplifier bandwidth); false = the nominal model, exactly the controller&apos;s" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="realism" valueReference="151" description="Differences between plant and controller model on (docs/design.md §3.7: magnet scatter, metrology offset, plate modulus and corner mass, amplifier bandwidth); false = the nominal model, exactly the controller&apos;s" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
     <ScalarVariable name="config" valueReference="152" description="JSON/TOML file overriding any default (empty: defaults)" causality="parameter" variability="fixed" initial="exact">
