@@ -9,7 +9,10 @@
 //! - `test`: formatting and lint checks, all Rust tests, the FMUs, a pinned Python `.venv`, and
 //!   the pytest suite under `tests/`;
 //! - `reproduce [--capture S] [--settle S] [--nominal]`: release FMUs, `.venv`, and the paper's
-//!   experiments through fmpy (`python/reproduce.py`): tables, `out/tables.json`, figures, traces.
+//!   experiments through fmpy (`python/reproduce.py`): tables, `out/tables.json`, figures, traces;
+//! - `reference-results`: release FMUs, `.venv`, then rewrite the reference results beside each
+//!   FMU (`fmu-plant/reference/`, `fmu-controller/reference/`; `python/dlpm_cosim/reference.py`)
+//!   that `tests/test_reference_results.py` compares against: only after an intended change.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -421,6 +424,24 @@ fn reproduce(extra: &[String]) -> Result<(), String> {
     Ok(())
 }
 
+/// Release FMUs into dist/ (as `dist`), the pinned .venv, then `python -m dlpm_cosim.reference`,
+/// which runs the reference scenario through the pair, writes each FMU's input file, start
+/// values and reference outputs, and fails unless each FMU alone on its input file gives back
+/// its closed-loop outputs bit for bit. From the release build because that is what users get;
+/// `cargo xtask test` checks its dev-profile FMUs against these files.
+fn reference_results() -> Result<(), String> {
+    let dist_dir = root().join("dist");
+    dist(true, &dist_dir, false, true)?;
+    let py = venv()?;
+    run(Command::new(&py)
+        .args(["-m", "dlpm_cosim.reference"])
+        .arg(&dist_dir)
+        .arg(target_dir().join("release/dlpm"))
+        .arg(root())
+        .current_dir(root().join("python"))
+        .env("DLPM_CACHE_DIR", cache_dir()))
+}
+
 /// `fuzz [--seconds N] [--target NAME] [--smoke]`: builds the libFuzzer targets of `fuzz/`
 /// (stable toolchain; `fuzz/rustc-sancov` instruments this repository's crates only, and the
 /// dependencies are the workspace's own from target/debug), replays `fuzz/regressions/<t>/*`,
@@ -625,8 +646,9 @@ fn main() -> ExitCode {
         Some("test") => test(),
         Some("reproduce") => reproduce(&args[1..]),
         Some("fuzz") => fuzz(&args[1..]),
+        Some("reference-results") => reference_results(),
         _ => {
-            Err("usage: cargo xtask <dist [--dev] | model-descriptions | test | fuzz [--seconds N] [--target NAME] [--smoke] | reproduce>".into())
+            Err("usage: cargo xtask <dist [--dev] | model-descriptions | test | fuzz [--seconds N] [--target NAME] [--smoke] | reproduce | reference-results>".into())
         }
     };
     match result {
