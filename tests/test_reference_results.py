@@ -2,8 +2,8 @@
 modelica/Reference-FMUs keeps them): each FMU alone on its committed input file and start
 values must give its committed outputs within `reference.TOL_BY_UNIT`, through this project's
 replay loop and through fmpy's own `simulate_fmu` (what a user of another tool does); and on
-this build, each FMU alone on what the pair gave it in closed loop must reproduce that closed
-loop bit for bit (what makes the two files a faithful cut of the pair).
+the build under test, each FMU alone on what the pair gave it in closed loop must reproduce
+that closed loop bit for bit (what makes the two files a faithful cut of the pair).
 
 The tolerances and the measurements behind them: `python/dlpm_cosim/reference.py` and the
 folders' README.md. A failure names the columns furthest beyond their tolerance; after an
@@ -104,12 +104,9 @@ def test_each_fmu_alone_on_what_the_pair_gave_it_reproduces_the_closed_loop(dist
         if not np.array_equal(got, rec[f"{key}_out"]):
             diff = dict(zip(out_names, np.max(np.abs(got - rec[f"{key}_out"]), axis=0)))
             pytest.fail(f"{model} alone differs from the closed loop: {({n: d for n, d in diff.items() if d})}")
-    # and the closed loop of this build is the committed one, within the tolerances
-    for model, key in (("DLPMPlant", "plant"), ("DLPMController", "ctrl")):
-        sc, in_names, inputs, out_names, t_ref, ref = committed[model]
-        thin = int(round(sc["reference_interval"] / sc["step_size"]))
-        rows, ok = reference.compare(dist_dir / sc["fmu"], out_names, rec[f"{key}_out"][::thin], ref, t_ref)
-        assert ok, f"{model} in the closed loop departs from its reference: {reference.worst(rows)}"
+    # Not compared with the committed files: in closed loop a last-bit difference is fed back
+    # through the f32 interpolation of the coupling tables and grows (one ulp of the initial y:
+    # 1.6e-11 m, 8.5e-8 N in the 0.1 s), which is why each reference is of one FMU alone.
 
 
 def test_the_scenario_files_say_what_the_readme_says(repo_root, committed):

@@ -368,6 +368,15 @@ def sensitivities(dist_dir, repo, log=print):
         ("DLPMController", "bandwidth 0.1 % higher", {"bandwidth": 9.5095}, None),
         ("DLPMController", "disturbance 0.1 % larger", {"dist_amp": 0.3003}, None),
     ]
+    # the same last-bit difference in closed loop, where it is fed back
+    plant_sc, ctrl_sc = load(repo, "DLPMPlant")[0], load(repo, "DLPMController")[0]
+    sv = dict(plant_sc["start_values"], y0=float(np.nextafter(plant_y0, 0.0)))
+    rec = closed_loop(dist_dir, sv, ctrl_sc["start_values"], plant_sc["stop_time"], plant_sc["step_size"])
+    for model, key in (("DLPMPlant", "plant"), ("DLPMController", "ctrl")):
+        _, _, _, names, _, ref = load(repo, model)
+        rows, _ = compare(dist_dir / f"{model}.fmu", names, rec[f"{key}_out"][::THIN], ref)
+        n, e, t, _ = max(rows, key=_ratio)
+        log(f"{model} in closed loop, initial y one ulp off: furthest {n} {e:.2g} = {e / t:.3g} x its tolerance")
     for model, label, sv, im in cases:
         names, d = _perturbed_runs(dist_dir, repo, model, sv, im)
         rows = list(zip(names, d, tolerances(dist_dir / f"{model}.fmu", names)))
@@ -424,7 +433,7 @@ def generate(dist_dir, dlpm_bin, repo, log=print):
                                  f"max differences {dict(zip(out_n, diff))}")
         if not np.array_equal(got[thin], ref):
             raise AssertionError(f"{model}: the reference file does not parse back to the replay")
-        sizes = ", ".join(f"{p.name} {p.stat().st_size / 1e3:.0f} kB" for p in sorted(d.glob(f"{model}_*")))
+        sizes = ", ".join(f"{p.name} {p.stat().st_size / 1e3:.1f} kB" for p in sorted(d.glob(f"{model}_*")))
         log(f"{model}: alone on its input file = the closed loop, bit for bit; wrote {sizes}")
     # the rounding of the currents against the project's master (full-precision hand-over)
     r = master.run(dist_dir, STOP, plant_params=plant_start, controller_params=ctrl_start, keep=False)
