@@ -149,7 +149,7 @@ fn dist(
         written.push(path);
     }
     if ship_tables {
-        // The assembled system (issue 7): dlpm.ssp and the container FMU DLPMSystem.fmu next
+        // The assembled system: dlpm.ssp and the container FMU DLPMSystem.fmu next
         // to the FMUs, built by fmpy in the pinned .venv (about 2 s of CPU); for dist/ also
         // examples/dlpm.ssp (a hard link).
         let py = venv()?;
