@@ -64,6 +64,16 @@ pub struct Realism {
 }
 
 impl Realism {
+    /// The plate errors of this realism on `spec`: the modulus factor and the corner mass
+    /// (§3.7). What the plant's plate is, and what `dlpm modes --realism` shows.
+    pub fn apply_to_plate(&self, spec: &mut PlateSpec) {
+        spec.modulus_factor = self.modulus_factor;
+        spec.corner_mass_kg = self.corner_mass_kg;
+        if let Some(p) = self.corner_mass_position_g_m {
+            spec.corner_mass_position_g_m = p;
+        }
+    }
+
     /// Nominal plant: identical to the controller's model.
     pub fn off() -> Self {
         Realism {
@@ -286,11 +296,7 @@ impl Plant {
         let realism = &config.realism;
         let mut spec = PlateSpec::from_geometry(&geometry)?;
         spec.damping_ratio = config.damping_ratio;
-        spec.modulus_factor = realism.modulus_factor;
-        spec.corner_mass_kg = realism.corner_mass_kg;
-        if let Some(p) = realism.corner_mass_position_g_m {
-            spec.corner_mass_position_g_m = p;
-        }
+        realism.apply_to_plate(&mut spec);
         // shared: a master instantiating plant after plant solves each plate once
         let plate = PlateModel::shared(&spec)?;
         let model = DirectModel::new(&geometry, Quadrature::default())?;

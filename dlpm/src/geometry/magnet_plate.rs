@@ -98,8 +98,16 @@ pub struct HalbachDesign {
     pub magnet_density_kg_m3: f64,
     /// Keep magnets with |u − v| ≤ limit and |u + v| ≤ limit (lattice units).
     pub lattice_limit: f64,
-    /// Plate side (square, m).
+    /// Plate length along x (m); along y it is this plus `plate_extra_y_m`.
     pub plate_side_m: f64,
+    /// Extra length of the plate along y (m), centred: carrier and top mirror are
+    /// `plate_side_m` × (`plate_side_m` + this), the magnet array unchanged. A square plate with
+    /// its mirrors on +x and +y is symmetric about the diagonal x = y, which makes modes 4 and 5
+    /// a near-degenerate pair (0.21 % apart) that any small error (a corner mass) rotates into
+    /// each other; 25 mm keeps them 5.4 % apart and themselves under the realism model
+    /// (docs/plate.md, "Breaking the diagonal symmetry"). Absent in a file: 0 (square).
+    #[serde(default)]
+    pub plate_extra_y_m: f64,
     /// Carrier thickness (m), density (kg/m³), E (Pa), ν.
     pub carrier_thickness_m: f64,
     pub carrier_density_kg_m3: f64,
@@ -127,6 +135,7 @@ impl HalbachDesign {
             magnet_density_kg_m3: 7500.0,
             lattice_limit: 6.5,
             plate_side_m: 0.325,
+            plate_extra_y_m: 0.025,
             carrier_thickness_m: 0.008,
             carrier_density_kg_m3: 2700.0,
             carrier_youngs_modulus_pa: 70e9,
@@ -225,12 +234,13 @@ impl HalbachDesign {
             }
         }
         let side = self.plate_side_m;
+        let side_y = side + self.plate_extra_y_m;
         let ct = self.carrier_thickness_m;
         let mt = self.mirror_thickness_m;
         let carrier = Body {
             name: "carrier".into(),
             center_m: [0.0, 0.0, h + 0.5 * ct],
-            size_m: [side, side, ct],
+            size_m: [side, side_y, ct],
             density_kg_m3: self.carrier_density_kg_m3,
             youngs_modulus_pa: self.carrier_youngs_modulus_pa,
             poisson_ratio: self.carrier_poisson_ratio,
@@ -238,7 +248,7 @@ impl HalbachDesign {
         let top_mirror = Body {
             name: "top_mirror".into(),
             center_m: [0.0, 0.0, h + ct + 0.5 * mt],
-            size_m: [side, side, mt],
+            size_m: [side, side_y, mt],
             density_kg_m3: self.mirror_density_kg_m3,
             youngs_modulus_pa: self.mirror_youngs_modulus_pa,
             poisson_ratio: self.mirror_poisson_ratio,
@@ -257,11 +267,11 @@ impl HalbachDesign {
             glass(
                 "side_mirror_x",
                 [0.5 * side + 0.5 * st, 0.0, 0.5 * sh],
-                [st, side, sh],
+                [st, side_y, sh],
             ),
             glass(
                 "side_mirror_y",
-                [0.0, 0.5 * side + 0.5 * st, 0.5 * sh],
+                [0.0, 0.5 * side_y + 0.5 * st, 0.5 * sh],
                 [side, st, sh],
             ),
         ];
@@ -403,6 +413,12 @@ impl MagnetPlate {
         check_positive("plate.design.pole_pitch_m", d.pole_pitch_m)?;
         check_positive("plate.design.magnet_height_m", d.magnet_height_m)?;
         check_positive("plate.design.remanence_t", d.remanence_t)?;
+        if !(d.plate_extra_y_m.is_finite() && d.plate_extra_y_m >= 0.0) {
+            return Err(format!(
+                "plate.design.plate_extra_y_m: expected a finite value >= 0, got {}",
+                d.plate_extra_y_m
+            ));
+        }
         if self.magnets.is_empty() {
             return Err("plate.magnets: expected at least one magnet, got 0".into());
         }
@@ -599,8 +615,8 @@ mod tests {
         p.side_mirrors.clear();
         let m = p.magnets[0].clone();
         let expect = m.volume_m3() * m.density_kg_m3
-            + 0.325 * 0.325 * 0.008 * 2700.0
-            + 0.325 * 0.325 * 0.003 * 2530.0;
+            + 0.325 * 0.350 * 0.008 * 2700.0
+            + 0.325 * 0.350 * 0.003 * 2530.0;
         assert!((p.mass_properties().mass_kg - expect).abs() < 1e-12);
     }
 

@@ -42,6 +42,12 @@ pub struct ModesArgs {
     /// model (planform, layers, mirrors, discrete rigid body); other keys at their defaults.
     #[arg(long, value_name = "FILE")]
     pub geometry: Option<PathBuf>,
+    /// The plant's plate with the realism model on (docs/design.md §3.7: modulus factor and
+    /// corner mass of the typical realism, the plant's default seed), applied to the plate
+    /// chosen by the other options: the shapes the plant has, beside those the controller
+    /// assumes (`dlpm modes`).
+    #[arg(long)]
+    pub realism: bool,
     /// Draw the z deflection of the top surface of the first four modes (like Fig. 4) to a PNG.
     #[arg(long, value_name = "OUT.png")]
     pub shapes: Option<PathBuf>,
@@ -115,6 +121,13 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
     } else {
         PlateSpec::default()
     };
+    let spec = if args.realism {
+        let mut s = spec;
+        dlpm::plant::Realism::typical().apply_to_plate(&mut s);
+        s
+    } else {
+        spec
+    };
     let model = PlateModel::new(&spec)?;
     let f = model.frequencies_hz();
     let two_pi = 2.0 * std::f64::consts::PI;
@@ -178,6 +191,7 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
         .collect();
     let out = json!({
         "plate": if homogeneous { "homogeneous" } else { "magnet plate" },
+        "realism": args.realism,
         "modes": modes,
         "rigid_body": {
             "mass_kg": rb.mass_kg,

@@ -409,3 +409,44 @@ impl PlateModel {
         })
     }
 }
+
+impl PlateModel {
+    /// Modal assurance criterion between the first `n` modes of this plate (rows) and of
+    /// `other` (columns), on the z deflection of the top surface at a 21 × 21 grid over this
+    /// plate's planform (frame T of each): MAC_kl = (φ_kᵀψ_l)² / (φ_kᵀφ_k · ψ_lᵀψ_l), 1 for the
+    /// same shape, 0 for orthogonal ones. What tells whether a perturbed plate's mode k is still
+    /// the nominal mode k (a near-degenerate pair is rotated by small errors).
+    pub fn mac_matrix(&self, other: &PlateModel, n: usize) -> Vec<Vec<f64>> {
+        let n = n.min(self.n_flexible()).min(other.n_flexible());
+        let (x0, x1, y0, y1) = self.planform_t_m();
+        let (z_self, _) = self.top_and_bottom_z_t_m();
+        let (z_other, _) = other.top_and_bottom_z_t_m();
+        let mut a = vec![0.0; self.n_flexible()];
+        let mut b = vec![0.0; other.n_flexible()];
+        let (mut dot, mut na, mut nb) = (vec![vec![0.0; n]; n], vec![0.0; n], vec![0.0; n]);
+        for i in 0..21 {
+            for j in 0..21 {
+                let (x, y) = (
+                    x0 + (x1 - x0) * i as f64 / 20.0,
+                    y0 + (y1 - y0) * j as f64 / 20.0,
+                );
+                self.mode_component([x, y, z_self], 2, &mut a);
+                other.mode_component([x, y, z_other], 2, &mut b);
+                for k in 0..n {
+                    na[k] += a[k] * a[k];
+                    nb[k] += b[k] * b[k];
+                    for l in 0..n {
+                        dot[k][l] += a[k] * b[l];
+                    }
+                }
+            }
+        }
+        (0..n)
+            .map(|k| {
+                (0..n)
+                    .map(|l| dot[k][l].powi(2) / (na[k] * nb[l]))
+                    .collect()
+            })
+            .collect()
+    }
+}

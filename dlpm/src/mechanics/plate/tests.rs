@@ -615,3 +615,41 @@ fn bad_spec_is_an_error_naming_the_key() {
     let e = serde_json::from_str::<PlateSpec>(r#"{"lenght_x_m": 1}"#).unwrap_err();
     assert!(e.to_string().contains("lenght_x_m"));
 }
+
+/// The reference plate (325 mm × 350 mm: the square extended along y) against the plant's plate
+/// under the realism model (§3.7: 20 g corner mass, Young's modulus 3 % low): modes 1–5 stay
+/// themselves (MAC ≥ 0.98 on the top-surface z shapes), modes 4 and 5 are ≥ 5 % apart and no
+/// two of modes 1–6 are within 2 %, so the controller's S_f = [I₄ 0] acts on the plant's first
+/// four modes. On the square plate (`plate_extra_y_m` = 0) modes 4 and 5 are 0.21 % apart and
+/// the realism swaps them (MAC 0.06 on the diagonal, 0.94 crosswise); the options measured are
+/// printed by `cargo run --release -p dlpm --example plate_asymmetry`.
+#[test]
+fn realism_keeps_modes_1_to_5_themselves_and_modes_4_and_5_apart() {
+    let spec = PlateSpec::default();
+    let nominal = PlateModel::new(&spec).unwrap();
+    let mut real_spec = spec.clone();
+    crate::plant::Realism::typical().apply_to_plate(&mut real_spec);
+    let real = PlateModel::new(&real_spec).unwrap();
+    let f = nominal.frequencies_hz();
+    for (k, t) in [226.5, 546.5, 698.5, 1050.0].iter().enumerate() {
+        assert!(
+            (f[k] - t).abs() < 1e-9,
+            "mode {}: {} Hz, Table I {t}",
+            k + 1,
+            f[k]
+        );
+    }
+    assert!(f[4] / f[3] - 1.0 >= 0.05, "modes 4/5: {f:?}");
+    for k in 1..6 {
+        assert!(f[k] / f[k - 1] - 1.0 >= 0.02, "modes {k}/{}: {f:?}", k + 1);
+    }
+    let mac = nominal.mac_matrix(&real, 5);
+    for (k, row) in mac.iter().enumerate() {
+        assert!(
+            row[k] >= 0.98,
+            "MAC of mode {}: {:.4} ({mac:.3?})",
+            k + 1,
+            row[k]
+        );
+    }
+}
