@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{01cfd0b4-0622-2502-3cbe-85247b26a292}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{795e4436-e733-04c7-bbd9-3e5422e759c5}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -188,13 +188,13 @@
       <Real declaredType="Length" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="y[7]" valueReference="6" description="Interferometer 7 (1-3 along x, 4-6 along y, 7-9 along z; start: plate levitated at rest at x = y = 0)" causality="input" variability="continuous">
-      <Real declaredType="Length" start="0.00780866963139961"/>
+      <Real declaredType="Length" start="0.007958543220431205"/>
     </ScalarVariable>
     <ScalarVariable name="y[8]" valueReference="7" description="Interferometer 8 (1-3 along x, 4-6 along y, 7-9 along z; start: plate levitated at rest at x = y = 0)" causality="input" variability="continuous">
-      <Real declaredType="Length" start="0.00780866963139961"/>
+      <Real declaredType="Length" start="0.007958543220431205"/>
     </ScalarVariable>
     <ScalarVariable name="y[9]" valueReference="8" description="Interferometer 9 (1-3 along x, 4-6 along y, 7-9 along z; start: plate levitated at rest at x = y = 0)" causality="input" variability="continuous">
-      <Real declaredType="Length" start="0.00780866963139961"/>
+      <Real declaredType="Length" start="0.007958543220431205"/>
     </ScalarVariable>
     <ScalarVariable name="i[1]" valueReference="9" description="Current demand of amplifier 1" causality="output" variability="discrete" initial="calculated">
       <Real declaredType="Current"/>
@@ -545,7 +545,7 @@
       <Real declaredType="Length [-0.2, 0.2]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="z_ref" valueReference="125" description="Set-point z of the centre of mass (default: nominal levitation, 1 mm air gap)" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Length [0, 0.05]" start="0.00780866963139961"/>
+      <Real declaredType="Length [0, 0.05]" start="0.007958543220431205"/>
     </ScalarVariable>
     <ScalarVariable name="traj_dx" valueReference="126" description="Length of the x move of the fourth-order trajectory (0: standstill)" causality="parameter" variability="fixed" initial="exact">
       <Real declaredType="Length [-0.4, 0.4]" start="0"/>

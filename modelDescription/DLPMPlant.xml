@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMPlant" guid="{b7ae5c02-22e0-eebd-562a-1f555c07667a}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. Outputs at the end of each step; inputs held over it (zero-order hold)." author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMPlant" guid="{fe4d1fe9-1f3a-9fe8-0dd2-194a6e414a77}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. Outputs at the end of each step; inputs held over it (zero-order hold)." author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="A">
@@ -518,7 +518,7 @@
       <Real declaredType="Length [-0.2, 0.2]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="z0" valueReference="147" description="Initial z of the centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real declaredType="Length [0, 0.05]" start="0.00780866963139961"/>
+      <Real declaredType="Length [0, 0.05]" start="0.007958543220431205"/>
     </ScalarVariable>
     <ScalarVariable name="seed" valueReference="148" description="Seed of the measurement noise and of the manufacturing scatter" causality="parameter" variability="fixed" initial="exact">
       <Integer start="1"/>

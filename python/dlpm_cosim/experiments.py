@@ -51,8 +51,19 @@ DIST_A = 0.3
 # ζ_a of Exp. 4: ten times the plate's own 1 % (the controller's `modal_damping`)
 MODAL_DAMPING = 0.1
 MOVE_DX = 0.1
+# Planform of the reference plate's top mirror, x and y (mm): `plate_side_m` and
+# `plate_side_m + plate_extra_y_m` of the geometry (`dlpm geometry --json`).
+PLATE_MM = (325.0, 350.0)
 # The paper's experiments and the baseline (what `reproduce` runs); Exp. 4 only when asked.
 PAPER_EXPS = ("exp1", "exp2", "exp3", "rigid")
+# The modes of each kind: the paper's figures show modes 1 and 2; standstill also runs the
+# other two modes S_f = [I_4 0] controls (beyond the paper), placed and driven by the same rule.
+MODES = {"standstill": (1, 2, 3, 4), "motion": (1, 2)}
+
+
+def modes_of(results, kind):
+    """The modes of `kind` that have results, ascending."""
+    return tuple(m for m in MODES[kind] if any(k.startswith(f"{kind}_mode{m}_") for k in results))
 
 
 def modal_choice(dlpm_bin, half_range=0.05, step=0.005):
@@ -209,14 +220,15 @@ def _schedule(pool, jobs, workers, on_result):
 
 
 def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6.0, workers=2,
-            kinds=("standstill", "motion"), modes=(1, 2), exps=PAPER_EXPS,
+            kinds=("standstill", "motion"), modes=None, exps=PAPER_EXPS,
             progress=None, on_kind_done=None, learn_trials=1):
     """Runs every (kind, mode, experiment) in `workers` processes; prints a line per finished
     run (its wall and CPU time) and the totals. `on_kind_done(kind, choices, results)` runs in
     this process once every run of a kind is done, while the pool goes on with the others.
     With `learn_trials` > 0 the motion runs use a feedforward learned by `dlpm ilc` over that
     many trials (LEARNED_FROM); the learning jobs run first in the same pool and their
-    results come back under the keys `learn_motion_mode{m}_{exp}`."""
+    results come back under the keys `learn_motion_mode{m}_{exp}`. `modes`: the modes of every
+    kind, default MODES."""
     progress = progress or (lambda line: print(line, flush=True))
     out_dir = pathlib.Path(out_dir)
     csv_dir = out_dir / "traces"
@@ -237,7 +249,7 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
     jobs = []
     learn_dir = out_dir / "learned"
     for kind in kinds:
-        for m in modes:
+        for m in (MODES[kind] if modes is None else modes):
             for exp in exps:
                 plant, ctrl = scenario(kind, choices[m], exp, realism, settle_s, capture_s)
                 key = f"{kind}_mode{m}_{exp}"
@@ -295,7 +307,7 @@ def tables(choices, results):
     out = {}
     for kind in ("standstill", "motion"):
         out[kind] = {}
-        for m in (1, 2):
+        for m in modes_of(results, kind):
             e = [results.get(f"{kind}_mode{m}_exp{k}", {}).get("e_l2_nm") for k in (1, 2, 3)]
             row = {"exp1_nm": e[0], "exp2_nm": e[1], "exp3_nm": e[2], "reduction_pct": None,
                    "position_m": [choices[m]["x_m"], choices[m]["y_m"]], "amplifier": choices[m]["amplifier"],
@@ -311,7 +323,7 @@ def tables(choices, results):
     out["rigid_body_baseline"] = {}
     for kind in ("standstill", "motion"):
         out["rigid_body_baseline"][kind] = {}
-        for m in (1, 2):
+        for m in modes_of(results, kind):
             rb = results.get(f"{kind}_mode{m}_rigid", {}).get("e_l2_nm")
             oa = results.get(f"{kind}_mode{m}_exp1", {}).get("e_l2_nm")
             out["rigid_body_baseline"][kind][f"mode{m}"] = {
@@ -333,14 +345,15 @@ def format_tables(t):
     for kind, title in (("standstill", "TABLE II  standstill, l2-based norm"), ("motion", "TABLE III  motion, l2-based norm")):
         lines.append(title)
         lines.append(f"{'mode':<6}{'Exp. 1 [nm]':>12}{'Exp. 2 [nm]':>12}{'Exp. 3 [nm]':>12}{'reduction [%]':>15}   paper: Exp. 1/2/3 [nm], reduction [%]")
-        for m in (1, 2):
-            r = t[kind][f"mode{m}"]
+        for mode_key, r in t[kind].items():
+            m = mode_key.removeprefix("mode")
             f = lambda v, w=12, p=2: f"{v:>{w}.{p}f}" if v is not None else f"{'-':>{w}}"
-            p = PAPER[kind][f"mode{m}"]
-            lines.append(f"{m:<6}{f(r['exp1_nm'])}{f(r['exp2_nm'])}{f(r['exp3_nm'])}{f(r['reduction_pct'], 15)}   {p[0]}/{p[1]}/{p[2]}, {p[3]}")
+            p = PAPER[kind].get(mode_key)
+            paper = f"{p[0]}/{p[1]}/{p[2]}, {p[3]}" if p else "(beyond the paper)"
+            lines.append(f"{m:<6}{f(r['exp1_nm'])}{f(r['exp2_nm'])}{f(r['exp3_nm'])}{f(r['reduction_pct'], 15)}   {paper}")
         lines.append("")
-    beyond = [(kind, m, t[kind][f"mode{m}"]) for kind in ("standstill", "motion") for m in (1, 2)
-              if t[kind][f"mode{m}"].get("exp4_modal_damping_nm") is not None]
+    beyond = [(kind, k.removeprefix("mode"), r) for kind in ("standstill", "motion") for k, r in t[kind].items()
+              if r.get("exp4_modal_damping_nm") is not None]
     if beyond:
         lines.append(f"BEYOND THE PAPER  Exp. 4: the disturbance of Exp. 2, no feedforward, modal damping "
                      f"zeta_a = {MODAL_DAMPING} on the estimated modes 1-2")
@@ -351,8 +364,8 @@ def format_tables(t):
         lines.append("")
     lines.append("rigid-body commutation baseline (no disturbance), e_l2 [nm]: rigid-body vs overactuated (Exp. 1)")
     for kind in ("standstill", "motion"):
-        for m in (1, 2):
-            r = t["rigid_body_baseline"][kind][f"mode{m}"]
+        for mode_key, r in t["rigid_body_baseline"][kind].items():
+            m = mode_key.removeprefix("mode")
             f = lambda v: f"{v:.3f}" if v is not None else "-"
             lines.append(f"  {kind:<10} mode {m} position: {f(r['rigid_body_nm'])} vs {f(r['overactuated_exp1_nm'])}"
                          f";  static (not band-passed): {f(r.get('static_rigid_body_nm'))} vs "
@@ -417,9 +430,9 @@ def figure(kind, choices, results, out_dir):
         f = RegularGridInterpolator((g, g), v, method="cubic")
         im = ax.contourf(fx * 1e3, fy * 1e3, f(np.column_stack([fy.ravel(), fx.ravel()])).reshape(fx.shape), 20)
         ax.plot(AUX_X * 1e3, AUX_Y * 1e3, "o", mfc="none", mec="w", ms=5)
-        # top mirror edges (325 mm plate) around the plate's centre
+        # top mirror edges around the plate's centre
         cx, cy = centre[0] * 1e3, centre[1] * 1e3
-        ax.add_patch(plt.Rectangle((cx - 162.5, cy - 162.5), 325, 325, fill=False, ec="b", lw=1.5))
+        ax.add_patch(plt.Rectangle((cx - PLATE_MM[0] / 2, cy - PLATE_MM[1] / 2), *PLATE_MM, fill=False, ec="b", lw=1.5))
         ax.set_xlim(-230, 230)
         ax.set_ylim(-230, 230)
         ax.set_aspect("equal")
@@ -429,7 +442,8 @@ def figure(kind, choices, results, out_dir):
         plt.colorbar(im, ax=ax, label="worst-case deformation [nm]")
 
     name = {"standstill": "fig6_standstill.png", "motion": "fig7_motion.png"}[kind]
-    rows = 3 if kind == "motion" else 2
+    fig_modes = modes_of(results, kind)
+    rows = len(fig_modes) + (1 if kind == "motion" else 0)
     fig = plt.figure(figsize=(10, 4.2 * rows))
     k0 = 0
     if kind == "motion":
@@ -447,7 +461,7 @@ def figure(kind, choices, results, out_dir):
             ax.legend(fontsize=8)
             ax.set_title("reference trajectory in x")
         k0 = 2
-    for i, m in enumerate((1, 2)):
+    for i, m in enumerate(fig_modes):
         for j, exp in enumerate(("exp2", "exp3")):
             res = results.get(f"{kind}_mode{m}_{exp}")
             ax = fig.add_subplot(rows, 2, k0 + 2 * i + j + 1)

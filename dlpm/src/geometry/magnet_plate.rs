@@ -588,18 +588,18 @@ mod tests {
     }
 
     #[test]
-    fn plate_mass_is_about_8_8_kg_and_inertia_is_positive_definite() {
+    fn plate_mass_is_about_9_1_kg_and_inertia_is_positive_definite() {
         let mp = MagnetPlate::reference().mass_properties();
-        assert!(mp.mass_kg > 8.0 && mp.mass_kg < 9.0, "mass {}", mp.mass_kg);
+        assert!(mp.mass_kg > 8.5 && mp.mass_kg < 9.5, "mass {}", mp.mass_kg);
         // side mirrors on +x and +y pull the centre of mass that way, by a few mm
         assert!(mp.com_build_m.x > 0.0 && mp.com_build_m.x < 0.005);
-        assert!((mp.com_build_m.x - mp.com_build_m.y).abs() < 1e-12);
+        assert!(mp.com_build_m.y > 0.0 && mp.com_build_m.y < 0.005);
         let i = mp.inertia_kg_m2;
         assert!((i - i.transpose()).norm() < 1e-15);
         let eig = i.symmetric_eigen().eigenvalues;
         assert!(eig.min() > 0.0);
-        // thin square plate: I_z ≈ I_x + I_y ≈ m·a²/6
-        let iz_thin = mp.mass_kg * 0.325f64.powi(2) / 6.0;
+        // thin a × b plate: I_z ≈ I_x + I_y ≈ m·(a² + b²)/12
+        let iz_thin = mp.mass_kg * (0.325f64.powi(2) + 0.350f64.powi(2)) / 12.0;
         assert!(
             (i[(2, 2)] - iz_thin).abs() / iz_thin < 0.1,
             "I_z {} vs {}",

@@ -228,15 +228,16 @@ mod tests {
     use super::*;
 
     #[test]
-    fn reference_plate_weighs_about_8_8_kg_and_its_com_leans_to_the_mirrors() {
+    fn reference_plate_weighs_about_9_1_kg_and_its_com_leans_to_the_mirrors() {
         let rb = RigidBody::from_spec(&PlateSpec::default()).unwrap();
         println!(
             "mass {:.4} kg, com_G {:?} m, I {:?}",
             rb.mass_kg, rb.com_g_m, rb.inertia_kg_m2
         );
-        assert!((8.0..9.0).contains(&rb.mass_kg), "mass {}", rb.mass_kg);
-        // Mirrors on +x and +y pull the centre of mass that way, symmetric about x = y.
-        assert!(rb.com_g_m[0] > 1e-3 && (rb.com_g_m[0] - rb.com_g_m[1]).abs() < 1e-12);
+        assert!((8.5..9.5).contains(&rb.mass_kg), "mass {}", rb.mass_kg);
+        // Mirrors on +x and +y pull the centre of mass that way by about 3 mm (the plate is no
+        // longer symmetric about x = y: it is 25 mm longer along y).
+        assert!(rb.com_g_m[0] > 1e-3 && rb.com_g_m[1] > 1e-3);
         // Heavy magnets at the bottom: the centre of mass is below the stack mid-height (9 mm).
         assert!(rb.com_g_m[2] < 0.009);
         let i = rb.inertia_kg_m2;

@@ -5,7 +5,6 @@ use crate::control::feedback::TS_S;
 use crate::control::learning::LearnedFeedforward;
 use crate::em::actuation::Actuation;
 use crate::geometry::Pose;
-use crate::mechanics::plate::{PlateModel, PlateSpec};
 use crate::mechanics::propagation::{PlateState, Propagator};
 use crate::metrology::estimation::{MetrologyOffset, MAX_EST_MODES};
 use crate::metrology::sensors::Readings;

@@ -168,9 +168,9 @@ fn default_spec_is_the_reference_geometrys_with_the_design_numbers() {
     );
     // The numbers the layered model had as constants before it read them from the geometry.
     let tau_n = 2f64.sqrt() * 0.025;
-    let fill = (85.0 * 0.49 + 196.0 * 0.21) * tau_n * tau_n / (0.325 * 0.325);
+    let fill = (85.0 * 0.49 + 196.0 * 0.21) * tau_n * tau_n / (0.325 * 0.350);
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-3);
-    assert!(close(spec.length_x_m, 0.325) && close(spec.width_y_m, 0.325));
+    assert!(close(spec.length_x_m, 0.325) && close(spec.width_y_m, 0.350));
     let want = [
         (0.007, 7500.0, fill),
         (0.008, 2700.0, 1.0),
@@ -213,7 +213,9 @@ fn default_rigid_body_is_the_discrete_magnet_plates_and_the_ritz_one_is_smeared(
         mp.inertia_kg_m2
     );
     // The smeared body (= the Ritz model's rigid mass matrix): same mass and centre of
-    // mass, I_x = I_y smaller because the rotated edge magnets overhang the carrier.
+    // mass; I_y smaller because the rotated edge magnets overhang the carrier along x, I_x
+    // larger because the smeared magnet layer spans the plate's 350 mm along y while the
+    // magnets span 325 mm.
     let sm = RigidBody::smeared(&model.spec).unwrap();
     let (id, is) = (rb.inertia(), sm.inertia());
     println!(
@@ -228,8 +230,10 @@ fn default_rigid_body_is_the_discrete_magnet_plates_and_the_ritz_one_is_smeared(
     assert!((sm.mass_kg - rb.mass_kg).abs() < 1e-12 * rb.mass_kg);
     let dcs = nalgebra::Vector3::from(sm.com_g_m) - nalgebra::Vector3::from(rb.com_g_m);
     assert!(dcs.norm() < 1e-12, "com {dcs:?}");
+    let r = is[(1, 1)] / id[(1, 1)];
+    assert!(r > 0.93 && r < 0.97, "I_y smeared / discrete {r}");
     let r = is[(0, 0)] / id[(0, 0)];
-    assert!(r > 0.93 && r < 0.97, "I_x smeared / discrete {r}");
+    assert!(r > 1.0 && r < 1.07, "I_x smeared / discrete {r}");
 }
 
 #[test]
@@ -245,7 +249,7 @@ fn a_spec_whose_layers_disagree_with_its_discrete_body_is_rejected_and_null_uses
     )
     .unwrap();
     let rb = RigidBody::from_spec(&v).unwrap();
-    assert!((rb.mass_kg - 0.325 * 0.325 * 0.01 * 2700.0).abs() < 1e-12);
+    assert!((rb.mass_kg - 0.325 * 0.350 * 0.01 * 2700.0).abs() < 1e-12);
 }
 
 #[test]
@@ -287,12 +291,30 @@ fn updated_model_has_table_i_frequencies_and_keeps_the_near_pair_together() {
     // and 5 keep the model's ratio.
     let model_ratio = m.model_omega_rad_s[4] / m.model_omega_rad_s[3];
     assert!(rel(f[4] / f[3], model_ratio) < 1e-12);
-    // The reference plate is symmetric about x = y, so modes 4/5 stay a near pair and a
-    // cut after mode 4 is reported as splitting it.
-    let g = m
+    // The reference plate (325 × 350 mm) keeps modes 4 and 5 apart, so S_f = [I_4 0] cuts no
+    // pair; the square plate (symmetric about x = y) has them 0.21 % apart, and a cut after
+    // mode 4 is reported as splitting them.
+    assert!(gap > 0.05, "gap {gap}");
+    assert_eq!(m.pair_split_by_cut(4, 0.02), None);
+    let mut square = crate::geometry::HalbachDesign::reference();
+    square.plate_extra_y_m = 0.0;
+    let g = crate::geometry::Geometry {
+        plate: square.build(),
+        ..crate::geometry::Geometry::reference()
+    };
+    let sq = PlateModel::new(&PlateSpec::from_geometry(&g).unwrap()).unwrap();
+    let fs = sq.frequencies_hz();
+    let sq_gap = fs[4] / fs[3] - 1.0;
+    assert!(
+        rel(
+            fs[4] / fs[3],
+            sq.model_omega_rad_s[4] / sq.model_omega_rad_s[3]
+        ) < 1e-12
+    );
+    let split = sq
         .pair_split_by_cut(4, 0.01)
-        .expect("modes 4/5 are a near pair");
-    assert!((g - gap).abs() < 1e-12);
+        .expect("the square plate's modes 4/5 are a near pair");
+    assert!((split - sq_gap).abs() < 1e-12 && sq_gap < 0.003, "{sq_gap}");
     assert_eq!(m.pair_split_by_cut(3, 0.01), None);
 }
 
