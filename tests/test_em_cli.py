@@ -13,7 +13,7 @@ def run(dlpm_bin, *args):
 def test_geometry_json_has_the_documented_schema_and_reference_numbers(dlpm_json):
     g = dlpm_json("geometry", "--pose", "0.01,-0.02,0.008,0,0,0.001")
     assert set(g["plate"]) >= {"mass_kg", "com", "inertia"}
-    assert 8.0 < g["plate"]["mass_kg"] < 9.0
+    assert 8.5 < g["plate"]["mass_kg"] < 9.5
     assert np.allclose(g["plate"]["com"], [0.01, -0.02, 0.008])
     inertia = np.array(g["plate"]["inertia"])
     assert inertia.shape == (3, 3) and np.allclose(inertia, inertia.T) and np.all(np.linalg.eigvalsh(inertia) > 0)

@@ -1,7 +1,8 @@
 """`dlpm modes`: the plate's modal model through the CLI.
 
 Claims: the JSON lists the flexible modes ascending with damping; the reference plate is
-updated to Table I; a homogeneous free square plate (--plate) reproduces the published frequency
+updated to Table I and keeps modes 4 and 5 apart; `--realism` gives the plant's plate in the same
+JSON; a homogeneous free square plate (--plate) reproduces the published frequency
 parameters (Gorman 1982 / Leissa 1969, nu = 0.3) within 1 %, with frequencies computed
 independently here from lambda; --shapes writes a real PNG; bad input is an error naming the field.
 """
@@ -23,7 +24,33 @@ def test_reference_plate_json_lists_table_i_frequencies_ascending(dlpm_json):
     for got, want in zip(f[:4], [226.5, 546.5, 698.5, 1050.0]):
         assert got == pytest.approx(want, rel=1e-9)
     assert all(0.0 < m["damping"] < 0.05 for m in modes)
-    assert 8.0 < out["rigid_body"]["mass_kg"] < 9.0
+    assert 8.5 < out["rigid_body"]["mass_kg"] < 9.5
+    # the 325 x 350 mm plate keeps modes 4 and 5 apart, and no pair of modes 1-6 within 2 %
+    assert f[4] / f[3] - 1 >= 0.05
+    assert all(f[k] / f[k - 1] - 1 >= 0.02 for k in range(1, 6))
+    assert out["realism"] is False
+
+
+def test_realism_gives_the_plants_plate_in_the_same_json(dlpm_json):
+    nominal = dlpm_json("modes")
+    real = dlpm_json("modes", "--realism")
+    assert real["realism"] is True
+    assert set(real) == set(nominal)
+    assert [set(m) for m in real["modes"]] == [set(m) for m in nominal["modes"]]
+    fn = [m["frequency_hz"] for m in nominal["modes"]]
+    fr = [m["frequency_hz"] for m in real["modes"]]
+    # the realism's modulus factor 0.97 and 20 g corner mass lower every frequency, by about
+    # 1.5 % (sqrt(0.97)) and a little more
+    for a, b in zip(fn[:5], fr[:5]):
+        assert 0.97 * a < b < 0.99 * a
+    # the plant's modes 1-5 are the controller's: the shapes at the 25 auxiliary beams agree
+    # (normalised correlation, sign included: the plant's signs follow the nominal modes)
+    for mn, mr in zip(nominal["modes"][:5], real["modes"][:5]):
+        u, v = mn["w_at_aux"], mr["w_at_aux"]
+        dot = sum(p * q for p, q in zip(u, v))
+        corr = dot / math.sqrt(sum(p * p for p in u) * sum(q * q for q in v))
+        assert corr > 0.98, (mn["index"], corr)
+    assert real["rigid_body"]["mass_kg"] == pytest.approx(nominal["rigid_body"]["mass_kg"] + 0.02, rel=1e-9)
 
 
 def test_homogeneous_square_plate_matches_published_frequency_parameters(dlpm_json):
@@ -54,12 +81,14 @@ def test_bad_plate_is_an_error_naming_the_field(dlpm_bin, arg, needle):
     assert needle in r.stderr
 
 
-def test_reference_plate_reports_the_near_pair_after_mode_4(dlpm_json):
+def test_reference_plate_has_no_near_pair_after_mode_4(dlpm_json):
     out = dlpm_json("modes")
     f = [m["frequency_hz"] for m in out["modes"]]
     assert out["gap_mode4_to_mode5"] == pytest.approx(f[4] / f[3] - 1, rel=1e-9)
-    # The reference plate is symmetric about x = y: modes 4/5 stay a near pair (docs/design.md §3.4).
-    assert [4, 5] in out["near_degenerate_pairs"]
+    # The 325 x 350 mm plate is not symmetric about x = y: modes 4/5 are no near pair
+    # (docs/design.md §3.4; the square plate had them 0.21 % apart).
+    assert out["gap_mode4_to_mode5"] > 0.05
+    assert [4, 5] not in out["near_degenerate_pairs"]
 
 
 def test_bad_config_key_is_an_error_naming_it(dlpm_bin, tmp_path):
