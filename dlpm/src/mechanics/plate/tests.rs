@@ -185,8 +185,9 @@ fn default_spec_is_the_reference_geometrys_with_the_design_numbers() {
     assert_eq!(spec.side_mirrors.len(), 2);
     let faces: Vec<MirrorFace> = spec.side_mirrors.iter().map(|m| m.face).collect();
     assert_eq!(faces, [MirrorFace::PlusX, MirrorFace::PlusY]);
-    for m in &spec.side_mirrors {
-        assert!(close(m.length_m, 0.325) && close(m.height_m, 0.018));
+    // +x along the plate's 350 mm in y, +y along its 325 mm in x
+    for (m, length) in spec.side_mirrors.iter().zip([0.350, 0.325]) {
+        assert!(close(m.length_m, length) && close(m.height_m, 0.018));
         assert!(close(m.thickness_m, 0.010) && m.z_bottom_m.abs() < 1e-15);
     }
 }
