@@ -205,8 +205,9 @@ def test_a_config_file_overrides_keys_and_a_bad_key_is_an_error_naming_it(dist_d
 
 def test_a_failed_rank_condition_is_one_warning_with_the_pose_and_the_step_goes_on(dist_dir, tmp_path):
     cfg = tmp_path / "rank.json"
-    # Above the real Γ̂_ext's σ_min/σ_max (≈ 0.1): the rank condition (11) fails at every pose.
-    cfg.write_text('{"rcond_min": 0.5}')
+    # Above the real Γ̂_ext's σ_min/σ_max (0.52 here on the 325 x 350 mm plate; any
+    # Γ̂_ext that is not a scaled isometry is below 0.99): the rank condition (11) fails.
+    cfg.write_text('{"rcond_min": 0.99}')
     c = Ctrl(dist_dir, config=str(cfg))
     z = c.s.real("z_ref")
     c.set_y(readings(0.0, 0.0, z))
