@@ -1,4 +1,7 @@
 //! `cargo xtask <command>`: the project's automation, in Rust so that it runs wherever cargo does.
+//! `cargo xtask --help` lists the commands, `cargo xtask <command> --help` a command's options
+//! (both answer before anything is built). The commands and options are the tables [`COMMANDS`],
+//! checked before any work starts, so that a typo fails at once instead of after a build.
 //!
 //! - `dist [--dev]`: build the FMU libraries (release, or the optimised dev profile) and write
 //!   `dist/DLPMPlant.fmu`, `dist/DLPMController.fmu` (and the layer's test model
@@ -6,13 +9,17 @@
 //!   `dist/dlpm.ssp` (also `examples/dlpm.ssp`) and `dist/DLPMSystem.fmu` (fmpy container);
 //! - `model-descriptions`: rewrite the committed `modelDescription/*.xml` from the code (a test
 //!   fails while they differ);
-//! - `test`: formatting and lint checks, all Rust tests, the FMUs, a pinned Python `.venv`, and
-//!   the pytest suite under `tests/`;
-//! - `reproduce [--capture S] [--settle S] [--nominal]`: release FMUs, `.venv`, and the paper's
-//!   experiments through fmpy (`python/reproduce.py`): tables, `out/tables.json`, figures, traces;
+//! - `test`: formatting and lint checks, all Rust tests, the FMUs, a pinned Python `.venv` with
+//!   `python/` installed in it (editable), and the pytest suite under `tests/`;
+//! - `reproduce [options]`: release FMUs, `.venv`, and the paper's experiments through fmpy
+//!   (`python/reproduce.py`): tables, `out/tables.json`, figures, traces;
 //! - `reference-results`: release FMUs, `.venv`, then rewrite the reference results beside each
 //!   FMU (`fmu-plant/reference/`, `fmu-controller/reference/`; `python/dlpm_cosim/reference.py`)
 //!   that `tests/test_reference_results.py` compares against: only after an intended change.
+//!
+//! The coupling tables go to the one cache every part uses (`dlpm::em::actuation::cache_dir`:
+//! `$DLPM_CACHE_DIR`, else `$XDG_CACHE_HOME/dlpm`, else `~/.cache/dlpm`); xtask does not choose
+//! it, the `dlpm` CLI does, so the FMUs run by hand later find what xtask built.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -170,20 +177,13 @@ fn dist(
     Ok(written)
 }
 
-/// Where `cargo xtask` keeps coupling tables (also given to the tests and FMUs as
-/// `DLPM_CACHE_DIR`).
-fn cache_dir() -> PathBuf {
-    root().join("target/dlpm-cache")
-}
-
 /// The default (nominal) coupling tables, built once by the `dlpm` CLI of this build into the
 /// cache directory (about 90 s the first time, then loaded), to ship in both FMUs' resources.
+/// No directory is passed: the CLI's default is the FMUs' and the tests' (module docs).
 fn default_tables(bin_dir: &Path) -> Result<PathBuf, String> {
     let dlpm = bin_dir.join("dlpm");
     let mut cmd = Command::new(&dlpm);
-    cmd.args(["coupling", "--build-tables"])
-        .arg(cache_dir())
-        .arg("--json");
+    cmd.args(["coupling", "--build-tables", "--json"]);
     eprintln!("xtask: running {cmd:?}");
     let out = cmd
         .stderr(std::process::Stdio::inherit())
@@ -288,7 +288,9 @@ fn model_descriptions() -> Result<(), String> {
     Ok(())
 }
 
-/// `.venv` with the pinned requirements; reinstalled only when the requirements change.
+/// `.venv` with the pinned requirements and `python/` (the `dlpm_cosim` package) installed
+/// editable, so that `import dlpm_cosim` works in that Python from any directory; reinstalled
+/// only when the requirements or `python/pyproject.toml` change.
 fn venv() -> Result<PathBuf, String> {
     // `test` sets it up on a thread while `dist` may ask for it too: one at a time, so the
     // second caller finds it installed.
@@ -300,20 +302,34 @@ fn venv() -> Result<PathBuf, String> {
         run(Command::new("python3").args(["-m", "venv"]).arg(&venv))?;
     }
     let req = root().join("tests/requirements.txt");
-    let want =
-        std::fs::read_to_string(&req).map_err(|e| format!("cannot read {}: {e}", req.display()))?;
+    let project = root().join("python/pyproject.toml");
+    let read = |p: &Path| {
+        std::fs::read_to_string(p).map_err(|e| format!("cannot read {}: {e}", p.display()))
+    };
+    let want = format!(
+        "{}\n# python/pyproject.toml, installed editable:\n{}",
+        read(&req)?,
+        read(&project)?
+    );
     let stamp = venv.join(".requirements-installed");
     if std::fs::read_to_string(&stamp).ok().as_deref() != Some(want.as_str()) {
-        run(Command::new(&py)
-            .args([
+        let pip = || {
+            let mut c = Command::new(&py);
+            c.args([
                 "-m",
                 "pip",
                 "install",
                 "--quiet",
                 "--disable-pip-version-check",
-                "-r",
-            ])
-            .arg(&req))?;
+            ]);
+            c
+        };
+        run(pip().arg("-r").arg(&req))?;
+        // Without build isolation the pinned setuptools of the requirements builds it, so
+        // nothing unpinned is downloaded; without dependencies, since the requirements are them.
+        run(pip()
+            .args(["--no-build-isolation", "--no-deps", "--editable"])
+            .arg(root().join("python")))?;
         std::fs::write(&stamp, want).map_err(|e| e.to_string())?;
     }
     Ok(py)
@@ -351,9 +367,7 @@ fn test() -> Result<(), String> {
     // (the same selection as `cargo test --workspace` and `dist --dev`: nothing is built twice)
     run(cargo().arg("build").args(DEV_SELECTION).arg("--quiet"))?;
     default_tables(&target_dir().join("debug"))?;
-    run(cargo()
-        .args(["test", "--workspace", "--quiet"])
-        .env("DLPM_CACHE_DIR", cache_dir()))?;
+    run(cargo().args(["test", "--workspace", "--quiet"]))?;
     // Fuzz smoke: regressions, seeds and a few seconds per target (docs/fuzzing.md); it reuses
     // the dependencies just built and needs the tables above.
     fuzz(&["--smoke".to_string()])?;
@@ -376,7 +390,11 @@ fn test() -> Result<(), String> {
         )
         // `dlpm modes --shapes` draws with this Python's matplotlib.
         .env("DLPM_PYTHON", &py)
-        .env("DLPM_CACHE_DIR", cache_dir())
+        // tests/test_xtask_help.py compares `reproduce --help` with the script's options
+        .env(
+            "DLPM_XTASK",
+            std::env::current_exe().map_err(|e| format!("the xtask binary: {e}"))?,
+        )
         .status()
         .map_err(|e| format!("cannot run pytest: {e}"))?;
     if !st.success() {
@@ -393,8 +411,8 @@ fn pytest_workers() -> String {
 }
 
 /// Release FMUs into dist/, the pinned .venv, then the experiments through fmpy
-/// (`python/reproduce.py`: progress, the tables, out/tables.json, figures, traces). Extra
-/// arguments go to the script (`--capture S`, `--settle S`, `--nominal`, `--workers N`).
+/// (`python/reproduce.py`: progress, the tables, out/tables.json, figures, traces). The
+/// arguments, checked against [`REPRODUCE_OPTS`], go to the script.
 fn reproduce(extra: &[String]) -> Result<(), String> {
     let dist_dir = root().join("dist");
     dist(true, &dist_dir, false, true)?;
@@ -407,7 +425,6 @@ fn reproduce(extra: &[String]) -> Result<(), String> {
         .arg(root().join("out"))
         .args(extra)
         .current_dir(root())
-        .env("DLPM_CACHE_DIR", cache_dir())
         .env(
             TRACE_CSV_ENV,
             target_dir().join("release").join(TRACE_CSV_LIB),
@@ -438,8 +455,7 @@ fn reference_results() -> Result<(), String> {
         .arg(&dist_dir)
         .arg(target_dir().join("release/dlpm"))
         .arg(root())
-        .current_dir(root().join("python"))
-        .env("DLPM_CACHE_DIR", cache_dir()))
+        .current_dir(root().join("python")))
 }
 
 /// `fuzz [--seconds N] [--target NAME] [--smoke]`: builds the libFuzzer targets of `fuzz/`
@@ -523,8 +539,7 @@ fn fuzz(args: &[String]) -> Result<(), String> {
         }
         let fuzz_cmd = |extra: &mut dyn FnMut(&mut Command)| -> Result<(bool, String), String> {
             let mut c = Command::new(&bin);
-            c.env("DLPM_CACHE_DIR", cache_dir())
-                .arg(format!("-artifact_prefix={}/", artifacts.display()))
+            c.arg(format!("-artifact_prefix={}/", artifacts.display()))
                 .arg("-timeout=120")
                 .arg("-print_final_stats=1");
             extra(&mut c);
@@ -632,24 +647,257 @@ fn fuzz(args: &[String]) -> Result<(), String> {
     }
 }
 
+/// An option of a command: its name, the placeholder of its value (none for a flag) and one
+/// line of help. The placeholder says how the value is checked before any work: `N` a whole
+/// number, `S` seconds (a number ≥ 0), `a|b` one of the words, anything else free text.
+struct Opt {
+    name: &'static str,
+    value: Option<&'static str>,
+    help: &'static str,
+}
+
+/// A command of `cargo xtask`, as `--help` shows it.
+struct Cmd {
+    name: &'static str,
+    about: &'static str,
+    opts: &'static [Opt],
+}
+
+const fn flag(name: &'static str, help: &'static str) -> Opt {
+    Opt {
+        name,
+        value: None,
+        help,
+    }
+}
+
+const fn valued(name: &'static str, value: &'static str, help: &'static str) -> Opt {
+    Opt {
+        name,
+        value: Some(value),
+        help,
+    }
+}
+
+/// What a user passes to `reproduce`; the rest of `python/reproduce.py`'s command line (the
+/// folders and the `dlpm` binary) xtask gives. `tests/test_xtask_help.py` checks that the
+/// script takes exactly these.
+const REPRODUCE_OPTS: &[Opt] = &[
+    valued(
+        "--learn-trials",
+        "N",
+        "trials of the learned feedforward for the motion runs (default 1; 0: the paper's controller alone)",
+    ),
+    valued(
+        "--settle",
+        "S",
+        "seconds each run settles before its recording (default 2.5)",
+    ),
+    valued(
+        "--capture",
+        "S",
+        "seconds recorded per run at 10 kHz (default 6, as in the paper)",
+    ),
+    flag(
+        "--nominal",
+        "realism off: the plant is exactly the controller's model",
+    ),
+    valued(
+        "--only",
+        "standstill|motion",
+        "one kind of experiment (default both)",
+    ),
+    flag(
+        "--beyond",
+        "also Exp. 4, beyond the paper: the disturbance damped by modal feedback",
+    ),
+    flag(
+        "--no-traces",
+        "no out/traces/ (16 runs, 245 MB): the tables and figures only",
+    ),
+    flag(
+        "--shared-scale",
+        "Exp. 3's deformation maps on Exp. 2's colour scale (default: each its own)",
+    ),
+    valued(
+        "--workers",
+        "N",
+        "processes running the experiments (default 2)",
+    ),
+];
+
+const COMMANDS: &[Cmd] = &[
+    Cmd {
+        name: "test",
+        about: "all tests: fmt, clippy, the Rust tests, fuzz smoke, the FMUs, pytest through fmpy (11-14 min from a fresh clone on 2 cores)",
+        opts: &[],
+    },
+    Cmd {
+        name: "reproduce",
+        about: "the paper's experiments (Tables II and III) through fmpy: prints the tables; writes out/ (tables.json, figures, traces)",
+        opts: REPRODUCE_OPTS,
+    },
+    Cmd {
+        name: "dist",
+        about: "dist/DLPMPlant.fmu, DLPMController.fmu, dlpm.ssp, DLPMSystem.fmu (and examples/dlpm.ssp)",
+        opts: &[flag(
+            "--dev",
+            "the optimised dev profile instead of release (the build `test` already made)",
+        )],
+    },
+    Cmd {
+        name: "model-descriptions",
+        about: "rewrite modelDescription/*.xml from the code (after an intended change; a test diffs them)",
+        opts: &[],
+    },
+    Cmd {
+        name: "reference-results",
+        about: "rewrite the reference results in fmu-plant/reference/ and fmu-controller/reference/ (after an intended change)",
+        opts: &[],
+    },
+    Cmd {
+        name: "fuzz",
+        about: "libFuzzer on the three FMUs' C ABI and the config parser (docs/fuzzing.md)",
+        opts: &[
+            valued(
+                "--seconds",
+                "N",
+                "seconds per target (default 10; 5 with --smoke)",
+            ),
+            valued(
+                "--target",
+                "NAME",
+                "one target: abi_dahlquist, abi_controller, abi_plant or config_plant",
+            ),
+            flag(
+                "--smoke",
+                "what `test` runs: the regressions, then a few seconds per target on an emptied corpus",
+            ),
+        ],
+    },
+];
+
+fn usage() -> String {
+    let mut o = String::from("usage: cargo xtask <command> [options]\n\ncommands:\n");
+    for c in COMMANDS {
+        o += &format!("  {:<20}{}\n", c.name, c.about);
+    }
+    o += "\n`cargo xtask <command> --help` lists a command's options. The coupling tables are \
+          cached in $DLPM_CACHE_DIR,\nelse $XDG_CACHE_HOME/dlpm, else ~/.cache/dlpm \
+          (135 MB once, then 34 MB per table variant).\n";
+    o
+}
+
+fn command_help(c: &Cmd) -> String {
+    let mut o = format!(
+        "usage: cargo xtask {}{}\n\n{}\n",
+        c.name,
+        if c.opts.is_empty() { "" } else { " [options]" },
+        c.about
+    );
+    if !c.opts.is_empty() {
+        o += "\noptions:\n";
+        for opt in c.opts {
+            let left = match opt.value {
+                Some(v) => format!("{} {v}", opt.name),
+                None => opt.name.to_string(),
+            };
+            o += &format!("  {left:<30}{}\n", opt.help);
+        }
+    }
+    o
+}
+
+/// Checks a command's arguments against its options (names, values) before any work.
+fn check_args(c: &Cmd, args: &[String]) -> Result<(), String> {
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let opt = c.opts.iter().find(|o| o.name == a).ok_or_else(|| {
+            format!(
+                "{}: unknown argument {a} (`cargo xtask {} --help` lists the options)",
+                c.name, c.name
+            )
+        })?;
+        let Some(kind) = opt.value else { continue };
+        let v = it
+            .next()
+            .ok_or_else(|| format!("{} {}: expected a value {kind}", c.name, a))?;
+        let ok = match kind {
+            "N" => v.parse::<u64>().is_ok(),
+            "S" => v.parse::<f64>().is_ok_and(|x| x.is_finite() && x >= 0.0),
+            k if k.contains('|') => k.split('|').any(|w| w == v),
+            _ => true,
+        };
+        if !ok {
+            let what = match kind {
+                "N" => "a whole number".to_string(),
+                "S" => "seconds, a number >= 0".to_string(),
+                k => format!("one of {}", k.replace('|', ", ")),
+            };
+            return Err(format!("{} {a}: expected {what}, got {v}", c.name));
+        }
+    }
+    Ok(())
+}
+
+/// What the command line asks for, decided before anything runs.
+enum Request<'a> {
+    /// Text for stdout, exit 0.
+    Help(String),
+    /// A command with its checked arguments.
+    Run(&'static Cmd, &'a [String]),
+}
+
+fn parse(args: &[String]) -> Result<Request<'_>, String> {
+    let is_help = |a: &String| a == "--help" || a == "-h";
+    let Some(first) = args.first() else {
+        return Err(format!("expected a command\n\n{}", usage()));
+    };
+    if is_help(first) || first == "help" {
+        return Ok(Request::Help(match args.get(1) {
+            Some(name) => command_help(find_command(name)?),
+            None => usage(),
+        }));
+    }
+    let c = find_command(first)?;
+    let rest = &args[1..];
+    if rest.iter().any(is_help) {
+        return Ok(Request::Help(command_help(c)));
+    }
+    check_args(c, rest)?;
+    Ok(Request::Run(c, rest))
+}
+
+fn find_command(name: &str) -> Result<&'static Cmd, String> {
+    COMMANDS
+        .iter()
+        .find(|c| c.name == name)
+        .ok_or_else(|| format!("unknown command {name}\n\n{}", usage()))
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let result = match args.first().map(String::as_str) {
-        Some("dist") => dist(
-            !args.iter().any(|a| a == "--dev"),
-            &root().join("dist"),
-            false,
-            true,
-        )
-        .map(|_| ()),
-        Some("model-descriptions") => model_descriptions(),
-        Some("test") => test(),
-        Some("reproduce") => reproduce(&args[1..]),
-        Some("fuzz") => fuzz(&args[1..]),
-        Some("reference-results") => reference_results(),
-        _ => {
-            Err("usage: cargo xtask <dist [--dev] | model-descriptions | test | fuzz [--seconds N] [--target NAME] [--smoke] | reproduce | reference-results>".into())
+    let result = match parse(&args) {
+        Ok(Request::Help(text)) => {
+            print!("{text}");
+            return ExitCode::SUCCESS;
         }
+        Ok(Request::Run(c, rest)) => match c.name {
+            "dist" => dist(
+                !rest.iter().any(|a| a == "--dev"),
+                &root().join("dist"),
+                false,
+                true,
+            )
+            .map(|_| ()),
+            "model-descriptions" => model_descriptions(),
+            "test" => test(),
+            "reproduce" => reproduce(rest),
+            "fuzz" => fuzz(rest),
+            "reference-results" => reference_results(),
+            other => Err(format!("command {other} has no implementation")),
+        },
+        Err(e) => Err(e),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -657,5 +905,51 @@ fn main() -> ExitCode {
             eprintln!("xtask: error: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(a: &[&str]) -> Vec<String> {
+        a.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn every_command_answers_help_and_lists_its_options() {
+        for c in COMMANDS {
+            for h in ["--help", "-h"] {
+                let a = args(&[c.name, h]);
+                let Ok(Request::Help(text)) = parse(&a) else {
+                    panic!("{} {h}: expected help", c.name)
+                };
+                for o in c.opts {
+                    assert!(text.contains(o.name) && text.contains(o.help), "{text}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn bad_arguments_fail_before_any_work_naming_them() {
+        for (a, needle) in [
+            (&["reproduce", "--learn-trial", "2"][..], "--learn-trial"),
+            (&["reproduce", "--settle"][..], "expected a value"),
+            (&["reproduce", "--settle", "-1"][..], "seconds"),
+            (&["reproduce", "--only", "both"][..], "standstill, motion"),
+            (&["reproduce", "--workers", "two"][..], "whole number"),
+            (&["dist", "--release"][..], "--release"),
+            (&["tests"][..], "unknown command tests"),
+        ] {
+            match parse(&args(a)) {
+                Err(e) => assert!(e.contains(needle), "{a:?}: {e}"),
+                Ok(_) => panic!("{a:?}: accepted"),
+            }
+        }
+        assert!(matches!(
+            parse(&args(&["reproduce", "--only", "motion", "--learn-trials", "0", "--nominal"])),
+            Ok(Request::Run(c, _)) if c.name == "reproduce"
+        ));
     }
 }

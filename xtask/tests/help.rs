@@ -1,0 +1,79 @@
+//! `cargo xtask --help` and `cargo xtask <command> --help` answer before any work: run with a
+//! `CARGO` that does not exist and no `.venv` to be made, any build or install would fail.
+
+use std::process::Command;
+
+fn xtask(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(args)
+        .env("CARGO", "/nonexistent/cargo")
+        .env("PATH", "/nonexistent")
+        .output()
+        .expect("run xtask")
+}
+
+#[test]
+fn help_lists_the_commands_and_exits_0_without_building() {
+    for a in [&["--help"][..], &["-h"], &["help"]] {
+        let o = xtask(a);
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(o.status.success(), "{a:?}: {o:?}");
+        for c in [
+            "test",
+            "reproduce",
+            "dist",
+            "model-descriptions",
+            "reference-results",
+            "fuzz",
+        ] {
+            assert!(out.contains(&format!("  {c} ")), "{a:?}: {out}");
+        }
+        assert!(!String::from_utf8_lossy(&o.stderr).contains("running"));
+    }
+}
+
+#[test]
+fn reproduce_help_lists_the_users_options_only_and_exits_0_without_building() {
+    let o = xtask(&["reproduce", "--help"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{o:?}");
+    assert!(
+        o.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let options: Vec<&str> = out
+        .lines()
+        .filter_map(|l| l.trim_start().strip_prefix("--"))
+        .collect();
+    assert_eq!(options.len(), 9, "{out}");
+    for name in [
+        "learn-trials N",
+        "settle S",
+        "capture S",
+        "nominal",
+        "only",
+        "beyond",
+        "no-traces",
+        "shared-scale",
+    ] {
+        assert!(options.iter().any(|l| l.starts_with(name)), "{name}: {out}");
+    }
+    // each with its line of help; the folders and the dlpm binary xtask passes are not options
+    assert!(
+        options.iter().all(|l| l.split_whitespace().count() > 3),
+        "{out}"
+    );
+    assert!(!out.contains("dlpm_bin") && !out.contains("DIST"), "{out}");
+}
+
+#[test]
+fn no_command_or_a_typo_is_an_error_with_the_usage() {
+    for a in [&[][..], &["reproduc"], &["reproduce", "--capture", "six"]] {
+        let o = xtask(a);
+        assert!(!o.status.success(), "{a:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("xtask: error:"), "{a:?}: {err}");
+        assert!(!err.contains("running"), "{a:?}: {err}");
+    }
+}
