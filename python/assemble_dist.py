@@ -16,8 +16,7 @@ import shutil
 import sys
 import time
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from dlpm_cosim import assemble  # noqa: E402
+from dlpm_cosim import assemble
 
 
 def main():

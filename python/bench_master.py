@@ -21,11 +21,10 @@ import sys
 import time
 import zlib
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-import numpy as np  # noqa: E402
-from isal import isal_zlib  # noqa: E402
+import numpy as np
+from isal import isal_zlib
 
-from dlpm_cosim import experiments, master  # noqa: E402
+from dlpm_cosim import experiments, master
 from dlpm_cosim import csvfast  # noqa: E402
 from dlpm_cosim.csvfast import format_rows, format_rows_numpy  # noqa: E402
 

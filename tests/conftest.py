@@ -1,7 +1,8 @@
 """Shared fixtures for the Python tests: where the repository, the `dlpm` CLI and the FMUs are.
 
 `cargo xtask test` builds everything first and passes the locations through the environment:
-DLPM_BIN (the `dlpm` executable), DLPM_DIST (the folder with the .fmu files).
+DLPM_BIN (the `dlpm` executable), DLPM_DIST (the folder with the .fmu files). The package
+`dlpm_cosim` comes from the editable install of python/ that xtask makes in .venv.
 """
 import json
 import os
@@ -45,8 +46,3 @@ def dlpm_json(dlpm_bin):
 
     return run
 
-
-# The master glue and the analysis (python/dlpm_cosim) are imported by the co-simulation tests.
-import sys  # noqa: E402
-
-sys.path.insert(0, str(REPO / "python"))
