@@ -8,23 +8,18 @@ per ampere of coil copy (k, sel[k]) from the DIRECT model (`dlpm force`, indepen
 tables the FMU commutates with) equals [0 0 m·g 0 0 0] within the tables' interpolation budget.
 Also: the sample-grid rule for h ≠ T_s, FMU state round trips, and config errors naming the key.
 
-The FMU needs the nominal coupling tables: from DLPM_CACHE_DIR (default here, as in `cargo xtask
-test`: target/dlpm-cache), built there (~90 s) if missing.
+The FMU needs the nominal coupling tables: shipped in its resources/, else from the cache
+directory (DLPM_CACHE_DIR, else ~/.cache/dlpm), built there (~90 s) if missing.
 """
 import ctypes
 import json
 import math
-import os
-import pathlib
 import subprocess
 
 import numpy as np
 import pytest
 
 from fmu_util import Slave, raw_call
-
-REPO = pathlib.Path(__file__).resolve().parent.parent
-os.environ.setdefault("DLPM_CACHE_DIR", str(REPO / "target" / "dlpm-cache"))
 
 TS = 1e-4
 G = 9.80665

@@ -1,8 +1,9 @@
-"""`dlpm coupling --build-tables DIR`: loads or builds the default coupling tables.
+"""`dlpm coupling --build-tables [DIR]`: loads or builds the default coupling tables.
 
-The "loaded" test uses the cache directory `cargo xtask test` fills before the tests
-(`DLPM_CACHE_DIR`, default target/dlpm-cache). Run alone on a clean tree it first builds the
-tables there (1-2.5 min on the 2-core machine), then checks that the second call loads them.
+The "loaded" test uses the cache directory `cargo xtask test` fills before the tests, the one
+default of the CLI, the FMUs and xtask (`DLPM_CACHE_DIR`, else `$XDG_CACHE_HOME/dlpm`, else
+~/.cache/dlpm). Run alone on a clean machine it first builds the tables there (1-2.5 min on the
+2-core machine), then checks that the second call loads them.
 """
 import json
 import os
@@ -27,9 +28,24 @@ def test_build_tables_into_a_file_path_fails_at_once_naming_the_directory(dlpm_b
     assert time.monotonic() - t0 < 20
 
 
-def test_existing_tables_are_loaded_fast_and_the_json_names_file_key_and_size(dlpm_bin, repo_root):
-    cache = pathlib.Path(os.environ.get("DLPM_CACHE_DIR", repo_root / "target" / "dlpm-cache"))
-    # loads (or, on a clean tree, builds) the default tables; the call under test must then load
+def default_cache_dir():
+    """The rule of `dlpm::em::actuation::cache_dir`, which every part follows."""
+    for var, tail in (("DLPM_CACHE_DIR", ()), ("XDG_CACHE_HOME", ("dlpm",)), ("HOME", (".cache", "dlpm"))):
+        if os.environ.get(var):
+            return pathlib.Path(os.environ[var], *tail)
+    raise AssertionError("no DLPM_CACHE_DIR, XDG_CACHE_HOME or HOME")
+
+
+def test_without_a_directory_the_tables_go_to_the_one_default_cache(dlpm_bin):
+    r = subprocess.run([str(dlpm_bin), "coupling", "--build-tables", "--json"], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert pathlib.Path(json.loads(r.stdout)["path"]).parent == default_cache_dir()
+
+
+def test_existing_tables_are_loaded_fast_and_the_json_names_file_key_and_size(dlpm_bin):
+    cache = default_cache_dir()
+    # loads (or, on a clean machine, builds) the default tables; the call under test must then load
     subprocess.run([str(dlpm_bin), "coupling", "--build-tables", str(cache)], capture_output=True, check=True, timeout=600)
     r = subprocess.run(
         [str(dlpm_bin), "coupling", "--build-tables", str(cache), "--json"],

@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, Weak};
 
 /// Environment variable naming the directory where tables are cached when they are not
-/// shipped (`cargo xtask` points it at `target/dlpm-cache`).
+/// shipped; unset, every part (FMUs, `dlpm`, `cargo xtask`) uses the same default, [`cache_dir`].
 pub const CACHE_DIR_ENV: &str = "DLPM_CACHE_DIR";
 
 /// Where tables that are not shipped are built and kept: `$DLPM_CACHE_DIR`, else

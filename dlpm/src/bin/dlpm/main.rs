@@ -53,12 +53,14 @@ enum Command {
         em: em::EmArgs,
     },
     /// Coupling maps: `--rank-map` checks rank(M^r) = 6 with any coil removed over the stroke;
-    /// `--build-tables DIR` loads or builds the coupling tables into DIR.
+    /// `--build-tables [DIR]` loads or builds the coupling tables into DIR (default: the cache
+    /// directory the FMUs use, `$DLPM_CACHE_DIR`, else `$XDG_CACHE_HOME/dlpm`, else
+    /// `~/.cache/dlpm`).
     Coupling {
         #[arg(long)]
         rank_map: bool,
-        #[arg(long, value_name = "DIR")]
-        build_tables: Option<std::path::PathBuf>,
+        #[arg(long, value_name = "DIR", num_args = 0..=1)]
+        build_tables: Option<Option<std::path::PathBuf>>,
         /// Per flexible mode, the plate position (nominal levitation, on a grid of `--step` within
         /// ±`--half-range` of the stator centre) and the amplifier with the largest modal force
         /// per ampere: the experiments' disturbance coil (docs/design.md §6). Uses the nominal tables
@@ -119,11 +121,12 @@ fn main() -> ExitCode {
             if modal_choice {
                 em::modal_choice(&em, half_range, step, json).map(|s| println!("{s}"))
             } else if let Some(dir) = build_tables {
+                let dir = dir.unwrap_or_else(dlpm::em::actuation::cache_dir);
                 em::build_tables(&em, &dir, json).map(|s| println!("{s}"))
             } else if rank_map {
                 em::rank_map(&em, grid, json).map(|s| println!("{s}"))
             } else {
-                Err("coupling: expected --rank-map, --build-tables DIR or --modal-choice".into())
+                Err("coupling: expected --rank-map, --build-tables [DIR] or --modal-choice".into())
             }
         }
         Command::Modes(args) => modes::run(&args),
