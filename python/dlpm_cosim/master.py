@@ -1,7 +1,14 @@
 """A plain Python co-simulation master for DLPMPlant + DLPMController on fmpy's FMU2Slave.
 
+    from dlpm_cosim import master
+    r = master.run("dist", 0.3, plant_params={"y0": -0.02}, controller_params={"y_ref": -0.02})
+    r["q"][-1], r["gap"][-1]          # the true pose (m, rad) and air gap (m) at 0.3 s
+
 Connections (docs/design.md section 5): plant y[1..9] -> controller y[1..9]; controller i[1..40] ->
-plant i[1..40]; controller sel[1..40] -> plant sel[1..40].
+plant i[1..40]; controller sel[1..40] -> plant sel[1..40]. Any pair of FMUs with these
+variables runs (`run(plant=..., controller=...)`, e.g. a controller of your own: docs/cosim.md,
+"Your own controller"); of the other recorded variables (RECORDED) a run keeps those the FMUs
+have.
 
 Communication order (Jacobi): at every communication point t_k the master reads both FMUs'
 outputs, hands each the other's, then steps both over [t_k, t_k + h]. The controller's outputs
@@ -129,10 +136,10 @@ def _cleanup():
 class Unit:
     """One instantiated FMU (from the process's extracted copy) with a recording logger."""
 
-    def __init__(self, fmu_path, name, echo=None):
+    def __init__(self, fmu_path, name, echo=None, md=None):
         self.name = name
         self.dir = _extracted(fmu_path)
-        self.md = read_model_description(str(fmu_path))
+        self.md = md or read_model_description(str(fmu_path))
         self.var = {v.name: v for v in self.md.modelVariables}
         self.messages = []
         self.echo = echo
@@ -228,7 +235,8 @@ class Block:
 
 # What a run records, per communication point: (name in the result, FMU, variables). The
 # plant's entries come first, then the controller's: each FMU's are one contiguous run of
-# table columns, read by one fmi2GetReal.
+# table columns, read by one fmi2GetReal. The exchanged ones (plant y, controller i) every pair
+# has; the others only when the FMU has all of that entry's variables as Real outputs.
 RECORDED = [
     ("y", "plant", indexed("y", 9)),
     ("zaux", "plant", indexed("zaux", 25)),
@@ -244,13 +252,51 @@ RECORDED = [
 CSV_DEFAULT = ("y", "zaux", "q", "qf", "gap", "qhat", "r")
 
 
-def _columns(keys):
-    """Table column indices and CSV header names of the recorded `keys`, in table order."""
+# The contract a pair must keep (docs/design.md section 5): per FMU, variable base name ->
+# (count, causality, type). A controller of your own needs exactly the controller's part.
+CONTRACT = {
+    "plant": {"y": (9, "output", "Real"), "i": (40, "input", "Real"), "sel": (40, "input", "Integer")},
+    "controller": {"y": (9, "input", "Real"), "i": (40, "output", "Real"), "sel": (40, "output", "Integer")},
+}
+
+
+def check_contract(which, variables, path=""):
+    """Raises ValueError listing every variable of CONTRACT[which] that `variables` (name ->
+    fmpy ModelVariable) lacks or has with another causality or type."""
+    wrong = []
+    for base, (n, causality, typ) in CONTRACT[which].items():
+        for name in indexed(base, n):
+            v = variables.get(name)
+            if v is None:
+                wrong.append(f"{name} missing")
+            elif v.causality != causality or v.type != typ:
+                wrong.append(f"{name} is {v.causality} {v.type}, expected {causality} {typ}")
+    if wrong:
+        shown = "; ".join(wrong[:6]) + (f"; and {len(wrong) - 6} more" if len(wrong) > 6 else "")
+        raise ValueError(f"{which} {path}: not the DLPM {which} interface (docs/cosim.md, \"Your own controller\"): {shown}")
+
+
+def layout(plant_vars, ctrl_vars):
+    """The RECORDED entries this pair has: those of the contract, and the others whose variables
+    are all Real outputs of their FMU."""
+    have = {"plant": plant_vars, "controller": ctrl_vars}
+    out = []
+    for key, unit, names in RECORDED:
+        if key in CONTRACT[unit] or all(
+            n in have[unit] and have[unit][n].causality == "output" and have[unit][n].type == "Real" for n in names
+        ):
+            out.append((key, unit, names))
+    return out
+
+
+def _columns(keys, recorded=RECORDED):
+    """Table column indices and CSV header names of the recorded `keys` (those of `recorded`;
+    names of RECORDED that this pair lacks are left out), in table order."""
     unknown = set(keys) - {k for k, _, _ in RECORDED}
     if unknown:
         raise KeyError(f"csv_columns: expected keys of {[k for k, _, _ in RECORDED]}, got {sorted(unknown)}")
     cols, names, col = [], [], 0
-    for key, _, vars_ in RECORDED:
+    for key, _, vars_ in recorded:
         if key in keys:
             cols += range(col, col + len(vars_))
             names += vars_ if len(vars_) > 1 else [key]
@@ -324,9 +370,13 @@ class Result:
         return self.data[key]
 
 
+# The repository's dist/ (what `cargo xtask dist` writes), for `run` without FMU paths.
+DIST = pathlib.Path(__file__).resolve().parents[2] / "dist"
+
+
 def run(
-    dist_dir,
-    stop_time,
+    dist_dir=None,
+    stop_time=1.0,
     plant_params=None,
     controller_params=None,
     step=1e-4,
@@ -336,30 +386,49 @@ def run(
     csv_from=0.0,
     csv_columns=CSV_DEFAULT,
     keep=True,
+    plant=None,
+    controller=None,
 ):
-    """Runs the assembled system from 0 to `stop_time` with communication step `step`.
-    Returns a Result with the recorded arrays (rows at t = 0, h, 2h, ... up to the last valid
-    point) and `error` (None, or the FmuError that stopped the run). `csv_path`: the trace file
-    (rows from `csv_from` seconds on, the keys `csv_columns` of RECORDED); `keep`: leave this
-    run's instances loaded until the next run in this process (module docstring)."""
-    dist_dir = pathlib.Path(dist_dir)
+    """Runs the assembled system from 0 to `stop_time` (s) with communication step `step` (s).
+
+    The FMUs: `plant` and `controller` (paths of any FMI 2.0 Co-Simulation FMUs that keep the
+    contract, CONTRACT), each by default `DLPMPlant.fmu` / `DLPMController.fmu` of `dist_dir`
+    (default: the repository's dist/). `plant_params`, `controller_params`: parameter name ->
+    value (Booleans as True/False; `config` a file path); an unknown name is a KeyError.
+
+    Returns a Result with the recorded arrays, `r["y"]` etc. (RECORDED; rows at t = 0, h, 2h, ...
+    up to the last valid point; SI units, m and rad) and `error` (None, or the FmuError that
+    stopped the run). `csv_path`: the trace file (rows from `csv_from` seconds on, the keys
+    `csv_columns` of RECORDED that the pair has); `keep`: leave this run's instances loaded
+    until the next run in this process (module docstring)."""
+    dist_dir = pathlib.Path(dist_dir) if dist_dir is not None else DIST
     t0 = time.perf_counter()
-    plant = Unit(dist_dir / "DLPMPlant.fmu", "plant", echo)
-    ctrl = Unit(dist_dir / "DLPMController.fmu", "controller", echo)
+    paths = {"plant": pathlib.Path(plant or dist_dir / "DLPMPlant.fmu"),
+             "controller": pathlib.Path(controller or dist_dir / "DLPMController.fmu")}
+    for which, p in paths.items():
+        if not p.is_file():
+            raise FileNotFoundError(f"{which}: no FMU at {p} (`cargo xtask dist` writes dist/; or pass {which}=PATH)")
+    mds = {which: read_model_description(str(p)) for which, p in paths.items()}
+    vars_ = {which: {v.name: v for v in md.modelVariables} for which, md in mds.items()}
+    for which in paths:
+        check_contract(which, vars_[which], paths[which])
+    recorded = layout(vars_["plant"], vars_["controller"])
+    plant = Unit(paths["plant"], "plant", echo, mds["plant"])
+    ctrl = Unit(paths["controller"], "controller", echo, mds["controller"])
     n_steps = int(round(stop_time / step))
-    widths = {key: len(names) for key, _, names in RECORDED}
+    widths = {key: len(names) for key, _, names in recorded}
     offsets, col = {}, 0
-    for key, _, names in RECORDED:
+    for key, _, names in recorded:
         offsets[key] = col
         col += len(names)
     width = col
-    p_names = [n for _, u, names in RECORDED if u == "plant" for n in names]
-    c_names = [n for _, u, names in RECORDED if u == "controller" for n in names]
+    p_names = [n for _, u, names in recorded if u == "plant" for n in names]
+    c_names = [n for _, u, names in recorded if u == "controller" for n in names]
     table = np.empty((n_steps + 1, width))
     times = np.arange(n_steps + 1) * step
     writer = None
     if csv_path:
-        cols, names = _columns(csv_columns)
+        cols, names = _columns(csv_columns, recorded)
         first = min(int(round(csv_from / step)), n_steps) if csv_from > 0 else 0
         writer = TraceWriter(csv_path, cols, names, first_row=first)
     error = None
@@ -406,10 +475,10 @@ def run(
         base = table.ctypes.data
         row = table.strides[0]
         a_p = base + 8 * offsets["y"]  # the plant's block starts with y
-        a_c = base + 8 * offsets["qhat"]
+        a_c = base + 8 * n_p  # the controller's block follows it
         a_y = base + 8 * offsets["y"]
         a_i = base + 8 * offsets["i"]
-        assert offsets["qhat"] == n_p and widths["i"] == 40 and width == n_p + n_c
+        assert offsets["y"] == 0 and widths["i"] == 40 and width == n_p + n_c
         flush = writer.flush_every if writer else n_steps + 2
         next_flush = (writer.rows + flush) if writer else n_steps + 2
         every = 1000 if progress else n_steps + 2
@@ -473,6 +542,6 @@ def run(
             plant.close()
             ctrl.close()
     data = {}
-    for key, _, _ in RECORDED:
+    for key, _, _ in recorded:
         data[key] = table[:done, offsets[key] : offsets[key] + widths[key]]
     return Result(data, times[:done], error, time.perf_counter() - t0, messages)

@@ -1,0 +1,136 @@
+"""DLPMPlant.fmu alone in fmpy, without our controller: the plate hovers on the minimum-norm
+levitation currents (eq. (6)) with the nearest-copy switching, and the readings are printed
+with their units. It is the open-loop start of a controller of your own: what such a
+controller reads and writes is in docs/cosim.md, "Your own controller".
+
+From the repository root, after `cargo xtask dist` (or `cargo xtask test`):
+
+    .venv/bin/python examples/plant_only.py [--plant dist/DLPMPlant.fmu] [--x 0.02] [--y -0.01] [--time 0.05]
+
+Steps: 1. the plant at (x, y) at the nominal 1 mm air gap, its `sel[1..40]` from
+`dlpm_cosim.switching.nearest_copy`; 2. the wrench per ampere of each amplifier, measured
+through the FMU (one step with 1 A, read the output `W`, restore the saved FMU state); 3. the
+plate's mass from one step with and one without a known force; 4. the currents that carry the
+weight with the least ‖i‖₂; 5. `--time` seconds holding them, then the readings. Without
+feedback the plate drifts (the force per ampere changes as it moves): at the defaults by
+0.03 nm in 0.05 s.
+"""
+import argparse
+import pathlib
+import shutil
+import tempfile
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+from dlpm_cosim.switching import nearest_copy
+
+G = 9.80665  # m/s², as the plant
+H = 1e-4  # s, the communication step (the plant takes any)
+REPO = pathlib.Path(__file__).resolve().parent.parent
+
+
+def names(base, n):
+    return [f"{base}[{k}]" for k in range(1, n + 1)]
+
+
+class Plant:
+    """The FMU through fmpy's FMU2Slave, with the handful of calls this example needs."""
+
+    def __init__(self, path, x, y):
+        self.md = read_model_description(str(path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.dir = tempfile.mkdtemp(prefix="plant-")
+        extract(str(path), self.dir)
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="plant")
+        self.fmu.instantiate()
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.setReal([self.vr["x0"], self.vr["y0"]], [x, y])
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+        self.t = 0.0
+
+    def get(self, *vars_):
+        return np.array(self.fmu.getReal([self.vr[n] for n in vars_]))
+
+    def step(self, currents, sel):
+        self.fmu.setReal([self.vr[n] for n in names("i", 40)], list(currents))
+        self.fmu.setInteger([self.vr[n] for n in names("sel", 40)], list(sel))
+        self.fmu.doStep(currentCommunicationPoint=self.t, communicationStepSize=H)
+        self.t += H
+
+    def trial(self, currents, sel, *vars_):
+        """`vars_` after one step with `currents`, then back to the state before it."""
+        state, t = self.fmu.getFMUstate(), self.t
+        self.step(currents, sel)
+        out = self.get(*vars_)
+        self.fmu.setFMUstate(state)
+        self.fmu.freeFMUstate(state)
+        self.t = t
+        return out
+
+    def close(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--plant", default=str(REPO / "dist" / "DLPMPlant.fmu"), help="the plant FMU")
+    ap.add_argument("--x", type=float, default=0.0, help="initial x of the plate's centre of mass, m")
+    ap.add_argument("--y", type=float, default=0.0, help="initial y, m")
+    ap.add_argument("--time", type=float, default=0.05, help="seconds of hovering")
+    a = ap.parse_args()
+
+    p = Plant(a.plant, a.x, a.y)
+    try:
+        sel = nearest_copy(a.x, a.y)
+        wrench = names("W", 6)
+        # 2. M^r (6 x 40): the wrench [N, N·m] per ampere of each amplifier at this pose
+        mr = np.column_stack([p.trial(np.eye(40)[k], sel, *wrench) for k in range(40)])
+        # 3. the mass: a 1 N lift changes one step's fall by h²/(2m)
+        unit_lift = np.linalg.pinv(mr) @ np.array([0, 0, 1.0, 0, 0, 0])
+        z_free = p.trial(np.zeros(40), sel, "q[3]")[0]
+        z_lift = p.trial(unit_lift, sel, "q[3]")[0]
+        mass = H**2 / 2 / (z_lift - z_free)
+        # 4. the minimum-norm currents for the weight alone: eq. (6)
+        i_lev = np.linalg.pinv(mr) @ np.array([0, 0, mass * G, 0, 0, 0])
+        q0 = p.get(*names("q", 6))
+        # 5. hover. The selection stays that of the start: the currents were solved for those
+        # coils. (A controller recomputes both every step from its estimate of the pose; ours
+        # switches with a 0.5 mm hysteresis, since at y = 0 the plate sits exactly halfway
+        # between two copies of amplifiers 9-12 and noise would flip them.)
+        n = int(round(a.time / H))
+        for _ in range(n):
+            p.step(i_lev, sel)
+        q = p.get(*names("q", 6))
+        y = p.get(*names("y", 9))
+        w = p.get(*wrench)
+        gap = p.get("gap")[0]
+
+        print(f"plant {a.plant} at x = {a.x} m, y = {a.y} m; sel[1..40] = {' '.join(map(str, sel))}")
+        print(f"measured mass {mass:.4f} kg; levitation currents peak {np.abs(i_lev).max():.3f} A, "
+              f"‖i‖₂ {np.linalg.norm(i_lev):.3f} A")
+        print(f"after {n * H:.3f} s holding them:")
+        print(f"  interferometers y[1..3] (along x) [mm]: {' '.join(f'{v * 1e3:.6f}' for v in y[0:3])}")
+        print(f"  interferometers y[4..6] (along y) [mm]: {' '.join(f'{v * 1e3:.6f}' for v in y[3:6])}")
+        print(f"  interferometers y[7..9] (along z) [mm]: {' '.join(f'{v * 1e3:.6f}' for v in y[6:9])}")
+        print(f"  air gap {gap * 1e3:.6f} mm")
+        dq = q - q0
+        print(f"  drift of the true pose q: x y z {' '.join(f'{v * 1e9:.3f}' for v in dq[:3])} nm, "
+              f"rotations {' '.join(f'{v * 1e9:.3f}' for v in dq[3:])} nrad")
+        print(f"  wrench W: force {' '.join(f'{v:.4f}' for v in w[:3])} N, torque "
+              f"{' '.join(f'{v:.5f}' for v in w[3:])} N·m (weight {mass * G:.4f} N)")
+        qf = p.get(*names("qf", 3))
+        print(f"  modal coordinates qf[1..3]: {' '.join(f'{v:.3e}' for v in qf)} m·kg^0.5: these currents leave "
+              "the modes free, so the plate bends (the z beams and the gap show it); the overactuated "
+              "commutation of DLPMController.fmu keeps them at zero")
+    finally:
+        p.close()
+
+
+if __name__ == "__main__":
+    main()
