@@ -12,7 +12,7 @@ but not bit for bit.
 import numpy as np
 import pytest
 
-from dlpm_cosim import analysis, assemble, master
+from dlpm_cosim import analysis, assemble, master, ssp_parameters
 
 T_END = 0.3
 T_SKIP = 0.1  # the resonance builds up with tau = 1/(zeta w1) = 70 ms; analyse after
@@ -106,13 +106,6 @@ def test_modal_damping_through_fmpy_reduces_the_deformation_without_knowing_the_
     assert e4 < 0.2 * e2
 
 
-class _ParameterSet:
-    """What fmpy's SSP runner reads of a parameter set: .parameters with .name and .value."""
-
-    def __init__(self, values):
-        self.parameters = [type("P", (), {"name": k, "value": v})() for k, v in values.items()]
-
-
 def test_ssp_file_runs_in_fmpy_and_agrees_with_the_python_master(dist_dir, tmp_path, choice, master_runs):
     from fmpy.ssp.simulation import simulate_ssp
 
@@ -121,8 +114,8 @@ def test_ssp_file_runs_in_fmpy_and_agrees_with_the_python_master(dist_dir, tmp_p
     for ff in (False, True):
         plant, ctrl = params(choice, ff)
         values = {f"plant.{k}": v for k, v in plant.items()}
-        values.update({f"controller.{k}": (1 if v is True else 0 if v is False else v) for k, v in ctrl.items()})
-        r = simulate_ssp(str(ssp), stop_time=T_END, step_size=1e-4, parameter_set=_ParameterSet(values))
+        values.update({f"controller.{k}": v for k, v in ctrl.items()})
+        r = simulate_ssp(str(ssp), stop_time=T_END, step_size=1e-4, parameter_set=ssp_parameters(values, ssp=ssp))
         z = np.column_stack([r[f"plant.{n}"] for n in ZAUX])
         assert np.all(np.isfinite(z))
         e[ff] = e_l2(z)

@@ -86,21 +86,27 @@ def make_ssp(dist_dir, out_path, stop_time=1.0):
     return out_path
 
 
+# The outputs dist/DLPMSystem.fmu exposes, per component. The controller's i and sel are what
+# the plant receives (the plant's inputs, connected inside the container, are not exposed:
+# its connection would overwrite any value set from outside before the plant steps).
+CONTAINER_OUTPUTS = {"plant": ("y", "zaux", "q", "qf", "gap", "W", "Ff"),
+                     "controller": ("qhat", "r", "qfhat", "i", "sel", "What", "Ffhat")}
+
+
 def container_defaults(dist_dir):
-    """What `cargo xtask dist` exposes in dist/DLPMSystem.fmu: the plant's y, zaux, q, qf and
-    gap and the controller's qhat and r as outputs, and every Real/Integer/Boolean parameter
-    of both (as `plant.x0`, `controller.dist_amp`, ...)."""
+    """What `cargo xtask dist` exposes in dist/DLPMSystem.fmu: the outputs CONTAINER_OUTPUTS,
+    and every parameter of both FMUs, `config` included (as `plant.x0`, `controller.dist_amp`,
+    `controller.config`, ...)."""
     dist_dir = pathlib.Path(dist_dir)
     mds = {"plant": read_model_description(str(dist_dir / "DLPMPlant.fmu")),
            "controller": read_model_description(str(dist_dir / "DLPMController.fmu"))}
-    outputs = {"plant": ("y", "zaux", "q", "qf", "gap"), "controller": ("qhat", "r")}
     exposed, parameters = [], []
     for comp, md in mds.items():
         for v in md.modelVariables:
             base = v.name.split("[")[0]
-            if v.causality == "output" and base in outputs[comp]:
+            if v.causality == "output" and base in CONTAINER_OUTPUTS[comp]:
                 exposed.append((comp, v.name))
-            elif v.causality == "parameter" and v.type in ("Real", "Integer", "Boolean"):
+            elif v.causality == "parameter" and v.type in ("Real", "Integer", "Boolean", "String"):
                 parameters.append((comp, v.name))
     return {"exposed": exposed, "parameters": parameters}
 
