@@ -1,7 +1,9 @@
 """`cargo xtask reproduce`: the paper's experiments through fmpy; prints Tables II and III,
-writes out/tables.json, out/fig6_standstill.png, out/fig7_motion.png and out/traces/*.csv.
+writes out/tables.json, out/fig6_standstill.png, out/fig7_motion.png and out/traces/*.csv.gz.
 
-Usage: python python/reproduce.py DIST_DIR DLPM_BIN OUT_DIR [--capture S] [--settle S] [--nominal]
+Usage: python python/reproduce.py DIST_DIR DLPM_BIN OUT_DIR [options]; the options are those
+of `cargo xtask reproduce --help` (xtask checks them first; tests/test_xtask_help.py keeps the
+two lists the same).
 """
 import argparse
 import json
@@ -9,11 +11,10 @@ import pathlib
 import sys
 import time
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from dlpm_cosim import csvfast, experiments  # noqa: E402
+from dlpm_cosim import csvfast, experiments
 
 
-def main():
+def parser():
     ap = argparse.ArgumentParser()
     ap.add_argument("dist")
     ap.add_argument("dlpm_bin")
@@ -27,7 +28,14 @@ def main():
                     help="also Exp. 4 (beyond the paper): the disturbance damped by modal feedback, no feedforward")
     ap.add_argument("--learn-trials", type=int, default=1,
                     help="trials of the learned feedforward (ILC) for the motion runs; 0: the paper's controller")
-    a = ap.parse_args()
+    ap.add_argument("--no-traces", action="store_true", help="write no out/traces/ (245 MB)")
+    ap.add_argument("--shared-scale", action="store_true",
+                    help="Exp. 3's maps on Exp. 2's colour scale (default: each its own)")
+    return ap
+
+
+def main():
+    a = parser().parse_args()
     t0 = time.perf_counter()
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -36,13 +44,14 @@ def main():
     # a figure is drawn as soon as the runs of its kind are done, while the pool goes on
     choices, results = experiments.run_all(a.dist, a.dlpm_bin, out, realism=not a.nominal,
                                            settle_s=a.settle, capture_s=a.capture, workers=a.workers,
-                                           kinds=kinds, learn_trials=a.learn_trials,
+                                           kinds=kinds, learn_trials=a.learn_trials, traces=not a.no_traces,
                                            exps=experiments.PAPER_EXPS + (("exp4",) if a.beyond else ()),
-                                           on_kind_done=lambda kind, c, r: experiments.figure(kind, c, r, out))
+                                           on_kind_done=lambda kind, c, r: experiments.figure(
+                                               kind, c, r, out, shared_scale=a.shared_scale))
     t = experiments.tables(choices, results)
     t["settings"] = {"realism": not a.nominal, "capture_s": a.capture, "settle_s": a.settle,
                      "learn_trials": a.learn_trials, "trace_csv_formatter": csvfast.BACKEND,
-                     "beyond": a.beyond}
+                     "beyond": a.beyond, "traces": not a.no_traces}
     t["learning"] = {k: r.get("report") for k, r in results.items() if k.startswith("learn_")}
     t["errors"] = {k: r["error"] for k, r in results.items() if r["error"]}
     t["tracking"] = {k: {"rms_qhat_minus_r": r.get("rms_error_qhat_minus_r"),
@@ -59,7 +68,8 @@ def main():
         for k, e in t["errors"].items():
             print(f"  {k}: {e}")
     figs = [out / {"standstill": "fig6_standstill.png", "motion": "fig7_motion.png"}[k] for k in kinds]
-    print(f"\nwrote {out / 'tables.json'}, {', '.join(map(str, figs))}, {out / 'traces'}/")
+    traces = "" if a.no_traces else f", {out / 'traces'}/"
+    print(f"\nwrote {out / 'tables.json'}, {', '.join(map(str, figs))}{traces}")
     print(f"wall time of the experiments: {time.perf_counter() - t0:.1f} s")
     return 1 if t["errors"] else 0
 

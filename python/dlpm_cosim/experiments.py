@@ -208,19 +208,28 @@ def _schedule(pool, jobs, workers, on_result):
     return done
 
 
+def trial_labels(n):
+    """What each of `n` learning trials of `dlpm ilc` is: the first runs the paper's controller
+    (the error before any learning), trial k the feedforward learned from trials 1..k-1."""
+    return ["trial 1, before learning (the paper's controller)"] + [
+        f"trial {k}, learned from trial{'s 1-' if k > 2 else ' '}{k - 1}" for k in range(2, n + 1)]
+
+
 def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6.0, workers=2,
             kinds=("standstill", "motion"), modes=(1, 2), exps=PAPER_EXPS,
-            progress=None, on_kind_done=None, learn_trials=1):
+            progress=None, on_kind_done=None, learn_trials=1, traces=True):
     """Runs every (kind, mode, experiment) in `workers` processes; prints a line per finished
-    run (its wall and CPU time) and the totals. `on_kind_done(kind, choices, results)` runs in
-    this process once every run of a kind is done, while the pool goes on with the others.
-    With `learn_trials` > 0 the motion runs use a feedforward learned by `dlpm ilc` over that
-    many trials (LEARNED_FROM); the learning jobs run first in the same pool and their
-    results come back under the keys `learn_motion_mode{m}_{exp}`."""
+    run or learning job (its wall and CPU time), counted apart, and the totals.
+    `on_kind_done(kind, choices, results)` runs in this process once every run of a kind is
+    done, while the pool goes on with the others. With `learn_trials` > 0 the motion runs use a
+    feedforward learned by `dlpm ilc` over that many trials (LEARNED_FROM); the learning jobs
+    run first in the same pool and their results come back under the keys
+    `learn_motion_mode{m}_{exp}`. `traces`: write each run's capture to out_dir/traces/."""
     progress = progress or (lambda line: print(line, flush=True))
     out_dir = pathlib.Path(out_dir)
-    csv_dir = out_dir / "traces"
-    csv_dir.mkdir(parents=True, exist_ok=True)
+    csv_dir = out_dir / "traces" if traces else None
+    if csv_dir is not None:
+        csv_dir.mkdir(parents=True, exist_ok=True)
     # One BLAS thread per worker: the workers are the parallelism, and an OpenBLAS pool (numpy's
     # and scipy's each) would spin on the same 2 cores after every lstsq of the post-processing.
     # The spawned workers read these when they import numpy; this process's numpy is loaded.
@@ -260,23 +269,33 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
                             arg[3]["config"] = done[learn_key]["path"]
                 # at equal length motion first: its amplifier switching costs a little more
                 cost = settle_s + capture_s + (0.1 if kind == "motion" else 0.0)
-                jobs.append(_Job(key, _run_one, (key, str(dist_dir), plant, ctrl, settle_s, capture_s, str(csv_dir)),
+                jobs.append(_Job(key, _run_one, (key, str(dist_dir), plant, ctrl, settle_s, capture_s,
+                                                 None if csv_dir is None else str(csv_dir)),
                                  cost, deps, prepare))
     runs_of = {kind: {j.key for j in jobs if j.key.startswith(kind)} for kind in kinds}
     results = {}
     t0 = time.perf_counter()
     n = len(jobs)
+    n_learn = sum(j.key.startswith("learn_") for j in jobs)
+    counts = {"learning": [0, n_learn], "run": [0, n - n_learn]}
+    labels = trial_labels(learn_trials)
+    progress(f"{n - n_learn} runs of {settle_s:g} s settling + {capture_s:g} s recording"
+             + (f", after {n_learn} learning jobs of {learn_trials} trial{'s' if learn_trials > 1 else ''} each "
+                "(the motion runs' feedforward)" if n_learn else ""))
 
     def on_result(job, res):
         results[res["key"]] = res
-        i = len(results)
-        bar = "#" * int(30 * i / n)
+        what = "learning" if res["key"].startswith("learn_") else "run"
+        counts[what][0] += 1
+        bar = "#" * int(30 * len(results) / n)
         status = "ok" if res["error"] is None else f"ERROR: {res['error']}"
-        progress(f"[{bar:<30}] {i}/{n} {res['key']}: {status} (run {res['wall_s']:.1f} s, "
-                 f"CPU {res['cpu_s']:.1f} s; at {time.perf_counter() - t0:.1f} s)")
+        progress(f"[{bar:<30}] {what} {counts[what][0]}/{counts[what][1]} {res['key']}: {status} "
+                 f"({res['wall_s']:.1f} s, CPU {res['cpu_s']:.1f} s; at {time.perf_counter() - t0:.1f} s)")
         if res.get("report"):
-            peaks = [max(tr["peak_error"][:3]) * 1e9 for tr in res["report"]["trials"]]
-            progress(f"    learning trials, peak |q̂ - r| over x, y, z [nm]: {', '.join(f'{v:.1f}' for v in peaks)}")
+            for label, tr in zip(labels, res["report"]["trials"]):
+                progress(f"    {label}: peak |q̂ - r| {max(tr['peak_error'][:3]) * 1e9:.1f} nm "
+                         "(largest of x, y, z over the learning window)")
+            progress("    the learned feedforward's own result: the motion runs that use it, below")
         for kind, keys in runs_of.items():
             if on_kind_done is not None and res["key"] in keys and keys <= results.keys():
                 on_kind_done(kind, choices, results)
@@ -285,8 +304,9 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
     total = time.perf_counter() - t0
     runs = sum(r["wall_s"] for r in results.values())
     cpu = sum(r["cpu_s"] for r in results.values())
-    progress(f"{n} runs in {total:.1f} s with {workers} workers: runs' wall times sum to {runs:.1f} s, "
-             f"their CPU times to {cpu:.1f} s ({cpu / max(total, 1e-9):.2f} cores busy on average; the rest: worker start-up and "
+    progress(f"{counts['run'][1]} runs and {n_learn} learning jobs in {total:.1f} s with {workers} workers: "
+             f"their wall times sum to {runs:.1f} s, their CPU times to {cpu:.1f} s "
+             f"({cpu / max(total, 1e-9):.2f} cores busy on average; the rest: worker start-up and "
              f"other processes on this machine)")
     return choices, results
 
@@ -388,8 +408,10 @@ def format_tracking(t):
         lines.append(f"  {key:<26}{' / '.join(f'{v:.2f}' for v in rms):>26}"
                      f"{' / '.join(f'{v:.1f}' for v in peak):>28}{note}")
     if t.get("learning"):
-        lines.append("learned feedforward (dlpm ilc, in-process trials from the set point; trial 1 is the paper's "
-                     "controller), peak |q̂ - r| of x, y, z over the learning window [nm] per trial:")
+        n = max((len(r["trials"]) for r in t["learning"].values() if r), default=1)
+        lines.append("learned feedforward (dlpm ilc, in-process trials from the set point), peak |q̂ - r| of x, y, z "
+                     f"over the learning window [nm] per trial ({'; '.join(trial_labels(n))}); "
+                     "the learned feedforward itself: the motion runs above")
         for key in sorted(t["learning"]):
             rep = t["learning"][key]
             if rep:
@@ -399,27 +421,58 @@ def format_tracking(t):
     return "\n".join(lines)
 
 
-def figure(kind, choices, results, out_dir):
-    """Fig. 6 (standstill) or Fig. 7 (motion): worst-case deformation maps of Exp. 2 and 3 per
-    mode over the top mirror with the 25 sensor locations; for motion also the trajectory."""
+# The top mirror: the plate's 325 mm square, centred on its centre of mass (docs/design.md §3.5).
+MIRROR_M = 0.325
+
+
+def filled_map(values, n=81):
+    """The 25 beams' values (index 5·iy + ix) filled in over the ±100 mm grid by linear
+    interpolation: (x, y, value) on n × n points. Linear, because a cubic fill overshoots
+    between the beams (a negative worst-case deformation, which cannot be)."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    g = np.array([-0.1, -0.05, 0.0, 0.05, 0.1])
+    fx, fy = np.meshgrid(np.linspace(-0.1, 0.1, n), np.linspace(-0.1, 0.1, n))
+    f = RegularGridInterpolator((g, g), np.asarray(values, dtype=float).reshape(5, 5), method="linear")
+    return fx, fy, f(np.column_stack([fy.ravel(), fx.ravel()])).reshape(fx.shape)
+
+
+def figure(kind, choices, results, out_dir, shared_scale=False):
+    """Fig. 6 (standstill) or Fig. 7 (motion): per mode the worst-case deformation (the largest
+    |deformation| over the capture) of Exp. 2 and Exp. 3, measured at the 25 auxiliary beams
+    (the circles, filled with their own values) and filled in between linearly (so never below
+    the smallest nor above the largest beam value), with the top mirror's outline; for motion
+    the mirror at the start and the end of the move and, above, the reference trajectory with
+    one axis per unit. Each map has its own colour scale unless `shared_scale` (one per mode,
+    Exp. 2's), and the Exp. 3 titles say how much finer theirs is."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from scipy.interpolate import RegularGridInterpolator
+    from matplotlib.colors import Normalize
+    from matplotlib.lines import Line2D
+    from matplotlib.ticker import MaxNLocator
 
     out_dir = pathlib.Path(out_dir)
-    g = np.array([-0.1, -0.05, 0.0, 0.05, 0.1])
-    fine = np.linspace(-0.1, 0.1, 81)
-    fx, fy = np.meshgrid(fine, fine)
 
-    def draw(ax, values, title, centre):
-        v = np.array(values).reshape(5, 5)  # [iy][ix]
-        f = RegularGridInterpolator((g, g), v, method="cubic")
-        im = ax.contourf(fx * 1e3, fy * 1e3, f(np.column_stack([fy.ravel(), fx.ravel()])).reshape(fx.shape), 20)
-        ax.plot(AUX_X * 1e3, AUX_Y * 1e3, "o", mfc="none", mec="w", ms=5)
-        # top mirror edges (325 mm plate) around the plate's centre
-        cx, cy = centre[0] * 1e3, centre[1] * 1e3
-        ax.add_patch(plt.Rectangle((cx - 162.5, cy - 162.5), 325, 325, fill=False, ec="b", lw=1.5))
+    def mirror(ax, cx, cy, **style):
+        h = MIRROR_M / 2 * 1e3
+        ax.add_patch(plt.Rectangle((cx * 1e3 - h, cy * 1e3 - h), 2 * h, 2 * h, fill=False, **style))
+
+    def draw(ax, values, title, centres, vmax):
+        fx, fy, filled = filled_map(values)
+        levels = MaxNLocator(20).tick_values(0.0, vmax)  # round steps from 0 up to at least vmax
+        norm = Normalize(0.0, levels[-1])
+        im = ax.contourf(fx * 1e3, fy * 1e3, filled, levels=levels, norm=norm)
+        ax.scatter(AUX_X * 1e3, AUX_Y * 1e3, c=np.asarray(values), cmap=im.cmap, norm=norm, s=36,
+                   edgecolors="w", linewidths=1.0, zorder=3)
+        # one outline at standstill; for a move the start dashed, the end solid
+        styles = [{"ec": "b", "lw": 1.5, "ls": "--"}, {"ec": "b", "lw": 1.5}][-len(centres):]
+        for (cx, cy), style in zip(centres, styles):
+            mirror(ax, cx, cy, **style)
+        if len(centres) == 2:
+            (x0, y0), (x1, y1) = centres
+            ax.annotate("", xy=(x1 * 1e3, y1 * 1e3), xytext=(x0 * 1e3, y0 * 1e3),
+                        arrowprops=dict(arrowstyle="->", color="r", lw=1.5))
         ax.set_xlim(-230, 230)
         ax.set_ylim(-230, 230)
         ax.set_aspect("equal")
@@ -430,31 +483,55 @@ def figure(kind, choices, results, out_dir):
 
     name = {"standstill": "fig6_standstill.png", "motion": "fig7_motion.png"}[kind]
     rows = 3 if kind == "motion" else 2
-    fig = plt.figure(figsize=(10, 4.2 * rows))
-    k0 = 0
+    fig = plt.figure(figsize=(10, 4.2 * rows + 0.6))
+    grid = fig.add_gridspec(rows, 6)
+    r0 = 0
     if kind == "motion":
-        ax = fig.add_subplot(rows, 1, 1)
         res = results.get("motion_mode1_exp1")
         if res and res.get("t"):
             t = np.array(res["t"])
             x = np.array(res["r_x"])
             v = np.gradient(x, t)
             a = np.gradient(v, t)
-            ax.plot(t, x, label="position x [m]")
-            ax.plot(t, v, label="velocity [m/s]")
-            ax.plot(t, a / 10, label="acceleration / 10 [m/s²]")
-            ax.set_xlabel("t [s] (capture)")
-            ax.legend(fontsize=8)
-            ax.set_title("reference trajectory in x")
-        k0 = 2
+            for k, (val, label, colour) in enumerate(((x * 1e3, "position x [mm]", "C0"), (v * 1e3, "velocity [mm/s]", "C1"),
+                                                      (a, "acceleration [m/s²]", "C2"))):
+                ax = fig.add_subplot(grid[0, 2 * k : 2 * k + 2])
+                ax.plot(t, val, color=colour)
+                ax.set_ylabel(label)
+                ax.set_xlabel("t [s] (capture)")
+                ax.grid(alpha=0.3)
+                if k == 1:
+                    ax.set_title(f"reference trajectory of the motion runs: {MOVE_DX * 1e3:.0f} mm along x "
+                                 "(at each mode's y, below)", fontsize=10)
+        r0 = 1
     for i, m in enumerate((1, 2)):
+        maps = {exp: results.get(f"{kind}_mode{m}_{exp}", {}).get("worst_map_nm") for exp in ("exp2", "exp3")}
+        peaks = {exp: max(v) if v else None for exp, v in maps.items()}
         for j, exp in enumerate(("exp2", "exp3")):
-            res = results.get(f"{kind}_mode{m}_{exp}")
-            ax = fig.add_subplot(rows, 2, k0 + 2 * i + j + 1)
-            if res and res.get("worst_map_nm"):
-                centre = (0.0 if kind == "motion" else choices[m]["x_m"], choices[m]["y_m"])
-                label = exp.replace("exp", "Exp. ")
-                draw(ax, res["worst_map_nm"], f"{kind}, mode {m} ({choices[m]['frequency_hz']:.1f} Hz), {label}", centre)
-    fig.tight_layout()
+            ax = fig.add_subplot(grid[r0 + i, 3 * j : 3 * j + 3])
+            if not maps[exp]:
+                ax.set_axis_off()
+                continue
+            y = choices[m]["y_m"]
+            if kind == "motion":
+                centres = [(-MOVE_DX / 2, y), (MOVE_DX / 2, y)]
+            else:
+                centres = [(choices[m]["x_m"], y)]
+            title = f"{kind}, mode {m} ({choices[m]['frequency_hz']:.1f} Hz), {exp.replace('exp', 'Exp. ')}"
+            vmax = peaks[exp]
+            if exp == "exp3" and peaks["exp2"]:
+                if shared_scale:
+                    vmax = peaks["exp2"]
+                    title += "\n(Exp. 2's colour scale)"
+                else:
+                    title += f"\n(own colour scale: {peaks['exp2'] / peaks['exp3']:.0f}× finer than Exp. 2's)"
+            draw(ax, maps[exp], title, centres, vmax)
+    handles = [Line2D([], [], ls="none", marker="o", mfc="0.6", mec="k", label="auxiliary z beam (filled with its value)"),
+               Line2D([], [], color="b", lw=1.5, label="top mirror outline (325 mm)" + (" at the end of the move" if kind == "motion" else ""))]
+    if kind == "motion":
+        handles += [Line2D([], [], color="b", lw=1.5, ls="--", label="top mirror at the start of the move"),
+                    Line2D([], [], color="r", lw=1.5, label="travel of the plate's centre")]
+    fig.legend(handles=handles, loc="lower center", ncol=2, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.045 if kind == "motion" else 0.03, 1, 1))
     fig.savefig(out_dir / name, dpi=110)
     plt.close(fig)

@@ -1,0 +1,50 @@
+"""What `cargo xtask reproduce` prints and draws, on made-up results (no runs): the maps' fill
+stays within the beams' values (no negative worst-case deformation), the figures draw with
+their notes, and a learning trial's label says when it is the error before learning."""
+import numpy as np
+import pytest
+
+from dlpm_cosim import experiments
+
+CHOICES = {1: {"x_m": 0.0, "y_m": -0.02, "frequency_hz": 226.5, "amplifier": 11},
+           2: {"x_m": 0.025, "y_m": -0.025, "frequency_hz": 546.5, "amplifier": 30}}
+
+
+def sharp_map(peak):
+    # a corner-heavy map like mode 1's: a cubic fill undershoots below zero next to the peaks
+    v = np.zeros(25)
+    v[[0, 4, 20, 24]] = peak
+    v[[2, 10, 14, 22]] = 0.0
+    return v
+
+
+def test_the_filled_map_never_leaves_the_range_of_the_beams_values():
+    for values in (sharp_map(6000.0), np.random.default_rng(3).uniform(0, 30, 25)):
+        _, _, filled = experiments.filled_map(values)
+        assert filled.min() >= values.min() and filled.max() <= values.max() + 1e-9
+        # the beams themselves are kept exactly (the 81-point grid has them at every 10th point)
+        assert np.allclose(filled[::20, ::20].ravel(), values)
+
+
+@pytest.mark.parametrize("kind", ["standstill", "motion"])
+@pytest.mark.parametrize("shared", [False, True])
+def test_the_figures_draw_from_results(tmp_path, kind, shared):
+    t = np.arange(2.5, 8.5, 1e-3)
+    results = {}
+    for m in (1, 2):
+        for exp, peak in (("exp2", 6000.0), ("exp3", 150.0)):
+            results[f"{kind}_mode{m}_{exp}"] = {"worst_map_nm": sharp_map(peak).tolist()}
+    results[f"{kind}_mode1_exp1"] = {"t": t.tolist(), "r_x": np.clip((t - 3.5) * 0.05, 0, 0.1).tolist()}
+    experiments.figure(kind, CHOICES, results, tmp_path, shared_scale=shared)
+    name = {"standstill": "fig6_standstill.png", "motion": "fig7_motion.png"}[kind]
+    assert (tmp_path / name).stat().st_size > 50_000
+
+
+def test_learning_trials_are_labelled_and_the_first_is_the_error_before_learning():
+    labels = experiments.trial_labels(3)
+    assert labels[0] == "trial 1, before learning (the paper's controller)"
+    assert labels[1:] == ["trial 2, learned from trial 1", "trial 3, learned from trials 1-2"]
+    t = {"settings": {"learn_trials": 1}, "tracking": {},
+         "learning": {"learn_motion_mode1_exp1": {"trials": [{"peak_error": [12.5e-6, 1e-6, 2e-6], "cpu_s": 1.7}]}}}
+    text = experiments.format_tracking(t)
+    assert "before learning" in text and "12500.0" in text
