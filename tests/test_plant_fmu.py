@@ -8,7 +8,11 @@ the step's initial pose), and the state is restored. So the levitation currents 
 minimum-norm solution (6) of the plant's own M^r at the initial pose.
 """
 import math
+import os
+import pathlib
 import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -184,3 +188,26 @@ def test_bad_config_keys_and_values_are_errors_naming_the_key(dist_dir, tmp_path
             assert any(needle in m for (_, _, m) in s.rec.messages), (needle, s.rec.messages)
         finally:
             s.fmu.freeInstance()
+
+
+def test_at_its_defaults_the_plant_uses_the_tables_shipped_in_its_fmu(dist_dir, tmp_path):
+    # in a fresh process (instances of one process share tables) with an empty cache directory:
+    # the nominal plant must neither read nor build anything there
+    script = f"""
+import sys
+sys.path.insert(0, {str(pathlib.Path(__file__).parent)!r})
+from fmu_util import Slave
+s = Slave({str(dist_dir / "DLPMPlant.fmu")!r}, "plant")
+s.fmu.setDebugLogging(True, [])
+s.init()
+for _, cat, m in s.rec.messages:
+    if cat == "logProgress":
+        print(m)
+"""
+    env = dict(os.environ, DLPM_CACHE_DIR=str(tmp_path / "empty-cache"))
+    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=600)
+    print(out.stdout, out.stderr)
+    assert out.returncode == 0
+    assert "coupling tables loaded from" in out.stdout and "resources" in out.stdout
+    assert "building" not in out.stdout
+    assert not (tmp_path / "empty-cache").exists() or not any((tmp_path / "empty-cache").iterdir())

@@ -42,9 +42,9 @@ pub fn pair_key_of(
 }
 
 /// Hash of everything the final tables depend on: the pair key, the plate spec (mode shapes
-/// Φ_f^I), the magnet errors (`None` or nominal errors: "nominal") and the format version.
-/// Needs no `DirectModel` or `PlateModel` (≈ 0.1 ms: a JSON of the geometry), so an FMU can
-/// name its shipped file without building anything.
+/// Φ_f^I) without its damping ratios, the magnet errors (`None` or nominal errors: "nominal")
+/// and the format version. Needs no `DirectModel` or `PlateModel` (≈ 0.1 ms: a JSON of the
+/// geometry), so an FMU can name its shipped file without building anything.
 pub fn table_key_of(
     geometry: &Geometry,
     quadrature: &Quadrature,
@@ -53,7 +53,15 @@ pub fn table_key_of(
     errors: Option<&MagnetErrors>,
 ) -> Result<u64, String> {
     let pk = pair_key_of(geometry, quadrature, spec)?;
-    let p = serde_json::to_string(plate).map_err(|e| format!("plate spec: {e}"))?;
+    // The damping sets how the modes move, not their shapes, so not the tables. In the key it
+    // gave the plant (ζ = 0.01) and the shipped tables (the plate spec's 0.015) two names for
+    // byte-identical tables: the plant never found the file in its FMU and built its own.
+    let shapes = PlateSpec {
+        damping_ratio: 0.0,
+        damping_ratio_per_mode: Vec::new(),
+        ..plate.clone()
+    };
+    let p = serde_json::to_string(&shapes).map_err(|e| format!("plate spec: {e}"))?;
     let e = match errors {
         Some(e) if !e.is_nominal() => {
             serde_json::to_string(e).map_err(|e| format!("magnet errors: {e}"))?

@@ -4,7 +4,6 @@ use crate::geometry::{Geometry, Layer, Pose};
 use crate::mechanics::plate::{PlateModel, PlateSpec};
 use crate::rng::Rng;
 use nalgebra::Vector3;
-use std::path::Path;
 
 /// Worst |table − direct| / peak per output over `n` random Δ in the grid (a margin of half a
 /// cell inside in x, y); returns (worst ratio per output, Δ of the overall worst).
@@ -455,8 +454,8 @@ fn a_truncated_or_corrupted_cache_is_rejected_and_rebuilt() {
 fn full_range_tables_match_the_direct_model_within_0_2_percent() {
     let (model, plate) = setup();
     let spec = TableSpec::default();
-    // the default tables from target/coupling-cache (built there, ~90 s, when missing)
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/coupling-cache");
+    // the default tables from the one cache of the FMUs and the CLI (built there, ~90 s, when missing)
+    let dir = crate::em::actuation::cache_dir();
     let t0 = std::time::Instant::now();
     let tables =
         CouplingTables::load_or_build(&dir, &model, &plate, &spec, 2, &|s| eprintln!("{s}"))
@@ -558,4 +557,26 @@ fn rotation_neglect_error_is_below_0_3_percent_for_1_mrad_tilt_and_below_5_perce
         let bound = if rot[2] == 0.0 { 3e-3 } else { 5e-2 };
         assert!(max < bound, "{rot:?}: {max} ≥ {bound}");
     }
+}
+
+#[test]
+fn the_table_key_ignores_the_damping_but_not_the_mode_shapes() {
+    let g = Geometry::reference();
+    let q = Quadrature::default();
+    let t = TableSpec::default();
+    let key = |p: &PlateSpec| table_key_of(&g, &q, p, &t, None).unwrap();
+    let base = PlateSpec::default();
+    let damped = PlateSpec {
+        damping_ratio: 0.01,
+        damping_ratio_per_mode: vec![0.02, 0.03],
+        ..base.clone()
+    };
+    assert_ne!(base.damping_ratio, damped.damping_ratio);
+    assert_eq!(key(&base), key(&damped));
+    assert_eq!(key(&base), default_tables_key().unwrap());
+    let stiffer = PlateSpec {
+        modulus_factor: 0.97,
+        ..base.clone()
+    };
+    assert_ne!(key(&base), key(&stiffer));
 }
