@@ -63,3 +63,22 @@ def test_a_learned_feedforward_file_acts_the_same_in_process_and_in_the_controll
     n = len(d)
     np.testing.assert_array_equal(d[:, 1:7], r["qhat"][1 : n + 1] - r["r"][1 : n + 1])
     assert np.abs(r["i"] - plain["i"]).max() > 1e-4  # A: the learned wrench is there
+
+
+def test_the_summary_names_its_window_and_separates_the_transient_and_the_metrology_offset(dlpm_bin):
+    # the README's example: realism on, so the plate starts 0.1 mm from where it is held
+    args = [str(dlpm_bin), "closed-loop", "--x", "0", "--y", "-0.02", "--realism", "--duration", "2.6"]
+    s = json.loads(subprocess.run(args + ["--json"], check=True, capture_output=True, text=True).stdout)
+    assert s["settled_from_s"] == 2.5 and s["settled_samples"] == 1000
+    # the window's peak is the transient at its start; settled, the tracking is at the noise
+    assert s["peak_x_time_s"] == 0.5 and s["peak_error"][0] > 1e-6
+    assert max(s["settled_peak_error"][:3]) < 5e-9 and max(s["settled_rms_error"][:3]) < 1e-9
+    # q - r is the realism's metrology offset (100, 100, 20 um; 50 urad about z) plus what is left
+    offset = np.array([100e-6, 100e-6, 20e-6])
+    assert np.all(np.abs(np.array(s["mean_true_error"][:3]) - offset) < 2e-6), s["mean_true_error"]
+    assert abs(s["mean_true_error"][5] - 50e-6) < 1e-6
+    assert np.all(np.array(s["rms_true_error_about_mean"][:3]) < 0.05 * np.array(s["rms_true_error"][:3]))
+    text = subprocess.run(args, check=True, capture_output=True, text=True).stdout
+    print(text)
+    assert "statistics over the window 0.500–2.600 s" in text
+    assert "settled, from 2.500 s" in text and "start-up transient" in text and "metrology offset" in text

@@ -25,9 +25,13 @@ pub struct ClosedLoopArgs {
     /// Simulated time (s).
     #[arg(long, default_value_t = 1.0)]
     pub duration: f64,
-    /// Start of the evaluation window (s).
+    /// Start of the evaluation window (s); it ends at --duration.
     #[arg(long, default_value_t = 0.5)]
     pub from: f64,
+    /// Start of the settled part of the window (s): the tracking error is also given from here
+    /// on, without the start-up transient (default: the 2.5 s `cargo xtask reproduce` settles).
+    #[arg(long, default_value_t = 2.5)]
+    pub settled: f64,
     /// Controller keys as JSON text (e.g. '{"traj_dx":0.1,"t_move":1.0}'); x_ref, y_ref
     /// default to --x, --y.
     #[arg(long, default_value = "{}")]
@@ -115,7 +119,9 @@ pub fn closed_loop(a: &ClosedLoopArgs) -> Result<String, String> {
         None => None,
     };
     let mut werr = None;
+    let mut parts = Parts::new(a.from, a.settled);
     let mut observe = |s: &Sample| {
+        parts.add(s);
         if let Some(w) = trace.as_mut() {
             let mut line = format!("{}", s.t);
             for k in 0..6 {
@@ -142,8 +148,21 @@ pub fn closed_loop(a: &ClosedLoopArgs) -> Result<String, String> {
     if let Some(e) = werr {
         return Err(format!("--trace: {e}"));
     }
+    let p = parts.finish();
     if a.json {
-        return serde_json::to_string_pretty(&s).map_err(|e| e.to_string());
+        let mut v = serde_json::to_value(&s).map_err(|e| e.to_string())?;
+        let extra = serde_json::json!({
+            "settled_from_s": a.settled,
+            "settled_samples": p.settled_samples,
+            "settled_rms_error": p.settled_rms,
+            "settled_peak_error": p.settled_peak,
+            "mean_true_error": p.true_mean,
+            "rms_true_error_about_mean": p.true_rms_about_mean,
+        });
+        if let (Some(m), serde_json::Value::Object(e)) = (v.as_object_mut(), extra) {
+            m.extend(e);
+        }
+        return serde_json::to_string_pretty(&v).map_err(|e| e.to_string());
     }
     let nm = |v: &[f64]| {
         v.iter()
@@ -152,21 +171,49 @@ pub fn closed_loop(a: &ClosedLoopArgs) -> Result<String, String> {
             .join(" ")
     };
     let mut o = format!(
-        "closed loop {:.3} s, window from {:.3} s{}\n",
+        "closed loop {:.3} s; statistics over the window {:.3}–{:.3} s (--from to --duration, {} samples){}\n",
         s.duration_s,
         s.from_s,
+        s.duration_s,
+        p.window_samples,
         s.error
             .as_ref()
             .map(|e| format!(" — STOPPED: {e}"))
             .unwrap_or_default()
     );
-    o += &format!("  rms q̂−r  [nm, nrad]: {}\n", nm(&s.rms_error));
+    o += "  tracking error q̂ − r, as the controller measures it, x y z χ ψ ζ [nm, nrad]:\n";
+    o += &format!("    rms  {}\n", nm(&s.rms_error));
     o += &format!(
-        "  peak q̂−r [nm, nrad]: {} (x peak at {:.4} s)\n",
+        "    peak {} (x peak at {:.4} s)\n",
         nm(&s.peak_error),
         s.peak_x_time_s
     );
-    o += &format!("  rms q−r  [nm, nrad]: {}\n", nm(&s.rms_true_error));
+    if p.settled_samples > 0 {
+        o += &format!(
+            "    settled, from {:.3} s (--settled): rms {} / peak {}\n",
+            a.settled,
+            nm(&p.settled_rms),
+            nm(&p.settled_peak)
+        );
+    }
+    if a.realism && !a.start_at_set_point {
+        o += "    start-up transient: the plate starts at --x, --y in the stator frame, not where \
+              the controller holds it\n    (the metrology offset below); the loop pulls it over in \
+              ~1 s (slowest pole τ ≈ 0.17 s), so a window from\n    before that peaks at its \
+              start and its rms is mostly the transient (the settled part, a later --from or\n    \
+              --start-at-set-point leave it out)\n";
+    }
+    o += "  true pose q − r in the stator frame, x y z χ ψ ζ [nm, nrad]:\n";
+    o += &format!(
+        "    mean {}{}\n",
+        nm(&p.true_mean),
+        if a.realism {
+            " (the realism's metrology offset, which the controller does not know: it holds q̂ = r in its assumed frame)"
+        } else {
+            ""
+        }
+    );
+    o += &format!("    rms about the mean {}\n", nm(&p.true_rms_about_mean));
     let f3 = |v: &[f64]| {
         v.iter()
             .map(|e| format!("{e:.3}"))
@@ -193,4 +240,78 @@ pub fn closed_loop(a: &ClosedLoopArgs) -> Result<String, String> {
             .collect::<Vec<_>>()
     );
     Ok(o)
+}
+
+/// The window's parts the summary of the library does not split: the settled part of the
+/// tracking error and the true error's mean (a constant offset) apart from its fluctuation.
+struct Parts {
+    from_s: f64,
+    settled_s: f64,
+    window: usize,
+    settled: usize,
+    settled_sq: [f64; 6],
+    settled_peak: [f64; 6],
+    // Welford: mean and sum of squared deviations of q − r (an offset of ~1e-4 m with nm
+    // fluctuations: a plain sum of squares would cancel them)
+    true_mean: [f64; 6],
+    true_m2: [f64; 6],
+}
+
+/// [`Parts`] at the end of the run, m and rad.
+struct PartsSummary {
+    window_samples: usize,
+    settled_samples: usize,
+    settled_rms: [f64; 6],
+    settled_peak: [f64; 6],
+    true_mean: [f64; 6],
+    true_rms_about_mean: [f64; 6],
+}
+
+impl Parts {
+    fn new(from_s: f64, settled_s: f64) -> Self {
+        Parts {
+            from_s,
+            settled_s,
+            window: 0,
+            settled: 0,
+            settled_sq: [0.0; 6],
+            settled_peak: [0.0; 6],
+            true_mean: [0.0; 6],
+            true_m2: [0.0; 6],
+        }
+    }
+
+    fn add(&mut self, s: &Sample) {
+        if s.t < self.from_s {
+            return;
+        }
+        self.window += 1;
+        let q = &s.plant.outputs().q_r;
+        for a in 0..6 {
+            let e = q[a] - s.ctrl.r[a];
+            let d = e - self.true_mean[a];
+            self.true_mean[a] += d / self.window as f64;
+            self.true_m2[a] += d * (e - self.true_mean[a]);
+        }
+        if s.t >= self.settled_s {
+            self.settled += 1;
+            for a in 0..6 {
+                let e = s.ctrl.qhat[a] - s.ctrl.r[a];
+                self.settled_sq[a] += e * e;
+                self.settled_peak[a] = self.settled_peak[a].max(e.abs());
+            }
+        }
+    }
+
+    fn finish(&self) -> PartsSummary {
+        let rms = |sq: &[f64; 6], n: usize| sq.map(|v| (v / n.max(1) as f64).sqrt());
+        PartsSummary {
+            window_samples: self.window,
+            settled_samples: self.settled,
+            settled_rms: rms(&self.settled_sq, self.settled),
+            settled_peak: self.settled_peak,
+            true_mean: self.true_mean,
+            true_rms_about_mean: rms(&self.true_m2, self.window),
+        }
+    }
 }
