@@ -18,9 +18,9 @@
 //! `valgrind --tool=callgrind --callgrind-out-file=/tmp/cg.N target/release/deps/controller-* --bench`
 //! with N = 0 and 2000, then (Ir(2000) − Ir(0))/2000 (`callgrind_annotate` prints Ir).
 //!
-//! Needs the nominal tables: loaded from `$DLPM_CACHE_DIR` (`target/dlpm-cache` under xtask),
+//! Needs the nominal tables: loaded from the cache directory (`$DLPM_CACHE_DIR`, else `~/.cache/dlpm`),
 //! built there on the first run (~90 s).
-//! Run: `DLPM_CACHE_DIR=$PWD/target/dlpm-cache cargo bench -p dlpm --bench controller`.
+//! Run: `cargo bench -p dlpm --bench controller`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dlpm::control::controller::{Controller, ControllerConfig, ControllerOutputs, NominalModel};

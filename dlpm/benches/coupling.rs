@@ -2,9 +2,9 @@
 //! per ampere of one coil at a relative position Δ (eqs. (2), (9)), C¹ cubic Hermite in a 3-D
 //! grid. The plant and the controller need 40 per 100 µs step.
 //!
-//! The table is the FULL default one (2 × 16.8 MB), loaded from the cache directory
-//! `$DLPM_COUPLING_CACHE` (default `target/coupling-cache`, where
-//! `dlpm coupling --build-tables target/coupling-cache` puts it), built there (~90 s) if missing.
+//! The table is the FULL default one (2 × 16.8 MB), loaded from the one cache directory of the
+//! FMUs and the CLI (`dlpm::em::actuation::cache_dir`: `$DLPM_CACHE_DIR`, else
+//! `~/.cache/dlpm`; where `dlpm coupling --build-tables` puts it), built there (~90 s) if missing.
 //! Positions are uniform random over the whole grid and every iteration takes the next ones from
 //! a pool of 2^16, so that each lookup touches lines that are not in L1/L2 from the previous
 //! iteration: cache misses are counted, not hidden by a repeated position.
@@ -23,11 +23,7 @@ fn bench(c: &mut Criterion) {
     let geometry = Geometry::reference();
     let direct = DirectModel::new(&geometry, Quadrature::default()).expect("direct model");
     let plate = PlateModel::new(&PlateSpec::default()).expect("plate model");
-    let dir = std::env::var_os("DLPM_COUPLING_CACHE")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| {
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/coupling-cache")
-        });
+    let dir = dlpm::em::actuation::cache_dir();
     let key = dlpm::em::coupling::table_key(&direct, &plate, &TableSpec::default()).expect("key");
     if !CouplingTables::cache_path(&dir, key).exists() {
         eprintln!("coupling bench: no cached default tables in {dir:?}: building them (~90 s)");

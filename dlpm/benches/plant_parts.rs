@@ -11,7 +11,7 @@
 //! - `plate_model_new`: the plate's Ritz eigen solve (`PlateModel::new`), uncached;
 //! - printed: `Plant::new` (first, later), `NominalModel::reference`, `Controller::new`.
 //!
-//! Run: `DLPM_CACHE_DIR=$PWD/target/dlpm-cache cargo bench -p dlpm --bench plant_parts`.
+//! Run: `cargo bench -p dlpm --bench plant_parts`.
 
 mod common;
 

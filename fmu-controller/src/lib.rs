@@ -16,7 +16,8 @@
 //! reads at t + h, i.e. they act on the plant one communication step later.
 //!
 //! Tables: the nominal coupling tables from `resources/` when shipped, else from (or built
-//! into, ~90 s, logged in `logProgress`) the cache directory `$DLPM_CACHE_DIR`; loaded once per
+//! into, ~90 s, logged in `logProgress`) the cache directory (`$DLPM_CACHE_DIR`, else
+//! `~/.cache/dlpm`); loaded once per
 //! process and shared by all instances.
 
 use dlpm::control::controller::{

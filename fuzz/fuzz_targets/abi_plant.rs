@@ -1,5 +1,5 @@
 //! Fuzz target: DLPMPlant.fmu's FMI 2.0 C ABI (see `dlpm_fuzz`). Needs the default coupling
-//! tables in `DLPM_CACHE_DIR` (the runner sets it), else the first instantiation builds them.
+//! tables in the cache directory (`DLPM_CACHE_DIR`, else `~/.cache/dlpm`), else the first instantiation builds them.
 #![no_main]
 
 use dlpm_fuzz::{api, assert_same, canonical_run, fuzz_one, keep_alive, Api, Kind, Model, Policy};

@@ -3,10 +3,9 @@ use crate::em::force::{DirectModel, Quadrature};
 use crate::geometry::{Geometry, Layer};
 use crate::mechanics::plate::{PlateModel, PlateSpec};
 use crate::rng::Rng;
-use std::path::Path;
 
 /// Min and median over repetitions of 40 lookups on the full cached default table
-/// (`dlpm coupling --build-tables target/coupling-cache` first): the min filters out the
+/// (`dlpm coupling --build-tables` first, into the one cache directory): the min filters out the
 /// other users of a shared machine. `cargo test --release -p dlpm --lib coupling::timing -- --ignored --nocapture`
 #[test]
 #[ignore]
@@ -14,7 +13,7 @@ fn lookup_timing_on_the_full_default_table() {
     let g = Geometry::reference();
     let model = DirectModel::new(&g, Quadrature::default()).unwrap();
     let plate = PlateModel::new(&PlateSpec::default()).unwrap();
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/coupling-cache");
+    let dir = crate::em::actuation::cache_dir();
     let t = CouplingTables::load_or_build(&dir, &model, &plate, &TableSpec::default(), 2, &|s| {
         eprintln!("{s}")
     })
