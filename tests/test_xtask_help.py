@@ -1,0 +1,29 @@
+"""`cargo xtask reproduce` checks its options itself, before building, and then hands them to
+`python/reproduce.py`: the two lists must be the same, or an option would pass xtask's check
+and fail in the script after the build (or the script's option would be refused by xtask).
+DLPM_XTASK is the xtask binary (`cargo xtask test` sets it)."""
+import os
+import pathlib
+import re
+import subprocess
+import sys
+
+import pytest
+
+REPO = pathlib.Path(__file__).resolve().parent.parent
+
+
+def options(text):
+    return set(re.findall(r"(?m)^\s+(--[a-z][a-z-]*)", text))
+
+
+def test_reproduce_help_of_xtask_lists_exactly_the_scripts_options():
+    xtask = os.environ.get("DLPM_XTASK")
+    if not xtask:
+        pytest.fail("DLPM_XTASK not set: run through `cargo xtask test`")
+    mine = subprocess.run([xtask, "reproduce", "--help"], capture_output=True, text=True, check=True).stdout
+    script = subprocess.run([sys.executable, str(REPO / "python" / "reproduce.py"), "--help"],
+                            capture_output=True, text=True, check=True).stdout
+    theirs = options(script) - {"--help"}
+    print(sorted(options(mine)), sorted(theirs))
+    assert options(mine) == theirs
