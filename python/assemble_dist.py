@@ -2,7 +2,8 @@
 
 Writes DIST/dlpm.ssp (SSP 1.0: SystemStructure.ssd + both FMUs, `assemble.make_ssp`) and
 DIST/DLPMSystem.fmu (fmpy container FMU of the pair, `assemble.make_container`, exposing the
-recorded outputs and every non-string parameter as `plant.NAME` / `controller.NAME`), and, with
+outputs of `assemble.CONTAINER_OUTPUTS` and every parameter, `config` included, as
+`plant.NAME` / `controller.NAME`), and, with
 `--examples DIR`, DIR/dlpm.ssp (a hard link to the dist file where the file system allows,
 else a copy: examples/dlpm.ssp is where examples/README.md points users). Prints what it wrote
 and the time it took.
