@@ -286,11 +286,12 @@ impl Parts {
             return;
         }
         self.window += 1;
+        let n = self.window as f64;
         let q = &s.plant.outputs().q_r;
-        for a in 0..6 {
-            let e = q[a] - s.ctrl.r[a];
+        for (a, (qa, ra)) in q.iter().zip(&s.ctrl.r).enumerate() {
+            let e = qa - ra;
             let d = e - self.true_mean[a];
-            self.true_mean[a] += d / self.window as f64;
+            self.true_mean[a] += d / n;
             self.true_m2[a] += d * (e - self.true_mean[a]);
         }
         if s.t >= self.settled_s {
