@@ -390,11 +390,9 @@ fn test() -> Result<(), String> {
         )
         // `dlpm modes --shapes` draws with this Python's matplotlib.
         .env("DLPM_PYTHON", &py)
-        // tests/test_xtask_help.py compares `reproduce --help` with the script's options
-        .env(
-            "DLPM_XTASK",
-            std::env::current_exe().map_err(|e| format!("the xtask binary: {e}"))?,
-        )
+        // tests/test_xtask_help.py compares `reproduce --help` with the script's options. Not
+        // current_exe(): the build above (`--bins`) replaced this running binary's file.
+        .env("DLPM_XTASK", target_dir().join("debug/xtask"))
         .status()
         .map_err(|e| format!("cannot run pytest: {e}"))?;
     if !st.success() {
