@@ -2,7 +2,8 @@
 
 Writes DIST/dlpm.ssp (SSP 1.0: SystemStructure.ssd + both FMUs, `assemble.make_ssp`) and
 DIST/DLPMSystem.fmu (fmpy container FMU of the pair, `assemble.make_container`, exposing the
-recorded outputs and every non-string parameter as `plant.NAME` / `controller.NAME`), and, with
+outputs of `assemble.CONTAINER_OUTPUTS` and every parameter, `config` included, as
+`plant.NAME` / `controller.NAME`), and, with
 `--examples DIR`, DIR/dlpm.ssp (a hard link to the dist file where the file system allows,
 else a copy: examples/dlpm.ssp is where examples/README.md points users). Prints what it wrote
 and the time it took.
@@ -16,8 +17,7 @@ import shutil
 import sys
 import time
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from dlpm_cosim import assemble  # noqa: E402
+from dlpm_cosim import assemble
 
 
 def main():
