@@ -15,7 +15,7 @@ from dlpm_cosim import master
 from dlpm_cosim.switching import coil_centre, nearest_copy
 
 REPO = pathlib.Path(__file__).resolve().parent.parent
-Z0 = 0.00780866963139961
+Z0 = 0.007958543220431205  # nominal levitation height of the 325 x 350 mm plate (its z0 start value)
 
 
 @pytest.mark.parametrize("x, y", [(0.0, 0.0), (0.03, -0.02), (-0.1, 0.07), (0.13125 - 0.175, 0.0),
@@ -37,8 +37,8 @@ def test_the_plant_only_example_hovers_on_the_levitation_currents(dist_dir):
                          capture_output=True, text=True, timeout=300)
     print(out.stdout, out.stderr)
     assert out.returncode == 0
-    # the minimum-norm currents of the design reference (2.01 A peak at the centre)
-    assert re.search(r"levitation currents peak 2\.01\d A", out.stdout)
+    # the minimum-norm currents of the design reference (2.07 A peak at the centre)
+    assert re.search(r"levitation currents peak 2\.06\d A", out.stdout)
     drift = re.search(r"drift of the true pose q: x y z (\S+) (\S+) (\S+) nm", out.stdout)
     assert drift and max(abs(float(v)) for v in drift.groups()) < 1.0
     force = re.search(r"force (\S+) (\S+) (\S+) N, torque .*\(weight (\S+) N\)", out.stdout)

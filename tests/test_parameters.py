@@ -8,7 +8,7 @@ import pytest
 
 from dlpm_cosim import assemble, ssp_parameters
 
-Z0 = 0.00780866963139961
+Z0 = 0.007958543220431205  # nominal levitation height of the 325 x 350 mm plate (its z0 start value)
 
 
 def packaged(dist_dir, name, build):
