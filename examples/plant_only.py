@@ -8,7 +8,8 @@ From the repository root, after `cargo xtask dist` (or `cargo xtask test`):
     .venv/bin/python examples/plant_only.py [--plant dist/DLPMPlant.fmu] [--x 0.02] [--y -0.01] [--time 0.05]
 
 Steps: 1. the plant at (x, y) at the nominal 1 mm air gap, its `sel[1..40]` from
-`dlpm_cosim.switching.nearest_copy`; 2. the wrench per ampere of each amplifier, measured
+`dlpm_cosim.switching.nearest_copy` (the coil array's rule, asked of the `dlpm` tool that
+`cargo xtask dist` builds); 2. the wrench per ampere of each amplifier, measured
 through the FMU (one step with 1 A, read the output `W`, restore the saved FMU state); 3. the
 plate's mass from one step with and one without a known force; 4. the currents that carry the
 weight with the least ‖i‖₂; 5. `--time` seconds holding them, then the readings. Without
