@@ -1,7 +1,10 @@
 """Standstill mode 4, Exp. 2 and 3, with S_f = [I_4 0] (the paper's, `nf_ctrl` 4) and with
-mode 5 added (`nf_ctrl` 5): the figures behind docs/results.md section 2 ("Mode 4 keeps 24 %").
-A disturbance at mode 4's 1050 Hz also drives the uncontrolled mode 5 (1107 Hz) near resonance;
-controlling mode 5 too removes that. 2 s captures (the runs of `reproduce` record 6 s).
+mode 5 added (`nf_ctrl` 5), for the strongest disturbance amplifier and for the selective one
+`reproduce` uses (`--max-leak`): the figures behind docs/results.md ("Mode 4 and the
+uncontrolled mode 5"). With the strongest amplifier, the overactuation feedforward's
+compensating currents drive the uncontrolled mode 5 (1107 Hz) near mode 4's 1050 Hz;
+the selective amplifier, or controlling mode 5 too, removes that. 2 s captures (the runs of
+`reproduce` record 6 s).
 
     .venv/bin/python python/mode4_next_mode.py dist target/release/dlpm [--nominal]
 """
@@ -18,6 +21,16 @@ def main():
     ap.add_argument("--out", default="out/mode4", help="traces folder")
     a = ap.parse_args()
     orig = experiments.scenario
+    for leak in (float("inf"), experiments.MAX_LEAK):
+        experiments.MAX_LEAK, before = leak, experiments.MAX_LEAK
+        c = experiments.modal_choice(a.dlpm_bin)[4]
+        print(f"max leak {leak}: plate at ({c['x_m']}, {c['y_m']}) m, amplifier {c['amplifier']}, "
+              f"{c['modal_force_per_a']:.3f} per A, predicted leak {c['leak_ratio']:.3f}")
+        run(a, orig)
+        experiments.MAX_LEAK = before
+
+
+def run(a, orig):
     for nf in (4, 5):
         def scenario(*args, nf=nf, **kw):
             plant, ctrl = orig(*args, **kw)

@@ -66,9 +66,19 @@ def modes_of(results, kind):
     return tuple(m for m in MODES[kind] if any(k.startswith(f"{kind}_mode{m}_") for k in results))
 
 
-def modal_choice(dlpm_bin, half_range=0.05, step=0.005):
+# Selectivity bound of the disturbance amplifier's choice (`dlpm coupling --modal-choice
+# --max-leak`): in Exp. 3 the uncontrolled modes may answer with at most this fraction of the
+# driven mode's Exp. 2 response on the auxiliary beams (predicted from the model; docs/design.md
+# §6). `float("inf")` takes the strongest amplifier whatever it leaks.
+MAX_LEAK = 0.05
+
+
+def modal_choice(dlpm_bin, half_range=0.05, step=0.005, max_leak=None):
+    """Per mode the plate position and disturbance amplifier (`dlpm coupling --modal-choice`)."""
+    leak = MAX_LEAK if max_leak is None else max_leak
     out = subprocess.run(
-        [str(dlpm_bin), "coupling", "--modal-choice", "--half-range", str(half_range), "--step", str(step), "--json"],
+        [str(dlpm_bin), "coupling", "--modal-choice", "--half-range", str(half_range), "--step", str(step),
+         "--max-leak", str(leak), "--json"],
         check=True, capture_output=True, text=True,
     )
     return {m["mode"]: m for m in json.loads(out.stdout)["modes"]}

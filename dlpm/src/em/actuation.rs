@@ -304,8 +304,8 @@ impl Actuation {
     }
 }
 
-/// The plate position and amplifier with the largest modal force per ampere on one mode
-/// (docs/design.md §6: the experiments' disturbance coil, computed rather than hard-coded).
+/// The plate position and amplifier chosen to drive one mode (docs/design.md §6: the
+/// experiments' disturbance coil, computed rather than hard-coded).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ModalChoice {
     /// Flexible mode, 1-based.
@@ -316,8 +316,105 @@ pub struct ModalChoice {
     /// Amplifier 1..n_c and the quadrant its coil copy is in at that position (§3.2 switching).
     pub amplifier: usize,
     pub quadrant: usize,
-    /// Modal force per ampere on the mode, Φ_f,modeᵀ M^M column (signed).
+    /// Modal force per ampere on the mode, Φ_f,modeᵀ M^M column (signed), N/(A·√kg).
     pub modal_force_per_a: f64,
+    /// With a [`Selectivity`]: the steady-state response on the auxiliary beams, at the mode's
+    /// own frequency, of the modes the controller does not control, relative to the mode's own
+    /// response (both RMS over the beams); 0 without one.
+    #[serde(default)]
+    pub leak_ratio: f64,
+}
+
+/// What an experimenter asks of a disturbance actuator beyond strength: that the experiment
+/// can show what the commutation does to the driven mode. A sine of frequency ω_m and unit
+/// amplitude in amplifier k (Exp. 2) puts the modal forces Γ_{6+j,k} on the plate; with the
+/// overactuation feedforward (Exp. 3, eq. (13)) the other amplifiers add the minimum-norm
+/// currents that cancel the wrench and the controlled modes' share (S_f = [I 0]), and whatever
+/// those currents put into the uncontrolled modes j > n_f^c stays. Per mode (mass-normalised,
+/// eq. (3)) a force f_j gives q_j = f_j / (ω_j² − ω_m² + 2iζ_j ω_j ω_m), seen on auxiliary beam b
+/// as Σ_j Φ_j(b) q_j. The leak ratio is the uncontrolled modes' response in Exp. 3 over the
+/// driven mode's in Exp. 2 (RMS over the beams): it bounds the reduction of eq. (15) near
+/// 100 % · (1 − leak ratio). With modes 4 and 5 5.4 % apart the strongest amplifier for mode 4
+/// leaks 0.2–0.3 through mode 5 (measured reduction 76 %), so the strongest one is not always
+/// the one to use.
+#[derive(Clone, Copy, Debug)]
+pub struct Selectivity<'a> {
+    /// The model plate (the one the controller assumes).
+    pub plate: &'a PlateModel,
+    /// (x, y) of the auxiliary beams in the metrology frame, m.
+    pub aux_xy_m: &'a [[f64; 2]],
+    /// n_f^c: the modes 1..=n_controlled are controlled (S_f = [I 0], eq. (13)).
+    pub n_controlled: usize,
+    /// Candidates with a leak ratio at most this are chosen by strength; if none is, the most
+    /// selective one is taken.
+    pub max_leak_ratio: f64,
+}
+
+impl Selectivity<'_> {
+    /// Leak ratio of amplifier `k` driving `mode` with the plate's centre of mass at (x, y), no
+    /// rotation: `gamma` is Γ (n_out rows, one column per amplifier, column-major), `solver` a
+    /// workspace for 6 + n_controlled rows.
+    pub fn leak_ratio(
+        &self,
+        gamma: &[f64],
+        n_out: usize,
+        k: usize,
+        mode: usize,
+        (x, y): (f64, f64),
+        solver: &mut crate::control::commutation::MinNormSolver,
+    ) -> Result<f64, String> {
+        use faer::MatRef;
+        let p = self.plate;
+        let n_amp = gamma.len() / n_out;
+        let nf = p.n_flexible().min(n_out - N_WRENCH);
+        let rows = N_WRENCH + self.n_controlled;
+        let g = MatRef::from_column_major_slice_with_stride(gamma, n_out, n_amp, n_out);
+        let own_col = &gamma[k * n_out..(k + 1) * n_out];
+        let demand: Vec<f64> = own_col[..rows].iter().map(|v| -v).collect();
+        let mut ic = vec![0.0; n_amp];
+        crate::control::commutation::overactuated(
+            solver,
+            g.subrows(0, rows),
+            Some(k),
+            &demand,
+            &mut ic,
+        )?;
+        // Exp. 3's modal forces per A of disturbance: its own column plus the compensation.
+        let mut f: Vec<f64> = own_col[N_WRENCH..N_WRENCH + nf].to_vec();
+        for (col, i) in gamma.chunks_exact(n_out).zip(&ic) {
+            for (fj, gj) in f.iter_mut().zip(&col[N_WRENCH..N_WRENCH + nf]) {
+                *fj += gj * i;
+            }
+        }
+        let w = p.omega_rad_s[mode - 1];
+        let h = |j: usize, fj: f64| {
+            let wj = p.omega_rad_s[j];
+            let (re, im) = (wj * wj - w * w, 2.0 * p.zeta[j] * wj * w);
+            let d = re * re + im * im;
+            (fj * re / d, -fj * im / d)
+        };
+        let (z_top, _) = p.top_and_bottom_z_t_m();
+        let mut phi = vec![0.0; crate::mechanics::plate::MAX_MODES];
+        let (mut own, mut leak) = (0.0, 0.0);
+        let own_q = h(mode - 1, own_col[N_WRENCH + mode - 1]);
+        for b in self.aux_xy_m {
+            p.mode_component([b[0] - x, b[1] - y, z_top], 2, &mut phi);
+            let (mut lr, mut li) = (0.0, 0.0);
+            for (j, fj) in f.iter().enumerate().skip(self.n_controlled) {
+                let q = h(j, *fj);
+                lr += phi[j] * q.0;
+                li += phi[j] * q.1;
+            }
+            let (or, oi) = (phi[mode - 1] * own_q.0, phi[mode - 1] * own_q.1);
+            own += or * or + oi * oi;
+            leak += lr * lr + li * li;
+        }
+        Ok(if own > 0.0 {
+            (leak / own).sqrt()
+        } else {
+            f64::INFINITY
+        })
+    }
 }
 
 /// Searches `positions` (x, y of the centre of mass, m; nominal levitation height, no rotation)
@@ -329,12 +426,47 @@ pub fn strongest_modal_coupling(
     mode: usize,
     positions: &[(f64, f64)],
 ) -> Result<ModalChoice, String> {
+    modal_coupling_choice(act, tables, geometry, mode, positions, None)
+}
+
+/// [`strongest_modal_coupling`], and with `selectivity` among the candidates whose leak ratio
+/// is within its bound (the most selective one if none is).
+pub fn modal_coupling_choice(
+    act: &Actuation,
+    tables: &CouplingTables,
+    geometry: &crate::geometry::Geometry,
+    mode: usize,
+    positions: &[(f64, f64)],
+    selectivity: Option<&Selectivity>,
+) -> Result<ModalChoice, String> {
     let n = act.n_out();
     if mode == 0 || N_WRENCH + mode > n {
         return Err(format!("mode: expected 1..={}, got {mode}", n - N_WRENCH));
     }
+    if let Some(s) = selectivity {
+        if mode > s.plate.n_flexible() {
+            return Err(format!(
+                "mode: expected 1..={} (the plate's modes), got {mode}",
+                s.plate.n_flexible()
+            ));
+        }
+        if s.max_leak_ratio.is_nan() || s.max_leak_ratio < 0.0 {
+            return Err(format!(
+                "max_leak_ratio: expected >= 0, got {}",
+                s.max_leak_ratio
+            ));
+        }
+    }
     let mut gamma = vec![0.0; n * act.n_amplifiers()];
-    let mut best: Option<ModalChoice> = None;
+    let mut solver = selectivity.map(|s| {
+        crate::control::commutation::MinNormSolver::new(
+            N_WRENCH + s.n_controlled,
+            act.n_amplifiers(),
+        )
+    });
+    // (within the bound, choice): a selective candidate beats any unselective one; among
+    // selective ones the stronger wins, among unselective ones the less leaky.
+    let mut best: Option<(bool, ModalChoice)> = None;
     for &(x, y) in positions {
         let pose = geometry.nominal_pose(x, y);
         let sel: Vec<i32> = geometry
@@ -347,22 +479,38 @@ pub fn strongest_modal_coupling(
             .map_err(|e| format!("position ({x}, {y}) m: {e}"))?;
         for k in 0..act.n_amplifiers() {
             let v = gamma[k * n + N_WRENCH + mode - 1];
-            if best
-                .as_ref()
-                .is_none_or(|b| v.abs() > b.modal_force_per_a.abs())
-            {
-                best = Some(ModalChoice {
-                    mode,
-                    x_m: x,
-                    y_m: y,
-                    amplifier: k + 1,
-                    quadrant: sel[k] as usize,
-                    modal_force_per_a: v,
-                });
+            let leak = match (selectivity, solver.as_mut()) {
+                (Some(s), Some(solver)) => s.leak_ratio(&gamma, n, k, mode, (x, y), solver)?,
+                _ => 0.0,
+            };
+            let ok = selectivity.is_none_or(|s| leak <= s.max_leak_ratio);
+            let better = match &best {
+                None => true,
+                Some((bok, b)) => match (ok, *bok) {
+                    (true, false) => true,
+                    (false, true) => false,
+                    (true, true) => v.abs() > b.modal_force_per_a.abs(),
+                    (false, false) => leak < b.leak_ratio,
+                },
+            };
+            if better {
+                best = Some((
+                    ok,
+                    ModalChoice {
+                        mode,
+                        x_m: x,
+                        y_m: y,
+                        amplifier: k + 1,
+                        quadrant: sel[k] as usize,
+                        modal_force_per_a: v,
+                        leak_ratio: leak,
+                    },
+                ));
             }
         }
     }
-    best.ok_or_else(|| "positions: expected at least one".into())
+    best.map(|(_, c)| c)
+        .ok_or_else(|| "positions: expected at least one".into())
 }
 
 #[cfg(test)]

@@ -332,15 +332,18 @@ pub fn build_tables(args: &EmArgs, dir: &std::path::Path, as_json: bool) -> Resu
     }
 }
 
-/// `dlpm coupling --modal-choice [--half-range M] [--step M] [--json]`: per flexible mode the
-/// plate position and amplifier with the strongest modal coupling (`actuation::strongest_modal_coupling`).
+/// `dlpm coupling --modal-choice [--half-range M] [--step M] [--controlled N] [--max-leak R]
+/// [--json]`: per flexible mode the plate position and amplifier with the strongest modal
+/// coupling among the selective ones (`actuation::modal_coupling_choice`).
 pub fn modal_choice(
     args: &EmArgs,
     half_range_m: f64,
     step_m: f64,
+    n_controlled: usize,
+    max_leak: f64,
     as_json: bool,
 ) -> Result<String, String> {
-    use dlpm::em::actuation::{load_tables, strongest_modal_coupling, Actuation};
+    use dlpm::em::actuation::{load_tables, modal_coupling_choice, Actuation, Selectivity};
     use dlpm::em::coupling::TableSpec;
     use dlpm::mechanics::plate::{PlateModel, PlateSpec};
     if !(half_range_m.is_finite() && half_range_m >= 0.0) {
@@ -350,6 +353,11 @@ pub fn modal_choice(
     }
     if !(step_m.is_finite() && step_m > 0.0) {
         return Err(format!("--step: expected a finite value > 0, got {step_m}"));
+    }
+    if max_leak.is_nan() || max_leak < 0.0 {
+        return Err(format!(
+            "--max-leak: expected a value >= 0 (or inf), got {max_leak}"
+        ));
     }
     let g = args.geometry()?;
     let model = DirectModel::new(&g, Quadrature::with_order(args.order))?;
@@ -369,9 +377,27 @@ pub fn modal_choice(
         .flat_map(|i| (-n..=n).map(move |j| (i as f64 * step_m, j as f64 * step_m)))
         .collect();
     let f = plate.frequencies_hz();
+    if n_controlled > plate.n_flexible() {
+        return Err(format!(
+            "--controlled: expected 0..={}, got {n_controlled}",
+            plate.n_flexible()
+        ));
+    }
+    let layout = dlpm::metrology::sensors::SensorLayout::default();
+    let aux: Vec<[f64; 2]> = layout
+        .aux_y_m
+        .iter()
+        .flat_map(|y| layout.aux_x_m.iter().map(move |x| [*x, *y]))
+        .collect();
+    let sel = Selectivity {
+        plate: &plate,
+        aux_xy_m: &aux,
+        n_controlled,
+        max_leak_ratio: max_leak,
+    };
     let mut choices = Vec::new();
     for mode in 1..=plate.n_flexible() {
-        let c = strongest_modal_coupling(&act, &tables, &g, mode, &positions)?;
+        let c = modal_coupling_choice(&act, &tables, &g, mode, &positions, Some(&sel))?;
         choices.push((c, f[mode - 1]));
     }
     if as_json {
@@ -380,23 +406,25 @@ pub fn modal_choice(
             .map(|(c, fh)| {
                 json!({"mode": c.mode, "frequency_hz": fh, "x_m": c.x_m, "y_m": c.y_m,
                        "amplifier": c.amplifier, "quadrant": c.quadrant,
-                       "modal_force_per_a": c.modal_force_per_a})
+                       "modal_force_per_a": c.modal_force_per_a, "leak_ratio": c.leak_ratio})
             })
             .collect();
         return serde_json::to_string_pretty(&json!({
             "half_range_m": half_range_m, "step_m": step_m, "candidates": positions.len(),
+            "controlled": n_controlled, "max_leak": if max_leak.is_finite() { json!(max_leak) } else { json!("inf") },
             "modes": modes,
         }))
         .map_err(|e| e.to_string());
     }
     let mut out = format!(
-        "strongest modal coupling over {} positions (±{half_range_m} m, step {step_m} m):\n",
+        "strongest modal coupling over {} positions (±{half_range_m} m, step {step_m} m) with the \
+         modes above {n_controlled} leaking at most {max_leak}:\n",
         positions.len()
     );
     for (c, fh) in &choices {
         out.push_str(&format!(
-            "mode {} ({fh:.1} Hz): plate at ({:.3}, {:.3}) m, amplifier {} (quadrant {}), {:.4e} per A\n",
-            c.mode, c.x_m, c.y_m, c.amplifier, c.quadrant, c.modal_force_per_a
+            "mode {} ({fh:.1} Hz): plate at ({:.3}, {:.3}) m, amplifier {} (quadrant {}), {:.4e} per A, leak {:.3}\n",
+            c.mode, c.x_m, c.y_m, c.amplifier, c.quadrant, c.modal_force_per_a, c.leak_ratio
         ));
     }
     Ok(out)

@@ -63,10 +63,18 @@ enum Command {
         build_tables: Option<Option<std::path::PathBuf>>,
         /// Per flexible mode, the plate position (nominal levitation, on a grid of `--step` within
         /// ±`--half-range` of the stator centre) and the amplifier with the largest modal force
-        /// per ampere: the experiments' disturbance coil (docs/design.md §6). Uses the nominal tables
-        /// (cache directory `DLPM_CACHE_DIR`).
+        /// per ampere among the selective ones (`--max-leak`): the experiments' disturbance coil
+        /// (docs/design.md §6). Uses the nominal tables (cache directory `DLPM_CACHE_DIR`).
         #[arg(long)]
         modal_choice: bool,
+        /// Selectivity bound of --modal-choice: the uncontrolled modes' response on the
+        /// auxiliary beams at the driven mode's frequency, relative to its own (RMS); `inf`
+        /// takes the strongest amplifier whatever it leaks.
+        #[arg(long, default_value_t = 0.05)]
+        max_leak: f64,
+        /// n_f^c of --modal-choice's selectivity: modes above it are the uncontrolled ones.
+        #[arg(long, default_value_t = 4)]
+        controlled: usize,
         /// Half range of the search in x and y, m.
         #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
         half_range: f64,
@@ -112,6 +120,8 @@ fn main() -> ExitCode {
             rank_map,
             build_tables,
             modal_choice,
+            max_leak,
+            controlled,
             half_range,
             step,
             grid,
@@ -119,7 +129,8 @@ fn main() -> ExitCode {
             em,
         } => {
             if modal_choice {
-                em::modal_choice(&em, half_range, step, json).map(|s| println!("{s}"))
+                em::modal_choice(&em, half_range, step, controlled, max_leak, json)
+                    .map(|s| println!("{s}"))
             } else if let Some(dir) = build_tables {
                 let dir = dir.unwrap_or_else(dlpm::em::actuation::cache_dir);
                 em::build_tables(&em, &dir, json).map(|s| println!("{s}"))
