@@ -64,5 +64,6 @@ def test_the_predicted_leak_is_what_the_closed_loop_shows(choices, dlpm_bin, tmp
     for c in (strongest[4], selective[4]):
         got = measured_leak(dlpm_bin, tmp_path, w_at_aux, c)
         # the prediction uses the shapes at the plate's position, the measurement the centred
-        # ones (`dlpm modes`), and neither the band-pass nor the plane removal of eq. (14)
-        assert 0.5 * c["leak_ratio"] < got < 2.0 * c["leak_ratio"], (c, got)
+        # ones (`dlpm modes`), and neither the band-pass nor the plane removal of eq. (14);
+        # measured 1.05 and 1.0 times the prediction
+        assert 0.75 * c["leak_ratio"] < got < 1.33 * c["leak_ratio"], (c, got)

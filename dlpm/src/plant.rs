@@ -182,7 +182,7 @@ impl Default for PlantConfig {
         PlantConfig {
             initial_pose: Geometry::reference().nominal_pose(0.0, 0.0).to_array(),
             seed: 1,
-            damping_ratio: 0.01,
+            damping_ratio: crate::mechanics::plate::DEFAULT_DAMPING_RATIO,
             realism: Realism::typical(),
             sensors: SensorLayout::default(),
             tables: TableSpec::default(),

@@ -166,7 +166,7 @@ impl Slave for Plant {
             z0: t.real("z0", Decl::parameter("Initial z of the centre of mass").unit("m").range(0.0, 0.05), nominal_z_m()),
             seed: t.integer("seed", Decl::parameter("Seed of the measurement noise and of the manufacturing scatter"), 1),
             noise_lifm: t.real("noise_lifm", Decl::parameter("Interferometer white noise, RMS").unit("m").range(0.0, 1e-6), 0.3e-9),
-            zeta: t.real("zeta", Decl::parameter("Modal damping ratio of the flexible modes").unit("1").range(0.0, 1.0), 0.01),
+            zeta: t.real("zeta", Decl::parameter("Modal damping ratio of the flexible modes").unit("1").range(0.0, 1.0), dlpm::mechanics::plate::DEFAULT_DAMPING_RATIO),
             realism: t.boolean("realism", Decl::parameter("Differences between plant and controller model on (docs/design.md §3.7: magnet scatter, metrology offset, plate modulus and corner mass, amplifier bandwidth); false = the nominal model, exactly the controller's"), false),
             config: t.string("config", Decl::parameter("JSON/TOML file overriding any default (empty: defaults)"), ""),
         }

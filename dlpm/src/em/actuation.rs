@@ -335,8 +335,8 @@ pub struct ModalChoice {
 /// as Σ_j Φ_j(b) q_j. The leak ratio is the uncontrolled modes' response in Exp. 3 over the
 /// driven mode's in Exp. 2 (RMS over the beams): it bounds the reduction of eq. (15) near
 /// 100 % · (1 − leak ratio). With modes 4 and 5 5.4 % apart the strongest amplifier for mode 4
-/// leaks 0.2–0.3 through mode 5 (measured reduction 76 %), so the strongest one is not always
-/// the one to use.
+/// leaks 0.08 through mode 5 on the model (0.084 measured in the closed loop; 0.24 with the
+/// realism plant, whose mode 5 is nearer), so the strongest one is not always the one to use.
 #[derive(Clone, Copy, Debug)]
 pub struct Selectivity<'a> {
     /// The model plate (the one the controller assumes).

@@ -54,7 +54,7 @@ pub fn table_key_of(
 ) -> Result<u64, String> {
     let pk = pair_key_of(geometry, quadrature, spec)?;
     // The damping sets how the modes move, not their shapes, so not the tables. In the key it
-    // gave the plant (ζ = 0.01) and the shipped tables (the plate spec's 0.015) two names for
+    // gave the plant and the shipped tables, when their ζ differed, two names for
     // byte-identical tables: the plant never found the file in its FMU and built its own.
     let shapes = PlateSpec {
         damping_ratio: 0.0,

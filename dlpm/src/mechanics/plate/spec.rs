@@ -112,6 +112,10 @@ pub fn reference_magnet_fill_fraction() -> f64 {
 
 /// Young's modulus of sintered NdFeB, Pa (the geometry has no elastic data for the magnets).
 pub const MAGNET_YOUNGS_MODULUS_PA: f64 = 160e9;
+
+/// ζ of every flexible mode unless stated otherwise (paper's Z in (3)): the one default of the
+/// plate spec, the plant (`PlantConfig`, the plant FMU's `zeta`) and what `dlpm modes` prints.
+pub const DEFAULT_DAMPING_RATIO: f64 = 0.01;
 /// Poisson's ratio of sintered NdFeB.
 pub const MAGNET_POISSON_RATIO: f64 = 0.24;
 /// Fraction of solid NdFeB's stiffness the bonded magnet layer carries: blocks bonded at their
@@ -288,7 +292,7 @@ impl PlateSpec {
             corner_mass_position_g_m: [-0.150, -0.130, stack_top],
             modulus_factor: 1.0,
             updating: Updating::default(),
-            damping_ratio: 0.015,
+            damping_ratio: DEFAULT_DAMPING_RATIO,
             damping_ratio_per_mode: Vec::new(),
             n_flexible: 9,
             basis_degree: 12,
