@@ -9,8 +9,10 @@
 //!    ∫W dt of the step exact (the position error is O(h²·Δi), below a nanometre per 0.3 A at
 //!    h = 1e-4 s and 5 kHz);
 //! 2. Γ(q_r) of the selected coils from the coupling tables (`actuation`), held over the step
-//!    (evaluated at the step's initial pose): W = M^r i (2) in stator axes about the centre of
-//!    mass, F_f = Φ_f^T M^M i (9);
+//!    and evaluated at its midpoint pose q_r + q̇_r h/2: W = M^r i (2) in stator axes about the
+//!    centre of mass, F_f = Φ_f^T M^M i (9). The force the coils exert over the step is Γ along
+//!    the path; the midpoint makes the plant's error of its step average second order in h
+//!    (held at the initial pose it was first order: 7.7 mN of F_x during the 0.05 m/s move);
 //! 3. exact ZOH propagation of the rigid body (with gravity) and of every mode
 //!    (`propagation`), for any h;
 //! 4. contact and range checks (§3.6): the plate's lowest point at z ≤ 0, or the centre of mass
@@ -434,6 +436,8 @@ impl Plant {
         self.actuation.check_selection(inputs.sel)?;
         let t0 = self.state.time_s;
         let q0 = self.state.plate.q_r;
+        let (qd0, half) = (self.state.plate.qd_r, 0.5 * h);
+        let q_mid: [f64; 6] = std::array::from_fn(|k| q0[k] + qd0[k] * half);
 
         // 1. amplifiers: exact first-order response to the held set-point; the mechanics get
         // the step average.
@@ -460,14 +464,14 @@ impl Plant {
             i_end[k] = ic + (i0 - ic) * decay;
         }
 
-        // 2. Γ(q) held over the step; below the tables' lowest gap (within 0.15 mm of contact)
-        // the coupling is held at the tables' edge.
+        // 2. Γ at the step's midpoint pose, held over the step; below the tables' lowest gap
+        // (within 0.15 mm of contact) the coupling is held at the tables' edge.
         let clamped = self
             .actuation
-            .gamma_near_contact(&self.tables, &q0, inputs.sel, &mut self.gamma)
+            .gamma_near_contact(&self.tables, &q_mid, inputs.sel, &mut self.gamma)
             .map_err(|e| {
                 format!(
-                    "t = {t0} s, pose {q0:?}: a selected coil is outside the coupling tables \
+                    "t = {t0} s, midpoint pose {q_mid:?}: a selected coil is outside the coupling tables \
                      (sel must pick, per amplifier, the copy nearest the plate, §3.2; or the \
                      plate left the stroke): {e}"
                 )
@@ -646,6 +650,50 @@ pub(crate) mod tests {
             0.0,
         ];
         minimum_norm_currents(&mr, &w).unwrap()
+    }
+
+    /// Γ at the step's midpoint pose: along a move one step of h and two of h/2 end at
+    /// velocities whose difference falls as h³ (a step's error of its force average is second
+    /// order). Held at the step's initial pose it fell as h² (ratio 4.00 per halving, measured
+    /// at 0.05 m/s). The speed is 0.5 m/s and the steps 0.4–3.2 ms so that the differences
+    /// stand above the f32 lookup's rounding (~1e-6 of the force, a floor of ~1e-10 m/s at
+    /// 0.1 ms); measured ratios 8.6, 6.5, 7.0.
+    #[test]
+    fn the_step_error_along_a_move_is_second_order_in_h() {
+        let mut p = nominal_plant(0.0);
+        let sel = sel_of(&p);
+        let i = levitation_currents(&mut p, &sel);
+        let mut s0 = p.state().clone();
+        s0.plate.qd_r = [0.5, 0.2, 0.0, 0.0, 0.0, 1e-2];
+        let end_rate = |p: &mut Plant, h: f64, n: usize| {
+            p.restore(&s0).unwrap();
+            for _ in 0..n {
+                let inputs = PlantInputs {
+                    currents_a: &i,
+                    sel: &sel,
+                };
+                p.step(&inputs, h / n as f64).unwrap();
+            }
+            p.state().plate.qd_r
+        };
+        let diffs: Vec<f64> = [3.2e-3, 1.6e-3, 8e-4, 4e-4]
+            .iter()
+            .map(|&h| {
+                let (a, b) = (end_rate(&mut p, h, 1), end_rate(&mut p, h, 2));
+                a.iter()
+                    .zip(&b)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        let ratios: Vec<f64> = diffs.windows(2).map(|w| w[0] / w[1]).collect();
+        println!("one step of h against two of h/2, max |Δq̇_r|: {diffs:?}; ratios {ratios:?}");
+        for r in ratios {
+            assert!(
+                r > 5.5 && r < 11.0,
+                "ratio {r} per halving of h: expected ≈ 8 (third order)"
+            );
+        }
     }
 
     #[test]

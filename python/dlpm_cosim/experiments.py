@@ -93,8 +93,11 @@ def scenario(kind, choice, exp, realism, settle_s, capture_s, seed=1, motion_sta
     ctrl = dict(x_ref=x, y_ref=y, commutation=2, nf_ctrl=4)
     if kind == "motion":
         ctrl.update(traj_dx=MOVE_DX, t_move=settle_s + motion_start_s)
-    if exp in ("exp2", "exp3", "exp4"):
-        ctrl.update(dist_amp=DIST_A, dist_freq=choice["frequency_hz"], dist_coil=choice["amplifier"])
+    # Every run has the disturbance amplifier out of the commutation (39 coils commutate), as
+    # the paper's Exp. 1 is the same setup with i_d = 0: Exp. 1 and the rigid-body baseline then
+    # differ from Exp. 2 and 3 only by the disturbance, not by the coils the commutation has.
+    ctrl.update(dist_amp=DIST_A if exp in ("exp2", "exp3", "exp4") else 0.0, dist_freq=choice["frequency_hz"],
+                dist_coil=choice["amplifier"])
     if exp == "exp3":
         ctrl.update(ff_oa=True)
     if exp == "exp4":
@@ -130,16 +133,16 @@ def _run_one(job):
 
 
 # Learned feedforward (ILC, `dlpm ilc`, docs/controller.md §9): which motion runs use which
-# learning. The learned wrench depends on how the currents are distributed, so Exp. 1 and the
-# runs with the disturbance amplifier taken out of the commutation (Exp. 2, 3) learn apart.
-# Exp. 2 and 3 share one learned with that amplifier out but the disturbance OFF: its current
+# learning. The learned wrench depends on how the currents are distributed; every run has the
+# disturbance amplifier out of the commutation, so Exp. 1–4 share one learning, with that
+# amplifier out and the disturbance OFF (Exp. 1's setup): its current
 # (at the mode's frequency, far above the learning filter's 30 Hz) does not change the ripple,
 # but the mode it drives is seen by the interferometers, and a learning trial with it on
 # learned a wrong step at the window's start from the m·ë of that resonance (measured: mode 1,
 # 10.6 um peak in z afterwards; learned with it off: 75 nm in Exp. 3). The rigid-body baseline
 # keeps the paper's controller (no learning): it is there for the flexible excitation, not for
 # the tracking.
-LEARNED_FROM = {"exp1": "exp1", "exp2": "exp2", "exp3": "exp2", "exp4": "exp2"}
+LEARNED_FROM = {"exp1": "exp1", "exp2": "exp1", "exp3": "exp1", "exp4": "exp1"}
 
 
 def _learn_one(job):
@@ -274,15 +277,14 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
                 key = f"{kind}_mode{m}_{exp}"
                 deps, prepare = (), None
                 if kind == "motion" and learn_trials > 0 and exp in LEARNED_FROM:
-                    learn_key = f"learn_motion_mode{m}_{LEARNED_FROM[exp]}"
-                    if exp == LEARNED_FROM[exp]:
+                    src = LEARNED_FROM[exp]
+                    learn_key = f"learn_motion_mode{m}_{src}"
+                    if not any(j.key == learn_key for j in jobs):
                         learn_dir.mkdir(parents=True, exist_ok=True)
                         # before any run: the motion runs wait for it (the cost orders the queue)
-                        learn_ctrl = dict(ctrl)
-                        if "dist_amp" in learn_ctrl:
-                            learn_ctrl.update(dist_amp=0.0, ff_oa=False)
+                        _, learn_ctrl = scenario(kind, choices[m], src, realism, settle_s, capture_s)
                         jobs.append(_Job(learn_key, _learn_one, (learn_key, str(dlpm_bin), dict(plant), learn_ctrl,
-                                                                 str(learn_dir / f"motion_mode{m}_{exp}.json"),
+                                                                 str(learn_dir / f"motion_mode{m}_{src}.json"),
                                                                  learn_trials), 1e3))
                     deps = (learn_key,)
 
