@@ -48,3 +48,13 @@ def test_learning_trials_are_labelled_and_the_first_is_the_error_before_learning
          "learning": {"learn_motion_mode1_exp1": {"trials": [{"peak_error": [12.5e-6, 1e-6, 2e-6], "cpu_s": 1.7}]}}}
     text = experiments.format_tracking(t)
     assert "before learning" in text and "12500.0" in text
+
+
+def test_the_tracking_report_gives_all_six_dofs():
+    e = [1e-9, 2e-9, 3e-9, 4e-9, 5e-9, 6e-9]
+    t = {"settings": {}, "tracking": {"standstill_mode1_exp1": {
+        "rms_qhat_minus_r": e, "peak_qhat_minus_r": [2 * v for v in e]}}}
+    text = experiments.format_tracking(t)
+    rows = [line for line in text.splitlines() if line.strip().startswith("standstill_mode1_exp1")]
+    assert len(rows) == 2, text  # translations [nm], then rotations [nrad]
+    assert "1.00 / 2.00 / 3.00" in rows[0] and "4.0 / 5.0 / 6.0" in rows[1] and "8.0 / 10.0 / 12.0" in rows[1], text

@@ -432,6 +432,17 @@ def format_tracking(t):
                 note += " the paper's controller (no learned ff)"
         lines.append(f"  {key:<26}{' / '.join(f'{v:.2f}' for v in rms):>26}"
                      f"{' / '.join(f'{v:.1f}' for v in peak):>28}{note}")
+    lines.append("rotations of the same runs, q̂ - r (a point 175 mm from the centre, the plate's edge in y, "
+                 "moves by the angle times 175 mm: 1 nrad -> 0.175 nm):")
+    lines.append(f"  {'run':<26}{'RMS rx / ry / rz [nrad]':>30}{'peak rx / ry / rz [nrad]':>32}")
+    for key in sorted(t.get("tracking", {})):
+        r = t["tracking"][key]
+        if len(r.get("rms_qhat_minus_r") or []) < 6:
+            continue
+        rms = np.array(r["rms_qhat_minus_r"][3:6]) * 1e9
+        peak = np.array(r["peak_qhat_minus_r"][3:6]) * 1e9
+        lines.append(f"  {key:<26}{' / '.join(f'{v:.1f}' for v in rms):>30}"
+                     f"{' / '.join(f'{v:.1f}' for v in peak):>32}")
     if t.get("learning"):
         n = max((len(r["trials"]) for r in t["learning"].values() if r), default=1)
         lines.append("learned feedforward (dlpm ilc, in-process trials from the set point), peak |q̂ - r| of x, y, z "
