@@ -228,10 +228,12 @@ mod tests {
     /// is evaluated 0.14 mm off and the two copies of an amplifier carry different model
     /// errors): with the switching hysteresis the coils stay put and the rigid-body error is
     /// noise-level (< 10 nm RMS per translation); without it the selection
-    /// flips with the noise and every flip leaves a transient of some 100 nm.
+    /// flips with the noise and every flip leaves a transient of some 100 nm. The flips come
+    /// at random (measured: 11 between 1 and 3 s, none between 2 and 3 s), so the run without
+    /// hysteresis is judged from 1 s on.
     #[test]
     fn hysteresis_keeps_the_standstill_error_at_noise_level_on_a_switching_line() {
-        let run_with = |h: f64| {
+        let run_with = |h: f64, from_s: f64| {
             let ctrl = ControllerConfig {
                 x_ref: 0.0,
                 y_ref: -0.02,
@@ -251,13 +253,13 @@ mod tests {
             start_at_set_point(&mut plant, &ctrl);
             let span = Span {
                 duration_s: 3.0,
-                from_s: 2.0,
+                from_s,
                 step_s: ctrl.ts_s,
             };
             run(plant, &ctrl, nominal(), span, &|_| {}, &mut |_| {}).unwrap()
         };
-        let held = run_with(crate::control::controller::SWITCH_HYSTERESIS_DEFAULT_M);
-        let plain = run_with(0.0);
+        let held = run_with(crate::control::controller::SWITCH_HYSTERESIS_DEFAULT_M, 2.0);
+        let plain = run_with(0.0, 1.0);
         println!("with hysteresis {held:?}\nwithout {plain:?}");
         assert!(held.error.is_none() && plain.error.is_none());
         assert_eq!(held.selection_changes, 0);

@@ -567,7 +567,7 @@ fn the_table_key_ignores_the_damping_but_not_the_mode_shapes() {
     let key = |p: &PlateSpec| table_key_of(&g, &q, p, &t, None).unwrap();
     let base = PlateSpec::default();
     let damped = PlateSpec {
-        damping_ratio: 0.01,
+        damping_ratio: 2.0 * base.damping_ratio,
         damping_ratio_per_mode: vec![0.02, 0.03],
         ..base.clone()
     };
