@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMPlant" guid="{fe4d1fe9-1f3a-9fe8-0dd2-194a6e414a77}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. Outputs at the end of each step; inputs held over it (zero-order hold)." author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMPlant" guid="{68cd072c-c56d-56b7-0740-986a3d6869cf}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. Outputs at the end of each step; inputs held over it (zero-order hold)." author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="A">
@@ -65,6 +65,9 @@
     </SimpleType>
     <SimpleType name="Dimensionless [0, 1]">
       <Real quantity="Dimensionless" unit="1" min="0" max="1"/>
+    </SimpleType>
+    <SimpleType name="Dimensionless [0, 100]">
+      <Real quantity="Dimensionless" unit="1" min="0" max="100"/>
     </SimpleType>
   </TypeDefinitions>
   <LogCategories>
@@ -534,6 +537,9 @@
     </ScalarVariable>
     <ScalarVariable name="config" valueReference="152" description="JSON/TOML file overriding any default (empty: defaults)" causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
+    </ScalarVariable>
+    <ScalarVariable name="realism_scale" valueReference="153" description="Factor on every magnitude of the realism (docs/design.md §3.7: magnet scatter sigmas, metrology offset, modulus error, corner mass, amplifier lag time constant), applied after the config file; 0 = the nominal plant, 1 = as configured" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Dimensionless [0, 100]" start="1"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -40,6 +40,12 @@ use std::sync::Arc;
 /// Number of amplifiers (inputs `i`, `sel`).
 pub const N_AMPLIFIERS: usize = 40;
 
+/// The largest placement scatter (1σ, m) that [`Realism::scaled`] reaches: the draws are
+/// truncated at 3σ, and a shift must stay within half the default tables' z spacing (0.4 mm)
+/// for the first-order shift of the tables to hold (docs/coupling.md). 66.7 µm: 1.33 × the
+/// typical 50 µm.
+pub const PLACEMENT_SCATTER_MAX_M: f64 = 0.5 * 0.0004 / 3.0;
+
 /// The differences between the true plant and the controller's nominal model (§3.7). Every
 /// field at its "off" value (0, factor 1) gives the nominal model exactly.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -101,6 +107,45 @@ impl Realism {
             corner_mass_position_g_m: None,
             amplifier_bandwidth_hz: 5000.0,
         }
+    }
+
+    /// This realism with every magnitude multiplied by `k` (dimensionless, finite, ≥ 0): the
+    /// model-error scale of a robustness sweep (docs/design.md §3.7). k = 1 is `self`, k = 0
+    /// the nominal plant, and in between and beyond:
+    /// - remanence scatter σ_B × k and placement scatter σ_p × k (1σ of the seeded draws; the
+    ///   seed's normal deviates stay the same, so a seed's magnets scale as a whole), σ_p at
+    ///   most [`PLACEMENT_SCATTER_MAX_M`] (or σ_p itself when larger): beyond it the
+    ///   3σ-truncated shifts leave the first-order range of the coupling tables;
+    /// - metrology offset d × k and γ × k;
+    /// - plate modulus: the error (1 − factor) × k, i.e. factor 1 − k·(1 − factor) (an error
+    ///   that reaches a factor ≤ 0 is refused by the plant's validation);
+    /// - corner mass × k (same position);
+    /// - amplifiers: the current loop's time constant 1/(2π f_a) × k, i.e. bandwidth f_a / k
+    ///   (ideal amplifiers, f_a = 0, stay ideal; k = 0 makes them ideal).
+    pub fn scaled(&self, k: f64) -> Result<Self, String> {
+        if !(k.is_finite() && k >= 0.0) {
+            return Err(format!(
+                "realism_scale: expected a finite value >= 0, got {k}"
+            ));
+        }
+        let o = &self.metrology_offset;
+        let cap = PLACEMENT_SCATTER_MAX_M.max(self.placement_scatter_m);
+        Ok(Realism {
+            remanence_scatter: self.remanence_scatter * k,
+            placement_scatter_m: (self.placement_scatter_m * k).min(cap),
+            metrology_offset: MetrologyOffset {
+                translation_m: o.translation_m.map(|d| d * k),
+                rotation_z_rad: o.rotation_z_rad * k,
+            },
+            modulus_factor: 1.0 - (1.0 - self.modulus_factor) * k,
+            corner_mass_kg: self.corner_mass_kg * k,
+            corner_mass_position_g_m: self.corner_mass_position_g_m,
+            amplifier_bandwidth_hz: if k == 0.0 {
+                0.0
+            } else {
+                self.amplifier_bandwidth_hz / k
+            },
+        })
     }
 
     /// Whether the magnets differ from the nominal ones (the tables then differ).
@@ -777,5 +822,55 @@ pub(crate) mod tests {
             p.step(&inp, 1e-4).unwrap();
             assert_eq!(p.outputs(), want);
         }
+    }
+
+    #[test]
+    fn scaled_realism_multiplies_every_magnitude_and_zero_is_nominal() {
+        let t = Realism::typical();
+        assert_eq!(t.scaled(1.0).unwrap(), t);
+        assert_eq!(t.scaled(0.0).unwrap(), Realism::off());
+        let s = t.scaled(3.0).unwrap();
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-300);
+        assert!(close(s.remanence_scatter, 0.03));
+        // capped: 3 x 50 um would leave the tables' first-order range
+        assert_eq!(s.placement_scatter_m, PLACEMENT_SCATTER_MAX_M);
+        assert!(close(t.scaled(1.2).unwrap().placement_scatter_m, 60e-6));
+        assert!(close(s.metrology_offset.translation_m[0], 300e-6));
+        assert!(close(s.metrology_offset.translation_m[2], 60e-6));
+        assert!(close(s.metrology_offset.rotation_z_rad, 150e-6));
+        assert!(close(s.modulus_factor, 0.91));
+        assert!(close(s.corner_mass_kg, 0.06));
+        assert_eq!(s.corner_mass_position_g_m, t.corner_mass_position_g_m);
+        // the lag's time constant x 3: a third of the bandwidth
+        assert!(close(s.amplifier_bandwidth_hz, 5000.0 / 3.0));
+        assert!(Realism::off().scaled(0.5).unwrap().amplifier_bandwidth_hz == 0.0);
+        for bad in [-1.0, f64::NAN, f64::INFINITY] {
+            let e = t.scaled(bad).unwrap_err();
+            assert!(e.contains("realism_scale"), "{e}");
+        }
+        // a modulus error beyond the plate is refused, not a plate of negative stiffness
+        let e = t.scaled(40.0).unwrap().validate().unwrap_err();
+        assert!(e.contains("modulus_factor"), "{e}");
+        // the cap is the default tables' range: 3 sigma within half the z spacing
+        assert!(close(
+            3.0 * PLACEMENT_SCATTER_MAX_M,
+            0.5 * TableSpec::default().spacing_z_m
+        ));
+    }
+
+    #[test]
+    fn a_seeds_magnet_scatter_scales_as_a_whole() {
+        let n = 281;
+        let one = magnet_errors(n, 7, &Realism::typical()).unwrap();
+        let half = magnet_errors(n, 7, &Realism::typical().scaled(0.5).unwrap()).unwrap();
+        for j in 0..n {
+            let d1 = one.remanence_scale[j] - 1.0;
+            let d2 = half.remanence_scale[j] - 1.0;
+            assert!((d2 - 0.5 * d1).abs() < 1e-15, "{j}: {d1} {d2}");
+            for a in 0..3 {
+                assert!((half.shift_m[j][a] - 0.5 * one.shift_m[j][a]).abs() < 1e-18);
+            }
+        }
+        assert!(magnet_errors(n, 7, &Realism::typical().scaled(0.0).unwrap()).is_none());
     }
 }

@@ -83,6 +83,7 @@ pub struct Vars {
     pub zeta: Real,
     pub realism: Boolean,
     pub config: Str,
+    pub realism_scale: Real,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -114,6 +115,8 @@ fn config_from(v: &Vars, view: &View, ctx: &Context) -> Result<PlantConfig, Stri
         let path = ctx.resolve_path(file).map_err(|e| format!("config: {e}"))?;
         c = dlpm::config::apply_file(&c, &path)?;
     }
+    // on the realism as configured (the Boolean's typical one, or the file's `realism.*`)
+    c.realism = c.realism.scaled(view.real(v.realism_scale))?;
     Ok(c)
 }
 
@@ -169,6 +172,8 @@ impl Slave for Plant {
             zeta: t.real("zeta", Decl::parameter("Modal damping ratio of the flexible modes").unit("1").range(0.0, 1.0), 0.01),
             realism: t.boolean("realism", Decl::parameter("Differences between plant and controller model on (docs/design.md §3.7: magnet scatter, metrology offset, plate modulus and corner mass, amplifier bandwidth); false = the nominal model, exactly the controller's"), false),
             config: t.string("config", Decl::parameter("JSON/TOML file overriding any default (empty: defaults)"), ""),
+            // last, so that the value references of the variables before it stay what they were
+            realism_scale: t.real("realism_scale", Decl::parameter("Factor on every magnitude of the realism (docs/design.md §3.7: magnet scatter sigmas, metrology offset, modulus error, corner mass, amplifier lag time constant), applied after the config file; 0 = the nominal plant, 1 = as configured").unit("1").range(0.0, 100.0), 1.0),
         }
     }
 
