@@ -27,3 +27,15 @@ def test_reproduce_help_of_xtask_lists_exactly_the_scripts_options():
     theirs = options(script) - {"--help"}
     print(sorted(options(mine)), sorted(theirs))
     assert options(mine) == theirs
+
+
+def test_sweep_help_of_xtask_lists_exactly_the_modules_options():
+    """Likewise `cargo xtask sweep` and `python -m dlpm_cosim.sweep` (less --dist and --dlpm,
+    which xtask gives itself and the module's --help does not show)."""
+    xtask = os.environ.get("DLPM_XTASK")
+    if not xtask:
+        pytest.fail("DLPM_XTASK not set: run through `cargo xtask test`")
+    mine = subprocess.run([xtask, "sweep", "--help"], capture_output=True, text=True, check=True).stdout
+    module = subprocess.run([sys.executable, "-m", "dlpm_cosim.sweep", "--help"],
+                            capture_output=True, text=True, check=True).stdout
+    assert options(mine) == options(module) - {"--help"}

@@ -111,21 +111,33 @@ def _run_one(job):
     # the settling rows stay in memory (written only if the run stops while settling)
     r = master.run(dist_dir, settle_s + capture_s, plant_params=plant, controller_params=ctrl, csv_path=csv,
                    csv_from=settle_s)
-    n0 = int(round(settle_s / TS))
     out = {"key": key, "error": None if r.error is None else str(r.error), "wall_s": r.wall_s, "rows": len(r.t),
            "cpu_s": time.process_time() - cpu0}
     if r.error is None:
-        z = r["zaux"][n0:]
-        d = analysis.deformation(z, AUX_X, AUX_Y, FS)  # once: 0.23 s of CPU per run
-        out["e_l2_nm"] = analysis.e_l2_of(d) * 1e9
-        out["worst_map_nm"] = (analysis.worst_case_map_of(d) * 1e9).tolist()
-        out["static_nm"] = analysis.static_deformation(z, AUX_X, AUX_Y) * 1e9
-        err = r["qhat"][n0:] - r["r"][n0:]
-        out["rms_error_qhat_minus_r"] = np.sqrt(np.mean(err**2, axis=0)).tolist()
-        out["peak_error_qhat_minus_r"] = np.max(np.abs(err), axis=0).tolist()
-        out["peak_error_below_100hz"] = analysis.peak_below_band(err, FS).tolist()
-        out["t"] = r.t[n0:][:: 10].tolist()
-        out["r_x"] = r["r"][n0:, 0][:: 10].tolist()
+        out.update(capture_metrics(r, settle_s))
+    return out
+
+
+def capture_metrics(r, settle_s):
+    """What a finished run (`master.run`'s Result) gives over its capture, from `settle_s` on:
+    e_l2 of eq. (14) (nm), the worst-case map and the static deformation (nm), the rigid-body
+    tracking q̂ - r (RMS, peak, peak below 100 Hz; m, rad), the reference's x and the times
+    (every 10th sample, for the figures)."""
+    n0 = int(round(settle_s / TS))
+    out = {}
+    z = r["zaux"][n0:]
+    d = analysis.deformation(z, AUX_X, AUX_Y, FS)  # once: 0.23 s of CPU per run
+    out["e_l2_nm"] = analysis.e_l2_of(d) * 1e9
+    out["worst_map_nm"] = (analysis.worst_case_map_of(d) * 1e9).tolist()
+    out["static_nm"] = analysis.static_deformation(z, AUX_X, AUX_Y) * 1e9
+    if "qhat" not in r.data or "r" not in r.data:  # a controller of your own may not output them
+        return out
+    err = r["qhat"][n0:] - r["r"][n0:]
+    out["rms_error_qhat_minus_r"] = np.sqrt(np.mean(err**2, axis=0)).tolist()
+    out["peak_error_qhat_minus_r"] = np.max(np.abs(err), axis=0).tolist()
+    out["peak_error_below_100hz"] = analysis.peak_below_band(err, FS).tolist()
+    out["t"] = r.t[n0:][:: 10].tolist()
+    out["r_x"] = r["r"][n0:, 0][:: 10].tolist()
     return out
 
 

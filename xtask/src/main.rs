@@ -13,6 +13,9 @@
 //!   `python/` installed in it (editable), and the pytest suite under `tests/`;
 //! - `reproduce [options]`: release FMUs, `.venv`, and the paper's experiments through fmpy
 //!   (`python/reproduce.py`): tables, `out/tables.json`, figures, traces;
+//! - `sweep [options]`: release FMUs, `.venv`, and a robustness sweep of experiments 1-3 over
+//!   seeds and scales of the plant's realism on Dask (`python -m dlpm_cosim.sweep`):
+//!   `out/sweep/results.csv`, `summary.json`, `sweep.png`;
 //! - `reference-results`: release FMUs, `.venv`, then rewrite the reference results beside each
 //!   FMU (`fmu-plant/reference/`, `fmu-controller/reference/`; `python/dlpm_cosim/reference.py`)
 //!   that `tests/test_reference_results.py` compares against: only after an intended change.
@@ -408,6 +411,34 @@ fn pytest_workers() -> String {
         .to_string()
 }
 
+/// Release FMUs into dist/, the pinned .venv, then the sweep (`python -m dlpm_cosim.sweep`)
+/// with the arguments, checked against [`SWEEP_OPTS`], in the caller's working directory (so
+/// that a relative `--controller` or `--out` is the user's); the default `--out` is the
+/// repository's `out/sweep`.
+fn sweep(extra: &[String]) -> Result<(), String> {
+    let dist_dir = root().join("dist");
+    dist(true, &dist_dir, false, true)?;
+    let py = venv()?;
+    let mut c = Command::new(&py);
+    c.args(["-m", "dlpm_cosim.sweep", "--dist"])
+        .arg(&dist_dir)
+        .arg("--dlpm")
+        .arg(target_dir().join("release/dlpm"));
+    if !extra.iter().any(|a| a == "--out") {
+        c.arg("--out").arg(root().join("out/sweep"));
+    }
+    let st = c
+        .args(extra)
+        .status()
+        .map_err(|e| format!("cannot run python -m dlpm_cosim.sweep: {e}"))?;
+    if !st.success() {
+        return Err(format!(
+            "the sweep failed or a requirement was not met ({st})"
+        ));
+    }
+    Ok(())
+}
+
 /// Release FMUs into dist/, the pinned .venv, then the experiments through fmpy
 /// (`python/reproduce.py`: progress, the tables, out/tables.json, figures, traces). The
 /// arguments, checked against [`REPRODUCE_OPTS`], go to the script.
@@ -724,6 +755,67 @@ const REPRODUCE_OPTS: &[Opt] = &[
     ),
 ];
 
+/// What a user passes to `sweep` (`python -m dlpm_cosim.sweep`; xtask adds `--dist`, `--dlpm`
+/// and the default `--out`). `tests/test_xtask_help.py` checks that the module takes exactly these.
+const SWEEP_OPTS: &[Opt] = &[
+    valued(
+        "--seeds",
+        "N",
+        "seeds per scale, kind and mode (default 16): the draw of the magnets and the noise",
+    ),
+    valued("--first-seed", "N", "the first seed (default 1)"),
+    valued(
+        "--scales",
+        "LIST",
+        "model-error scales k, comma-separated (default 1): every realism magnitude x k, 0 = nominal",
+    ),
+    valued(
+        "--kinds",
+        "LIST",
+        "standstill and/or motion, comma-separated (default standstill)",
+    ),
+    valued(
+        "--modes",
+        "LIST",
+        "flexible modes, comma-separated (default 1,2; standstill also 3,4)",
+    ),
+    valued(
+        "--controller",
+        "PATH.fmu",
+        "a controller FMU that keeps the interface (default dist/DLPMController.fmu)",
+    ),
+    valued(
+        "--scheduler",
+        "tcp://HOST:PORT",
+        "a running Dask scheduler (default: a LocalCluster, one worker per core)",
+    ),
+    valued(
+        "--workers",
+        "N",
+        "worker processes of the LocalCluster (default one per core)",
+    ),
+    valued(
+        "--out",
+        "DIR",
+        "results.csv, summary.json, sweep.png (default out/sweep; a rerun resumes)",
+    ),
+    valued(
+        "--settle",
+        "S",
+        "seconds each run settles before its recording (default 2.5)",
+    ),
+    valued(
+        "--capture",
+        "S",
+        "seconds recorded per run at 10 kHz (default 6, as in the paper)",
+    ),
+    valued(
+        "--require",
+        "EXPR",
+        "COLUMN OP NUMBER every row must meet, e.g. reduction_pct>=85 (repeatable; exit 1 naming the rows)",
+    ),
+];
+
 const COMMANDS: &[Cmd] = &[
     Cmd {
         name: "test",
@@ -734,6 +826,11 @@ const COMMANDS: &[Cmd] = &[
         name: "reproduce",
         about: "the paper's experiments (Tables II and III) through fmpy: prints the tables; writes out/ (tables.json, figures, traces)",
         opts: REPRODUCE_OPTS,
+    },
+    Cmd {
+        name: "sweep",
+        about: "robustness sweep of Exp. 1-3 over seeds and scales of the plant's model error on Dask: out/sweep/ (results.csv, summary.json, sweep.png)",
+        opts: SWEEP_OPTS,
     },
     Cmd {
         name: "dist",
@@ -891,6 +988,7 @@ fn main() -> ExitCode {
             "model-descriptions" => model_descriptions(),
             "test" => test(),
             "reproduce" => reproduce(rest),
+            "sweep" => sweep(rest),
             "fuzz" => fuzz(rest),
             "reference-results" => reference_results(),
             other => Err(format!("command {other} has no implementation")),
@@ -937,6 +1035,9 @@ mod tests {
             (&["reproduce", "--settle", "-1"][..], "seconds"),
             (&["reproduce", "--only", "both"][..], "standstill, motion"),
             (&["reproduce", "--workers", "two"][..], "whole number"),
+            (&["sweep", "--seeds", "many"][..], "whole number"),
+            (&["sweep", "--seed", "3"][..], "--seed"),
+            (&["sweep", "--capture", "-0.1"][..], "seconds"),
             (&["dist", "--release"][..], "--release"),
             (&["tests"][..], "unknown command tests"),
         ] {
