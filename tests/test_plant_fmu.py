@@ -211,3 +211,47 @@ for _, cat, m in s.rec.messages:
     assert "coupling tables loaded from" in out.stdout and "resources" in out.stdout
     assert "building" not in out.stdout
     assert not (tmp_path / "empty-cache").exists() or not any((tmp_path / "empty-cache").iterdir())
+
+
+def test_realism_scale_out_of_range_is_refused_and_beyond_the_plate_an_error_naming_the_key(dist_dir):
+    from fmpy.fmi1 import FMICallException
+
+    s = Slave(dist_dir / "DLPMPlant.fmu", "plant")
+    try:
+        s.fmu.setupExperiment(startTime=0.0)
+        for bad, needle in [(-1.0, "below its minimum 0"), (float("nan"), "realism_scale"), (1e3, "above its maximum")]:
+            s.rec.clear()
+            with pytest.raises(FMICallException):
+                s.set("realism_scale", bad)
+            assert any(needle in m for (_, _, m) in s.rec.messages), (bad, s.rec.messages)
+        # 40 x the typical 3 % modulus error: no plate left; refused at initialisation, by name
+        s.set("realism", True)
+        s.set("realism_scale", 40.0)
+        s.fmu.enterInitializationMode()
+        s.rec.clear()
+        with pytest.raises(FMICallException):
+            s.fmu.exitInitializationMode()
+        assert any("modulus_factor" in m for (_, _, m) in s.rec.messages), s.rec.messages
+    finally:
+        s.fmu.freeInstance()
+
+
+def test_realism_at_scale_zero_is_the_nominal_plant_with_its_shipped_tables(dist_dir, tmp_path):
+    # the same key as the nominal plant's: the shipped tables, nothing built, in a fresh process
+    script = f"""
+import sys
+sys.path.insert(0, {str(pathlib.Path(__file__).parent)!r})
+from fmu_util import Slave
+s = Slave({str(dist_dir / "DLPMPlant.fmu")!r}, "plant")
+s.fmu.setDebugLogging(True, [])
+s.init(realism=True, realism_scale=0.0)
+for _, cat, m in s.rec.messages:
+    if cat == "logProgress":
+        print(m)
+"""
+    env = dict(os.environ, DLPM_CACHE_DIR=str(tmp_path / "empty-cache"))
+    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=600)
+    print(out.stdout, out.stderr)
+    assert out.returncode == 0
+    assert "coupling tables loaded from" in out.stdout and "resources" in out.stdout
+    assert "building" not in out.stdout

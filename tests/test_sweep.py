@@ -6,6 +6,7 @@ FMU's error is a row."""
 import csv
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -48,6 +49,13 @@ def reference(client, tmp_path_factory, dlpm_bin, dist_dir):
     return out
 
 
+def same_settings(reference, out):
+    """`out` as a fresh folder for the reference's command: its sweep.json (the settings and the
+    modal choice, which `dlpm` takes 20 s of CPU to compute), no rows."""
+    shutil.copy(reference / "sweep.json", out / "sweep.json")
+    return out
+
+
 def sweep_cmd(out, dlpm_bin, dist_dir, client, *extra):
     return [sys.executable, "-m", "dlpm_cosim.sweep", *CLI, "--out", str(out), "--dlpm", str(dlpm_bin),
             "--dist", str(dist_dir), "--scheduler", client.scheduler.address, *extra]
@@ -77,6 +85,7 @@ def test_a_local_cluster_writes_every_row_and_the_summary(reference):
 
 def test_a_worker_killed_mid_task_loses_nothing_and_changes_no_number(reference, client, tmp_path, dlpm_bin,
                                                                       dist_dir):
+    same_settings(reference, tmp_path)
     proc = subprocess.Popen(sweep_cmd(tmp_path, dlpm_bin, dist_dir, client), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     killed = None
@@ -106,7 +115,7 @@ def test_a_worker_killed_mid_task_loses_nothing_and_changes_no_number(reference,
 
 
 def test_an_interrupted_sweep_resumed_finishes_with_the_same_rows(reference, client, tmp_path, dlpm_bin, dist_dir):
-    results = tmp_path / "results.csv"
+    results = same_settings(reference, tmp_path) / "results.csv"
     proc = subprocess.Popen(sweep_cmd(tmp_path, dlpm_bin, dist_dir, client), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     t0 = time.monotonic()
@@ -148,8 +157,9 @@ def test_require_fails_on_a_threshold_not_met_and_names_the_rows(reference, dlpm
         sweep.main(args + ["--require", "reduction>=85"])
 
 
-def test_an_fmu_error_is_a_row_and_the_sweep_goes_on(client, tmp_path, dlpm_bin, dist_dir):
+def test_an_fmu_error_is_a_row_and_the_sweep_goes_on(reference, client, tmp_path, dlpm_bin, dist_dir):
     # scale 40: the modulus error 40 x 3 % leaves no plate; the plant refuses it at initialisation
+    same_settings(reference, tmp_path)
     rows, lost = sweep.run_sweep(tmp_path, dlpm_bin, dist_dir=dist_dir, client=client,
                                  **dict(TINY, seeds=1, scales=(40.0,), modes=(1,)))
     assert lost == 0 and len(rows) == 1

@@ -123,7 +123,8 @@ class Results:
         if self.path.exists():
             text = self.path.read_text()
             lines = text.splitlines(keepends=True)
-            if lines and not lines[-1].endswith("\n"):
+            cut = bool(lines) and not lines[-1].endswith("\n")
+            if cut:
                 lines = lines[:-1]  # a row whose write was cut off
             good = []
             for r in csv.DictReader(lines):
@@ -131,7 +132,7 @@ class Results:
                     continue
                 good.append(r)
             self.rows = good
-            if len(good) != max(len(lines) - 1, 0):
+            if cut or len(good) != max(len(lines) - 1, 0):
                 self._rewrite()
         else:
             self._rewrite()
@@ -302,16 +303,20 @@ def run_sweep(out_dir, dlpm_bin, dist_dir=None, controller=None, plant=None, see
         raise ValueError(f"--scales: expected finite values >= 0, got {list(scales)}")
     # the settings a row depends on besides its key: a resume must not mix two of them
     settings = {"settle_s": settle_s, "capture_s": capture_s, "plant": plant_fmu, "controller": ctrl_fmu}
+    # and the modal choice (position and disturbance amplifier per mode; 20 s of CPU in `dlpm`),
+    # kept with them: a resume uses the same, whatever `dlpm` has become
     sf = out / "sweep.json"
+    choices = {}
     if sf.exists():
         old = json.loads(sf.read_text())
+        choices = {int(m): c for m, c in old.pop("modal_choice", {}).items()}
         if old != settings:
             raise ValueError(f"{out} holds a sweep with other settings ({old}); give another --out, or delete it")
-    else:
-        sf.write_text(json.dumps(settings, indent=2))
+    if not all(m in choices for m in modes):
+        choices = experiments.modal_choice(dlpm_bin)
+        sf.write_text(json.dumps(dict(settings, modal_choice=choices), indent=2))
     results = Results(out / "results.csv")
     done = results.done()
-    choices = experiments.modal_choice(dlpm_bin)
     tasks = [(float(s), seed, kind, m) for s in scales for kind in kinds for m in modes
              for seed in range(first_seed, first_seed + seeds)]
     todo = [t for t in tasks if task_key(*t) not in done]
@@ -436,6 +441,10 @@ def main(argv=None):
     except (ValueError, FileNotFoundError) as e:
         print(f"sweep: error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"sweep: interrupted; the finished rows are in {a.out}/results.csv, the same command "
+              "again runs the rest", file=sys.stderr)
+        return 130
     print(f"wall time of the sweep: {time.perf_counter() - t0:.1f} s")
     status = 0
     if lost:
