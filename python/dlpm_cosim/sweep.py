@@ -218,6 +218,12 @@ def figure(rows, path):
                 if v:
                     pos.append(i + (j - (len(modes) - 1) / 2) * width)
                     data.append(v)
+            for i, s in enumerate(scales):
+                n_err = sum(1 for r in rows if r["kind"] == kind and int(r["mode"]) == m and float(r["scale"]) == s
+                            and r["status"] != "ok")
+                if n_err:
+                    ax.text(i + (j - (len(modes) - 1) / 2) * width, 0.5 + 0.06 * j, f"mode {m}:\n{n_err} errors",
+                            transform=ax.get_xaxis_transform(), ha="center", va="center", fontsize=8, color=colour)
             if data:
                 ax.boxplot(data, positions=pos, widths=width * 0.8, showfliers=False, patch_artist=True,
                            boxprops=dict(facecolor=colour, alpha=0.35), medianprops=dict(color=colour, lw=2))
@@ -229,10 +235,12 @@ def figure(rows, path):
             if paper is not None:
                 ax.axhline(paper, color=colour, ls="--", lw=1, label=f"mode {m}, paper: {paper:.1f} %")
         ax.set_xticks(range(len(scales)), [f"{s:g}" for s in scales])
+        ax.set_xlim(-0.6, len(scales) - 0.4)
         ax.set_xlabel("model-error scale k (realism_scale: every §3.7 magnitude × k)")
         ax.set_ylabel("reduction (15) of Exp. 3 against Exp. 2 [%]")
-        n = len(rs)
-        ax.set_title(f"{kind}: {n} tasks of Exp. 1-3 (box: quartiles, whiskers 1.5 IQR, dots: seeds)", fontsize=9)
+        n_all = sum(1 for r in rows if r["kind"] == kind)
+        ax.set_title(f"{kind}: {n_all} tasks of Exp. 1-3, {n_all - len(rs)} with an error (no reduction)\n"
+                     "box: quartiles, whiskers 1.5 IQR, dots: seeds", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="lower left")
     fig.tight_layout()
