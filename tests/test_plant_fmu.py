@@ -190,26 +190,32 @@ def test_bad_config_keys_and_values_are_errors_naming_the_key(dist_dir, tmp_path
             s.fmu.freeInstance()
 
 
-def test_at_its_defaults_the_plant_uses_the_tables_shipped_in_its_fmu(dist_dir, tmp_path):
-    # in a fresh process (instances of one process share tables) with an empty cache directory:
-    # the nominal plant must neither read nor build anything there
+def _progress_of_a_fresh_plant(dist_dir, cache_dir, init_args=""):
+    """The plant's logProgress lines when initialised (`Slave.init(init_args)`) in a fresh
+    process (instances of one process share tables) with `cache_dir` as the table cache."""
     script = f"""
 import sys
 sys.path.insert(0, {str(pathlib.Path(__file__).parent)!r})
 from fmu_util import Slave
 s = Slave({str(dist_dir / "DLPMPlant.fmu")!r}, "plant")
 s.fmu.setDebugLogging(True, [])
-s.init()
+s.init({init_args})
 for _, cat, m in s.rec.messages:
     if cat == "logProgress":
         print(m)
 """
-    env = dict(os.environ, DLPM_CACHE_DIR=str(tmp_path / "empty-cache"))
+    env = dict(os.environ, DLPM_CACHE_DIR=str(cache_dir))
     out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=600)
     print(out.stdout, out.stderr)
     assert out.returncode == 0
-    assert "coupling tables loaded from" in out.stdout and "resources" in out.stdout
-    assert "building" not in out.stdout
+    return out.stdout
+
+
+def test_at_its_defaults_the_plant_uses_the_tables_shipped_in_its_fmu(dist_dir, tmp_path):
+    # with an empty cache directory: the nominal plant must neither read nor build anything there
+    out = _progress_of_a_fresh_plant(dist_dir, tmp_path / "empty-cache")
+    assert "coupling tables loaded from" in out and "resources" in out
+    assert "building" not in out
     assert not (tmp_path / "empty-cache").exists() or not any((tmp_path / "empty-cache").iterdir())
 
 
@@ -238,20 +244,6 @@ def test_realism_scale_out_of_range_is_refused_and_beyond_the_plate_an_error_nam
 
 def test_realism_at_scale_zero_is_the_nominal_plant_with_its_shipped_tables(dist_dir, tmp_path):
     # the same key as the nominal plant's: the shipped tables, nothing built, in a fresh process
-    script = f"""
-import sys
-sys.path.insert(0, {str(pathlib.Path(__file__).parent)!r})
-from fmu_util import Slave
-s = Slave({str(dist_dir / "DLPMPlant.fmu")!r}, "plant")
-s.fmu.setDebugLogging(True, [])
-s.init(realism=True, realism_scale=0.0)
-for _, cat, m in s.rec.messages:
-    if cat == "logProgress":
-        print(m)
-"""
-    env = dict(os.environ, DLPM_CACHE_DIR=str(tmp_path / "empty-cache"))
-    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=600)
-    print(out.stdout, out.stderr)
-    assert out.returncode == 0
-    assert "coupling tables loaded from" in out.stdout and "resources" in out.stdout
-    assert "building" not in out.stdout
+    out = _progress_of_a_fresh_plant(dist_dir, tmp_path / "empty-cache", "realism=True, realism_scale=0.0")
+    assert "coupling tables loaded from" in out and "resources" in out
+    assert "building" not in out

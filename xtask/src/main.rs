@@ -708,6 +708,18 @@ const fn valued(name: &'static str, value: &'static str, help: &'static str) -> 
     }
 }
 
+/// Run length options shared by `reproduce` and `sweep` (both run the experiments the same way).
+const SETTLE: Opt = valued(
+    "--settle",
+    "S",
+    "seconds each run settles before its recording (default 2.5)",
+);
+const CAPTURE: Opt = valued(
+    "--capture",
+    "S",
+    "seconds recorded per run at 10 kHz (default 6, as in the paper)",
+);
+
 /// What a user passes to `reproduce`; the rest of `python/reproduce.py`'s command line (the
 /// folders and the `dlpm` binary) xtask gives. `tests/test_xtask_help.py` checks that the
 /// script takes exactly these.
@@ -717,16 +729,8 @@ const REPRODUCE_OPTS: &[Opt] = &[
         "N",
         "trials of the learned feedforward for the motion runs (default 1; 0: the paper's controller alone)",
     ),
-    valued(
-        "--settle",
-        "S",
-        "seconds each run settles before its recording (default 2.5)",
-    ),
-    valued(
-        "--capture",
-        "S",
-        "seconds recorded per run at 10 kHz (default 6, as in the paper)",
-    ),
+    SETTLE,
+    CAPTURE,
     flag(
         "--nominal",
         "realism off: the plant is exactly the controller's model",
@@ -799,16 +803,8 @@ const SWEEP_OPTS: &[Opt] = &[
         "DIR",
         "results.csv, summary.json, sweep.png (default out/sweep; a rerun resumes)",
     ),
-    valued(
-        "--settle",
-        "S",
-        "seconds each run settles before its recording (default 2.5)",
-    ),
-    valued(
-        "--capture",
-        "S",
-        "seconds recorded per run at 10 kHz (default 6, as in the paper)",
-    ),
+    SETTLE,
+    CAPTURE,
     valued(
         "--require",
         "EXPR",

@@ -351,22 +351,35 @@ pub struct Selectivity<'a> {
 }
 
 impl Selectivity<'_> {
-    /// Leak ratio of amplifier `k` driving `mode` with the plate's centre of mass at (x, y), no
-    /// rotation: `gamma` is Γ (n_out rows, one column per amplifier, column-major), `solver` a
-    /// workspace for 6 + n_controlled rows.
-    pub fn leak_ratio(
+    /// Φ_j at the auxiliary beams (beam-major, n_f per beam) with the plate's centre of mass at
+    /// (x, y), no rotation.
+    fn beam_shapes(&self, x: f64, y: f64) -> Vec<f64> {
+        let p = self.plate;
+        let nf = p.n_flexible();
+        let (z_top, _) = p.top_and_bottom_z_t_m();
+        let mut phi = vec![0.0; crate::mechanics::plate::MAX_MODES];
+        let mut out = Vec::with_capacity(nf * self.aux_xy_m.len());
+        for b in self.aux_xy_m {
+            p.mode_component([b[0] - x, b[1] - y, z_top], 2, &mut phi);
+            out.extend_from_slice(&phi[..nf]);
+        }
+        out
+    }
+
+    /// Exp. 3's modal forces per A of disturbance in amplifier `k`: its own column plus the
+    /// minimum-norm compensation (13) of its wrench and controlled modes by the others. `gamma`
+    /// is Γ (n_out rows, one column per amplifier, column-major), `solver` a workspace for
+    /// 6 + n_controlled rows.
+    fn exp3_modal_forces(
         &self,
         gamma: &[f64],
         n_out: usize,
         k: usize,
-        mode: usize,
-        (x, y): (f64, f64),
         solver: &mut crate::control::commutation::MinNormSolver,
-    ) -> Result<f64, String> {
+    ) -> Result<Vec<f64>, String> {
         use faer::MatRef;
-        let p = self.plate;
         let n_amp = gamma.len() / n_out;
-        let nf = p.n_flexible().min(n_out - N_WRENCH);
+        let nf = self.plate.n_flexible().min(n_out - N_WRENCH);
         let rows = N_WRENCH + self.n_controlled;
         let g = MatRef::from_column_major_slice_with_stride(gamma, n_out, n_amp, n_out);
         let own_col = &gamma[k * n_out..(k + 1) * n_out];
@@ -379,13 +392,21 @@ impl Selectivity<'_> {
             &demand,
             &mut ic,
         )?;
-        // Exp. 3's modal forces per A of disturbance: its own column plus the compensation.
         let mut f: Vec<f64> = own_col[N_WRENCH..N_WRENCH + nf].to_vec();
         for (col, i) in gamma.chunks_exact(n_out).zip(&ic) {
             for (fj, gj) in f.iter_mut().zip(&col[N_WRENCH..N_WRENCH + nf]) {
                 *fj += gj * i;
             }
         }
+        Ok(f)
+    }
+
+    /// Leak ratio of driving `mode` with the modal force `own` per A (Exp. 2) when Exp. 3 leaves
+    /// the modal forces `exp3` (from [`Self::exp3_modal_forces`]); `shapes` from
+    /// [`Self::beam_shapes`] at the same position.
+    fn leak_ratio(&self, own: f64, exp3: &[f64], shapes: &[f64], mode: usize) -> f64 {
+        let p = self.plate;
+        let nf = p.n_flexible();
         let w = p.omega_rad_s[mode - 1];
         let h = |j: usize, fj: f64| {
             let wj = p.omega_rad_s[j];
@@ -393,27 +414,24 @@ impl Selectivity<'_> {
             let d = re * re + im * im;
             (fj * re / d, -fj * im / d)
         };
-        let (z_top, _) = p.top_and_bottom_z_t_m();
-        let mut phi = vec![0.0; crate::mechanics::plate::MAX_MODES];
-        let (mut own, mut leak) = (0.0, 0.0);
-        let own_q = h(mode - 1, own_col[N_WRENCH + mode - 1]);
-        for b in self.aux_xy_m {
-            p.mode_component([b[0] - x, b[1] - y, z_top], 2, &mut phi);
+        let own_q = h(mode - 1, own);
+        let (mut own_sq, mut leak_sq) = (0.0, 0.0);
+        for phi in shapes.chunks_exact(nf) {
             let (mut lr, mut li) = (0.0, 0.0);
-            for (j, fj) in f.iter().enumerate().skip(self.n_controlled) {
+            for (j, fj) in exp3.iter().enumerate().skip(self.n_controlled) {
                 let q = h(j, *fj);
                 lr += phi[j] * q.0;
                 li += phi[j] * q.1;
             }
             let (or, oi) = (phi[mode - 1] * own_q.0, phi[mode - 1] * own_q.1);
-            own += or * or + oi * oi;
-            leak += lr * lr + li * li;
+            own_sq += or * or + oi * oi;
+            leak_sq += lr * lr + li * li;
         }
-        Ok(if own > 0.0 {
-            (leak / own).sqrt()
+        if own_sq > 0.0 {
+            (leak_sq / own_sq).sqrt()
         } else {
             f64::INFINITY
-        })
+        }
     }
 }
 
@@ -426,30 +444,37 @@ pub fn strongest_modal_coupling(
     mode: usize,
     positions: &[(f64, f64)],
 ) -> Result<ModalChoice, String> {
-    modal_coupling_choice(act, tables, geometry, mode, positions, None)
+    let mut c = modal_coupling_choices(act, tables, geometry, &[mode], positions, None)?;
+    Ok(c.remove(0))
 }
 
-/// [`strongest_modal_coupling`], and with `selectivity` among the candidates whose leak ratio
-/// is within its bound (the most selective one if none is).
-pub fn modal_coupling_choice(
+/// Per mode of `modes`, [`strongest_modal_coupling`], and with `selectivity` among the
+/// candidates whose leak ratio is within its bound (the most selective one if none is). Γ,
+/// the beams' mode shapes and each amplifier's Exp. 3 forces are computed once per position
+/// for all modes.
+pub fn modal_coupling_choices(
     act: &Actuation,
     tables: &CouplingTables,
     geometry: &crate::geometry::Geometry,
-    mode: usize,
+    modes: &[usize],
     positions: &[(f64, f64)],
     selectivity: Option<&Selectivity>,
-) -> Result<ModalChoice, String> {
+) -> Result<Vec<ModalChoice>, String> {
     let n = act.n_out();
-    if mode == 0 || N_WRENCH + mode > n {
-        return Err(format!("mode: expected 1..={}, got {mode}", n - N_WRENCH));
+    for &mode in modes {
+        if mode == 0 || N_WRENCH + mode > n {
+            return Err(format!("mode: expected 1..={}, got {mode}", n - N_WRENCH));
+        }
+        if let Some(s) = selectivity {
+            if mode > s.plate.n_flexible() {
+                return Err(format!(
+                    "mode: expected 1..={} (the plate's modes), got {mode}",
+                    s.plate.n_flexible()
+                ));
+            }
+        }
     }
     if let Some(s) = selectivity {
-        if mode > s.plate.n_flexible() {
-            return Err(format!(
-                "mode: expected 1..={} (the plate's modes), got {mode}",
-                s.plate.n_flexible()
-            ));
-        }
         if s.max_leak_ratio.is_nan() || s.max_leak_ratio < 0.0 {
             return Err(format!(
                 "max_leak_ratio: expected >= 0, got {}",
@@ -464,9 +489,9 @@ pub fn modal_coupling_choice(
             act.n_amplifiers(),
         )
     });
-    // (within the bound, choice): a selective candidate beats any unselective one; among
-    // selective ones the stronger wins, among unselective ones the less leaky.
-    let mut best: Option<(bool, ModalChoice)> = None;
+    // Per mode (within the bound, choice): a selective candidate beats any unselective one;
+    // among selective ones the stronger wins, among unselective ones the less leaky.
+    let mut best: Vec<Option<(bool, ModalChoice)>> = vec![None; modes.len()];
     for &(x, y) in positions {
         let pose = geometry.nominal_pose(x, y);
         let sel: Vec<i32> = geometry
@@ -477,40 +502,51 @@ pub fn modal_coupling_choice(
             .collect();
         act.gamma(tables, &pose.to_array(), &sel, &mut gamma)
             .map_err(|e| format!("position ({x}, {y}) m: {e}"))?;
+        let shapes = selectivity.map(|s| s.beam_shapes(x, y));
         for k in 0..act.n_amplifiers() {
-            let v = gamma[k * n + N_WRENCH + mode - 1];
-            let leak = match (selectivity, solver.as_mut()) {
-                (Some(s), Some(solver)) => s.leak_ratio(&gamma, n, k, mode, (x, y), solver)?,
-                _ => 0.0,
+            let exp3 = match (selectivity, solver.as_mut()) {
+                (Some(s), Some(solver)) => Some(s.exp3_modal_forces(&gamma, n, k, solver)?),
+                _ => None,
             };
-            let ok = selectivity.is_none_or(|s| leak <= s.max_leak_ratio);
-            let better = match &best {
-                None => true,
-                Some((bok, b)) => match (ok, *bok) {
-                    (true, false) => true,
-                    (false, true) => false,
-                    (true, true) => v.abs() > b.modal_force_per_a.abs(),
-                    (false, false) => leak < b.leak_ratio,
-                },
-            };
-            if better {
-                best = Some((
-                    ok,
-                    ModalChoice {
-                        mode,
-                        x_m: x,
-                        y_m: y,
-                        amplifier: k + 1,
-                        quadrant: sel[k] as usize,
-                        modal_force_per_a: v,
-                        leak_ratio: leak,
+            for (&mode, best) in modes.iter().zip(best.iter_mut()) {
+                let v = gamma[k * n + N_WRENCH + mode - 1];
+                let leak = match (selectivity, &exp3, &shapes) {
+                    (Some(s), Some(f), Some(sh)) => s.leak_ratio(v, f, sh, mode),
+                    _ => 0.0,
+                };
+                let ok = selectivity.is_none_or(|s| leak <= s.max_leak_ratio);
+                let better = match &*best {
+                    None => true,
+                    Some((bok, b)) => match (ok, *bok) {
+                        (true, false) => true,
+                        (false, true) => false,
+                        (true, true) => v.abs() > b.modal_force_per_a.abs(),
+                        (false, false) => leak < b.leak_ratio,
                     },
-                ));
+                };
+                if better {
+                    *best = Some((
+                        ok,
+                        ModalChoice {
+                            mode,
+                            x_m: x,
+                            y_m: y,
+                            amplifier: k + 1,
+                            quadrant: sel[k] as usize,
+                            modal_force_per_a: v,
+                            leak_ratio: leak,
+                        },
+                    ));
+                }
             }
         }
     }
-    best.map(|(_, c)| c)
-        .ok_or_else(|| "positions: expected at least one".into())
+    best.into_iter()
+        .map(|b| {
+            b.map(|(_, c)| c)
+                .ok_or_else(|| "positions: expected at least one".to_string())
+        })
+        .collect()
 }
 
 #[cfg(test)]

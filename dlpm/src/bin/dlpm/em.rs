@@ -343,7 +343,7 @@ pub fn modal_choice(
     max_leak: f64,
     as_json: bool,
 ) -> Result<String, String> {
-    use dlpm::em::actuation::{load_tables, modal_coupling_choice, Actuation, Selectivity};
+    use dlpm::em::actuation::{load_tables, modal_coupling_choices, Actuation, Selectivity};
     use dlpm::em::coupling::TableSpec;
     use dlpm::mechanics::plate::{PlateModel, PlateSpec};
     if !(half_range_m.is_finite() && half_range_m >= 0.0) {
@@ -395,11 +395,15 @@ pub fn modal_choice(
         n_controlled,
         max_leak_ratio: max_leak,
     };
-    let mut choices = Vec::new();
-    for mode in 1..=plate.n_flexible() {
-        let c = modal_coupling_choice(&act, &tables, &g, mode, &positions, Some(&sel))?;
-        choices.push((c, f[mode - 1]));
-    }
+    let modes: Vec<usize> = (1..=plate.n_flexible()).collect();
+    let choices: Vec<(_, f64)> =
+        modal_coupling_choices(&act, &tables, &g, &modes, &positions, Some(&sel))?
+            .into_iter()
+            .map(|c| {
+                let fh = f[c.mode - 1];
+                (c, fh)
+            })
+            .collect();
     if as_json {
         let modes: Vec<Value> = choices
             .iter()
