@@ -63,6 +63,8 @@ def test_the_predicted_leak_is_what_the_closed_loop_shows(choices, dlpm_bin, tmp
     strongest, selective = choices
     for c in (strongest[4], selective[4]):
         got = measured_leak(dlpm_bin, tmp_path, w_at_aux, c)
+        print(f"amplifier {c['amplifier']} at ({c['x_m']}, {c['y_m']}) m: leak predicted {c['leak_ratio']:.3f}, "
+              f"measured {got:.3f}")
         # the prediction uses the shapes at the plate's position, the measurement the centred
         # ones (`dlpm modes`), and neither the band-pass nor the plane removal of eq. (14);
         # measured 1.05 and 1.0 times the prediction
