@@ -1,5 +1,5 @@
 """`cargo xtask reproduce` checks its options itself, before building, and then hands them to
-`python/reproduce.py`: the two lists must be the same, or an option would pass xtask's check
+`python -m dlpm_cosim.reproduce`: the two lists must be the same, or an option would pass xtask's check
 and fail in the script after the build (or the script's option would be refused by xtask).
 DLPM_XTASK is the xtask binary (`cargo xtask test` sets it)."""
 import os
@@ -17,12 +17,12 @@ def options(text):
     return set(re.findall(r"(?m)^\s+(--[a-z][a-z-]*)", text))
 
 
-def test_reproduce_help_of_xtask_lists_exactly_the_scripts_options():
+def test_reproduce_help_of_xtask_lists_exactly_the_modules_options():
     xtask = os.environ.get("DLPM_XTASK")
     if not xtask:
         pytest.fail("DLPM_XTASK not set: run through `cargo xtask test`")
     mine = subprocess.run([xtask, "reproduce", "--help"], capture_output=True, text=True, check=True).stdout
-    script = subprocess.run([sys.executable, str(REPO / "python" / "reproduce.py"), "--help"],
+    script = subprocess.run([sys.executable, "-m", "dlpm_cosim.reproduce", "--help"],
                             capture_output=True, text=True, check=True).stdout
     theirs = options(script) - {"--help"}
     print(sorted(options(mine)), sorted(theirs))

@@ -2,7 +2,16 @@
 that keeps the FMU interface, a controller of your own too), the SSP and container builders
 (`assemble`), parameters for fmpy's SSP runner (`ssp_parameters`), the plant's coil switching
 for your own controller (`switching`), the deformation post-processing of the paper
-(`analysis`, eqs. (14) and (15)) and the experiments (`experiments`)."""
+(`analysis`, eqs. (14) and (15)), the experiments (`experiments`, `reproduce`), the robustness
+sweeps (`sweep`) and the `dlpm-cosim` command (`cli`).
+
+Where the FMUs and the `dlpm` tool are (the installed package's, or a checkout's build):
+
+    import dlpm_cosim
+    dlpm_cosim.fmu_path("plant")      # DLPMPlant.fmu; also "controller", "system", "ssp"
+    dlpm_cosim.dlpm_tool()            # the `dlpm` command-line tool
+"""
+from .artefacts import dlpm_tool, fmu_path
 from .parameters import ssp_parameters
 
-__all__ = ["ssp_parameters"]
+__all__ = ["dlpm_tool", "fmu_path", "ssp_parameters"]

@@ -2,8 +2,8 @@
 
 Two implementations of one format, byte for byte the same (`tests/test_master_trace.py`):
 - the Rust library `trace-csv` (`trace-csv/src/lib.rs`) through ctypes, about 1.8 us per
-  63-column row (the call 1.6 us), used when it is built: `$DLPM_TRACE_CSV_LIB`, else `libtrace_csv.so` in
-  `$CARGO_TARGET_DIR` or `target/` (release, then debug) of this checkout;
+  63-column row (the call 1.6 us), used when it is there (`artefacts.trace_csv_library`: the
+  installed package's, else the checkout's build);
 - numpy in bulk (below), the fallback for a checkout where it is not built, about 6-9 us per row.
 
 `np.savetxt(fmt="%.9g")` formats each value with Python's `%` operator: about 0.5 us per value,
@@ -15,30 +15,17 @@ back to are those of `%.9g` (nearest 9-digit decimal; only a value within ~1e-7 
 9th digit from a tie could round the other way).
 """
 import ctypes
-import os
-import pathlib
 
 import numpy as np
+
+from . import artefacts
 
 # `trace_csv::MAX_BYTES_PER_VALUE`: `-d.dddddddde-XXX,`
 _MAX_BYTES_PER_VALUE = 17
 
 
-def _find_library():
-    env = os.environ.get("DLPM_TRACE_CSV_LIB")
-    if env:
-        return pathlib.Path(env)  # asked for by name: an error below if it is not there
-    repo = pathlib.Path(__file__).resolve().parents[2]
-    target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR") or repo / "target")
-    for profile in ("release", "debug"):
-        p = target / profile / "libtrace_csv.so"
-        if p.exists():
-            return p
-    return None
-
-
 def _load():
-    path = _find_library()
+    path = artefacts.trace_csv_library()
     if path is None:
         return None, "numpy"
     lib = ctypes.CDLL(str(path))

@@ -76,6 +76,7 @@ from fmpy.fmi2 import (
 )
 from fmpy.fmi1 import FMICallException
 
+from . import artefacts
 from .csvfast import format_rows
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
@@ -370,10 +371,6 @@ class Result:
         return self.data[key]
 
 
-# The repository's dist/ (what `cargo xtask dist` writes), for `run` without FMU paths.
-DIST = pathlib.Path(__file__).resolve().parents[2] / "dist"
-
-
 def run(
     dist_dir=None,
     stop_time=1.0,
@@ -393,7 +390,7 @@ def run(
 
     The FMUs: `plant` and `controller` (paths of any FMI 2.0 Co-Simulation FMUs that keep the
     contract, CONTRACT), each by default `DLPMPlant.fmu` / `DLPMController.fmu` of `dist_dir`
-    (default: the repository's dist/). `plant_params`, `controller_params`: parameter name ->
+    (default `artefacts.dist_dir()`: the installed package's, else the checkout's dist/). `plant_params`, `controller_params`: parameter name ->
     value (Booleans as True/False; `config` a file path); an unknown name is a KeyError.
 
     Returns a Result with the recorded arrays, `r["y"]` etc. (RECORDED; rows at t = 0, h, 2h, ...
@@ -401,7 +398,7 @@ def run(
     stopped the run). `csv_path`: the trace file (rows from `csv_from` seconds on, the keys
     `csv_columns` of RECORDED that the pair has); `keep`: leave this run's instances loaded
     until the next run in this process (module docstring)."""
-    dist_dir = pathlib.Path(dist_dir) if dist_dir is not None else DIST
+    dist_dir = pathlib.Path(dist_dir) if dist_dir is not None else artefacts.dist_dir()
     t0 = time.perf_counter()
     paths = {"plant": pathlib.Path(plant or dist_dir / "DLPMPlant.fmu"),
              "controller": pathlib.Path(controller or dist_dir / "DLPMController.fmu")}

@@ -41,7 +41,7 @@ import time
 
 import numpy as np
 
-from . import analysis, experiments, master
+from . import analysis, artefacts, experiments, master
 
 KINDS = ("standstill", "motion")
 # The columns of results.csv, in order. Lengths in nm; wall_s in s; the tracking columns are the
@@ -297,7 +297,7 @@ def run_sweep(out_dir, dlpm_bin, dist_dir=None, controller=None, plant=None, see
     say = progress or (lambda line: print(line, flush=True))
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    dist_dir = pathlib.Path(dist_dir) if dist_dir is not None else master.DIST
+    dist_dir = pathlib.Path(dist_dir) if dist_dir is not None else artefacts.dist_dir()
     plant_fmu = str(pathlib.Path(plant or dist_dir / "DLPMPlant.fmu").resolve())
     ctrl_fmu = str(pathlib.Path(controller or dist_dir / "DLPMController.fmu").resolve())
     for which, p in (("plant", plant_fmu), ("controller", ctrl_fmu)):
@@ -401,8 +401,8 @@ def run_sweep(out_dir, dlpm_bin, dist_dir=None, controller=None, plant=None, see
     return [r for r in rows if tuple(r[k] for k in KEY) in asked], lost
 
 
-def parser():
-    ap = argparse.ArgumentParser(prog="python -m dlpm_cosim.sweep", description=__doc__.split("\n\n")[0])
+def parser(prog="python -m dlpm_cosim.sweep"):
+    ap = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=16, help="seeds per scale, kind and mode (default 16)")
     ap.add_argument("--first-seed", type=int, default=1, help="the first seed (default 1)")
     ap.add_argument("--scales", default="1", help="model-error scales, comma-separated (default 1)")
@@ -422,8 +422,8 @@ def parser():
     return ap
 
 
-def main(argv=None):
-    a = parser().parse_args(argv)
+def main(argv=None, prog=None):
+    a = (parser(prog) if prog else parser()).parse_args(argv)
 
     def words(text, what, conv=str):
         try:
@@ -439,9 +439,9 @@ def main(argv=None):
         requirements = [parse_require(r) for r in a.require]
     except ValueError as e:
         raise SystemExit(str(e))
-    dlpm_bin = a.dlpm or os.environ.get("DLPM_BIN") or str(master.DIST.parent / "target" / "release" / "dlpm")
     t0 = time.perf_counter()
     try:
+        dlpm_bin = str(artefacts.dlpm_tool(a.dlpm))
         rows, lost = run_sweep(a.out, dlpm_bin, dist_dir=a.dist, controller=a.controller, seeds=a.seeds,
                                first_seed=a.first_seed, scales=words(a.scales, "scales", float), kinds=kinds,
                                modes=words(a.modes, "modes", int), scheduler=a.scheduler, workers=a.workers,

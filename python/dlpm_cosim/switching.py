@@ -11,31 +11,17 @@ lets our controller add a 0.5 mm hysteresis. 0 disconnects an amplifier.
 The rule is `CoilArray::active_coils` (`dlpm/src/geometry/coil_array.rs`), asked of the `dlpm`
 tool (`dlpm geometry --pose ... --json`) rather than written again here, so that ties (the
 plate exactly halfway between two copies) fall the same way as in the plant. The tool is
-`$DLPM_BIN`, else `dlpm` on the PATH, else the repository's `target/release/dlpm` or
-`target/debug/dlpm` (`cargo xtask dist` or `cargo xtask test` builds it).
+`artefacts.dlpm_tool`'s: `$DLPM_BIN`, else the installed package's, else `dlpm` on the PATH,
+else the checkout's build.
 """
 import json
-import os
-import pathlib
-import shutil
 import subprocess
+
+from .artefacts import dlpm_tool
 
 N_AMPLIFIERS = 40
 # Any height inside the stroke: the active coils depend on x and y only (m).
 _Z_M = 0.008
-_REPO = pathlib.Path(__file__).resolve().parents[2]
-
-
-def dlpm_tool(dlpm_bin=None):
-    """Path of the `dlpm` command-line tool (see the module text); FileNotFoundError naming the
-    places looked at when there is none."""
-    candidates = [dlpm_bin, os.environ.get("DLPM_BIN"), shutil.which("dlpm"),
-                  _REPO / "target" / "release" / "dlpm", _REPO / "target" / "debug" / "dlpm"]
-    for c in candidates:
-        if c and pathlib.Path(c).is_file():
-            return pathlib.Path(c)
-    raise FileNotFoundError("the dlpm tool: not given, not $DLPM_BIN, not on the PATH, not in "
-                            f"{_REPO / 'target'}/{{release,debug}}; build it with `cargo xtask dist`")
 
 
 def _geometry(x_m, y_m, dlpm_bin=None):

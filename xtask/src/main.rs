@@ -12,10 +12,12 @@
 //! - `test`: formatting and lint checks, all Rust tests, the FMUs, a pinned Python `.venv` with
 //!   `python/` installed in it (editable), and the pytest suite under `tests/`;
 //! - `reproduce [options]`: release FMUs, `.venv`, and the paper's experiments through fmpy
-//!   (`python/reproduce.py`): tables, `out/tables.json`, figures, traces;
+//!   (`python -m dlpm_cosim.reproduce`): tables, `out/tables.json`, figures, traces;
 //! - `sweep [options]`: release FMUs, `.venv`, and a robustness sweep of experiments 1-3 over
 //!   seeds and scales of the plant's realism on Dask (`python -m dlpm_cosim.sweep`):
 //!   `out/sweep/results.csv`, `summary.json`, `sweep.png`;
+//! - `wheel`: release FMUs, `.venv`, and the platform wheel of the `dlpm-cosim` package with the
+//!   FMUs and the `dlpm` tool inside (`python/build_wheel.py`): `dist/dlpm_cosim-*.whl`;
 //! - `reference-results`: release FMUs, `.venv`, then rewrite the reference results beside each
 //!   FMU (`fmu-plant/reference/`, `fmu-controller/reference/`; `python/dlpm_cosim/reference.py`)
 //!   that `tests/test_reference_results.py` compares against: only after an intended change.
@@ -440,33 +442,92 @@ fn sweep(extra: &[String]) -> Result<(), String> {
 }
 
 /// Release FMUs into dist/, the pinned .venv, then the experiments through fmpy
-/// (`python/reproduce.py`: progress, the tables, out/tables.json, figures, traces). The
-/// arguments, checked against [`REPRODUCE_OPTS`], go to the script.
+/// (`python -m dlpm_cosim.reproduce`: progress, the tables, out/tables.json, figures, traces)
+/// in the caller's working directory (a relative `--out` is the user's; the default is the
+/// repository's `out/`). The arguments, checked against [`REPRODUCE_OPTS`], go to the module.
 fn reproduce(extra: &[String]) -> Result<(), String> {
     let dist_dir = root().join("dist");
     dist(true, &dist_dir, false, true)?;
     let py = venv()?;
     let t0 = std::time::Instant::now();
-    let st = Command::new(&py)
-        .arg(root().join("python/reproduce.py"))
+    let mut c = Command::new(&py);
+    c.args(["-m", "dlpm_cosim.reproduce", "--dist"])
         .arg(&dist_dir)
-        .arg(target_dir().join("release/dlpm"))
-        .arg(root().join("out"))
+        .arg("--dlpm")
+        .arg(target_dir().join("release/dlpm"));
+    if !extra.iter().any(|a| a == "--out") {
+        c.arg("--out").arg(root().join("out"));
+    }
+    let st = c
         .args(extra)
-        .current_dir(root())
         .env(
             TRACE_CSV_ENV,
             target_dir().join("release").join(TRACE_CSV_LIB),
         )
         .status()
-        .map_err(|e| format!("cannot run python/reproduce.py: {e}"))?;
+        .map_err(|e| format!("cannot run python -m dlpm_cosim.reproduce: {e}"))?;
     eprintln!(
         "xtask: reproduce: experiments took {:.1} s after the build",
         t0.elapsed().as_secs_f64()
     );
     if !st.success() {
-        return Err(format!("python/reproduce.py failed ({st})"));
+        return Err(format!("python -m dlpm_cosim.reproduce failed ({st})"));
     }
+    Ok(())
+}
+
+/// What PyPI takes by default, and what a user's pip cache should have to hold.
+const WHEEL_MAX_BYTES: u64 = 100_000_000;
+
+/// Release FMUs into dist/ (as `dist`), the pinned .venv, then `python/build_wheel.py`: the
+/// platform wheel of dlpm-cosim in dist/, with both FMUs, the `dlpm` tool and the trace
+/// formatter's library inside (the container FMU and the SSP file are assembled from those on
+/// first use). Fails when the wheel exceeds [`WHEEL_MAX_BYTES`].
+fn wheel() -> Result<(), String> {
+    let dist_dir = root().join("dist");
+    dist(true, &dist_dir, false, true)?;
+    let py = venv()?;
+    let release = target_dir().join("release");
+    let out = Command::new(&py)
+        .arg(root().join("python/build_wheel.py"))
+        .arg("--fmus")
+        .arg(&dist_dir)
+        .arg("--dlpm")
+        .arg(release.join("dlpm"))
+        .arg("--trace-csv")
+        .arg(release.join(TRACE_CSV_LIB))
+        .arg("--out")
+        .arg(&dist_dir)
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .map_err(|e| format!("cannot run python/build_wheel.py: {e}"))?;
+    if !out.status.success() {
+        return Err(format!("python/build_wheel.py failed ({})", out.status));
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let wheel = PathBuf::from(text.trim().lines().last().unwrap_or_default());
+    let size = std::fs::metadata(&wheel)
+        .map_err(|e| {
+            format!(
+                "python/build_wheel.py: no wheel at {}: {e}",
+                wheel.display()
+            )
+        })?
+        .len();
+    if size > WHEEL_MAX_BYTES {
+        return Err(format!(
+            "{} is {:.1} MB, more than the {:.0} MB a wheel may have",
+            wheel.display(),
+            size as f64 / 1e6,
+            WHEEL_MAX_BYTES as f64 / 1e6
+        ));
+    }
+    eprintln!(
+        "xtask: wrote {} ({:.1} MB); install it with `pip install {}`",
+        wheel.display(),
+        size as f64 / 1e6,
+        wheel.display()
+    );
     Ok(())
 }
 
@@ -720,9 +781,9 @@ const CAPTURE: Opt = valued(
     "seconds recorded per run at 10 kHz (default 6, as in the paper)",
 );
 
-/// What a user passes to `reproduce`; the rest of `python/reproduce.py`'s command line (the
-/// folders and the `dlpm` binary) xtask gives. `tests/test_xtask_help.py` checks that the
-/// script takes exactly these.
+/// What a user passes to `reproduce` (`python -m dlpm_cosim.reproduce`, also `dlpm-cosim
+/// reproduce`; xtask adds `--dist`, `--dlpm` and the default `--out`).
+/// `tests/test_xtask_help.py` checks that the module takes exactly these.
 const REPRODUCE_OPTS: &[Opt] = &[
     valued(
         "--learn-trials",
@@ -756,6 +817,11 @@ const REPRODUCE_OPTS: &[Opt] = &[
         "--workers",
         "N",
         "processes running the experiments (default 2)",
+    ),
+    valued(
+        "--out",
+        "DIR",
+        "output folder: tables.json, figures, traces/ (default the repository's out/)",
     ),
 ];
 
@@ -835,6 +901,11 @@ const COMMANDS: &[Cmd] = &[
             "--dev",
             "the optimised dev profile instead of release (the build `test` already made)",
         )],
+    },
+    Cmd {
+        name: "wheel",
+        about: "dist/dlpm_cosim-*.whl: the Python package with both FMUs and the dlpm tool (`pip install` it; no Rust needed)",
+        opts: &[],
     },
     Cmd {
         name: "model-descriptions",
@@ -982,6 +1053,7 @@ fn main() -> ExitCode {
             )
             .map(|_| ()),
             "model-descriptions" => model_descriptions(),
+            "wheel" => wheel(),
             "test" => test(),
             "reproduce" => reproduce(rest),
             "sweep" => sweep(rest),

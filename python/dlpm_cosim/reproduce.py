@@ -1,9 +1,10 @@
-"""`cargo xtask reproduce`: the paper's experiments through fmpy; prints Tables II and III,
-writes out/tables.json, out/fig6_standstill.png, out/fig7_motion.png and out/traces/*.csv.gz.
+"""The paper's experiments through fmpy: prints Tables II and III, writes OUT/tables.json,
+OUT/fig6_standstill.png, OUT/fig7_motion.png and OUT/traces/*.csv.gz (OUT: --out, default out).
 
-Usage: python python/reproduce.py DIST_DIR DLPM_BIN OUT_DIR [options]; the options are those
-of `cargo xtask reproduce --help` (xtask checks them first; tests/test_xtask_help.py keeps the
-two lists the same).
+`dlpm-cosim reproduce [options]` (the installed package's FMUs and tool), `cargo xtask reproduce
+[options]` in a checkout (which builds the release FMUs first and gives them with --dist and
+--dlpm), or `python -m dlpm_cosim.reproduce`. The options are the same everywhere: xtask checks
+them before its build, and tests/test_xtask_help.py keeps its list and this parser's the same.
 """
 import argparse
 import json
@@ -11,14 +12,12 @@ import pathlib
 import sys
 import time
 
-from dlpm_cosim import csvfast, experiments
+from . import artefacts, csvfast, experiments
 
 
-def parser():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("dist")
-    ap.add_argument("dlpm_bin")
-    ap.add_argument("out")
+def parser(prog="python -m dlpm_cosim.reproduce"):
+    ap = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", default="out", help="output folder (default out)")
     ap.add_argument("--capture", type=float, default=6.0, help="recorded seconds per run (paper: 6)")
     ap.add_argument("--settle", type=float, default=2.5, help="seconds before recording")
     ap.add_argument("--nominal", action="store_true", help="realism off (plant = controller model)")
@@ -31,18 +30,27 @@ def parser():
     ap.add_argument("--no-traces", action="store_true", help="write no out/traces/ (245 MB)")
     ap.add_argument("--shared-scale", action="store_true",
                     help="Exp. 3's maps on Exp. 2's colour scale (default: each its own)")
+    # given by `cargo xtask reproduce`: its fresh build
+    ap.add_argument("--dist", default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--dlpm", default=None, help=argparse.SUPPRESS)
     return ap
 
 
-def main():
-    a = parser().parse_args()
+def main(argv=None, prog=None):
+    a = (parser(prog) if prog else parser()).parse_args(argv)
+    try:
+        dist = a.dist or artefacts.dist_dir()
+        dlpm_bin = artefacts.dlpm_tool(a.dlpm)
+    except FileNotFoundError as e:
+        print(f"reproduce: error: {e}", file=sys.stderr)
+        return 2
     t0 = time.perf_counter()
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     kinds = (a.only,) if a.only else ("standstill", "motion")
     print(f"trace CSV formatter: {csvfast.BACKEND}")
     # a figure is drawn as soon as the runs of its kind are done, while the pool goes on
-    choices, results = experiments.run_all(a.dist, a.dlpm_bin, out, realism=not a.nominal,
+    choices, results = experiments.run_all(dist, dlpm_bin, out, realism=not a.nominal,
                                            settle_s=a.settle, capture_s=a.capture, workers=a.workers,
                                            kinds=kinds, learn_trials=a.learn_trials, traces=not a.no_traces,
                                            exps=experiments.PAPER_EXPS + (("exp4",) if a.beyond else ()),

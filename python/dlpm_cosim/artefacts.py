@@ -1,0 +1,133 @@
+"""Where the built artefacts are: the two FMUs, the assembled system (container FMU and SSP file),
+the `dlpm` command-line tool, the trace formatter's library, and the cache directory.
+
+Two ways to have them:
+- installed from the wheel (`pip install dlpm_cosim-*.whl`, built by `cargo xtask wheel`): the
+  package carries `DLPMPlant.fmu`, `DLPMController.fmu`, the `dlpm` tool and `libtrace_csv.so`
+  in its `data/` folder. The container FMU and the SSP file each hold both FMUs again (70 MB
+  each), so the wheel does not carry them: `fmu_path("system" | "ssp")` assembles them on first
+  use into the cache directory (about 3 s), keyed by the two FMUs' contents, and reuses them
+  after;
+- a checkout of the repository (the editable install `cargo xtask test` makes in `.venv`): the
+  repository's `dist/` (`cargo xtask dist`) and `target/` (the tool and the library).
+`$DLPM_DIST` (a folder with the FMUs) and `$DLPM_BIN` (the tool) override both.
+
+The cache directory is the one the FMUs and the tool keep their coupling tables in
+(`dlpm::em::actuation::cache_dir`, whose rule this mirrors): `$DLPM_CACHE_DIR`, else
+`$XDG_CACHE_HOME/dlpm`, else `~/.cache/dlpm`, else the system's temporary directory. Nothing is
+ever written into the installed package.
+"""
+import hashlib
+import os
+import pathlib
+import shutil
+import tempfile
+
+PACKAGE_DATA = pathlib.Path(__file__).resolve().parent / "data"
+# the checkout this module is in, when it is in one (python/dlpm_cosim/ -> the repository)
+_REPO = pathlib.Path(__file__).resolve().parents[2]
+CHECKOUT = _REPO if (_REPO / "Cargo.toml").is_file() else None
+
+FMU_FILES = {"plant": "DLPMPlant.fmu", "controller": "DLPMController.fmu",
+             "system": "DLPMSystem.fmu", "ssp": "dlpm.ssp"}
+
+
+def cache_dir():
+    """The cache directory (module text); not created here."""
+    def var(k):
+        v = os.environ.get(k)
+        return pathlib.Path(v) if v else None
+
+    return (var("DLPM_CACHE_DIR") or (var("XDG_CACHE_HOME") and var("XDG_CACHE_HOME") / "dlpm")
+            or (var("HOME") and var("HOME") / ".cache" / "dlpm")
+            or pathlib.Path(tempfile.gettempdir()) / "dlpm-cache")
+
+
+def dist_dir():
+    """The folder the two FMUs are taken from: `$DLPM_DIST`, else the package's data (an installed
+    wheel), else the checkout's dist/. FileNotFoundError naming what was looked at when none
+    holds them."""
+    looked = []
+    for d in (os.environ.get("DLPM_DIST"), PACKAGE_DATA, CHECKOUT and CHECKOUT / "dist"):
+        if not d:
+            continue
+        d = pathlib.Path(d)
+        if all((d / FMU_FILES[k]).is_file() for k in ("plant", "controller")):
+            return d
+        looked.append(str(d))
+    raise FileNotFoundError(
+        f"the DLPM FMUs: {FMU_FILES['plant']} and {FMU_FILES['controller']} are not in "
+        f"{' nor '.join(looked) or 'any folder'}; install the wheel (`pip install dlpm-cosim`), "
+        "or in a checkout run `cargo xtask dist`, or set DLPM_DIST to a folder with both")
+
+
+def fmu_path(kind="plant"):
+    """Path of an FMU or of the assembled system: `kind` is "plant" (DLPMPlant.fmu), "controller"
+    (DLPMController.fmu), "system" (DLPMSystem.fmu, the container FMU of the pair that
+    `fmpy simulate` runs) or "ssp" (dlpm.ssp, SSP 1.0). The system and the SSP file are taken
+    beside the FMUs when they are there (a checkout's dist/), else assembled from the FMUs into
+    the cache directory on first use."""
+    if kind not in FMU_FILES:
+        raise ValueError(f"fmu_path: expected one of {', '.join(map(repr, FMU_FILES))}, got {kind!r}")
+    src = dist_dir()
+    path = src / FMU_FILES[kind]
+    if kind in ("plant", "controller") or path.is_file():
+        return path
+    return _assembled(src, kind)
+
+
+def _assembled(src, kind):
+    from . import assemble
+
+    h = hashlib.sha256()
+    for k in ("plant", "controller"):
+        with open(src / FMU_FILES[k], "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+    folder = cache_dir() / "system" / h.hexdigest()[:16]
+    path = folder / FMU_FILES[kind]
+    if path.is_file():
+        return path
+    folder.mkdir(parents=True, exist_ok=True)
+    # written beside, then renamed: a reader in another process never sees half a file
+    tmp = pathlib.Path(tempfile.mkdtemp(prefix=f".{kind}-", dir=folder))
+    try:
+        part = tmp / FMU_FILES[kind]
+        if kind == "ssp":
+            assemble.make_ssp(src, part)
+        else:
+            assemble.make_container(src, part, **assemble.container_defaults(src))
+        os.replace(part, path)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return path
+
+
+def dlpm_tool(dlpm_bin=None):
+    """Path of the `dlpm` command-line tool: `dlpm_bin` when given, else `$DLPM_BIN`, else the
+    package's own (an installed wheel), else `dlpm` on the PATH, else the checkout's
+    `target/release/dlpm` or `target/debug/dlpm` (`cargo xtask dist` or `cargo xtask test` builds
+    it). FileNotFoundError naming the places looked at when there is none."""
+    candidates = [dlpm_bin, os.environ.get("DLPM_BIN"), PACKAGE_DATA / "dlpm", shutil.which("dlpm")]
+    if CHECKOUT:
+        candidates += [CHECKOUT / "target" / "release" / "dlpm", CHECKOUT / "target" / "debug" / "dlpm"]
+    for c in candidates:
+        if c and pathlib.Path(c).is_file():
+            return pathlib.Path(c)
+    where = f", not in {CHECKOUT / 'target'}/{{release,debug}}" if CHECKOUT else ""
+    raise FileNotFoundError(f"the dlpm tool: not given, not $DLPM_BIN, not in {PACKAGE_DATA}, not on the "
+                            f"PATH{where}; install the wheel, or build it with `cargo xtask dist`")
+
+
+def trace_csv_library():
+    """Path of the trace formatter's library (`libtrace_csv.so`, csvfast.py) or None:
+    `$DLPM_TRACE_CSV_LIB` (an error later if it is not there), else the package's own, else
+    `libtrace_csv.so` in the checkout's `$CARGO_TARGET_DIR` or `target/` (release, then debug)."""
+    env = os.environ.get("DLPM_TRACE_CSV_LIB")
+    if env:
+        return pathlib.Path(env)
+    candidates = [PACKAGE_DATA / "libtrace_csv.so"]
+    if CHECKOUT:
+        target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR") or CHECKOUT / "target")
+        candidates += [target / p / "libtrace_csv.so" for p in ("release", "debug")]
+    return next((p for p in candidates if p.exists()), None)

@@ -1,0 +1,104 @@
+"""The `dlpm-cosim` command (installed with the package) and the `dlpm` command (the package's
+own `dlpm` tool, the physics from the command line).
+
+    dlpm-cosim simulate [--stop-time 0.3] [--x 0] [--y -0.02] [--realism] [--csv PATH]
+    dlpm-cosim reproduce [options]    the paper's experiments (as `cargo xtask reproduce`)
+    dlpm-cosim sweep [options]        a robustness sweep on Dask (as `cargo xtask sweep`)
+    dlpm-cosim fmu plant|controller|system|ssp    the path of an FMU (assembled on first use)
+
+Each subcommand has `--help`. The FMUs and the tool are the installed package's, or a
+checkout's build (`artefacts`).
+"""
+import argparse
+import os
+import sys
+import time
+
+from . import artefacts
+
+# subcommands with a parser of their own: what follows their name goes to it unparsed here
+_DELEGATED = {
+    "reproduce": "the paper's experiments through fmpy: Tables II and III, figures, traces",
+    "sweep": "a Monte-Carlo robustness sweep of experiments 1-3 on Dask (a LocalCluster by default)",
+}
+
+
+def _parser():
+    ap = argparse.ArgumentParser(prog="dlpm-cosim", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    s = sub.add_parser("simulate", help="a closed loop of the two FMUs through fmpy (default 0.3 s at y = -20 mm)",
+                       description="The plant and the controller in a closed loop through fmpy (the Python "
+                                   "master, Jacobi: one sample of delay, as a real controller's); prints the "
+                                   "air gap and the pose at the end.")
+    s.add_argument("--stop-time", type=float, default=0.3, help="simulated seconds (default 0.3)")
+    s.add_argument("--x", type=float, default=0.0, help="x of the plate and its reference, m (default 0)")
+    s.add_argument("--y", type=float, default=-0.02, help="y of the plate and its reference, m (default -0.02)")
+    s.add_argument("--realism", action="store_true",
+                   help="the plant's model errors on (magnet scatter, metrology offset, modulus, corner mass, amplifiers)")
+    s.add_argument("--csv", metavar="PATH", help="write the trace (gzip CSV when PATH ends in .gz)")
+    s.add_argument("--plant", metavar="FMU", help="a plant FMU (default the package's DLPMPlant.fmu)")
+    s.add_argument("--controller", metavar="FMU", help="a controller FMU that keeps the interface (default ours)")
+    for name, text in _DELEGATED.items():
+        sub.add_parser(name, help=text, add_help=False)
+    f = sub.add_parser("fmu", help="print the path of an FMU: plant, controller, system (container FMU) or ssp",
+                       description="Prints the path of an FMU. The container FMU (system) and the SSP file "
+                                   "are assembled from the two FMUs into the cache directory on first use.")
+    f.add_argument("kind", choices=list(artefacts.FMU_FILES), help="which one")
+    return ap
+
+
+def _simulate(a):
+    from . import master
+
+    t0 = time.perf_counter()
+    r = master.run(None, a.stop_time, plant_params={"x0": a.x, "y0": a.y, "realism": a.realism},
+                   controller_params={"x_ref": a.x, "y_ref": a.y}, csv_path=a.csv,
+                   plant=a.plant, controller=a.controller, keep=False)
+    gap_mm = float(r["gap"][-1][0]) * 1e3
+    q = [float(v) for v in r["q"][-1]]
+    print(f"t = {float(r.t[-1]):.4f} s: air gap {gap_mm:.5f} mm; pose x {q[0] * 1e3:.6f} mm, y {q[1] * 1e3:.6f} mm, "
+          f"z {q[2] * 1e3:.6f} mm, rotations {q[3] * 1e6:.3f}, {q[4] * 1e6:.3f}, {q[5] * 1e6:.3f} urad")
+    if a.csv:
+        print(f"wrote {a.csv}")
+    print(f"wall time {time.perf_counter() - t0:.1f} s")
+    if r.error is not None:
+        print(f"simulate: the run stopped: {r.error}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in _DELEGATED:
+        prog = f"dlpm-cosim {argv[0]}"
+        if argv[0] == "reproduce":
+            from . import reproduce
+
+            return reproduce.main(argv[1:], prog=prog)
+        from . import sweep
+
+        return sweep.main(argv[1:], prog=prog)
+    a = _parser().parse_args(argv)
+    try:
+        if a.command == "simulate":
+            return _simulate(a)
+        print(artefacts.fmu_path(a.kind))
+        return 0
+    except (FileNotFoundError, ValueError) as e:
+        print(f"dlpm-cosim {a.command}: error: {e}", file=sys.stderr)
+        return 2
+
+
+def dlpm_main():
+    """The `dlpm` command: the package's `dlpm` tool (or `$DLPM_BIN`) with this command line.
+    Not looked for on the PATH, where this command itself is."""
+    for tool in (os.environ.get("DLPM_BIN"), artefacts.PACKAGE_DATA / "dlpm"):
+        if tool and os.path.isfile(tool):
+            os.execv(tool, [str(tool)] + sys.argv[1:])
+    print(f"dlpm: the tool is not in {artefacts.PACKAGE_DATA} (not an installed wheel?) and DLPM_BIN is "
+          "not set; in a checkout, `cargo run -p dlpm --`", file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

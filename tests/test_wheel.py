@@ -1,0 +1,105 @@
+"""The wheel as a user gets it: built by python/build_wheel.py from the FMUs and the tool this
+test run has built, installed with pip into a fresh venv in a temporary folder, then run from
+there with the repository off sys.path, no Rust on the PATH and none of the DLPM_* locations
+this suite sets: `dlpm-cosim --help`, `dlpm-cosim simulate` (the plate levitates), `fmpy
+simulate` on the DLPMSystem.fmu the package assembles into the cache directory, the `dlpm`
+tool. The dependencies resolve from the package's ranges under the suite's pins (pip's cache
+holds them after the .venv install)."""
+import os
+import pathlib
+import re
+import subprocess
+import sys
+
+import pytest
+
+REPO = pathlib.Path(__file__).resolve().parent.parent
+
+
+def _files(folder):
+    return sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if "__pycache__" not in p.parts)
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory, dist_dir, dlpm_bin):
+    tmp = tmp_path_factory.mktemp("wheel")
+    build = [sys.executable, str(REPO / "python" / "build_wheel.py"), "--fmus", str(dist_dir),
+             "--dlpm", str(dlpm_bin), "--out", str(tmp / "dist")]
+    if os.environ.get("DLPM_TRACE_CSV_LIB"):
+        build += ["--trace-csv", os.environ["DLPM_TRACE_CSV_LIB"]]
+    out = subprocess.run(build, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    wheel = pathlib.Path(out.stdout.strip().splitlines()[-1])
+    print(out.stderr)
+    venv = tmp / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    pip = subprocess.run([str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet", "--no-compile",
+                          "--disable-pip-version-check", "-c", str(REPO / "tests" / "requirements.txt"),
+                          str(wheel)], capture_output=True, text=True)
+    assert pip.returncode == 0, pip.stderr
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("DLPM_", "PYTHON", "CARGO"))}
+    env["PATH"] = os.pathsep.join([str(venv / "bin"), "/usr/bin", "/bin"])
+    env["DLPM_CACHE_DIR"] = str(tmp / "cache")
+    work = tmp / "work"
+    work.mkdir()
+
+    def run(*args, check=True):
+        r = subprocess.run(list(args), cwd=work, env=env, capture_output=True, text=True)
+        if check:
+            assert r.returncode == 0, f"{args}: {r.stdout}\n{r.stderr}"
+        return r
+
+    site = pathlib.Path(run("python", "-c", "import dlpm_cosim, os; print(os.path.dirname(dlpm_cosim.__file__))")
+                        .stdout.strip())
+    return {"wheel": wheel, "run": run, "site": site, "tmp": tmp, "files": _files(site)}
+
+
+def test_the_wheel_is_a_platform_wheel_with_the_fmus_and_the_tool(installed):
+    wheel = installed["wheel"]
+    # py3-none: no Python ABI; the platform from auditwheel (build_wheel.py)
+    assert re.fullmatch(r"dlpm_cosim-0\.1\.0-py3-none-(manylinux_\d+_\d+|linux)_x86_64\.whl", wheel.name), wheel.name
+    for f in ("data/DLPMPlant.fmu", "data/DLPMController.fmu", "data/dlpm", "cli.py", "master.py"):
+        assert f in installed["files"], f
+    assert os.access(installed["site"] / "data" / "dlpm", os.X_OK)
+    # the package imported is the installed one, not the checkout's
+    assert REPO not in installed["site"].parents
+    out = installed["run"]("python", "-c", "from dlpm_cosim import artefacts; print(artefacts.CHECKOUT)")
+    assert out.stdout.strip() == "None"
+
+
+def test_dlpm_cosim_help_lists_the_subcommands(installed):
+    text = installed["run"]("dlpm-cosim", "--help").stdout
+    for sub in ("simulate", "reproduce", "sweep", "fmu"):
+        assert re.search(rf"^\s+{sub}\b", text, re.M), text
+    for sub in ("reproduce", "sweep", "simulate"):
+        assert installed["run"]("dlpm-cosim", sub, "--help").stdout.startswith(f"usage: dlpm-cosim {sub}")
+    assert "Usage: dlpm" in installed["run"]("dlpm", "--help").stdout
+
+
+def test_simulate_levitates_the_plate_from_the_installed_fmus(installed):
+    out = installed["run"]("dlpm-cosim", "simulate").stdout
+    print(out)
+    m = re.search(r"t = ([\d.]+) s: air gap ([\d.]+) mm; pose x (\S+) mm, y (\S+) mm", out)
+    assert m, out
+    t, gap_mm, x_mm, y_mm = map(float, m.groups())
+    assert t == pytest.approx(0.3)
+    # hovering at the nominal 1 mm gap (it falls to the stator, gap 0, without control)
+    assert gap_mm == pytest.approx(1.0, abs=0.01)
+    assert x_mm == pytest.approx(0.0, abs=1e-3) and y_mm == pytest.approx(-20.0, abs=1e-3)
+
+
+def test_fmpy_simulates_the_system_fmu_assembled_into_the_cache(installed):
+    run, tmp = installed["run"], installed["tmp"]
+    path = pathlib.Path(run("dlpm-cosim", "fmu", "system").stdout.strip())
+    assert path.name == "DLPMSystem.fmu" and (tmp / "cache") in path.parents, path
+    again = pathlib.Path(run("dlpm-cosim", "fmu", "system").stdout.strip())
+    assert again == path
+    run("fmpy", "simulate", str(path), "--stop-time", "0.3", "--step-size", "1e-4", "--output-interval", "1e-4",
+        "--start-values", "plant.y0", "-0.02", "controller.y_ref", "-0.02",
+        "--output-variables", "plant.gap", "--output-file", "system.csv")
+    rows = (tmp / "work" / "system.csv").read_text().split()
+    assert len(rows) == 1 + 3001
+    t, gap = map(float, rows[-1].split(","))
+    assert t == pytest.approx(0.3) and gap == pytest.approx(1e-3, abs=1e-5)
+    # nothing was written into the installed package
+    assert _files(installed["site"]) == installed["files"]
