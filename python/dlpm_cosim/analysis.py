@@ -86,3 +86,57 @@ def worst_case_map(z, x, y, fs):
 def worst_case_map_of(d):
     """`worst_case_map` of signals already processed by `deformation`."""
     return np.max(np.abs(d), axis=0)
+
+
+def frequency_response(z, x, y, drive, t, freq_hz):
+    """One point of a stepped-sine measurement: the complex response of the 25 beams (z: (N, 25),
+    m, at x, y) per unit of the drive (N samples, A) at `freq_hz`, each demodulated at that
+    frequency over the whole periods the samples (times t, s) hold, after the mean and plane are
+    removed per instant (the rigid-body motion out). Returns 25 complex values (m/A)."""
+    t = np.asarray(t, dtype=float)
+    n = int(np.floor((t[-1] - t[0]) * freq_hz) / freq_hz / (t[1] - t[0]))  # whole periods
+    if n < 2:
+        raise ValueError(f"frequency_response: {t[-1] - t[0]:.4g} s hold no whole period of {freq_hz} Hz")
+    e = np.exp(-2j * np.pi * freq_hz * t[:n])
+    d = remove_mean_and_plane(np.asarray(z)[:n], x, y)
+    return (d * e[:, None]).mean(axis=0) / (np.asarray(drive)[:n] * e).mean()
+
+
+def fit_resonance(freqs_hz, responses):
+    """The natural frequency and damping of one mode from a stepped sine around it: `responses`
+    (len(freqs_hz), k) the complex responses of k sensors (`frequency_response`). They are
+    projected on the spatial pattern of the strongest point, h(f), and fitted with one mode,
+    h = c / (f_n² - f² + 2jζ f_n f), c complex (the sensors' shape and the phase), f_n and ζ real:
+    nonlinear least squares on h/h_model - 1, from f_n at the largest |h| and ζ = 0.01 (a
+    polynomial fit of 1/h with f_n² free to be complex is ill-conditioned over a band of a few
+    percent). Returns {"frequency_hz", "damping_ratio", "rms_misfit"} (misfit relative to |h|)."""
+    from scipy.optimize import least_squares
+
+    f = np.asarray(freqs_hz, dtype=float)
+    r = np.asarray(responses, dtype=complex)
+    if r.ndim == 1:
+        r = r[:, None]
+    if len(f) < 3:
+        raise ValueError(f"fit_resonance: {len(f)} frequencies, need at least 3")
+    k = int(np.argmax(np.linalg.norm(r, axis=1)))
+    v = r[k] / np.linalg.norm(r[k])
+    h = r @ v.conj()
+
+    def shape(fn, zeta):
+        return 1.0 / (fn**2 - f**2 + 2j * zeta * fn * f)
+
+    def c_of(fn, zeta):  # the best complex scale for given f_n, ζ (linear)
+        s = shape(fn, zeta)
+        return np.vdot(s, h) / np.vdot(s, s)
+
+    def misfit(p):
+        fn, zeta = p
+        m = c_of(fn, zeta) * shape(fn, zeta)
+        q = h / m - 1.0
+        return np.concatenate([q.real, q.imag])
+
+    sol = least_squares(misfit, x0=[f[k], 0.01], bounds=([f.min() * 0.5, 1e-5], [f.max() * 2.0, 0.5]),
+                        x_scale=[f[k] * 1e-3, 1e-3], xtol=1e-12, ftol=1e-12)
+    fn, zeta = sol.x
+    return {"frequency_hz": float(fn), "damping_ratio": float(zeta),
+            "rms_misfit": float(np.sqrt(np.mean(sol.fun**2) * 2))}

@@ -56,6 +56,8 @@ MOVE_DX = 0.1
 PLATE_MM = (325.0, 350.0)
 # The paper's experiments and the baseline (what `reproduce` runs); Exp. 4 only when asked.
 PAPER_EXPS = ("exp1", "exp2", "exp3", "rigid")
+# The experiments with the disturbance on (at the identified resonance).
+DRIVEN_EXPS = ("exp2", "exp3", "exp4")
 # The modes of each kind: the paper's figures show modes 1 and 2; standstill also runs the
 # other two modes S_f = [I_4 0] controls (beyond the paper), placed and driven by the same rule.
 MODES = {"standstill": (1, 2, 3, 4), "motion": (1, 2)}
@@ -96,7 +98,7 @@ def scenario(kind, choice, exp, realism, settle_s, capture_s, seed=1, motion_sta
     # Every run has the disturbance amplifier out of the commutation (39 coils commutate), as
     # the paper's Exp. 1 is the same setup with i_d = 0: Exp. 1 and the rigid-body baseline then
     # differ from Exp. 2 and 3 only by the disturbance, not by the coils the commutation has.
-    ctrl.update(dist_amp=DIST_A if exp in ("exp2", "exp3", "exp4") else 0.0, dist_freq=choice["frequency_hz"],
+    ctrl.update(dist_amp=DIST_A if exp in DRIVEN_EXPS else 0.0, dist_freq=choice["frequency_hz"],
                 dist_coil=choice["amplifier"])
     if exp == "exp3":
         ctrl.update(ff_oa=True)
@@ -105,6 +107,65 @@ def scenario(kind, choice, exp, realism, settle_s, capture_s, seed=1, motion_sta
     if exp == "rigid":
         ctrl.update(commutation=1)
     return plant, ctrl
+
+
+# The stepped sine that finds each mode's resonance in the plant before the experiments, as the
+# experimenter does on the rig (the realism lowers the modes 1.5-2 %, about 1.5 half-bandwidths
+# at ζ = 0.01, so driving at the model's frequency would be off resonance): the Exp. 2 setup at
+# the mode's position, the disturbance amplifier driven at each frequency in turn, the response
+# read on the 25 auxiliary beams. The frequencies relative to the model's, and per point the
+# settling (the mode's transient from rest decays as exp(-ζ ω t): 70 ms at 226.5 Hz, so 0.5 s
+# leaves 0.1 %) and the recording (whole periods of it are demodulated).
+IDENT_STEPS = (-0.03, -0.02, -0.01, 0.0, 0.01)
+IDENT_SETTLE_S = 0.5
+IDENT_CAPTURE_S = 0.3
+
+
+def identify_resonance(dist_dir, choice, realism, seed=1, steps=IDENT_STEPS, settle_s=IDENT_SETTLE_S,
+                       capture_s=IDENT_CAPTURE_S, progress=None):
+    """The plant's resonance of the mode of `choice` (`modal_choice`), measured through the FMUs
+    by a stepped sine (IDENT_STEPS) and fitted with one mode (`analysis.fit_resonance`); when the
+    fit lands outside the frequencies tried, three more at f_n (1 - ζ, 1, 1 + ζ) and a second fit
+    with all. Returns {"frequency_hz", "damping_ratio", "rms_misfit", "points": [[f, |h| (m/A)],
+    ...]} or raises RuntimeError naming the run that failed."""
+    f0 = choice["frequency_hz"]
+    amp = choice["amplifier"]
+    freqs, resp = [], []
+
+    def measure(f):
+        plant, ctrl = scenario("standstill", dict(choice, frequency_hz=f), "exp2", realism, settle_s, capture_s,
+                               seed=seed)
+        r = master.run(dist_dir, settle_s + capture_s, plant_params=plant, controller_params=ctrl)
+        if r.error is not None:
+            raise RuntimeError(f"stepped sine at {f:.3f} Hz: {r.error}")
+        n0 = int(round(settle_s / TS))
+        freqs.append(f)
+        resp.append(analysis.frequency_response(r["zaux"][n0:], AUX_X, AUX_Y, r["i"][n0:, amp - 1], r.t[n0:], f))
+        if progress:
+            progress(f"{f:.3f} Hz: {np.linalg.norm(resp[-1]) * 1e6:.3f} um/A")
+
+    for s in steps:
+        measure(f0 * (1.0 + s))
+    fit = analysis.fit_resonance(freqs, resp)
+    if not min(freqs) <= fit["frequency_hz"] <= max(freqs):
+        for s in (-1.0, 0.0, 1.0):
+            measure(fit["frequency_hz"] * (1.0 + s * fit["damping_ratio"]))
+        fit = analysis.fit_resonance(freqs, resp)
+    fit["points"] = [[f, float(np.linalg.norm(h))] for f, h in zip(freqs, resp)]
+    return fit
+
+
+def _identify_one(job):
+    (key, dist_dir, choice, realism, seed) = job
+    cpu0 = time.process_time()
+    t0 = time.perf_counter()
+    res = {"key": key, "error": None}
+    try:
+        res.update(identify_resonance(dist_dir, choice, realism, seed=seed))
+    except RuntimeError as e:
+        res["error"] = str(e)
+    res.update(wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - cpu0)
+    return res
 
 
 def _run_one(job):
@@ -253,7 +314,7 @@ def trial_labels(n):
 
 def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6.0, workers=2,
             kinds=("standstill", "motion"), modes=None, exps=PAPER_EXPS,
-            progress=None, on_kind_done=None, learn_trials=1, traces=True):
+            progress=None, on_kind_done=None, learn_trials=1, traces=True, identify=True):
     """Runs every (kind, mode, experiment) in `workers` processes; prints a line per finished
     run or learning job (its wall and CPU time), counted apart, and the totals.
     `on_kind_done(kind, choices, results)` runs in this process once every run of a kind is
@@ -261,7 +322,9 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
     feedforward learned by `dlpm ilc` over that many trials (LEARNED_FROM); the learning jobs
     run first in the same pool and their results come back under the keys
     `learn_motion_mode{m}_{exp}`. `traces`: write each run's capture to out_dir/traces/.
-    `modes`: the modes of every kind, default MODES."""
+    `modes`: the modes of every kind, default MODES. `identify`: drive Exp. 2-4 at the resonance
+    `identify_resonance` finds in the plant (a job per mode, results under `ident_mode{m}`),
+    else at the model's frequency."""
     progress = progress or (lambda line: print(line, flush=True))
     out_dir = pathlib.Path(out_dir)
     csv_dir = out_dir / "traces" if traces else None
@@ -282,12 +345,25 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
         raise
     jobs = []
     learn_dir = out_dir / "learned"
+    driven = [e for e in exps if e in DRIVEN_EXPS]
+    for m in sorted({m for kind in kinds for m in (MODES[kind] if modes is None else modes)}):
+        if identify and driven:
+            # before the driven runs of this mode, which wait for it (the cost orders the queue)
+            jobs.append(_Job(f"ident_mode{m}", _identify_one, (f"ident_mode{m}", str(dist_dir), choices[m], realism, 1),
+                             5e2))
     for kind in kinds:
         for m in (MODES[kind] if modes is None else modes):
             for exp in exps:
                 plant, ctrl = scenario(kind, choices[m], exp, realism, settle_s, capture_s)
                 key = f"{kind}_mode{m}_{exp}"
-                deps, prepare = (), None
+                deps, steps = [], []
+                if identify and exp in DRIVEN_EXPS:
+                    deps.append(f"ident_mode{m}")
+
+                    def at_resonance(arg, done, ident=deps[-1]):
+                        if done[ident]["error"] is None:
+                            arg[3]["dist_freq"] = done[ident]["frequency_hz"]
+                    steps.append(at_resonance)
                 if kind == "motion" and learn_trials > 0 and exp in LEARNED_FROM:
                     src = LEARNED_FROM[exp]
                     learn_key = f"learn_motion_mode{m}_{src}"
@@ -298,11 +374,16 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
                         jobs.append(_Job(learn_key, _learn_one, (learn_key, str(dlpm_bin), dict(plant), learn_ctrl,
                                                                  str(learn_dir / f"motion_mode{m}_{src}.json"),
                                                                  learn_trials), 1e3))
-                    deps = (learn_key,)
+                    deps.append(learn_key)
 
-                    def prepare(arg, done, learn_key=learn_key):
+                    def learned(arg, done, learn_key=learn_key):
                         if done[learn_key]["error"] is None:
                             arg[3]["config"] = done[learn_key]["path"]
+                    steps.append(learned)
+
+                def prepare(arg, done, steps=tuple(steps)):
+                    for step in steps:
+                        step(arg, done)
                 # at equal length motion first: its amplifier switching costs a little more
                 cost = settle_s + capture_s + (0.1 if kind == "motion" else 0.0)
                 jobs.append(_Job(key, _run_one, (key, str(dist_dir), plant, ctrl, settle_s, capture_s,
@@ -313,18 +394,27 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
     t0 = time.perf_counter()
     n = len(jobs)
     n_learn = sum(j.key.startswith("learn_") for j in jobs)
-    counts = {"learning": [0, n_learn], "run": [0, n - n_learn]}
+    n_ident = sum(j.key.startswith("ident_") for j in jobs)
+    counts = {"learning": [0, n_learn], "identification": [0, n_ident], "run": [0, n - n_learn - n_ident]}
     labels = trial_labels(learn_trials)
-    progress(f"{n - n_learn} runs of {settle_s:g} s settling + {capture_s:g} s recording"
-             + (f", after {n_learn} learning jobs of {learn_trials} trial{'s' if learn_trials > 1 else ''} each "
-                "(the motion runs' feedforward)" if n_learn else ""))
+    before = [f"{n_learn} learning jobs of {learn_trials} trial{'s' if learn_trials > 1 else ''} each "
+              "(the motion runs' feedforward)"] if n_learn else []
+    if n_ident:
+        before.append(f"{n_ident} stepped sines of {len(IDENT_STEPS)}+ points (each mode's resonance in the plant, "
+                      "where Exp. 2-4 drive it)")
+    progress(f"{counts['run'][1]} runs of {settle_s:g} s settling + {capture_s:g} s recording"
+             + (f", after {' and '.join(before)}" if before else ""))
 
     def on_result(job, res):
         results[res["key"]] = res
-        what = "learning" if res["key"].startswith("learn_") else "run"
+        what = {"learn_": "learning", "ident_": "identification"}.get(res["key"][:6], "run")
         counts[what][0] += 1
         bar = "#" * int(30 * len(results) / n)
         status = "ok" if res["error"] is None else f"ERROR: {res['error']}"
+        if what == "identification" and res["error"] is None:
+            m = int(res["key"].removeprefix("ident_mode"))
+            status += (f", resonance {res['frequency_hz']:.2f} Hz (model {choices[m]['frequency_hz']:.2f} Hz), "
+                       f"damping ratio {res['damping_ratio']:.4f}, fit misfit {res['rms_misfit'] * 100:.2f} %")
         progress(f"[{bar:<30}] {what} {counts[what][0]}/{counts[what][1]} {res['key']}: {status} "
                  f"({res['wall_s']:.1f} s, CPU {res['cpu_s']:.1f} s; at {time.perf_counter() - t0:.1f} s)")
         if res.get("report"):
@@ -340,7 +430,8 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
     total = time.perf_counter() - t0
     runs = sum(r["wall_s"] for r in results.values())
     cpu = sum(r["cpu_s"] for r in results.values())
-    progress(f"{counts['run'][1]} runs and {n_learn} learning jobs in {total:.1f} s with {workers} workers: "
+    progress(f"{counts['run'][1]} runs, {n_learn} learning jobs and {n_ident} identifications in {total:.1f} s "
+             f"with {workers} workers: "
              f"their wall times sum to {runs:.1f} s, their CPU times to {cpu:.1f} s "
              f"({cpu / max(total, 1e-9):.2f} cores busy on average; the rest: worker start-up and "
              f"other processes on this machine)")
@@ -353,9 +444,13 @@ def tables(choices, results):
         out[kind] = {}
         for m in modes_of(results, kind):
             e = [results.get(f"{kind}_mode{m}_exp{k}", {}).get("e_l2_nm") for k in (1, 2, 3)]
+            ident = results.get(f"ident_mode{m}", {})
             row = {"exp1_nm": e[0], "exp2_nm": e[1], "exp3_nm": e[2], "reduction_pct": None,
                    "position_m": [choices[m]["x_m"], choices[m]["y_m"]], "amplifier": choices[m]["amplifier"],
-                   "frequency_hz": choices[m]["frequency_hz"]}
+                   # the model's (the controller's) and the plant's, measured: Exp. 2-4 drive there
+                   "frequency_hz": choices[m]["frequency_hz"],
+                   "identified_frequency_hz": ident.get("frequency_hz"),
+                   "identified_damping_ratio": ident.get("damping_ratio")}
             if None not in e:
                 row["reduction_pct"] = analysis.relative_reduction_pct(*e)
             e4 = results.get(f"{kind}_mode{m}_exp4", {}).get("e_l2_nm")
@@ -395,6 +490,17 @@ def format_tables(t):
             p = PAPER[kind].get(mode_key)
             paper = f"{p[0]}/{p[1]}/{p[2]}, {p[3]}" if p else "(beyond the paper)"
             lines.append(f"{m:<6}{f(r['exp1_nm'])}{f(r['exp2_nm'])}{f(r['exp3_nm'])}{f(r['reduction_pct'], 15)}   {paper}")
+        lines.append("")
+    seen = {}
+    for kind in ("standstill", "motion"):
+        for k, r in t[kind].items():
+            if r.get("identified_frequency_hz") is not None:
+                seen.setdefault(k, r)
+    if seen:
+        lines.append("where Exp. 2-4 drive: the plant's resonance, measured by a stepped sine (the model's in brackets)")
+        lines.append("  " + ";  ".join(f"mode {k.removeprefix('mode')} {r['identified_frequency_hz']:.2f} Hz "
+                                      f"({r['frequency_hz']:.2f}, {100 * (r['identified_frequency_hz'] / r['frequency_hz'] - 1):+.2f} %)"
+                                      for k, r in seen.items()))
         lines.append("")
     beyond = [(kind, k.removeprefix("mode"), r) for kind in ("standstill", "motion") for k, r in t[kind].items()
               if r.get("exp4_modal_damping_nm") is not None]

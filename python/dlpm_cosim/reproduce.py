@@ -65,7 +65,8 @@ def main(argv=None, prog=None):
     t["tracking"] = {k: {"rms_qhat_minus_r": r.get("rms_error_qhat_minus_r"),
                          "peak_qhat_minus_r": r.get("peak_error_qhat_minus_r"),
                          "peak_below_100hz": r.get("peak_error_below_100hz")} for k, r in results.items()
-                     if not k.startswith("learn_")}
+                     if not k.startswith(("learn_", "ident_"))}
+    t["identification"] = {k: r for k, r in results.items() if k.startswith("ident_")}
     (out / "tables.json").write_text(json.dumps(t, indent=2))
     print()
     print(experiments.format_tables(t))
