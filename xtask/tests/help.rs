@@ -25,6 +25,7 @@ fn help_lists_the_commands_and_exits_0_without_building() {
             "model-descriptions",
             "reference-results",
             "fuzz",
+            "wheel",
         ] {
             assert!(out.contains(&format!("  {c} ")), "{a:?}: {out}");
         }
@@ -46,7 +47,7 @@ fn reproduce_help_lists_the_users_options_only_and_exits_0_without_building() {
         .lines()
         .filter_map(|l| l.trim_start().strip_prefix("--"))
         .collect();
-    assert_eq!(options.len(), 9, "{out}");
+    assert_eq!(options.len(), 10, "{out}");
     for name in [
         "learn-trials N",
         "settle S",
@@ -56,6 +57,8 @@ fn reproduce_help_lists_the_users_options_only_and_exits_0_without_building() {
         "beyond",
         "no-traces",
         "shared-scale",
+        "workers N",
+        "out DIR",
     ] {
         assert!(options.iter().any(|l| l.starts_with(name)), "{name}: {out}");
     }
