@@ -881,7 +881,7 @@ const SWEEP_OPTS: &[Opt] = &[
 const COMMANDS: &[Cmd] = &[
     Cmd {
         name: "test",
-        about: "all tests: fmt, clippy, the Rust tests, fuzz smoke, the FMUs, pytest through fmpy (11-14 min from a fresh clone on 2 cores)",
+        about: "all tests: fmt, clippy, the Rust tests, fuzz smoke, the FMUs, pytest through fmpy (about 20 min from a fresh clone on 2 cores)",
         opts: &[],
     },
     Cmd {
