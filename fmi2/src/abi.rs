@@ -13,56 +13,21 @@
 //! standard gives it (`nvr` elements, `size` bytes, a NUL-terminated string).
 #![allow(clippy::missing_safety_doc)]
 
-use crate::instance::{c_str, Instance, Snapshot};
+use crate::instance::{c_str, panic_message, Instance, Registry, Snapshot};
 use crate::state_machine::{Func, State};
 use crate::types::*;
 use crate::variables::{SetPhase, Value, VarType, View};
 use crate::Slave;
-use std::collections::HashMap;
 use std::ffi::CString;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::Mutex;
 
-/// Addresses of the live instances of this library. Only bookkeeping of which pointers are
-/// ours: instances share no model data.
-static LIVE: Mutex<Option<HashMap<usize, std::any::TypeId>>> = Mutex::new(None);
-
-fn register<S: Slave>(p: usize) {
-    let mut g = LIVE.lock().unwrap_or_else(|e| e.into_inner());
-    g.get_or_insert_with(HashMap::new)
-        .insert(p, std::any::TypeId::of::<S>());
-}
-
-fn unregister(p: usize) -> bool {
-    let mut g = LIVE.lock().unwrap_or_else(|e| e.into_inner());
-    g.as_mut().is_some_and(|m| m.remove(&p).is_some())
-}
-
-fn is_live<S: Slave>(p: usize) -> bool {
-    let g = LIVE.lock().unwrap_or_else(|e| e.into_inner());
-    g.as_ref()
-        .and_then(|m| m.get(&p))
-        .is_some_and(|t| *t == std::any::TypeId::of::<S>())
-}
+/// The live instances of this ABI (the other ABI of the same library keeps its own).
+static LIVE: Registry = Registry::new();
 
 /// # Safety
 /// `c` is checked against the live set before it is dereferenced.
 unsafe fn instance<'a, S: Slave>(c: fmi2Component) -> Option<&'a mut Instance<S>> {
-    if c.is_null() || !is_live::<S>(c as usize) {
-        None
-    } else {
-        Some(&mut *(c as *mut Instance<S>))
-    }
-}
-
-fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
-    if let Some(s) = p.downcast_ref::<&str>() {
-        s.to_string()
-    } else if let Some(s) = p.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "unknown panic".into()
-    }
+    LIVE.get::<S, Instance<S>>(c)
 }
 
 /// Run `f` on the instance behind `c` if it exists and `func` is allowed in its state.
@@ -212,7 +177,7 @@ pub unsafe fn instantiate<S: Slave>(
         inst.ctx
             .call(|| format!("fmi2Instantiate(instanceName=\"{name}\", loggingOn={logging_on})"));
         let p = Box::into_raw(inst);
-        register::<S>(p as usize);
+        LIVE.register::<S>(p as usize);
         p as fmi2Component
     }));
     r.unwrap_or(std::ptr::null_mut())
@@ -257,7 +222,7 @@ pub unsafe fn free_instance<S: Slave>(c: fmi2Component) {
             return;
         }
         inst.ctx.call(|| "fmi2FreeInstance()".into());
-        if unregister(c as usize) {
+        if LIVE.unregister(c as usize) {
             let inst = Box::from_raw(c as *mut Instance<S>);
             for p in &inst.snapshots {
                 drop(Box::from_raw(*p as *mut Snapshot<S>));
@@ -504,68 +469,21 @@ unsafe fn set_values<S: Slave, T: Copy>(
                     ),
                 );
             }
-            if !v.settable_in(phase) {
-                return inst.fail(
-                    func,
-                    format!(
-                        "`{}` ({:?}, {:?}) cannot be set in state {}",
-                        v.name,
-                        v.causality,
-                        v.variability,
-                        inst.state.name()
-                    ),
-                );
+            if let Err(e) = v.check_settable(phase, inst.state.name()) {
+                return inst.fail(func, e);
             }
             let x = match convert(*value.add(k)) {
                 Ok(x) => x,
                 Err(e) => return inst.fail(func, format!("`{}`: {e}", v.name)),
             };
-            let num = match &x {
-                Value::Real(x) => Some(*x),
-                Value::Integer(i) => Some(*i as f64),
-                _ => None,
-            };
-            if let Some(x) = num {
-                if let Some(lo) = v.min {
-                    if x < lo {
-                        return inst.fail(
-                            func,
-                            format!(
-                                "`{}` = {x} is below its minimum {lo}{}",
-                                v.name,
-                                v.unit.map(|u| format!(" {u}")).unwrap_or_default()
-                            ),
-                        );
-                    }
-                }
-                if let Some(hi) = v.max {
-                    if x > hi {
-                        return inst.fail(
-                            func,
-                            format!(
-                                "`{}` = {x} is above its maximum {hi}{}",
-                                v.name,
-                                v.unit.map(|u| format!(" {u}")).unwrap_or_default()
-                            ),
-                        );
-                    }
-                }
+            if let Err(e) = v.check_range(&x) {
+                return inst.fail(func, e);
             }
             checked.push((v.slot, v.causality, x));
         }
         for (slot, causality, x) in checked {
-            match x {
-                Value::Real(x) => inst.store.reals[slot] = x,
-                Value::Integer(x) => inst.store.integers[slot] = x,
-                Value::Boolean(x) => inst.store.booleans[slot] = x,
-                Value::String(x) => inst.store.strings[slot] = x,
-            }
-            if causality == crate::variables::Causality::Parameter {
-                inst.stale = true;
-            } else if inst.state == State::InitializationMode {
-                // Initial outputs may depend on inputs too.
-                inst.stale = true;
-            }
+            let initializing = inst.state == State::InitializationMode;
+            inst.write_value(slot, causality, x, initializing);
         }
         fmi2Status::fmi2OK
     })

@@ -19,8 +19,15 @@ pub fn c_type(rust: &str) -> String {
         // c_char is i8 on the platforms we build for; C's plain `char` is what the headers use.
         "i8" => "char".into(),
         "u8" => "unsigned char".into(),
+        "i16" => "short".into(),
+        "u16" => "unsigned short".into(),
         "i32" => "int".into(),
         "u32" => "unsigned int".into(),
+        // int64_t and uint64_t on LP64 Linux
+        "i64" => "long".into(),
+        "u64" => "unsigned long".into(),
+        // C's bool (<stdbool.h>), which FMI 3.0's fmi3Boolean is
+        "bool" => "bool".into(),
         "usize" => "size_t".into(),
         "c_void" => "void".into(),
         "()" => "void".into(),

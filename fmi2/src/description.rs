@@ -53,7 +53,7 @@ fn initial(i: Initial) -> md::Initial {
     }
 }
 
-fn used_units(table: &Table) -> Vec<&'static Unit> {
+pub fn used_units(table: &Table) -> Vec<&'static Unit> {
     let mut out: Vec<&'static Unit> = vec![];
     for v in &table.vars {
         if let Some(u) = v.unit.and_then(units::lookup) {
@@ -325,7 +325,7 @@ fn to_xml(
     ))
 }
 
-fn xml_escape(s: &str) -> String {
+pub fn xml_escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
@@ -333,7 +333,7 @@ fn xml_escape(s: &str) -> String {
 }
 
 /// One element per line, indented: the committed files are read and diffed by people.
-fn pretty(xml: &str) -> String {
+pub fn pretty(xml: &str) -> String {
     let mut out = String::with_capacity(xml.len() * 2);
     let mut depth: usize = 0;
     let mut i = 0;
@@ -372,8 +372,13 @@ fn pretty(xml: &str) -> String {
 
 /// GUID: SHA-256 of the description written with a placeholder GUID, as 8-4-4-4-12 hex.
 pub fn guid<S: Slave>(table: &Table) -> String {
-    let xml = to_xml(&description_with_guid::<S>(table, "{}"), table);
-    let h = Sha256::digest(xml.as_bytes());
+    hash_id(&to_xml(&description_with_guid::<S>(table, "{}"), table))
+}
+
+/// The first 128 bits of the SHA-256 of `text` as `{8-4-4-4-12}` hex: the FMI 2.0 GUID and the
+/// FMI 3.0 instantiation token, each of its own description written with a placeholder.
+pub fn hash_id(text: &str) -> String {
+    let h = Sha256::digest(text.as_bytes());
     let hex: String = h.iter().take(16).map(|b| format!("{b:02x}")).collect();
     format!(
         "{{{}-{}-{}-{}-{}}}",

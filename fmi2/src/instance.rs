@@ -3,10 +3,15 @@
 //!
 //! Everything an instance needs lives in it: instances share nothing mutable, so any number of
 //! them can run in one process, on different threads.
+//!
+//! The instance is independent of the FMI version apart from its mode type `M` and its log
+//! sink: the `fmi3` crate's ABI runs the very same instance (values, model, FMU states and
+//! their format) with its own state machine and logger, so both ABIs of a model share one
+//! implementation of everything but the C signatures.
 
-use crate::state_machine::{Func, State};
+use crate::state_machine::{FuncName, State};
 use crate::types::*;
-use crate::variables::{Store, Table, View};
+use crate::variables::{Causality, Store, Table, Value, View};
 use crate::{ModelError, Severity, Slave};
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
@@ -34,10 +39,31 @@ const CAT_ERROR: usize = 1;
 const CAT_FATAL: usize = 2;
 pub(crate) const CAT_CALLS: usize = 3;
 
+/// A log function of another ABI: `(status, category, message)`.
+pub type PlainLogger = Box<dyn Fn(fmi2Status, &CStr, &CStr)>;
+
+/// Where log messages go: the master's FMI 2.0 callbacks, or a function given by another ABI
+/// (FMI 3.0's `fmi3LogMessageCallback` is not variadic and takes no instance name). The status
+/// is an `fmi2Status`, whose codes 0..=4 FMI 3.0's `fmi3Status` shares.
+pub enum Sink {
+    Fmi2(fmi2CallbackFunctions),
+    /// `(status, category, message)`; the message is plain text, not a format.
+    Plain(Option<PlainLogger>),
+}
+
+impl Sink {
+    fn is_some(&self) -> bool {
+        match self {
+            Sink::Fmi2(c) => c.logger.is_some(),
+            Sink::Plain(f) => f.is_some(),
+        }
+    }
+}
+
 /// Logging and environment for model code: how a model talks to the master.
 pub struct Context {
     instance_name: CString,
-    callbacks: fmi2CallbackFunctions,
+    sink: Sink,
     categories: Vec<&'static str>,
     enabled: Vec<bool>,
     /// Directory of the FMU's unpacked `resources/`, if the master gave a `file:` location.
@@ -46,9 +72,9 @@ pub struct Context {
 }
 
 impl Context {
-    fn new(
+    pub fn new(
         name: &str,
-        callbacks: fmi2CallbackFunctions,
+        sink: Sink,
         categories: Vec<&'static str>,
         logging_on: bool,
         resource_dir: Option<PathBuf>,
@@ -58,7 +84,7 @@ impl Context {
             .collect();
         Context {
             instance_name: CString::new(name.replace('\0', "?")).unwrap_or_default(),
-            callbacks,
+            sink,
             categories,
             enabled,
             resource_dir,
@@ -70,23 +96,34 @@ impl Context {
         if !self.enabled.get(category).copied().unwrap_or(false) {
             return;
         }
-        let Some(logger) = self.callbacks.logger else {
-            return;
-        };
         let cat = CString::new(self.categories[category]).unwrap_or_default();
-        // The message is the format string (FMI 2.0: masters format it like printf), with every
-        // '%' doubled so that it prints as written. No variadic arguments are passed, so a
-        // master that prints `message` without formatting still shows the text.
-        let msg = CString::new(message.replace('\0', "?").replace('%', "%%")).unwrap_or_default();
-        // SAFETY: the master's logger, called with a format that has no conversions.
-        unsafe {
-            logger(
-                self.callbacks.componentEnvironment,
-                self.instance_name.as_ptr(),
-                status,
-                cat.as_ptr(),
-                msg.as_ptr(),
-            );
+        match &self.sink {
+            Sink::Fmi2(callbacks) => {
+                let Some(logger) = callbacks.logger else {
+                    return;
+                };
+                // The message is the format string (FMI 2.0: masters format it like printf),
+                // with every '%' doubled so that it prints as written. No variadic arguments
+                // are passed, so a master that prints `message` without formatting still shows
+                // the text.
+                let msg =
+                    CString::new(message.replace('\0', "?").replace('%', "%%")).unwrap_or_default();
+                // SAFETY: the master's logger, called with a format that has no conversions.
+                unsafe {
+                    logger(
+                        callbacks.componentEnvironment,
+                        self.instance_name.as_ptr(),
+                        status,
+                        cat.as_ptr(),
+                        msg.as_ptr(),
+                    );
+                }
+            }
+            Sink::Plain(Some(f)) => {
+                let msg = CString::new(message.replace('\0', "?")).unwrap_or_default();
+                f(status, &cat, &msg);
+            }
+            Sink::Plain(None) => {}
         }
     }
 
@@ -150,23 +187,23 @@ impl Context {
         self.emit(CAT_WARNING, fmi2Status::fmi2Warning, message);
     }
 
-    pub(crate) fn error(&self, message: &str) {
+    pub fn error(&self, message: &str) {
         self.emit(CAT_ERROR, fmi2Status::fmi2Error, message);
     }
 
-    pub(crate) fn fatal(&self, message: &str) {
+    pub fn fatal(&self, message: &str) {
         self.emit(CAT_FATAL, fmi2Status::fmi2Fatal, message);
     }
 
-    pub(crate) fn call(&self, message: impl FnOnce() -> String) {
-        if self.enabled[CAT_CALLS] && self.callbacks.logger.is_some() {
+    pub fn call(&self, message: impl FnOnce() -> String) {
+        if self.enabled[CAT_CALLS] && self.sink.is_some() {
             self.emit(CAT_CALLS, fmi2Status::fmi2OK, &message());
         }
     }
 
     /// `fmi2SetDebugLogging`: switch the named categories (all if none named). Returns the
     /// names it did not know.
-    pub(crate) fn set_logging(&mut self, on: bool, names: &[String]) -> Vec<String> {
+    pub fn set_logging(&mut self, on: bool, names: &[String]) -> Vec<String> {
         if names.is_empty() {
             self.enabled.iter_mut().for_each(|e| *e = on);
             return vec![];
@@ -181,20 +218,41 @@ impl Context {
         unknown
     }
 
-    pub(crate) fn categories(&self) -> &[&'static str] {
+    pub fn categories(&self) -> &[&'static str] {
         &self.categories
     }
 
-    pub(crate) fn take_warned(&mut self) -> bool {
+    pub fn take_warned(&mut self) -> bool {
         std::mem::take(&mut self.warned)
     }
 }
 
-/// A saved FMU state (`fmi2FMUstate` points to one of these).
+/// The states of an ABI's state machine that the instance itself sets: where a new instance
+/// starts and where a failed model call leaves it. Saved in FMU states, so that restoring one
+/// restores the mode it was taken in.
+pub trait Mode: Copy + PartialEq + Serialize + serde::de::DeserializeOwned + 'static {
+    const INSTANTIATED: Self;
+    /// After a model error (the instance can be reset or restored).
+    const ERROR: Self;
+    /// After a fatal error (only freeing is allowed).
+    const FATAL: Self;
+    fn name(self) -> &'static str;
+}
+
+impl Mode for State {
+    const INSTANTIATED: Self = State::Instantiated;
+    const ERROR: Self = State::Error;
+    const FATAL: Self = State::Fatal;
+    fn name(self) -> &'static str {
+        State::name(self)
+    }
+}
+
+/// A saved FMU state (`fmi2FMUstate` and `fmi3FMUState` point to one of these).
 #[derive(Serialize, Deserialize)]
 #[serde(bound = "")]
-pub struct Snapshot<S: Slave> {
-    state: State,
+pub struct Snapshot<S: Slave, M: Mode = State> {
+    state: M,
     time: f64,
     store: Store,
     slave: Option<S::State>,
@@ -206,23 +264,25 @@ pub const SNAPSHOT_MAGIC: &[u8; 8] = b"FMI2RSST";
 /// Version of the serialised format; bumped whenever the layout changes.
 pub const SNAPSHOT_FORMAT: u32 = 1;
 
-/// One FMU instance.
-pub struct Instance<S: Slave> {
-    pub(crate) ctx: Context,
-    pub(crate) table: Table,
-    pub(crate) vars: S::Vars,
-    pub(crate) store: Store,
-    pub(crate) state: State,
-    pub(crate) slave: Option<S>,
+/// One FMU instance. The fields are public for the ABI layers (this crate's `abi` and the
+/// `fmi3` crate's); models never see an instance, only a [`View`] and a [`Context`].
+pub struct Instance<S: Slave, M: Mode = State> {
+    pub ctx: Context,
+    pub table: Table,
+    pub vars: S::Vars,
+    pub store: Store,
+    pub state: M,
+    pub slave: Option<S>,
     /// A parameter or input changed since the slave was last built in initialisation mode.
-    pub(crate) stale: bool,
-    pub(crate) time: f64,
-    pub(crate) last_step_status: fmi2Status,
-    pub(crate) guid: String,
-    /// Strings handed out by the last `fmi2GetString`, alive until the next call.
-    pub(crate) string_buf: Vec<CString>,
+    pub stale: bool,
+    pub time: f64,
+    pub last_step_status: fmi2Status,
+    /// The GUID (FMI 2.0) or instantiation token (FMI 3.0) of the description served.
+    pub guid: String,
+    /// Strings handed out by the last get of strings, alive until the next call.
+    pub string_buf: Vec<CString>,
     /// FMU states handed out by this instance and not yet freed.
-    pub(crate) snapshots: HashSet<usize>,
+    pub snapshots: HashSet<usize>,
 }
 
 fn status_from_u8(x: u8) -> fmi2Status {
@@ -244,16 +304,39 @@ impl<S: Slave> Instance<S> {
         resource_dir: Option<PathBuf>,
     ) -> Self {
         let (table, vars) = crate::description::table_of::<S>();
+        let guid = crate::description::guid::<S>(&table);
+        Instance::with_sink(
+            name,
+            Sink::Fmi2(callbacks),
+            logging_on,
+            resource_dir,
+            (table, vars),
+            guid,
+        )
+    }
+}
+
+impl<S: Slave, M: Mode> Instance<S, M> {
+    /// A new instance in mode `M::INSTANTIATED`, logging to `sink`, serving the description
+    /// whose GUID or instantiation token is `guid`.
+    pub fn with_sink(
+        name: &str,
+        sink: Sink,
+        logging_on: bool,
+        resource_dir: Option<PathBuf>,
+        (table, vars): (Table, S::Vars),
+        guid: String,
+    ) -> Self {
         let mut categories: Vec<&'static str> = LAYER_CATEGORIES.iter().map(|c| c.0).collect();
         categories.extend(S::info().log_categories.iter().map(|c| c.0));
         let store = table.start_store();
         Instance {
-            ctx: Context::new(name, callbacks, categories, logging_on, resource_dir),
-            guid: crate::description::guid::<S>(&table),
+            ctx: Context::new(name, sink, categories, logging_on, resource_dir),
+            guid,
             table,
             vars,
             store,
-            state: State::Instantiated,
+            state: M::INSTANTIATED,
             slave: None,
             stale: true,
             time: 0.0,
@@ -263,15 +346,30 @@ impl<S: Slave> Instance<S> {
         }
     }
 
+    /// Write a value that passed the checks of a set; a parameter, or in initialisation mode
+    /// any value, makes the model stale (rebuilt before the next output is read).
+    pub fn write_value(&mut self, slot: usize, causality: Causality, x: Value, initializing: bool) {
+        match x {
+            Value::Real(x) => self.store.reals[slot] = x,
+            Value::Integer(x) => self.store.integers[slot] = x,
+            Value::Boolean(x) => self.store.booleans[slot] = x,
+            Value::String(x) => self.store.strings[slot] = x,
+        }
+        // Initial outputs may depend on inputs too.
+        if causality == Causality::Parameter || initializing {
+            self.stale = true;
+        }
+    }
+
     /// Log a refused call or a failure and return the status that goes with it.
-    pub(crate) fn fail(&self, func: Func, message: impl AsRef<str>) -> fmi2Status {
+    pub fn fail(&self, func: impl FuncName, message: impl AsRef<str>) -> fmi2Status {
         self.ctx
             .error(&format!("{}: {}", func.name(), message.as_ref()));
         fmi2Status::fmi2Error
     }
 
     /// Build (or rebuild) the slave from the current parameters, as initialisation mode needs.
-    pub(crate) fn ensure_initialized(&mut self, func: Func) -> Result<(), fmi2Status> {
+    pub fn ensure_initialized(&mut self, func: impl FuncName) -> Result<(), fmi2Status> {
         if self.slave.is_some() && !self.stale {
             return Ok(());
         }
@@ -290,24 +388,29 @@ impl<S: Slave> Instance<S> {
     }
 
     /// A model error: log it; in a step it also moves the instance to `error` or `fatal`.
-    pub(crate) fn model_failed(&mut self, func: Func, e: ModelError, in_step: bool) -> fmi2Status {
+    pub fn model_failed(
+        &mut self,
+        func: impl FuncName,
+        e: ModelError,
+        in_step: bool,
+    ) -> fmi2Status {
         match e.severity {
             Severity::Error => {
                 self.ctx.error(&format!("{}: {}", func.name(), e.message));
                 if in_step {
-                    self.state = State::Error;
+                    self.state = M::ERROR;
                 }
                 fmi2Status::fmi2Error
             }
             Severity::Fatal => {
                 self.ctx.fatal(&format!("{}: {}", func.name(), e.message));
-                self.state = State::Fatal;
+                self.state = M::FATAL;
                 fmi2Status::fmi2Fatal
             }
         }
     }
 
-    pub(crate) fn snapshot(&self) -> Snapshot<S> {
+    pub fn snapshot(&self) -> Snapshot<S, M> {
         Snapshot {
             state: self.state,
             time: self.time,
@@ -334,7 +437,7 @@ impl<S: Slave> Instance<S> {
             })
     }
 
-    pub(crate) fn restore(&mut self, func: Func, snap: &Snapshot<S>) -> fmi2Status {
+    pub fn restore(&mut self, func: impl FuncName, snap: &Snapshot<S, M>) -> fmi2Status {
         if snap.store.reals.len() != self.store.reals.len()
             || snap.store.integers.len() != self.store.integers.len()
             || snap.store.booleans.len() != self.store.booleans.len()
@@ -372,7 +475,7 @@ impl<S: Slave> Instance<S> {
 
     /// Serialised form: magic, format version, GUID, payload length, postcard payload, CRC-32 of
     /// everything before it. Foreign (other GUID), corrupt and truncated bytes are all detected.
-    pub(crate) fn serialize_snapshot(&self, snap: &Snapshot<S>) -> Result<Vec<u8>, String> {
+    pub fn serialize_snapshot(&self, snap: &Snapshot<S, M>) -> Result<Vec<u8>, String> {
         let payload =
             postcard::to_stdvec(snap).map_err(|e| format!("cannot encode the FMU state: {e}"))?;
         let mut out = Vec::with_capacity(payload.len() + 64);
@@ -387,7 +490,7 @@ impl<S: Slave> Instance<S> {
         Ok(out)
     }
 
-    pub(crate) fn deserialize_snapshot(&self, bytes: &[u8]) -> Result<Snapshot<S>, String> {
+    pub fn deserialize_snapshot(&self, bytes: &[u8]) -> Result<Snapshot<S, M>, String> {
         let n = bytes.len();
         if n < 8 + 4 + 4 + 8 + 4 {
             return Err(format!("{n} bytes is too short for a serialised FMU state"));
@@ -434,11 +537,71 @@ impl<S: Slave> Instance<S> {
     }
 }
 
+/// The addresses of the live instances one ABI handed out, with their model type: only
+/// bookkeeping of which pointers are ours (instances share no model data). Each ABI keeps its
+/// own, so that an FMI 2.0 component passed to an FMI 3.0 function (or one of another model)
+/// is refused, never dereferenced.
+pub struct Registry(std::sync::Mutex<Option<std::collections::HashMap<usize, std::any::TypeId>>>);
+
+impl Registry {
+    pub const fn new() -> Self {
+        Registry(std::sync::Mutex::new(None))
+    }
+
+    pub fn register<S: 'static>(&self, p: usize) {
+        let mut g = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        g.get_or_insert_with(Default::default)
+            .insert(p, std::any::TypeId::of::<S>());
+    }
+
+    pub fn unregister(&self, p: usize) -> bool {
+        let mut g = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        g.as_mut().is_some_and(|m| m.remove(&p).is_some())
+    }
+
+    pub fn is_live<S: 'static>(&self, p: usize) -> bool {
+        let g = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        g.as_ref()
+            .and_then(|m| m.get(&p))
+            .is_some_and(|t| *t == std::any::TypeId::of::<S>())
+    }
+
+    /// The instance behind `c`, if `c` is a live instance of model `S` from this registry.
+    ///
+    /// # Safety
+    /// `c` is checked against the live set before it is dereferenced; `I` is the type the
+    /// ABI registered its instances as.
+    pub unsafe fn get<'a, S: 'static, I>(&self, c: *mut std::ffi::c_void) -> Option<&'a mut I> {
+        if c.is_null() || !self.is_live::<S>(c as usize) {
+            None
+        } else {
+            Some(&mut *(c as *mut I))
+        }
+    }
+}
+
+impl Default for Registry {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The message of a caught panic, for the log.
+pub fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".into()
+    }
+}
+
 /// Read a C string argument; `None` for a null pointer or invalid UTF-8.
 ///
 /// # Safety
 /// `p` is null or points to a NUL-terminated string.
-pub(crate) unsafe fn c_str<'a>(p: fmi2String) -> Option<&'a str> {
+pub unsafe fn c_str<'a>(p: fmi2String) -> Option<&'a str> {
     if p.is_null() {
         None
     } else {
@@ -460,7 +623,7 @@ mod tests {
         };
         Context::new(
             "t",
-            cb,
+            Sink::Fmi2(cb),
             vec![
                 "logStatusWarning",
                 "logStatusError",

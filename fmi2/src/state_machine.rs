@@ -203,6 +203,17 @@ impl Func {
     }
 }
 
+/// A function of an ABI, named in log messages (this crate's [`Func`], the `fmi3` crate's).
+pub trait FuncName: Copy {
+    fn name(self) -> &'static str;
+}
+
+impl FuncName for Func {
+    fn name(self) -> &'static str {
+        Func::name(self)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -109,6 +109,45 @@ impl Var {
     }
 }
 
+impl Var {
+    /// [`Var::settable_in`] as a message naming the variable and the ABI's state.
+    pub fn check_settable(&self, phase: SetPhase, state: &str) -> Result<(), String> {
+        if self.settable_in(phase) {
+            Ok(())
+        } else {
+            Err(format!(
+                "`{}` ({:?}, {:?}) cannot be set in state {state}",
+                self.name, self.causality, self.variability
+            ))
+        }
+    }
+
+    /// The declared range (inclusive), checked on every set by both ABIs.
+    pub fn check_range(&self, x: &Value) -> Result<(), String> {
+        let x = match x {
+            Value::Real(x) => *x,
+            Value::Integer(i) => *i as f64,
+            _ => return Ok(()),
+        };
+        let unit = || self.unit.map(|u| format!(" {u}")).unwrap_or_default();
+        if let Some(lo) = self.min.filter(|lo| x < *lo) {
+            return Err(format!(
+                "`{}` = {x} is below its minimum {lo}{}",
+                self.name,
+                unit()
+            ));
+        }
+        if let Some(hi) = self.max.filter(|hi| x > *hi) {
+            return Err(format!(
+                "`{}` = {x} is above its maximum {hi}{}",
+                self.name,
+                unit()
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The phases in which `fmi2Set*` is allowed at all.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SetPhase {
@@ -243,11 +282,60 @@ fn numbered(decl: Decl) -> impl Fn(usize) -> Decl {
     }
 }
 
+/// An array of the table: in FMI 2.0 the scalars `name[1]` .. `name[len]`, in FMI 3.0 one
+/// variable `name` with a `<Dimension>` (FMI 3.0 §2.4.7.6), whose value reference is its first
+/// element's (so both descriptions give every parameter and array the same reference).
+#[derive(Clone, Debug)]
+pub struct Array {
+    pub name: String,
+    /// Value reference (position in [`Table::vars`]) of the first element.
+    pub first: usize,
+    pub len: usize,
+    /// What the array as a whole is, for the FMI 3.0 variable.
+    pub description: String,
+}
+
 /// Builds the table; each call declares one variable or array and returns its handle.
 #[derive(Default)]
 pub struct TableBuilder {
     vars: Vec<Var>,
     counts: [usize; 4],
+    arrays: Vec<Array>,
+}
+
+/// One description for a whole array from its elements' (for [`TableBuilder::real_array_with`],
+/// whose elements are declared one by one): their common beginning, then the part that differs
+/// per element, with each element's unit when the units differ (an FMI 3.0 array has one unit).
+fn array_description(elements: &[Var]) -> String {
+    let first = &elements[0].description;
+    let mut prefix = first.len();
+    for e in elements {
+        prefix = prefix.min(
+            first
+                .char_indices()
+                .zip(e.description.chars())
+                .find(|((_, a), b)| a != b)
+                .map_or(first.len().min(e.description.len()), |((i, _), _)| i),
+        );
+    }
+    let mixed_units = elements.iter().any(|e| e.unit != elements[0].unit);
+    let tails: Vec<String> = elements
+        .iter()
+        .enumerate()
+        .map(|(k, e)| {
+            let tail = &e.description[prefix..];
+            let tail = if tail.is_empty() {
+                format!("{}", k + 1)
+            } else {
+                tail.to_string()
+            };
+            match (mixed_units, e.unit) {
+                (true, Some(u)) => format!("{tail} ({u})"),
+                _ => tail,
+            }
+        })
+        .collect();
+    format!("{}[{}]", &first[..prefix], tails.join(", "))
 }
 
 fn type_index(t: VarType) -> usize {
@@ -318,6 +406,7 @@ impl TableBuilder {
     }
     /// `name[1..=len]` in consecutive value references, element k (0-based) declared by
     /// `decl(k)` with start value `start(k)`.
+    /// `template` is the description with `{k}` of a numbered array (see [`numbered`]).
     fn array(
         &mut self,
         name: &str,
@@ -325,6 +414,7 @@ impl TableBuilder {
         vtype: VarType,
         decl: impl Fn(usize) -> Decl,
         start: impl Fn(usize) -> Value,
+        template: Option<&str>,
     ) -> usize {
         let first = self.vars.len();
         for k in 0..len {
@@ -334,6 +424,18 @@ impl TableBuilder {
                 &decl(k),
                 Some(start(k)),
             );
+        }
+        if len > 0 {
+            let description = match template {
+                Some(t) => format!("{} (k = 1..{len})", t.replace("{k}", "k")),
+                None => array_description(&self.vars[first..]),
+            };
+            self.arrays.push(Array {
+                name: name.to_string(),
+                first,
+                len,
+                description,
+            });
         }
         first
     }
@@ -347,7 +449,16 @@ impl TableBuilder {
         decl: Decl,
         start: impl Fn(usize) -> f64,
     ) -> RealArray {
-        self.real_array_with(name, len, numbered(decl), start)
+        let template = decl.description.clone();
+        let first = self.array(
+            name,
+            len,
+            VarType::Real,
+            numbered(decl),
+            |k| Value::Real(start(k)),
+            Some(&template),
+        );
+        RealArray { first, len }
     }
 
     /// Like [`TableBuilder::real_array`] with a declaration per element (mixed units, as in a
@@ -359,7 +470,14 @@ impl TableBuilder {
         decl: impl Fn(usize) -> Decl,
         start: impl Fn(usize) -> f64,
     ) -> RealArray {
-        let first = self.array(name, len, VarType::Real, decl, |k| Value::Real(start(k)));
+        let first = self.array(
+            name,
+            len,
+            VarType::Real,
+            decl,
+            |k| Value::Real(start(k)),
+            None,
+        );
         RealArray { first, len }
     }
 
@@ -371,16 +489,30 @@ impl TableBuilder {
         decl: Decl,
         start: impl Fn(usize) -> i32,
     ) -> IntegerArray {
-        let first = self.array(name, len, VarType::Integer, numbered(decl), |k| {
-            Value::Integer(start(k))
-        });
+        let template = decl.description.clone();
+        let first = self.array(
+            name,
+            len,
+            VarType::Integer,
+            numbered(decl),
+            |k| Value::Integer(start(k)),
+            Some(&template),
+        );
         IntegerArray { first, len }
     }
 
     pub fn build(self) -> Table {
+        let mut array_of = vec![None; self.vars.len()];
+        for (a, arr) in self.arrays.iter().enumerate() {
+            for slot in &mut array_of[arr.first..arr.first + arr.len] {
+                *slot = Some(a);
+            }
+        }
         Table {
             vars: self.vars,
             counts: self.counts,
+            arrays: self.arrays,
+            array_of,
         }
     }
 }
@@ -390,9 +522,21 @@ impl TableBuilder {
 pub struct Table {
     pub vars: Vec<Var>,
     counts: [usize; 4],
+    pub arrays: Vec<Array>,
+    /// For each variable, the index in `arrays` of the array it is an element of.
+    array_of: Vec<Option<usize>>,
 }
 
 impl Table {
+    /// The array that variable `vr` is an element of.
+    pub fn array_of(&self, vr: usize) -> Option<&Array> {
+        self.array_of
+            .get(vr)
+            .copied()
+            .flatten()
+            .map(|a| &self.arrays[a])
+    }
+
     pub fn var(&self, vr: u32) -> Option<&Var> {
         self.vars.get(vr as usize)
     }

@@ -628,9 +628,16 @@ impl Slave for Controller {
 }
 
 fmi2::export_fmu!(Controller);
+// The FMI 3.0 ABI of the same model, in the same library (fmi3* symbols beside the fmi2* ones).
+fmi3::export_fmu!(Controller);
 
 /// The model description written into `DLPMController.fmu` and committed as
 /// `modelDescription/DLPMController.xml`.
 pub fn model_description() -> String {
     fmi2::description::model_description_xml::<Controller>()
+}
+
+/// The FMI 3.0 model description written into the FMI 3.0 `DLPMController.fmu` and committed as `modelDescription/fmi3/DLPMController.xml`.
+pub fn model_description_fmi3() -> String {
+    fmi3::description::model_description_xml::<Controller>()
 }

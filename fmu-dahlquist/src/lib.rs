@@ -118,8 +118,15 @@ impl Slave for Dahlquist {
 }
 
 fmi2::export_fmu!(Dahlquist);
+// The FMI 3.0 ABI of the same model, in the same library (fmi3* symbols beside the fmi2* ones).
+fmi3::export_fmu!(Dahlquist);
 
 /// The model description written into `Dahlquist.fmu`.
 pub fn model_description() -> String {
     fmi2::description::model_description_xml::<Dahlquist>()
+}
+
+/// The FMI 3.0 model description written into the FMI 3.0 `Dahlquist.fmu`.
+pub fn model_description_fmi3() -> String {
+    fmi3::description::model_description_xml::<Dahlquist>()
 }

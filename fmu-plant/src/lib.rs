@@ -226,9 +226,16 @@ impl Slave for Plant {
 }
 
 fmi2::export_fmu!(Plant);
+// The FMI 3.0 ABI of the same model, in the same library (fmi3* symbols beside the fmi2* ones).
+fmi3::export_fmu!(Plant);
 
 /// The model description written into `DLPMPlant.fmu` and committed as
 /// `modelDescription/DLPMPlant.xml`.
 pub fn model_description() -> String {
     fmi2::description::model_description_xml::<Plant>()
+}
+
+/// The FMI 3.0 model description written into the FMI 3.0 `DLPMPlant.fmu` and committed as `modelDescription/fmi3/DLPMPlant.xml`.
+pub fn model_description_fmi3() -> String {
+    fmi3::description::model_description_xml::<Plant>()
 }

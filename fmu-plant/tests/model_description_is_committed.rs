@@ -1,16 +1,11 @@
-//! The committed `modelDescription/DLPMPlant.xml` is what the code generates: the variable table
-//! is the single source of truth. After an intended interface change, regenerate it with
+//! The committed `modelDescription/DLPMPlant.xml` (FMI 2.0) and `modelDescription/fmi3/DLPMPlant.xml`
+//! (FMI 3.0) are what the code generates: the variable table is the single source of truth of
+//! both. After an intended interface change, regenerate them with
 //! `cargo xtask model-descriptions` and review the diff.
 
-#[test]
-fn committed_model_description_equals_the_generated_one() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../modelDescription/DLPMPlant.xml"
-    );
-    let committed =
-        std::fs::read_to_string(path).expect("modelDescription/DLPMPlant.xml is missing");
-    let generated = fmu_plant::model_description();
+fn check(committed_path: &str, generated: String) {
+    let committed = std::fs::read_to_string(committed_path)
+        .unwrap_or_else(|e| panic!("{committed_path} is missing: {e}"));
     if committed != generated {
         let line = committed
             .lines()
@@ -18,6 +13,28 @@ fn committed_model_description_equals_the_generated_one() {
             .position(|(a, b)| a != b)
             .map(|i| i + 1)
             .unwrap_or(0);
-        panic!("modelDescription/DLPMPlant.xml differs from the generated description (first at line {line}); run `cargo xtask model-descriptions`");
+        panic!("{committed_path} differs from the generated description (first at line {line}); run `cargo xtask model-descriptions`");
     }
+}
+
+#[test]
+fn committed_model_description_equals_the_generated_one() {
+    check(
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../modelDescription/DLPMPlant.xml"
+        ),
+        fmu_plant::model_description(),
+    );
+}
+
+#[test]
+fn committed_fmi3_model_description_equals_the_generated_one() {
+    check(
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../modelDescription/fmi3/DLPMPlant.xml"
+        ),
+        fmu_plant::model_description_fmi3(),
+    );
 }

@@ -5,10 +5,11 @@
 //!
 //! - `dist [--dev]`: build the FMU libraries (release, or the optimised dev profile) and write
 //!   `dist/DLPMPlant.fmu`, `dist/DLPMController.fmu` (and the layer's test model
-//!   `Dahlquist.fmu`), each with its generated modelDescription.xml, then the assembled system
+//!   `Dahlquist.fmu`), each with its generated modelDescription.xml, the FMI 3.0 FMUs of the
+//!   same libraries under `dist/fmi3/` (same names, `binaries/x86_64-linux/`), then the assembled system
 //!   `dist/dlpm.ssp` (also `examples/dlpm.ssp`) and `dist/DLPMSystem.fmu` (fmpy container);
-//! - `model-descriptions`: rewrite the committed `modelDescription/*.xml` from the code (a test
-//!   fails while they differ);
+//! - `model-descriptions`: rewrite the committed `modelDescription/*.xml` and
+//!   `modelDescription/fmi3/*.xml` from the code (a test fails while they differ);
 //! - `test`: formatting and lint checks, all Rust tests, the FMUs, a pinned Python `.venv` with
 //!   `python/` installed in it (editable), and the pytest suite under `tests/`;
 //! - `reproduce [options]`: release FMUs, `.venv`, and the paper's experiments through fmpy
@@ -149,14 +150,23 @@ fn dist(
     let mut written = vec![];
     for f in FMUS.iter().filter(|f| f.product || with_test_model) {
         let so = lib_dir.join(format!("lib{}.so", f.package.replace('-', "_")));
-        let path = out_dir.join(format!("{}.fmu", f.id));
-        let (xml, header) = generated_texts(&so)?;
         let extra = if f.product { tables.clone() } else { vec![] };
-        write_fmu(&path, f, &so, &xml, &extra)?;
-        std::fs::write(abi_dir.join(format!("{}.h", f.id)), header)
+        // One library serves both ABIs; each FMU gets its version's description and layout.
+        for v in FMI_VERSIONS {
+            let dir = out_dir.join(v.subdir);
+            std::fs::create_dir_all(&dir)
+                .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+            let path = dir.join(format!("{}.fmu", f.id));
+            let (xml, header) = generated_texts(&so, v)?;
+            write_fmu(&path, f, v, &so, &xml, &extra)?;
+            std::fs::write(
+                abi_dir.join(format!("{}{}.h", f.id, v.header_suffix)),
+                header,
+            )
             .map_err(|e| format!("cannot write ABI header: {e}"))?;
-        eprintln!("xtask: wrote {}", path.display());
-        written.push(path);
+            eprintln!("xtask: wrote {}", path.display());
+            written.push(path);
+        }
     }
     if ship_tables {
         // The assembled system: dlpm.ssp and the container FMU DLPMSystem.fmu next
@@ -203,8 +213,43 @@ fn default_tables(bin_dir: &Path) -> Result<PathBuf, String> {
     Ok(PathBuf::from(path))
 }
 
-/// The model description and ABI header, asked from the built library itself.
-fn generated_texts(so: &Path) -> Result<(String, String), String> {
+/// The FMI versions every FMU is written for, from the same library.
+struct FmiVersion {
+    /// Folder of the FMU under the output directory (FMI 2.0 stays at the top, as before).
+    subdir: &'static str,
+    /// The standard's platform folder under `binaries/` (FMI 2.0: `linux64`; FMI 3.0 the
+    /// platform tuple `x86_64-linux`).
+    platform: &'static str,
+    /// The library's functions that return the description and the ABI header.
+    description_symbol: &'static [u8],
+    header_symbol: &'static [u8],
+    /// `target/fmi2-abi/<id><suffix>.h`.
+    header_suffix: &'static str,
+    /// The committed descriptions: `modelDescription/<subdir>`.
+    committed: &'static str,
+}
+
+const FMI_VERSIONS: &[FmiVersion] = &[
+    FmiVersion {
+        subdir: "",
+        platform: "linux64",
+        description_symbol: b"fmi2_layer_model_description",
+        header_symbol: b"fmi2_layer_abi_header",
+        header_suffix: "",
+        committed: "modelDescription",
+    },
+    FmiVersion {
+        subdir: "fmi3",
+        platform: "x86_64-linux",
+        description_symbol: b"fmi3_layer_model_description",
+        header_symbol: b"fmi3_layer_abi_header",
+        header_suffix: ".fmi3",
+        committed: "modelDescription/fmi3",
+    },
+];
+
+/// The model description and ABI header of one FMI version, asked from the built library.
+fn generated_texts(so: &Path, v: &FmiVersion) -> Result<(String, String), String> {
     type Text = unsafe extern "C" fn() -> *const std::ffi::c_char;
     // SAFETY: our own library; the two functions take nothing and return static C strings.
     unsafe {
@@ -216,16 +261,20 @@ fn generated_texts(so: &Path) -> Result<(String, String), String> {
                 .map_err(|e| format!("{}: {e}", so.display()))?;
             Ok(std::ffi::CStr::from_ptr(f()).to_string_lossy().into_owned())
         };
-        Ok((
-            get(b"fmi2_layer_model_description")?,
-            get(b"fmi2_layer_abi_header")?,
-        ))
+        Ok((get(v.description_symbol)?, get(v.header_symbol)?))
     }
 }
 
 /// Writes the FMU: description, binary, the files of the crate's `resources/` folder and the
 /// generated `extra` files (resources too).
-fn write_fmu(path: &Path, f: &Fmu, so: &Path, xml: &str, extra: &[PathBuf]) -> Result<(), String> {
+fn write_fmu(
+    path: &Path,
+    f: &Fmu,
+    v: &FmiVersion,
+    so: &Path,
+    xml: &str,
+    extra: &[PathBuf],
+) -> Result<(), String> {
     use zip::write::SimpleFileOptions;
     let binary = std::fs::read(so).map_err(|e| format!("cannot read {}: {e}", so.display()))?;
     let file = std::fs::File::create(path)
@@ -243,7 +292,7 @@ fn write_fmu(path: &Path, f: &Fmu, so: &Path, xml: &str, extra: &[PathBuf]) -> R
     zip.start_file("modelDescription.xml", opts)
         .map_err(|e| err(&e))?;
     zip.write_all(xml.as_bytes()).map_err(|e| err(&e))?;
-    zip.start_file(format!("binaries/linux64/{}.so", f.id), opts)
+    zip.start_file(format!("binaries/{}/{}.so", v.platform, f.id), opts)
         .map_err(|e| err(&e))?;
     zip.write_all(&binary).map_err(|e| err(&e))?;
     zip.add_directory("resources/", opts).map_err(|e| err(&e))?;
@@ -276,17 +325,19 @@ fn write_fmu(path: &Path, f: &Fmu, so: &Path, xml: &str, extra: &[PathBuf]) -> R
 }
 
 fn model_descriptions() -> Result<(), String> {
-    let dir = root().join("modelDescription");
-    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
     let fmu_dir = root().join("target/fmu-test");
     dist(false, &fmu_dir, false, false)?;
     let lib_dir = target_dir().join("debug");
-    for f in FMUS.iter().filter(|f| f.product) {
-        let p = dir.join(format!("{}.xml", f.id));
-        let (xml, _) =
-            generated_texts(&lib_dir.join(format!("lib{}.so", f.package.replace('-', "_"))))?;
-        std::fs::write(&p, xml).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
-        eprintln!("xtask: wrote {}", p.display());
+    for v in FMI_VERSIONS {
+        let dir = root().join(v.committed);
+        std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+        for f in FMUS.iter().filter(|f| f.product) {
+            let p = dir.join(format!("{}.xml", f.id));
+            let so = lib_dir.join(format!("lib{}.so", f.package.replace('-', "_")));
+            let (xml, _) = generated_texts(&so, v)?;
+            std::fs::write(&p, xml).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+            eprintln!("xtask: wrote {}", p.display());
+        }
     }
     Ok(())
 }
@@ -830,7 +881,7 @@ const COMMANDS: &[Cmd] = &[
     },
     Cmd {
         name: "dist",
-        about: "dist/DLPMPlant.fmu, DLPMController.fmu, dlpm.ssp, DLPMSystem.fmu (and examples/dlpm.ssp)",
+        about: "dist/DLPMPlant.fmu, DLPMController.fmu, dlpm.ssp, DLPMSystem.fmu (and examples/dlpm.ssp); the FMI 3.0 FMUs in dist/fmi3/",
         opts: &[flag(
             "--dev",
             "the optimised dev profile instead of release (the build `test` already made)",
@@ -838,7 +889,7 @@ const COMMANDS: &[Cmd] = &[
     },
     Cmd {
         name: "model-descriptions",
-        about: "rewrite modelDescription/*.xml from the code (after an intended change; a test diffs them)",
+        about: "rewrite modelDescription/*.xml and modelDescription/fmi3/*.xml from the code (after an intended change; a test diffs them)",
         opts: &[],
     },
     Cmd {
