@@ -83,3 +83,71 @@ def raw_call(slave, name, *args):
     f = getattr(slave.fmu.dll, name)
     f.restype = ctypes.c_int
     return f(slave.fmu.component, *args)
+
+
+class Recorder3:
+    """The FMI 3.0 logger (not variadic, no instance name): appends (status, category, message)."""
+
+    def __init__(self):
+        from fmpy.fmi3 import fmi3LogMessageCallback
+
+        self.messages = []
+
+        def log(env, status, category, message):
+            self.messages.append((status, category.decode(), message.decode("utf-8", "replace")))
+
+        self.callback = log
+        self._keep = fmi3LogMessageCallback(log)
+
+    def last(self):
+        return self.messages[-1][2] if self.messages else ""
+
+
+class Slave3:
+    """An extracted FMI 3.0 FMU with an instantiated FMU3Slave; `vr[name]` maps names (arrays by
+    their name, `i`, `y`, ...) to value references, `size[name]` to their number of values."""
+
+    def __init__(self, fmu_path, instance_name="instance"):
+        from fmpy.fmi3 import FMU3Slave
+
+        self.dir = tempfile.mkdtemp(prefix="fmu3-")
+        extract(str(fmu_path), self.dir)
+        self.md = read_model_description(str(fmu_path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.var = {v.name: v for v in self.md.modelVariables}
+        self.size = {v.name: (int(v.dimensions[0].start) if v.dimensions else 1) for v in self.md.modelVariables}
+        self.rec = Recorder3()
+        self.fmu = FMU3Slave(
+            guid=self.md.guid,
+            unzipDirectory=self.dir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=instance_name,
+        )
+        self.fmu.instantiate(logMessage=self.rec.callback)
+
+    def set(self, name, value):
+        values = list(value) if isinstance(value, (list, tuple)) else [value]
+        t = self.var[name].type
+        setter = {"Float64": self.fmu.setFloat64, "Int32": self.fmu.setInt32,
+                  "Boolean": self.fmu.setBoolean, "String": self.fmu.setString}[t]
+        setter([self.vr[name]], values)
+
+    def get(self, name):
+        t = self.var[name].type
+        getter = {"Float64": self.fmu.getFloat64, "Int32": self.fmu.getInt32,
+                  "Boolean": self.fmu.getBoolean, "String": self.fmu.getString}[t]
+        return getter([self.vr[name]], self.size[name])
+
+    def init(self, start=0.0, **start_values):
+        for name, value in start_values.items():
+            self.set(name, value)
+        self.fmu.enterInitializationMode(startTime=start)
+        self.fmu.exitInitializationMode()
+
+    def close(self):
+        try:
+            self.fmu.terminate()
+        except Exception:
+            pass
+        self.fmu.freeInstance()
+        shutil.rmtree(self.dir, ignore_errors=True)
