@@ -17,6 +17,8 @@
 //! the outputs it gave before any fuzzing, plus the model's own check (Dahlquist's exact
 //! solution, the plant's free fall under gravity).
 
+pub mod fmi3;
+
 use fmi2::types::*;
 use libfuzzer_sys::arbitrary::{Result as AResult, Unstructured};
 use std::ffi::{c_char, c_void, CStr, CString};
@@ -346,7 +348,7 @@ struct Comp {
 static BASE: std::sync::Mutex<Option<(usize, usize)>> = std::sync::Mutex::new(None);
 
 /// A fuzzed real: mostly special values, else any bit pattern.
-fn real(u: &mut Unstructured) -> AResult<f64> {
+pub(crate) fn real(u: &mut Unstructured) -> AResult<f64> {
     const SPECIAL: [f64; 14] = [
         0.0,
         -0.0,
@@ -370,7 +372,7 @@ fn real(u: &mut Unstructured) -> AResult<f64> {
     })
 }
 
-fn string(u: &mut Unstructured) -> AResult<CString> {
+pub(crate) fn string(u: &mut Unstructured) -> AResult<CString> {
     let len = u.int_in_range(0..=u.len().min(1200) as u32)? as usize;
     let bytes: Vec<u8> = u
         .bytes(len)?
@@ -382,7 +384,7 @@ fn string(u: &mut Unstructured) -> AResult<CString> {
 
 /// Values for file-name parameters: empty, missing, a directory, and files that initialisation
 /// must refuse (written once per process into a temporary directory).
-fn test_files() -> &'static [CString] {
+pub(crate) fn test_files() -> &'static [CString] {
     static FILES: std::sync::OnceLock<Vec<CString>> = std::sync::OnceLock::new();
     FILES.get_or_init(|| {
         let dir = std::env::temp_dir().join(format!("dlpm-fuzz-{}", std::process::id()));

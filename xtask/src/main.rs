@@ -552,6 +552,9 @@ fn fuzz(args: &[String]) -> Result<(), String> {
         "abi_dahlquist",
         "abi_controller",
         "abi_plant",
+        "abi3_dahlquist",
+        "abi3_controller",
+        "abi3_plant",
         "config_plant",
     ];
     let t_start = std::time::Instant::now();
