@@ -13,7 +13,7 @@
 //! standard gives it (`nvr` elements, `size` bytes, a NUL-terminated string).
 #![allow(clippy::missing_safety_doc)]
 
-use crate::instance::{c_str, panic_message, Instance, Registry, Snapshot};
+use crate::instance::{c_str, panic_message, Instance, Registry, StateNames};
 use crate::state_machine::{Func, State};
 use crate::types::*;
 use crate::variables::{SetPhase, Value, VarType, View};
@@ -223,10 +223,7 @@ pub unsafe fn free_instance<S: Slave>(c: fmi2Component) {
         }
         inst.ctx.call(|| "fmi2FreeInstance()".into());
         if LIVE.unregister(c as usize) {
-            let inst = Box::from_raw(c as *mut Instance<S>);
-            for p in &inst.snapshots {
-                drop(Box::from_raw(*p as *mut Snapshot<S>));
-            }
+            Instance::<S>::free(c);
         }
     }));
 }
@@ -543,77 +540,39 @@ pub unsafe fn set_string<S: Slave>(
     })
 }
 
-// ---- FMU states --------------------------------------------------------------------------
+// ---- FMU states (the bodies are the instance's, shared with the FMI 3.0 ABI) -------------
 
-pub unsafe fn get_fmu_state<S: Slave>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    call::<S>(c, Func::GetFMUstate, |inst| {
-        if state.is_null() {
-            return inst.fail(Func::GetFMUstate, "FMUstate is NULL");
-        }
-        let snap = inst.snapshot();
-        let existing = *state;
-        if !existing.is_null() {
-            if !inst.snapshots.contains(&(existing as usize)) {
-                return inst.fail(
-                    Func::GetFMUstate,
-                    "*FMUstate is not NULL and not an FMU state of this instance",
-                );
-            }
-            *(existing as *mut Snapshot<S>) = snap;
-        } else {
-            let p = Box::into_raw(Box::new(snap));
-            inst.snapshots.insert(p as usize);
-            *state = p as fmi2FMUstate;
-        }
-        fmi2Status::fmi2OK
-    })
+const NAMES: StateNames = StateNames {
+    handle: "FMUstate",
+    size_function: "fmi2SerializedFMUstateSize",
+};
+
+/// The status of a shared body's result: OK, or the refusal logged.
+fn done<S: Slave>(inst: &Instance<S>, func: Func, r: Result<(), String>) -> fmi2Status {
+    match r {
+        Ok(()) => fmi2Status::fmi2OK,
+        Err(e) => inst.fail(func, e),
+    }
 }
 
-/// The snapshot behind an `fmi2FMUstate` of this instance.
-unsafe fn own_snapshot<'a, S: Slave>(
-    inst: &Instance<S>,
-    func: Func,
-    s: fmi2FMUstate,
-) -> Result<&'a Snapshot<S>, fmi2Status> {
-    if s.is_null() {
-        return Err(inst.fail(func, "FMUstate is NULL"));
-    }
-    if !inst.snapshots.contains(&(s as usize)) {
-        return Err(inst.fail(
-            func,
-            "FMUstate was not created by this instance (or was freed)",
-        ));
-    }
-    Ok(&*(s as *const Snapshot<S>))
+pub unsafe fn get_fmu_state<S: Slave>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    let func = Func::GetFMUstate;
+    call::<S>(c, func, |inst| {
+        let r = inst.get_state(&NAMES, state);
+        done(inst, func, r)
+    })
 }
 
 pub unsafe fn set_fmu_state<S: Slave>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
-    call::<S>(c, Func::SetFMUstate, |inst| {
-        match own_snapshot(inst, Func::SetFMUstate, state) {
-            Ok(snap) => inst.restore(Func::SetFMUstate, snap),
-            Err(s) => s,
-        }
-    })
+    let func = Func::SetFMUstate;
+    call::<S>(c, func, |inst| inst.set_state(func, &NAMES, state))
 }
 
 pub unsafe fn free_fmu_state<S: Slave>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    call::<S>(c, Func::FreeFMUstate, |inst| {
-        if state.is_null() {
-            return inst.fail(Func::FreeFMUstate, "FMUstate is NULL");
-        }
-        let p = *state;
-        if p.is_null() {
-            return fmi2Status::fmi2OK;
-        }
-        if !inst.snapshots.remove(&(p as usize)) {
-            return inst.fail(
-                Func::FreeFMUstate,
-                "FMUstate was not created by this instance (or was already freed)",
-            );
-        }
-        drop(Box::from_raw(p as *mut Snapshot<S>));
-        *state = std::ptr::null_mut();
-        fmi2Status::fmi2OK
+    let func = Func::FreeFMUstate;
+    call::<S>(c, func, |inst| {
+        let r = inst.free_state(&NAMES, state);
+        done(inst, func, r)
     })
 }
 
@@ -622,21 +581,9 @@ pub unsafe fn serialized_fmu_state_size<S: Slave>(
     state: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    call::<S>(c, Func::SerializedFMUstateSize, |inst| {
-        if size.is_null() {
-            return inst.fail(Func::SerializedFMUstateSize, "size is NULL");
-        }
-        let snap = match own_snapshot(inst, Func::SerializedFMUstateSize, state) {
-            Ok(s) => s,
-            Err(s) => return s,
-        };
-        match inst.serialize_snapshot(snap) {
-            Ok(b) => {
-                *size = b.len();
-                fmi2Status::fmi2OK
-            }
-            Err(e) => inst.fail(Func::SerializedFMUstateSize, e),
-        }
+    let func = Func::SerializedFMUstateSize;
+    call::<S>(c, func, |inst| {
+        done(inst, func, inst.state_size(&NAMES, state, size))
     })
 }
 
@@ -646,28 +593,13 @@ pub unsafe fn serialize_fmu_state<S: Slave>(
     bytes: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    call::<S>(c, Func::SerializeFMUstate, |inst| {
-        if bytes.is_null() {
-            return inst.fail(Func::SerializeFMUstate, "serializedState is NULL");
-        }
-        let snap = match own_snapshot(inst, Func::SerializeFMUstate, state) {
-            Ok(s) => s,
-            Err(s) => return s,
-        };
-        match inst.serialize_snapshot(snap) {
-            Ok(b) if b.len() == size => {
-                std::ptr::copy_nonoverlapping(b.as_ptr(), bytes as *mut u8, size);
-                fmi2Status::fmi2OK
-            }
-            Ok(b) => inst.fail(
-                Func::SerializeFMUstate,
-                format!(
-                    "size is {size}, the state needs exactly {} bytes (fmi2SerializedFMUstateSize)",
-                    b.len()
-                ),
-            ),
-            Err(e) => inst.fail(Func::SerializeFMUstate, e),
-        }
+    let func = Func::SerializeFMUstate;
+    call::<S>(c, func, |inst| {
+        done(
+            inst,
+            func,
+            inst.serialize_state(&NAMES, state, bytes as *mut u8, size),
+        )
     })
 }
 
@@ -677,27 +609,10 @@ pub unsafe fn deserialize_fmu_state<S: Slave>(
     size: usize,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    call::<S>(c, Func::DeSerializeFMUstate, |inst| {
-        if bytes.is_null() || state.is_null() {
-            return inst.fail(
-                Func::DeSerializeFMUstate,
-                "serializedState or FMUstate is NULL",
-            );
-        }
-        let data = std::slice::from_raw_parts(bytes as *const u8, size);
-        let snap = match inst.deserialize_snapshot(data) {
-            Ok(s) => s,
-            Err(e) => return inst.fail(Func::DeSerializeFMUstate, e),
-        };
-        let existing = *state;
-        if !existing.is_null() && inst.snapshots.contains(&(existing as usize)) {
-            *(existing as *mut Snapshot<S>) = snap;
-        } else {
-            let p = Box::into_raw(Box::new(snap));
-            inst.snapshots.insert(p as usize);
-            *state = p as fmi2FMUstate;
-        }
-        fmi2Status::fmi2OK
+    let func = Func::DeSerializeFMUstate;
+    call::<S>(c, func, |inst| {
+        let r = inst.deserialize_state(&NAMES, bytes as *const u8, size, state);
+        done(inst, func, r)
     })
 }
 

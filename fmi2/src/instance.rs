@@ -15,7 +15,7 @@ use crate::variables::{Causality, Store, Table, Value, View};
 use crate::{ModelError, Severity, Slave};
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
-use std::ffi::{CStr, CString};
+use std::ffi::{c_void, CStr, CString};
 use std::path::PathBuf;
 
 /// Log categories every FMU of this layer declares (model categories come after these).
@@ -248,6 +248,12 @@ impl Mode for State {
     }
 }
 
+/// How an ABI names the FMU-state handle and the size function in its messages.
+pub struct StateNames {
+    pub handle: &'static str,
+    pub size_function: &'static str,
+}
+
 /// A saved FMU state (`fmi2FMUstate` and `fmi3FMUState` point to one of these).
 #[derive(Serialize, Deserialize)]
 #[serde(bound = "")]
@@ -471,6 +477,185 @@ impl<S: Slave, M: Mode> Instance<S, M> {
         self.time = snap.time;
         self.last_step_status = status_from_u8(snap.last_step_status);
         fmi2Status::fmi2OK
+    }
+
+    /// `fmi2GetFMUstate` / `fmi3GetFMUState`: a new snapshot into `*state`, or the snapshot
+    /// `*state` already is of this instance overwritten.
+    ///
+    /// # Safety
+    /// `state` is NULL or valid for one handle.
+    pub unsafe fn get_state(
+        &mut self,
+        n: &StateNames,
+        state: *mut *mut c_void,
+    ) -> Result<(), String> {
+        if state.is_null() {
+            return Err(format!("{} is NULL", n.handle));
+        }
+        let existing = *state;
+        if !existing.is_null() && !self.snapshots.contains(&(existing as usize)) {
+            return Err(format!(
+                "*{} is not NULL and not an FMU state of this instance",
+                n.handle
+            ));
+        }
+        let snap = self.snapshot();
+        self.keep_snapshot(snap, state);
+        Ok(())
+    }
+
+    /// Into the snapshot `*state` is, if it is one of this instance's, else into a new one.
+    ///
+    /// # Safety
+    /// `state` is valid for one handle.
+    unsafe fn keep_snapshot(&mut self, snap: Snapshot<S, M>, state: *mut *mut c_void) {
+        let existing = *state;
+        if !existing.is_null() && self.snapshots.contains(&(existing as usize)) {
+            *(existing as *mut Snapshot<S, M>) = snap;
+        } else {
+            let p = Box::into_raw(Box::new(snap));
+            self.snapshots.insert(p as usize);
+            *state = p as *mut c_void;
+        }
+    }
+
+    /// The snapshot behind an FMU-state handle of this instance (others are refused, not read).
+    ///
+    /// # Safety
+    /// None beyond the handle's check: only handles this instance handed out are dereferenced.
+    pub unsafe fn snapshot_at<'a>(
+        &self,
+        n: &StateNames,
+        s: *mut c_void,
+    ) -> Result<&'a Snapshot<S, M>, String> {
+        if s.is_null() {
+            return Err(format!("{} is NULL", n.handle));
+        }
+        if !self.snapshots.contains(&(s as usize)) {
+            return Err(format!(
+                "{} was not created by this instance (or was freed)",
+                n.handle
+            ));
+        }
+        Ok(&*(s as *const Snapshot<S, M>))
+    }
+
+    /// `fmi2SetFMUstate` / `fmi3SetFMUState`.
+    ///
+    /// # Safety
+    /// As [`Instance::snapshot_at`].
+    pub unsafe fn set_state(
+        &mut self,
+        func: impl FuncName,
+        n: &StateNames,
+        s: *mut c_void,
+    ) -> fmi2Status {
+        match self.snapshot_at(n, s) {
+            Ok(snap) => self.restore(func, snap),
+            Err(e) => self.fail(func, e),
+        }
+    }
+
+    /// `fmi2FreeFMUstate` / `fmi3FreeFMUState`: frees `*state` (NULL: nothing to do) and sets
+    /// it to NULL.
+    ///
+    /// # Safety
+    /// `state` is NULL or valid for one handle.
+    pub unsafe fn free_state(
+        &mut self,
+        n: &StateNames,
+        state: *mut *mut c_void,
+    ) -> Result<(), String> {
+        if state.is_null() {
+            return Err(format!("{} is NULL", n.handle));
+        }
+        let p = *state;
+        if p.is_null() {
+            return Ok(());
+        }
+        if !self.snapshots.remove(&(p as usize)) {
+            return Err(format!(
+                "{} was not created by this instance (or was already freed)",
+                n.handle
+            ));
+        }
+        drop(Box::from_raw(p as *mut Snapshot<S, M>));
+        *state = std::ptr::null_mut();
+        Ok(())
+    }
+
+    /// The serialised size of an FMU state into `*size`.
+    ///
+    /// # Safety
+    /// `size` is NULL or valid for one `usize`.
+    pub unsafe fn state_size(
+        &self,
+        n: &StateNames,
+        s: *mut c_void,
+        size: *mut usize,
+    ) -> Result<(), String> {
+        if size.is_null() {
+            return Err("size is NULL".into());
+        }
+        let b = self.serialize_snapshot(self.snapshot_at(n, s)?)?;
+        *size = b.len();
+        Ok(())
+    }
+
+    /// An FMU state serialised into `bytes`, which must be exactly its size.
+    ///
+    /// # Safety
+    /// `bytes` is NULL or valid for `size` bytes.
+    pub unsafe fn serialize_state(
+        &self,
+        n: &StateNames,
+        s: *mut c_void,
+        bytes: *mut u8,
+        size: usize,
+    ) -> Result<(), String> {
+        if bytes.is_null() {
+            return Err("serializedState is NULL".into());
+        }
+        let b = self.serialize_snapshot(self.snapshot_at(n, s)?)?;
+        if b.len() != size {
+            return Err(format!(
+                "size is {size}, the state needs exactly {} bytes ({})",
+                b.len(),
+                n.size_function
+            ));
+        }
+        std::ptr::copy_nonoverlapping(b.as_ptr(), bytes, size);
+        Ok(())
+    }
+
+    /// Serialised bytes into a new FMU state in `*state` (or into the one `*state` is).
+    ///
+    /// # Safety
+    /// `bytes` is NULL or valid for `size` bytes, `state` NULL or valid for one handle.
+    pub unsafe fn deserialize_state(
+        &mut self,
+        n: &StateNames,
+        bytes: *const u8,
+        size: usize,
+        state: *mut *mut c_void,
+    ) -> Result<(), String> {
+        if bytes.is_null() || state.is_null() {
+            return Err(format!("serializedState or {} is NULL", n.handle));
+        }
+        let snap = self.deserialize_snapshot(std::slice::from_raw_parts(bytes, size))?;
+        self.keep_snapshot(snap, state);
+        Ok(())
+    }
+
+    /// Frees the instance behind `c` with the FMU states it handed out.
+    ///
+    /// # Safety
+    /// `c` came from `Box::into_raw` of an `Instance<S, M>` and is freed only once.
+    pub unsafe fn free(c: *mut c_void) {
+        let inst = Box::from_raw(c as *mut Instance<S, M>);
+        for p in &inst.snapshots {
+            drop(Box::from_raw(*p as *mut Snapshot<S, M>));
+        }
     }
 
     /// Serialised form: magic, format version, GUID, payload length, postcard payload, CRC-32 of

@@ -23,7 +23,7 @@ use crate::description::type_name;
 use crate::state_machine::{Func, State};
 use crate::types::*;
 use crate::TIME_VR;
-use fmi2::instance::{c_str, panic_message, Instance, Registry, Sink, Snapshot};
+use fmi2::instance::{c_str, panic_message, Instance, Registry, Sink, StateNames};
 use fmi2::variables::{SetPhase, Value, VarType, View};
 use fmi2::Slave;
 use std::ffi::CString;
@@ -290,10 +290,7 @@ pub unsafe fn free_instance<S: Slave>(c: fmi3Instance) {
         let Some(inst) = instance::<S>(c) else { return };
         inst.ctx.call(|| "fmi3FreeInstance()".into());
         if LIVE.unregister(c as usize) {
-            let inst = Box::from_raw(c as *mut Inst<S>);
-            for p in &inst.snapshots {
-                drop(Box::from_raw(*p as *mut Snapshot<S, State>));
-            }
+            Inst::<S>::free(c);
         }
     }));
 }
@@ -861,81 +858,39 @@ pub unsafe fn set_binary<S: Slave>(
     )
 }
 
-// ---- FMU states (the FMI 2.0 layer's snapshots and format) ---------------------------------
+// ---- FMU states (the bodies are the instance's, shared with the FMI 2.0 ABI) -------------
+
+const NAMES: StateNames = StateNames {
+    handle: "FMUState",
+    size_function: "fmi3SerializedFMUStateSize",
+};
+
+/// The status of a shared body's result: OK, or the refusal logged.
+fn done<S: Slave>(inst: &Inst<S>, func: Func, r: Result<(), String>) -> fmi3Status {
+    match r {
+        Ok(()) => fmi3Status::fmi3OK,
+        Err(e) => fail(inst, func, e),
+    }
+}
 
 pub unsafe fn get_fmu_state<S: Slave>(c: fmi3Instance, state: *mut fmi3FMUState) -> fmi3Status {
     let func = Func::GetFMUState;
     call::<S>(c, func, |inst| {
-        if state.is_null() {
-            return fail(inst, func, "FMUState is NULL");
-        }
-        let snap = inst.snapshot();
-        let existing = *state;
-        if !existing.is_null() {
-            if !inst.snapshots.contains(&(existing as usize)) {
-                return fail(
-                    inst,
-                    func,
-                    "*FMUState is not NULL and not an FMU state of this instance",
-                );
-            }
-            *(existing as *mut Snapshot<S, State>) = snap;
-        } else {
-            let p = Box::into_raw(Box::new(snap));
-            inst.snapshots.insert(p as usize);
-            *state = p as fmi3FMUState;
-        }
-        fmi3Status::fmi3OK
+        let r = inst.get_state(&NAMES, state);
+        done(inst, func, r)
     })
-}
-
-/// The snapshot behind an `fmi3FMUState` of this instance.
-unsafe fn own_snapshot<'a, S: Slave>(
-    inst: &Inst<S>,
-    func: Func,
-    s: fmi3FMUState,
-) -> Result<&'a Snapshot<S, State>, fmi3Status> {
-    if s.is_null() {
-        return Err(fail(inst, func, "FMUState is NULL"));
-    }
-    if !inst.snapshots.contains(&(s as usize)) {
-        return Err(fail(
-            inst,
-            func,
-            "FMUState was not created by this instance (or was freed)",
-        ));
-    }
-    Ok(&*(s as *const Snapshot<S, State>))
 }
 
 pub unsafe fn set_fmu_state<S: Slave>(c: fmi3Instance, state: fmi3FMUState) -> fmi3Status {
     let func = Func::SetFMUState;
-    call::<S>(c, func, |inst| match own_snapshot(inst, func, state) {
-        Ok(snap) => inst.restore(func, snap).into(),
-        Err(s) => s,
-    })
+    call::<S>(c, func, |inst| inst.set_state(func, &NAMES, state).into())
 }
 
 pub unsafe fn free_fmu_state<S: Slave>(c: fmi3Instance, state: *mut fmi3FMUState) -> fmi3Status {
     let func = Func::FreeFMUState;
     call::<S>(c, func, |inst| {
-        if state.is_null() {
-            return fail(inst, func, "FMUState is NULL");
-        }
-        let p = *state;
-        if p.is_null() {
-            return fmi3Status::fmi3OK;
-        }
-        if !inst.snapshots.remove(&(p as usize)) {
-            return fail(
-                inst,
-                func,
-                "FMUState was not created by this instance (or was already freed)",
-            );
-        }
-        drop(Box::from_raw(p as *mut Snapshot<S, State>));
-        *state = std::ptr::null_mut();
-        fmi3Status::fmi3OK
+        let r = inst.free_state(&NAMES, state);
+        done(inst, func, r)
     })
 }
 
@@ -946,20 +901,7 @@ pub unsafe fn serialized_fmu_state_size<S: Slave>(
 ) -> fmi3Status {
     let func = Func::SerializedFMUStateSize;
     call::<S>(c, func, |inst| {
-        if size.is_null() {
-            return fail(inst, func, "size is NULL");
-        }
-        let snap = match own_snapshot(inst, func, state) {
-            Ok(s) => s,
-            Err(s) => return s,
-        };
-        match inst.serialize_snapshot(snap) {
-            Ok(b) => {
-                *size = b.len();
-                fmi3Status::fmi3OK
-            }
-            Err(e) => fail(inst, func, e),
-        }
+        done(inst, func, inst.state_size(&NAMES, state, size))
     })
 }
 
@@ -971,28 +913,7 @@ pub unsafe fn serialize_fmu_state<S: Slave>(
 ) -> fmi3Status {
     let func = Func::SerializeFMUState;
     call::<S>(c, func, |inst| {
-        if bytes.is_null() {
-            return fail(inst, func, "serializedState is NULL");
-        }
-        let snap = match own_snapshot(inst, func, state) {
-            Ok(s) => s,
-            Err(s) => return s,
-        };
-        match inst.serialize_snapshot(snap) {
-            Ok(b) if b.len() == size => {
-                std::ptr::copy_nonoverlapping(b.as_ptr(), bytes, size);
-                fmi3Status::fmi3OK
-            }
-            Ok(b) => fail(
-                inst,
-                func,
-                format!(
-                    "size is {size}, the state needs exactly {} bytes (fmi3SerializedFMUStateSize)",
-                    b.len()
-                ),
-            ),
-            Err(e) => fail(inst, func, e),
-        }
+        done(inst, func, inst.serialize_state(&NAMES, state, bytes, size))
     })
 }
 
@@ -1004,23 +925,8 @@ pub unsafe fn deserialize_fmu_state<S: Slave>(
 ) -> fmi3Status {
     let func = Func::DeserializeFMUState;
     call::<S>(c, func, |inst| {
-        if bytes.is_null() || state.is_null() {
-            return fail(inst, func, "serializedState or FMUState is NULL");
-        }
-        let data = std::slice::from_raw_parts(bytes, size);
-        let snap = match inst.deserialize_snapshot(data) {
-            Ok(s) => s,
-            Err(e) => return fail(inst, func, e),
-        };
-        let existing = *state;
-        if !existing.is_null() && inst.snapshots.contains(&(existing as usize)) {
-            *(existing as *mut Snapshot<S, State>) = snap;
-        } else {
-            let p = Box::into_raw(Box::new(snap));
-            inst.snapshots.insert(p as usize);
-            *state = p as fmi3FMUState;
-        }
-        fmi3Status::fmi3OK
+        let r = inst.deserialize_state(&NAMES, bytes, size, state);
+        done(inst, func, r)
     })
 }
 
