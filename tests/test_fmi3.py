@@ -248,3 +248,37 @@ def test_bad_values_are_refused_with_a_message_and_change_nothing(dist_dir):
         assert s.fmu.getFloat64([s.vr["time"]]) == [1e-4]
     finally:
         s.close()
+
+
+def test_after_a_failed_step_only_what_the_standard_allows_remains(dist_dir):
+    """A step the model refuses (at y = -10 mm the nominal switching of the stator centre drives a
+    coil copy outside the coupling tables) returns fmi3Error with the model's reason; then the
+    instance refuses stepping, setting and terminating, still serves its values and FMU states,
+    and fmi3Reset brings it back."""
+    import ctypes
+
+    s = Slave3(dist_dir / "fmi3" / "DLPMPlant.fmu")
+    try:
+        s.init(y0=-0.01)
+        dll, inst = s.fmu.dll, s.fmu.component
+        b, t = (ctypes.c_bool * 3)(), ctypes.c_double()
+        dll.fmi3DoStep.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool] + \
+            [ctypes.POINTER(ctypes.c_bool)] * 3 + [ctypes.POINTER(ctypes.c_double)]
+        step = lambda: dll.fmi3DoStep(inst, 0.0, 1e-4, False, b, ctypes.cast(ctypes.byref(b, 1), ctypes.POINTER(ctypes.c_bool)),
+                                      ctypes.cast(ctypes.byref(b, 2), ctypes.POINTER(ctypes.c_bool)), ctypes.byref(t))
+        assert step() == 3
+        assert "coupling tables" in s.rec.last(), s.rec.last()
+        assert t.value == 0.0  # lastSuccessfulTime: where the failed step started
+        for call in (step, lambda: dll.fmi3Terminate(inst),
+                     lambda: dll.fmi3SetFloat64(inst, (ctypes.c_uint32 * 1)(s.vr["i"]), 1, (ctypes.c_double * 40)(), 40)):
+            s.rec.messages.clear()
+            assert call() == 3
+            assert "not allowed in state error" in s.rec.last(), s.rec.last()
+        assert len(s.get("y")) == 9
+        state = s.fmu.getFMUState()
+        s.fmu.freeFMUState(state)
+        s.fmu.reset()
+        s.init()
+        s.fmu.doStep(0.0, 1e-4)
+    finally:
+        s.close()
