@@ -13,56 +13,21 @@
 //! standard gives it (`nvr` elements, `size` bytes, a NUL-terminated string).
 #![allow(clippy::missing_safety_doc)]
 
-use crate::instance::{c_str, Instance, Snapshot};
+use crate::instance::{c_str, panic_message, Instance, Registry, StateNames};
 use crate::state_machine::{Func, State};
 use crate::types::*;
 use crate::variables::{SetPhase, Value, VarType, View};
 use crate::Slave;
-use std::collections::HashMap;
 use std::ffi::CString;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::Mutex;
 
-/// Addresses of the live instances of this library. Only bookkeeping of which pointers are
-/// ours: instances share no model data.
-static LIVE: Mutex<Option<HashMap<usize, std::any::TypeId>>> = Mutex::new(None);
-
-fn register<S: Slave>(p: usize) {
-    let mut g = LIVE.lock().unwrap_or_else(|e| e.into_inner());
-    g.get_or_insert_with(HashMap::new)
-        .insert(p, std::any::TypeId::of::<S>());
-}
-
-fn unregister(p: usize) -> bool {
-    let mut g = LIVE.lock().unwrap_or_else(|e| e.into_inner());
-    g.as_mut().is_some_and(|m| m.remove(&p).is_some())
-}
-
-fn is_live<S: Slave>(p: usize) -> bool {
-    let g = LIVE.lock().unwrap_or_else(|e| e.into_inner());
-    g.as_ref()
-        .and_then(|m| m.get(&p))
-        .is_some_and(|t| *t == std::any::TypeId::of::<S>())
-}
+/// The live instances of this ABI (the other ABI of the same library keeps its own).
+static LIVE: Registry = Registry::new();
 
 /// # Safety
 /// `c` is checked against the live set before it is dereferenced.
 unsafe fn instance<'a, S: Slave>(c: fmi2Component) -> Option<&'a mut Instance<S>> {
-    if c.is_null() || !is_live::<S>(c as usize) {
-        None
-    } else {
-        Some(&mut *(c as *mut Instance<S>))
-    }
-}
-
-fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
-    if let Some(s) = p.downcast_ref::<&str>() {
-        s.to_string()
-    } else if let Some(s) = p.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "unknown panic".into()
-    }
+    LIVE.get::<S, Instance<S>>(c)
 }
 
 /// Run `f` on the instance behind `c` if it exists and `func` is allowed in its state.
@@ -212,7 +177,7 @@ pub unsafe fn instantiate<S: Slave>(
         inst.ctx
             .call(|| format!("fmi2Instantiate(instanceName=\"{name}\", loggingOn={logging_on})"));
         let p = Box::into_raw(inst);
-        register::<S>(p as usize);
+        LIVE.register::<S>(p as usize);
         p as fmi2Component
     }));
     r.unwrap_or(std::ptr::null_mut())
@@ -257,11 +222,8 @@ pub unsafe fn free_instance<S: Slave>(c: fmi2Component) {
             return;
         }
         inst.ctx.call(|| "fmi2FreeInstance()".into());
-        if unregister(c as usize) {
-            let inst = Box::from_raw(c as *mut Instance<S>);
-            for p in &inst.snapshots {
-                drop(Box::from_raw(*p as *mut Snapshot<S>));
-            }
+        if LIVE.unregister(c as usize) {
+            Instance::<S>::free(c);
         }
     }));
 }
@@ -504,68 +466,21 @@ unsafe fn set_values<S: Slave, T: Copy>(
                     ),
                 );
             }
-            if !v.settable_in(phase) {
-                return inst.fail(
-                    func,
-                    format!(
-                        "`{}` ({:?}, {:?}) cannot be set in state {}",
-                        v.name,
-                        v.causality,
-                        v.variability,
-                        inst.state.name()
-                    ),
-                );
+            if let Err(e) = v.check_settable(phase, inst.state.name()) {
+                return inst.fail(func, e);
             }
             let x = match convert(*value.add(k)) {
                 Ok(x) => x,
                 Err(e) => return inst.fail(func, format!("`{}`: {e}", v.name)),
             };
-            let num = match &x {
-                Value::Real(x) => Some(*x),
-                Value::Integer(i) => Some(*i as f64),
-                _ => None,
-            };
-            if let Some(x) = num {
-                if let Some(lo) = v.min {
-                    if x < lo {
-                        return inst.fail(
-                            func,
-                            format!(
-                                "`{}` = {x} is below its minimum {lo}{}",
-                                v.name,
-                                v.unit.map(|u| format!(" {u}")).unwrap_or_default()
-                            ),
-                        );
-                    }
-                }
-                if let Some(hi) = v.max {
-                    if x > hi {
-                        return inst.fail(
-                            func,
-                            format!(
-                                "`{}` = {x} is above its maximum {hi}{}",
-                                v.name,
-                                v.unit.map(|u| format!(" {u}")).unwrap_or_default()
-                            ),
-                        );
-                    }
-                }
+            if let Err(e) = v.check_range(&x) {
+                return inst.fail(func, e);
             }
             checked.push((v.slot, v.causality, x));
         }
         for (slot, causality, x) in checked {
-            match x {
-                Value::Real(x) => inst.store.reals[slot] = x,
-                Value::Integer(x) => inst.store.integers[slot] = x,
-                Value::Boolean(x) => inst.store.booleans[slot] = x,
-                Value::String(x) => inst.store.strings[slot] = x,
-            }
-            if causality == crate::variables::Causality::Parameter {
-                inst.stale = true;
-            } else if inst.state == State::InitializationMode {
-                // Initial outputs may depend on inputs too.
-                inst.stale = true;
-            }
+            let initializing = inst.state == State::InitializationMode;
+            inst.write_value(slot, causality, x, initializing);
         }
         fmi2Status::fmi2OK
     })
@@ -625,77 +540,39 @@ pub unsafe fn set_string<S: Slave>(
     })
 }
 
-// ---- FMU states --------------------------------------------------------------------------
+// ---- FMU states (the bodies are the instance's, shared with the FMI 3.0 ABI) -------------
 
-pub unsafe fn get_fmu_state<S: Slave>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    call::<S>(c, Func::GetFMUstate, |inst| {
-        if state.is_null() {
-            return inst.fail(Func::GetFMUstate, "FMUstate is NULL");
-        }
-        let snap = inst.snapshot();
-        let existing = *state;
-        if !existing.is_null() {
-            if !inst.snapshots.contains(&(existing as usize)) {
-                return inst.fail(
-                    Func::GetFMUstate,
-                    "*FMUstate is not NULL and not an FMU state of this instance",
-                );
-            }
-            *(existing as *mut Snapshot<S>) = snap;
-        } else {
-            let p = Box::into_raw(Box::new(snap));
-            inst.snapshots.insert(p as usize);
-            *state = p as fmi2FMUstate;
-        }
-        fmi2Status::fmi2OK
-    })
+const NAMES: StateNames = StateNames {
+    handle: "FMUstate",
+    size_function: "fmi2SerializedFMUstateSize",
+};
+
+/// The status of a shared body's result: OK, or the refusal logged.
+fn done<S: Slave>(inst: &Instance<S>, func: Func, r: Result<(), String>) -> fmi2Status {
+    match r {
+        Ok(()) => fmi2Status::fmi2OK,
+        Err(e) => inst.fail(func, e),
+    }
 }
 
-/// The snapshot behind an `fmi2FMUstate` of this instance.
-unsafe fn own_snapshot<'a, S: Slave>(
-    inst: &Instance<S>,
-    func: Func,
-    s: fmi2FMUstate,
-) -> Result<&'a Snapshot<S>, fmi2Status> {
-    if s.is_null() {
-        return Err(inst.fail(func, "FMUstate is NULL"));
-    }
-    if !inst.snapshots.contains(&(s as usize)) {
-        return Err(inst.fail(
-            func,
-            "FMUstate was not created by this instance (or was freed)",
-        ));
-    }
-    Ok(&*(s as *const Snapshot<S>))
+pub unsafe fn get_fmu_state<S: Slave>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    let func = Func::GetFMUstate;
+    call::<S>(c, func, |inst| {
+        let r = inst.get_state(&NAMES, state);
+        done(inst, func, r)
+    })
 }
 
 pub unsafe fn set_fmu_state<S: Slave>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
-    call::<S>(c, Func::SetFMUstate, |inst| {
-        match own_snapshot(inst, Func::SetFMUstate, state) {
-            Ok(snap) => inst.restore(Func::SetFMUstate, snap),
-            Err(s) => s,
-        }
-    })
+    let func = Func::SetFMUstate;
+    call::<S>(c, func, |inst| inst.set_state(func, &NAMES, state))
 }
 
 pub unsafe fn free_fmu_state<S: Slave>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    call::<S>(c, Func::FreeFMUstate, |inst| {
-        if state.is_null() {
-            return inst.fail(Func::FreeFMUstate, "FMUstate is NULL");
-        }
-        let p = *state;
-        if p.is_null() {
-            return fmi2Status::fmi2OK;
-        }
-        if !inst.snapshots.remove(&(p as usize)) {
-            return inst.fail(
-                Func::FreeFMUstate,
-                "FMUstate was not created by this instance (or was already freed)",
-            );
-        }
-        drop(Box::from_raw(p as *mut Snapshot<S>));
-        *state = std::ptr::null_mut();
-        fmi2Status::fmi2OK
+    let func = Func::FreeFMUstate;
+    call::<S>(c, func, |inst| {
+        let r = inst.free_state(&NAMES, state);
+        done(inst, func, r)
     })
 }
 
@@ -704,21 +581,9 @@ pub unsafe fn serialized_fmu_state_size<S: Slave>(
     state: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    call::<S>(c, Func::SerializedFMUstateSize, |inst| {
-        if size.is_null() {
-            return inst.fail(Func::SerializedFMUstateSize, "size is NULL");
-        }
-        let snap = match own_snapshot(inst, Func::SerializedFMUstateSize, state) {
-            Ok(s) => s,
-            Err(s) => return s,
-        };
-        match inst.serialize_snapshot(snap) {
-            Ok(b) => {
-                *size = b.len();
-                fmi2Status::fmi2OK
-            }
-            Err(e) => inst.fail(Func::SerializedFMUstateSize, e),
-        }
+    let func = Func::SerializedFMUstateSize;
+    call::<S>(c, func, |inst| {
+        done(inst, func, inst.state_size(&NAMES, state, size))
     })
 }
 
@@ -728,28 +593,13 @@ pub unsafe fn serialize_fmu_state<S: Slave>(
     bytes: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    call::<S>(c, Func::SerializeFMUstate, |inst| {
-        if bytes.is_null() {
-            return inst.fail(Func::SerializeFMUstate, "serializedState is NULL");
-        }
-        let snap = match own_snapshot(inst, Func::SerializeFMUstate, state) {
-            Ok(s) => s,
-            Err(s) => return s,
-        };
-        match inst.serialize_snapshot(snap) {
-            Ok(b) if b.len() == size => {
-                std::ptr::copy_nonoverlapping(b.as_ptr(), bytes as *mut u8, size);
-                fmi2Status::fmi2OK
-            }
-            Ok(b) => inst.fail(
-                Func::SerializeFMUstate,
-                format!(
-                    "size is {size}, the state needs exactly {} bytes (fmi2SerializedFMUstateSize)",
-                    b.len()
-                ),
-            ),
-            Err(e) => inst.fail(Func::SerializeFMUstate, e),
-        }
+    let func = Func::SerializeFMUstate;
+    call::<S>(c, func, |inst| {
+        done(
+            inst,
+            func,
+            inst.serialize_state(&NAMES, state, bytes as *mut u8, size),
+        )
     })
 }
 
@@ -759,27 +609,10 @@ pub unsafe fn deserialize_fmu_state<S: Slave>(
     size: usize,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    call::<S>(c, Func::DeSerializeFMUstate, |inst| {
-        if bytes.is_null() || state.is_null() {
-            return inst.fail(
-                Func::DeSerializeFMUstate,
-                "serializedState or FMUstate is NULL",
-            );
-        }
-        let data = std::slice::from_raw_parts(bytes as *const u8, size);
-        let snap = match inst.deserialize_snapshot(data) {
-            Ok(s) => s,
-            Err(e) => return inst.fail(Func::DeSerializeFMUstate, e),
-        };
-        let existing = *state;
-        if !existing.is_null() && inst.snapshots.contains(&(existing as usize)) {
-            *(existing as *mut Snapshot<S>) = snap;
-        } else {
-            let p = Box::into_raw(Box::new(snap));
-            inst.snapshots.insert(p as usize);
-            *state = p as fmi2FMUstate;
-        }
-        fmi2Status::fmi2OK
+    let func = Func::DeSerializeFMUstate;
+    call::<S>(c, func, |inst| {
+        let r = inst.deserialize_state(&NAMES, bytes as *const u8, size, state);
+        done(inst, func, r)
     })
 }
 
