@@ -31,11 +31,11 @@ N = int(round(T_END / H))
 N_MID = N // 2
 PLANT = {"realism": True, "seed": 7}
 # Recorded per communication point, in master.RECORDED's order.
-PLANT_OUT = ["y", "zaux", "q", "qf", "gap"]
+PLANT_OUT = ["y", "zaux", "q", "qf", "gap", "offset_meas"]
 CTRL_OUT = ["qhat", "r", "qfhat", "i"]
 
 
-SIZES = {"y": 9, "zaux": 25, "q": 6, "qf": 9, "gap": 1, "qhat": 6, "r": 6, "qfhat": 3, "i": 40}
+SIZES = {"y": 9, "zaux": 25, "q": 6, "qf": 9, "gap": 1, "offset_meas": 6, "qhat": 6, "r": 6, "qfhat": 3, "i": 40}
 
 
 def indexed(base, n):
@@ -80,6 +80,7 @@ class Pair:
         self.vr_y, self.vr_cy = p.vrs(indexed("y", 9)), c.vrs(indexed("y", 9))
         self.vr_pi, self.vr_ci = p.vrs(indexed("i", 40)), c.vrs(indexed("i", 40))
         self.vr_psel, self.vr_csel = p.vrs(indexed("sel", 40)), c.vrs(indexed("sel", 40))
+        self.vr_poff, self.vr_coff = p.vrs(indexed("offset_meas", 6)), c.vrs(indexed("offset_meas", 6))
         self.rec_p = p.vrs([n for k in PLANT_OUT for n in recorded_names(k)])
         self.rec_c = c.vrs([n for k in CTRL_OUT for n in recorded_names(k)])
         if initialise:
@@ -94,6 +95,7 @@ class Pair:
             c.fmu.enterInitializationMode()
             p.fmu.exitInitializationMode()
             c.fmu.setReal(self.vr_cy, p.fmu.getReal(self.vr_y))
+            c.fmu.setReal(self.vr_coff, p.fmu.getReal(self.vr_poff))
             c.fmu.exitInitializationMode()
 
     def segment(self, k0, k1):
@@ -107,6 +109,7 @@ class Pair:
             if k == k1:
                 break
             c.setReal(self.vr_cy, p.getReal(self.vr_y))
+            c.setReal(self.vr_coff, p.getReal(self.vr_poff))
             p.setReal(self.vr_pi, c.getReal(self.vr_ci))
             p.setInteger(self.vr_psel, c.getInteger(self.vr_csel))
             c.doStep(currentCommunicationPoint=t, communicationStepSize=H)

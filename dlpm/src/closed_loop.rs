@@ -71,6 +71,9 @@ pub struct Span {
     pub from_s: f64,
     /// Communication step, s (the controller's T_s: it samples once per step).
     pub step_s: f64,
+    /// Whether the plant's offset reading `offset_meas` reaches the controller (the
+    /// eddy-current sensors connected, as on the rig); false holds it at zero.
+    pub offset_reading: bool,
 }
 
 /// Runs the span from the two configurations; statistics over t ≥ `from_s`. `observe` sees
@@ -101,6 +104,7 @@ pub fn run_plant(
         duration_s,
         from_s,
         step_s: h_s,
+        offset_reading,
     } = span;
     if !(h_s.is_finite() && h_s > 0.0) {
         return Err(format!("step: expected > 0 s, got {h_s}"));
@@ -110,6 +114,9 @@ pub fn run_plant(
     }
     let mut ctrl = Controller::new(ctrl_cfg, model)?;
     let mut out = ControllerOutputs::new(&ctrl);
+    if offset_reading {
+        ctrl.set_offset_reading(&plant.outputs().offset_meas)?;
+    }
     ctrl.initial_outputs(0.0, &mut out)?;
     let mut i = out.i.clone();
     let mut sel = out.sel.clone();
@@ -144,6 +151,9 @@ pub fn run_plant(
     for k in 0..n {
         let t = k as f64 * h_s;
         let y = plant.outputs().readings.y;
+        if offset_reading {
+            ctrl.set_offset_reading(&plant.outputs().offset_meas)?;
+        }
         if let Err(e) = ctrl.step(t, &y, &mut out) {
             s.error = Some(format!("controller at t = {t} s: {e}"));
             break;
@@ -255,6 +265,7 @@ mod tests {
                 duration_s: 3.0,
                 from_s,
                 step_s: ctrl.ts_s,
+                offset_reading: false,
             };
             run(plant, &ctrl, nominal(), span, &|_| {}, &mut |_| {}).unwrap()
         };
@@ -305,6 +316,7 @@ mod tests {
             duration_s: t_end,
             from_s: 0.0,
             step_s: ctrl.ts_s,
+            offset_reading: false,
         };
         let s = run(plant, &ctrl, m, span, &|_| {}, &mut |smp| {
             if smp.t >= from {

@@ -19,7 +19,8 @@
 //!    outside the stroke's x–y range, is an error stating the time and the pose; the state is
 //!    then left at the last valid step;
 //! 5. readings y (9) and zaux (25) at t + h in the metrology frame (with the §3.7 stator-to-
-//!    metrology offset), with seeded white noise.
+//!    metrology offset), with seeded white noise; the eddy-current reading of that offset
+//!    (`offset_meas`, `metrology::offset_sensor`), from a noise stream of its own.
 //!
 //! Realism (§3.7, [`Realism`]): all zero is the nominal model exactly, i.e. the controller's
 //! model. What it changes: the plate's modulus and an unmodelled corner mass (a different
@@ -33,6 +34,7 @@ use crate::geometry::Geometry;
 use crate::mechanics::plate::{PlateModel, PlateSpec};
 use crate::mechanics::propagation::{PlateState, Propagator};
 use crate::metrology::estimation::MetrologyOffset;
+use crate::metrology::offset_sensor::OffsetSensor;
 use crate::metrology::sensors::{Readings, SensorLayout, Sensors};
 use crate::rng::Rng;
 use serde::{Deserialize, Serialize};
@@ -218,6 +220,8 @@ pub struct PlantConfig {
     pub realism: Realism,
     /// Beams, mirrors' use and noise (`noise_rms_m`, default 0.3 nm).
     pub sensors: SensorLayout,
+    /// Noise and resolution of the metrology-offset reading `offset_meas`.
+    pub offset_sensor: OffsetSensor,
     /// Grid of the coupling tables.
     pub tables: TableSpec,
     /// Threads used when tables must be built.
@@ -232,6 +236,7 @@ impl Default for PlantConfig {
             damping_ratio: crate::mechanics::plate::DEFAULT_DAMPING_RATIO,
             realism: Realism::typical(),
             sensors: SensorLayout::default(),
+            offset_sensor: OffsetSensor::default(),
             tables: TableSpec::default(),
             build_threads: 2,
         }
@@ -270,6 +275,9 @@ pub struct PlantState {
     /// Currents the coils carry (amplifier outputs), A.
     pub coil_currents_a: Vec<f64>,
     pub rng: Rng,
+    /// Noise of the offset reading: a stream of its own, so that the interferometers' noise is
+    /// the same with and without it.
+    pub offset_rng: Rng,
     /// Time of `plate`, s.
     pub time_s: f64,
     /// Whether the coupling was held at the tables' lowest gap (warned once).
@@ -300,7 +308,13 @@ pub struct PlantOutputs {
     pub modal_force: Vec<f64>,
     /// gap: lowest point of the plate above the coils' top (z = 0), m.
     pub gap_m: f64,
+    /// offset_meas[1..6]: the eddy-current reading of the metrology frame's pose in the
+    /// stator frame, [d_x d_y d_z χ ψ γ], m and rad (`metrology::offset_sensor`).
+    pub offset_meas: [f64; 6],
 }
+
+/// Mixed into the seed for the offset reading's noise (ASCII "offset!!").
+const OFFSET_NOISE_STREAM: u64 = 0x6f66_6673_6574_2121;
 
 /// The plant: models (fixed after construction) and state.
 pub struct Plant {
@@ -383,6 +397,7 @@ impl Plant {
         }
         let propagator = Propagator::new(plate.rigid.clone(), &plate.omega_rad_s, &plate.zeta)?;
         let sensors = Sensors::new(&plate, config.sensors.clone(), config.seed)?;
+        config.offset_sensor.validate()?;
         let q0 = config.initial_pose;
         if q0.iter().any(|v| !v.is_finite()) {
             return Err(format!("initial_pose: expected finite values, got {q0:?}"));
@@ -392,6 +407,7 @@ impl Plant {
             plate: PlateState::at_rest(q0, nf),
             coil_currents_a: vec![0.0; N_AMPLIFIERS],
             rng: sensors.rng().clone(),
+            offset_rng: Rng::new(config.seed ^ OFFSET_NOISE_STREAM),
             time_s: 0.0,
             warned_low_gap: false,
         };
@@ -628,6 +644,10 @@ impl Plant {
         self.out.q_r = s.q_r;
         self.out.q_f.copy_from_slice(&s.q_f);
         self.out.gap_m = gap_m;
+        self.out.offset_meas = self
+            .config
+            .offset_sensor
+            .read(&self.config.realism.metrology_offset, &mut self.state.offset_rng);
         Ok(())
     }
 }

@@ -67,6 +67,8 @@ pub struct Vars {
     pub nf_est: Integer,
     pub qfhat: RealArray,
     pub modal_damping: Real,
+    pub offset_meas: RealArray,
+    pub offset_filter: Real,
 }
 
 /// The feedback design, per DOF in pose order, as FMI calculatedParameters: any tool can
@@ -236,6 +238,7 @@ fn config(v: &Vars, view: &View, ctx: &Context) -> Result<ControllerConfig, Mode
         switch_hysteresis_m: view.real(v.switch_hysteresis),
         nf_est: non_negative("nf_est", view.integer(v.nf_est))?,
         modal_damping: view.real(v.modal_damping),
+        offset_filter_s: view.real(v.offset_filter),
         ..ControllerConfig::default()
     };
     c.validate().map_err(e)?;
@@ -247,6 +250,13 @@ fn config(v: &Vars, view: &View, ctx: &Context) -> Result<ControllerConfig, Mode
         c.apply_file(&path).map_err(e)?;
     }
     Ok(c)
+}
+
+/// The input `offset_meas`, m and rad.
+fn offset_input(v: &Vars, view: &View) -> [f64; 6] {
+    let mut o = [0.0; 6];
+    o.copy_from_slice(view.reals(v.offset_meas));
+    o
 }
 
 fn write_outputs(v: &Vars, view: &mut View, out: &ControllerOutputs) {
@@ -539,6 +549,27 @@ impl Slave for Controller {
                 .range(0.0, 1.0),
                 0.0,
             ),
+            offset_meas: t.real_array_with(
+                "offset_meas",
+                6,
+                |k| {
+                    Decl::continuous_input(&format!(
+                        "Measured metrology offset (the plant's eddy-current reading offset_meas: the metrology frame's pose in the stator frame), which moves the commutation pose; 0 = not connected: {}",
+                        POSE_NAMES[k]
+                    ))
+                    .unit(POSE_UNITS[k])
+                },
+                |_| 0.0,
+            ),
+            offset_filter: t.real(
+                "offset_filter",
+                Decl::parameter(
+                    "Time constant of the first-order low-pass on offset_meas (0: the raw reading)",
+                )
+                .unit("s")
+                .range(0.0, 100.0),
+                dlpm::control::controller::OFFSET_FILTER_DEFAULT_S,
+            ),
         }
     }
 
@@ -547,6 +578,8 @@ impl Slave for Controller {
         v.design.write(view, cfg.bandwidth, cfg.ts_s)?;
         let model = nominal(ctx)?;
         let mut ctrl = Ctrl::new(&cfg, &model).map_err(ModelError::error)?;
+        ctrl.set_offset_reading(&offset_input(v, view))
+            .map_err(ModelError::error)?;
         let mut out = ControllerOutputs::new(&ctrl);
         // Until the first sample: the feedforward currents at the reference pose.
         ctrl.initial_outputs(0.0, &mut out)
@@ -574,6 +607,9 @@ impl Slave for Controller {
         let ts = self.ctrl.config().ts_s;
         let mut y = [0.0; 9];
         y.copy_from_slice(view.reals(v.y));
+        self.ctrl
+            .set_offset_reading(&offset_input(v, view))
+            .map_err(ModelError::error)?;
         let first = (t / ts - GRID_TOLERANCE).ceil();
         let end = ((t + h) / ts - GRID_TOLERANCE).ceil();
         if end - first > MAX_SAMPLES_PER_STEP {

@@ -12,7 +12,8 @@
   (second) within the same step, i.e. no sample of delay beyond the controller's own.
 
 Connections (docs/design.md section 5): plant y[1..9] -> controller y[1..9]; controller i[1..40] ->
-plant i[1..40]; controller sel[1..40] -> plant sel[1..40].
+plant i[1..40]; controller sel[1..40] -> plant sel[1..40]; plant offset_meas[1..6] -> controller
+offset_meas[1..6] (the eddy-current reading of the metrology offset).
 """
 import pathlib
 import shutil
@@ -22,7 +23,7 @@ from xml.sax.saxutils import quoteattr
 
 from fmpy import read_model_description
 
-N_Y, N_I = 9, 40
+N_Y, N_I, N_OFFSET = 9, 40, 6
 
 
 def connections():
@@ -30,6 +31,7 @@ def connections():
     out = [("plant", f"y[{k}]", "controller", f"y[{k}]", "Real") for k in range(1, N_Y + 1)]
     out += [("controller", f"i[{k}]", "plant", f"i[{k}]", "Real") for k in range(1, N_I + 1)]
     out += [("controller", f"sel[{k}]", "plant", f"sel[{k}]", "Integer") for k in range(1, N_I + 1)]
+    out += [("plant", f"offset_meas[{k}]", "controller", f"offset_meas[{k}]", "Real") for k in range(1, N_OFFSET + 1)]
     return out
 
 

@@ -5,7 +5,9 @@
     r["q"][-1], r["gap"][-1]          # the true pose (m, rad) and air gap (m) at 0.3 s
 
 Connections (docs/design.md section 5): plant y[1..9] -> controller y[1..9]; controller i[1..40] ->
-plant i[1..40]; controller sel[1..40] -> plant sel[1..40]. Any pair of FMUs with these
+plant i[1..40]; controller sel[1..40] -> plant sel[1..40]; and, when both FMUs have it and
+`offset_reading` is on (the default), plant offset_meas[1..6] -> controller offset_meas[1..6]
+(the eddy-current reading of the metrology offset, which the controller commutates with). Any pair of FMUs with these
 variables runs (`run(plant=..., controller=...)`, e.g. a controller of your own: docs/cosim.md,
 "Your own controller"); of the other recorded variables (RECORDED) a run keeps those the FMUs
 have.
@@ -244,6 +246,7 @@ RECORDED = [
     ("q", "plant", indexed("q", 6)),
     ("qf", "plant", indexed("qf", 9)),
     ("gap", "plant", ["gap"]),
+    ("offset_meas", "plant", indexed("offset_meas", 6)),
     ("qhat", "controller", indexed("qhat", 6)),
     ("r", "controller", indexed("r", 6)),
     ("qfhat", "controller", indexed("qfhat", 3)),
@@ -385,6 +388,7 @@ def run(
     keep=True,
     plant=None,
     controller=None,
+    offset_reading=True,
 ):
     """Runs the assembled system from 0 to `stop_time` (s) with communication step `step` (s).
 
@@ -397,7 +401,9 @@ def run(
     up to the last valid point; SI units, m and rad) and `error` (None, or the FmuError that
     stopped the run). `csv_path`: the trace file (rows from `csv_from` seconds on, the keys
     `csv_columns` of RECORDED that the pair has); `keep`: leave this run's instances loaded
-    until the next run in this process (module docstring)."""
+    until the next run in this process (module docstring). `offset_reading`: connect the
+    plant's offset_meas to the controller's (when both have it; off: the controller's input
+    stays at its start value 0)."""
     dist_dir = pathlib.Path(dist_dir) if dist_dir is not None else artefacts.dist_dir()
     t0 = time.perf_counter()
     paths = {"plant": pathlib.Path(plant or dist_dir / "DLPMPlant.fmu"),
@@ -410,6 +416,9 @@ def run(
     for which in paths:
         check_contract(which, vars_[which], paths[which])
     recorded = layout(vars_["plant"], vars_["controller"])
+    c_off = vars_["controller"].get("offset_meas[1]")
+    connect_offset = bool(offset_reading) and any(k == "offset_meas" for k, _, _ in recorded) and (
+        c_off is not None and c_off.causality == "input" and c_off.type == "Real")
     plant = Unit(paths["plant"], "plant", echo, mds["plant"])
     ctrl = Unit(paths["controller"], "controller", echo, mds["controller"])
     n_steps = int(round(stop_time / step))
@@ -447,6 +456,10 @@ def run(
             c_y = Block(ctrl, indexed("y", 9), "Real")
             p_y.get(0.0)
             c_y.set_from(p_y, 0.0)
+            if connect_offset:
+                p_o = Block(plant, indexed("offset_meas", 6), "Real")
+                p_o.get(0.0)
+                Block(ctrl, indexed("offset_meas", 6), "Real").set_from(p_o, 0.0)
             unit = ctrl
             ctrl.fmu.exitInitializationMode()
             ctrl.initialized = True
@@ -466,6 +479,9 @@ def run(
         a_vr_p, a_vr_c = ctypes.addressof(vr_p), ctypes.addressof(vr_c)
         a_vr_cy, a_vr_pi = ctypes.addressof(vr_cy), ctypes.addressof(vr_pi)
         a_vr_csel, a_vr_psel = ctypes.addressof(vr_csel), ctypes.addressof(vr_psel)
+        vr_coff = ctrl.vrs(indexed("offset_meas", 6) if connect_offset else [])
+        a_vr_coff = ctypes.addressof(vr_coff)
+        a_off = None
         n_p, n_c = len(p_names), len(c_names)
         sel = (fmi2Integer * 40)()
         a_sel = ctypes.addressof(sel)
@@ -475,6 +491,8 @@ def run(
         a_c = base + 8 * n_p  # the controller's block follows it
         a_y = base + 8 * offsets["y"]
         a_i = base + 8 * offsets["i"]
+        if connect_offset:
+            a_off = base + 8 * offsets["offset_meas"]
         assert offsets["y"] == 0 and widths["i"] == 40 and width == n_p + n_c
         flush = writer.flush_every if writer else n_steps + 2
         next_flush = (writer.rows + flush) if writer else n_steps + 2
@@ -506,6 +524,10 @@ def run(
             s2 = setr_c(cc, a_vr_cy, 9, a_y + off)
             s3 = setr_p(pc, a_vr_pi, 40, a_i + off)
             s4 = seti_p(pc, a_vr_psel, 40, a_sel)
+            if connect_offset:
+                s5 = setr_c(cc, a_vr_coff, 6, a_off + off)
+                if s5 > 1:
+                    ctrl.check("fmi2SetReal", s5, t)
             if (s1 | s2 | s3 | s4) > 1:
                 ctrl.check("fmi2GetInteger", s1, t)
                 ctrl.check("fmi2SetReal", s2, t)

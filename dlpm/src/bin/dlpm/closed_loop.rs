@@ -52,6 +52,10 @@ pub struct ClosedLoopArgs {
     /// frame.
     #[arg(long)]
     pub start_at_set_point: bool,
+    /// Hold the controller's offset_meas at zero (the eddy-current reading of the metrology
+    /// offset not connected: the controller commutates at q̂ in the metrology frame).
+    #[arg(long)]
+    pub no_offset_reading: bool,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -143,6 +147,7 @@ pub fn closed_loop(a: &ClosedLoopArgs) -> Result<String, String> {
         duration_s: a.duration,
         from_s: a.from,
         step_s: ctrl.ts_s,
+        offset_reading: !a.no_offset_reading,
     };
     let s = run(plant, &ctrl, &model, span, &log, &mut observe)?;
     if let Some(e) = werr {

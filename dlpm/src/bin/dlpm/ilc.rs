@@ -56,6 +56,10 @@ pub struct IlcArgs {
     /// Plant keys as JSON text, merged over the realism chosen.
     #[arg(long, default_value = "{}")]
     pub plant: String,
+    /// Hold the controller's offset_meas at zero (the eddy-current reading of the metrology
+    /// offset not connected: the controller commutates at q̂ in the metrology frame).
+    #[arg(long)]
+    pub no_offset_reading: bool,
     /// Number of trials (each followed by an update; the last update is what --out gets).
     #[arg(long, default_value_t = 4)]
     pub trials: usize,
@@ -164,12 +168,19 @@ pub struct IlcReport {
 pub struct Machine {
     pub config: PlantConfig,
     pub template: Plant,
+    /// Whether the plant's offset reading reaches the controller (`Span::offset_reading`;
+    /// `new` connects it, as on the rig).
+    pub offset_reading: bool,
 }
 
 impl Machine {
     pub fn new(config: PlantConfig, log: &dyn Fn(&str)) -> Result<Self, String> {
         let template = Plant::new(config.clone(), None, log)?;
-        Ok(Machine { config, template })
+        Ok(Machine {
+            config,
+            template,
+            offset_reading: true,
+        })
     }
 
     /// A fresh plant of this machine (same magnets, plate, offset) with the noise of
@@ -249,6 +260,7 @@ pub fn trial(
         duration_s: (k0 + n) as f64 * ts,
         from_s: t_start,
         step_s: ts,
+        offset_reading: machine.offset_reading,
     };
     let s = run_plant(plant, ctrl, model, span, &mut observe)?;
     if let Some(e) = s.error {
@@ -387,7 +399,8 @@ pub fn ilc(a: &IlcArgs) -> Result<String, String> {
     ctrl.validate().map_err(|e| format!("--settle: {e}"))?;
     let log = |m: &str| eprintln!("dlpm: {m}");
     let model = NominalModel::reference(None, 2, &log)?;
-    let machine = Machine::new(plant, &log)?;
+    let mut machine = Machine::new(plant, &log)?;
+    machine.offset_reading = !a.no_offset_reading;
     let progress =
         |r: &TrialReport| eprintln!("dlpm: ilc trial {}/{}: {}", r.trial, a.trials, r.line());
     let (learned, trials) = learn(

@@ -135,8 +135,15 @@ pub struct ControllerConfig {
     /// the §3.7 realism). At most [`SWITCH_HYSTERESIS_MAX_M`].
     pub switch_hysteresis_m: f64,
     /// Pose of the metrology frame in the stator frame as the controller assumes it
-    /// (the true one, docs/design.md §3.7, is the plant's and unknown here).
+    /// (the true one, docs/design.md §3.7, is the plant's). It maps the estimate, so that the
+    /// feedback then positions the plate in the stator frame; the measured offset
+    /// (`Controller::set_offset_reading`) is the rig's way and moves only the commutation pose.
+    /// Give one of the two: they add.
     pub metrology_offset: MetrologyOffset,
+    /// Time constant of the first-order low-pass on the offset reading `offset_meas`, s (0: the
+    /// raw reading). The offset moves only with temperature; the filter keeps the reading's
+    /// noise (µm per sample) out of the commutation pose.
+    pub offset_filter_s: f64,
     /// The interferometer beams (must be the plant's).
     pub sensors: SensorLayout,
     /// A learned feedforward wrench (`learning`, `dlpm ilc`), added to Ŵ; its time axis
@@ -173,11 +180,17 @@ impl Default for ControllerConfig {
             predict_pose: true,
             switch_hysteresis_m: SWITCH_HYSTERESIS_DEFAULT_M,
             metrology_offset: MetrologyOffset::default(),
+            offset_filter_s: OFFSET_FILTER_DEFAULT_S,
             sensors: SensorLayout::default(),
             learned_ff: None,
         }
     }
 }
+
+/// Default `offset_filter_s`: 50 ms, so the reading's white noise reaches the commutation pose
+/// with an equivalent noise bandwidth 1/(4τ) = 5 Hz of the 5 kHz it has (1 µm → 32 nm RMS),
+/// while a drift of the offset is followed within a fraction of a second.
+pub const OFFSET_FILTER_DEFAULT_S: f64 = 0.05;
 
 /// The modal damping's gains (g_d, g_s) of a mode at ω (rad/s): F̂_f = g_d (q[n] − q[n−1]) +
 /// g_s (q[n] + q[n−1]). The velocity of q̂_f by a backward difference, its lag at ω
@@ -286,6 +299,12 @@ impl ControllerConfig {
         if let Some(f) = &self.learned_ff {
             f.validate(self.ts_s)?;
         }
+        finite(
+            "offset_filter_s",
+            self.offset_filter_s,
+            self.offset_filter_s >= 0.0,
+            "finite >= 0",
+        )?;
         let o = &self.metrology_offset;
         if o.translation_m.iter().any(|v| !v.is_finite()) || !o.rotation_z_rad.is_finite() {
             return Err(format!(

@@ -13,8 +13,10 @@
 //!    with `ff_oa`, the overactuation feedforward (13): [Ŵ; F̂_f] −= Γ̂_d(q̂_r)·i_d;
 //! 5. switching: per amplifier the coil copy nearest the plate (`CoilArray::active_coils`'
 //!    rule, evaluated here without allocation), `sel`;
-//! 6. Γ̂(q̂_r, sel) from the NOMINAL coupling tables (`actuation::Actuation::gamma`); 5 and 6
-//!    at q̂_r advanced by the reference's motion over the feedforward lead (`predict_pose`),
+//! 6. Γ̂(q̂_T^c, sel) from the NOMINAL coupling tables (`actuation::Actuation::gamma`); 5 and 6
+//!    at the commutation pose q̂_T^c: q̂_r through the measured metrology offset (the input
+//!    `offset_meas`, low-passed by `offset_filter_s`; zero when not connected) into the stator
+//!    frame, advanced by the reference's motion over the feedforward lead (`predict_pose`),
 //!    where the plate is while the currents act;
 //! 7. commutation: rigid-body (5)–(6) on M̂^r, or overactuated (10)–(12) on
 //!    Γ̂_ext = [M̂^r; S_f Φ̂_f^{I⊤} M̂^M] with the first `nf_ctrl` modal rows, minimum-norm, the

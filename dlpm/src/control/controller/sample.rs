@@ -11,6 +11,7 @@ use crate::em::actuation::Actuation;
 use crate::em::coupling::CouplingTables;
 use crate::geometry::Pose;
 use crate::metrology::estimation::{Estimator, PoseEstimate, MAX_EST_MODES};
+use crate::metrology::offset_sensor::offset_of_reading;
 use crate::metrology::sensors::{SensorLayout, Sensors, N_LIFM};
 use faer::MatRef;
 use std::sync::Arc;
@@ -46,6 +47,11 @@ pub struct Controller {
     damping_gains: [(f64, f64); MAX_EST_MODES],
     pub(super) state: ControllerState,
     pub(super) initial: ControllerState,
+    /// The offset reading `offset_meas` held since the last `set_offset_reading` (an input,
+    /// not state), [d_x d_y d_z χ ψ γ] m and rad; zero: not connected.
+    offset_reading: [f64; 6],
+    /// Gain of the reading's low-pass per sample: 1 − exp(−T_s/τ) (1 without a filter).
+    offset_alpha: f64,
 }
 
 impl std::fmt::Debug for Controller {
@@ -226,6 +232,12 @@ impl Controller {
             samples: 0,
             sel: Vec::with_capacity(n_c),
             qf_last: None,
+            offset_filtered: None,
+        };
+        let offset_alpha = if cfg.offset_filter_s > 0.0 {
+            -(-cfg.ts_s / cfg.offset_filter_s).exp_m1()
+        } else {
+            1.0
         };
         Ok(Controller {
             cfg: cfg.clone(),
@@ -245,7 +257,51 @@ impl Controller {
             damping_gains,
             initial: state.clone(),
             state,
+            offset_reading: [0.0; 6],
+            offset_alpha,
         })
+    }
+
+    /// The eddy-current reading of the metrology offset (the FMU input `offset_meas`: the
+    /// plant's output of that name), [d_x d_y d_z χ ψ γ] m and rad, held until the next call.
+    /// Errors on a non-finite value and keeps the last reading.
+    pub fn set_offset_reading(&mut self, r: &[f64; 6]) -> Result<(), String> {
+        if let Some(k) = r.iter().position(|v| !v.is_finite()) {
+            return Err(format!(
+                "offset_meas[{}]: expected a finite value, got {}",
+                k + 1,
+                r[k]
+            ));
+        }
+        self.offset_reading = *r;
+        Ok(())
+    }
+
+    /// This sample's low-passed offset reading (the filter starts at the first sample's reading).
+    fn filtered_offset(&mut self) -> [f64; 6] {
+        let r = self.offset_reading;
+        let f = match self.state.offset_filtered {
+            None => r,
+            Some(mut f) => {
+                for (f, r) in f.iter_mut().zip(&r) {
+                    *f += self.offset_alpha * (r - *f);
+                }
+                f
+            }
+        };
+        self.state.offset_filtered = Some(f);
+        f
+    }
+
+    /// q̂_T^c: the commutation pose, the estimate `q` (metrology frame, or the stator frame of the
+    /// assumed `metrology_offset`) through the measured offset `o` into the stator frame. The
+    /// tilts of the reading add (small angles; the offset model has none). A zero reading
+    /// returns `q` bit for bit.
+    fn commutation_pose(q: &[f64; 6], o: &[f64; 6]) -> [f64; 6] {
+        let mut p = offset_of_reading(o).to_stator(q);
+        p[3] += o[3];
+        p[4] += o[4];
+        p
     }
 
     pub fn config(&self) -> &ControllerConfig {
@@ -375,8 +431,9 @@ impl Controller {
         let est = self.estimate(y)?;
         let qhat = est.q_stator;
         let (r, acc, advance) = self.reference(t);
+        let offset = self.filtered_offset();
         // Commutate for where the plate will be while these currents act (1.5 samples on).
-        let mut q_comm = qhat;
+        let mut q_comm = Self::commutation_pose(&qhat, &offset);
         if self.cfg.predict_pose {
             q_comm[0] += advance;
         }
@@ -448,10 +505,11 @@ impl Controller {
     /// state is not changed.
     pub fn initial_outputs(&mut self, t: f64, out: &mut ControllerOutputs) -> Result<(), String> {
         let (r, acc, _) = self.reference(t);
-        self.select(r[0], r[1], &mut out.sel);
+        let q_comm = Self::commutation_pose(&r, &self.offset_reading);
+        self.select(q_comm[0], q_comm[1], &mut out.sel);
         self.actuation
-            .gamma(&self.tables, &r, &out.sel, &mut self.gamma)
-            .map_err(|e| format!("controller: Γ̂ at the reference pose {r:?}: {e}"))?;
+            .gamma(&self.tables, &q_comm, &out.sel, &mut self.gamma)
+            .map_err(|e| format!("controller: Γ̂ at the reference pose {q_comm:?}: {e}"))?;
         let mut what = self.state.feedback.feedforward(&acc);
         out.w_learned = self.add_learned(t, &mut what);
         out.w_feedback = [0.0; 6];

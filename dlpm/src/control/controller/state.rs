@@ -25,6 +25,10 @@ pub struct ControllerState {
     /// q̂_f of the last sample (for the modal damping's difference); None before the first.
     #[serde(default)]
     pub qf_last: Option<[f64; MAX_EST_MODES]>,
+    /// The low-passed offset reading (`offset_meas`, `offset_filter_s`), [d_x d_y d_z χ ψ γ] m
+    /// and rad; None before the first sample, which starts the filter at its reading.
+    #[serde(default)]
+    pub offset_filtered: Option<[f64; 6]>,
 }
 
 /// One sample's outputs; sized once by [`ControllerOutputs::new`], overwritten by every step.
