@@ -58,3 +58,29 @@ def test_the_tracking_report_gives_all_six_dofs():
     rows = [line for line in text.splitlines() if line.strip().startswith("standstill_mode1_exp1")]
     assert len(rows) == 2, text  # translations [nm], then rotations [nrad]
     assert "1.00 / 2.00 / 3.00" in rows[0] and "4.0 / 5.0 / 6.0" in rows[1] and "8.0 / 10.0 / 12.0" in rows[1], text
+
+
+def test_the_tracking_report_gives_the_true_pose_and_the_plate_edge():
+    e = [1e-9, 2e-9, 3e-9, 4e-9, 5e-9, 6e-9]
+    t = {"settings": {}, "tracking": {"standstill_mode1_exp1": {
+        "rms_qhat_minus_r": e, "peak_qhat_minus_r": [2 * v for v in e],
+        "rms_true_minus_r": [10 * v for v in e], "peak_true_minus_r": [20 * v for v in e],
+        "edge_peak_qhat_minus_r": [7e-9, 8e-9, 9e-9], "edge_peak_true_minus_r": [70e-9, 80e-9, 90e-9]}}}
+    text = experiments.format_tracking(t)
+    rows = [line for line in text.splitlines() if line.strip().startswith("standstill_mode1_exp1")]
+    assert len(rows) == 3, text  # translations, rotations, the edge
+    assert "20.0 / 40.0 / 60.0" in rows[0], text  # the true peak of x, y, z
+    assert "40.0 / 50.0 / 60.0" in rows[1] and "80.0 / 100.0 / 120.0" in rows[1], text  # true rotations
+    assert "7.0 / 8.0 / 9.0" in rows[2] and "70.0 / 80.0 / 90.0" in rows[2], text
+
+
+def test_the_edge_error_is_the_rigid_motion_of_the_corners():
+    corners = [[0.1625, 0.175, 0.01], [-0.1625, -0.175, 0.01]]
+    # 1 nm along x, then 1 µrad about z: a corner at (x, y) moves by (-y, x) µm per µrad; 2 µrad
+    # about x lifts the +y corner by y·2 µrad and moves it along y by -z·2 µrad
+    err = np.array([[1e-9, 0, 0, 0, 0, 1e-6], [0, 0, 0, 2e-6, 0, 0]])
+    d = experiments.edge_error(err, corners)
+    assert d.shape == (2, 2, 3)
+    np.testing.assert_allclose(d[0, 0], [1e-9 - 0.175e-6, 0.1625e-6, 0.0], atol=1e-18)
+    np.testing.assert_allclose(d[0, 1], [1e-9 + 0.175e-6, -0.1625e-6, 0.0], atol=1e-18)
+    np.testing.assert_allclose(d[1, 0], [0.0, -0.01 * 2e-6, 0.175 * 2e-6], atol=1e-18)

@@ -308,6 +308,9 @@ pub struct PlantOutputs {
     pub modal_force: Vec<f64>,
     /// gap: lowest point of the plate above the coils' top (z = 0), m.
     pub gap_m: f64,
+    /// qm[1..6]: the true pose in the metrology frame (q through the metrology offset), the
+    /// frame of the readings, of q̂ and of the controller's reference r.
+    pub q_metrology: [f64; 6],
     /// offset_meas[1..6]: the eddy-current reading of the metrology frame's pose in the
     /// stator frame, [d_x d_y d_z χ ψ γ], m and rad (`metrology::offset_sensor`).
     pub offset_meas: [f64; 6],
@@ -642,6 +645,7 @@ impl Plant {
             .read(&self.plate, &q_m, &s.q_f, &mut self.out.readings)
             .map_err(|e| format!("t = {} s: {e}", self.state.time_s))?;
         self.out.q_r = s.q_r;
+        self.out.q_metrology = q_m;
         self.out.q_f.copy_from_slice(&s.q_f);
         self.out.gap_m = gap_m;
         self.out.offset_meas = self

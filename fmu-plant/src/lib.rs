@@ -85,6 +85,7 @@ pub struct Vars {
     pub config: Str,
     pub realism_scale: Real,
     pub offset_meas: RealArray,
+    pub qm: RealArray,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -130,6 +131,7 @@ fn write_outputs(v: &Vars, view: &mut View, o: &PlantOutputs) {
     view.reals_mut(v.ff).copy_from_slice(&o.modal_force);
     view.set_real(v.gap, o.gap_m);
     view.reals_mut(v.offset_meas).copy_from_slice(&o.offset_meas);
+    view.reals_mut(v.qm).copy_from_slice(&o.q_metrology);
 }
 
 impl Slave for Plant {
@@ -177,6 +179,7 @@ impl Slave for Plant {
             // last, so that the value references of the variables before it stay what they were
             realism_scale: t.real("realism_scale", Decl::parameter("Factor on every magnitude of the realism (docs/design.md §3.7: magnet scatter sigmas, metrology offset, modulus error, corner mass, amplifier lag time constant), applied after the config file; 0 = the nominal plant, 1 = as configured").unit("1").range(0.0, 100.0), 1.0),
             offset_meas: t.real_array_with("offset_meas", 6, |k| Decl::output(&format!("Eddy-current reading of the metrology frame's pose in the stator frame (the metrology offset; the controller's offset_meas), with noise and quantised (config key offset_sensor): {}", POSE_NAMES[k])).unit(POSE_UNITS[k]), |_| 0.0),
+            qm: t.real_array_with("qm", 6, |k| Decl::output(&format!("True pose of the plate's centre of mass in the metrology frame (q through the metrology offset: the frame of y, of the controller's estimate and of its reference): {}", POSE_NAMES[k])).unit(POSE_UNITS[k]), |_| 0.0),
         }
     }
 

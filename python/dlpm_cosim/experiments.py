@@ -169,7 +169,7 @@ def _identify_one(job):
 
 
 def _run_one(job):
-    (key, dist_dir, plant, ctrl, settle_s, capture_s, csv_dir) = job
+    (key, dist_dir, plant, ctrl, settle_s, capture_s, csv_dir, corners) = job
     csv = pathlib.Path(csv_dir) / f"{key}.csv.gz" if csv_dir else None
     cpu0 = time.process_time()
     # the settling rows stay in memory (written only if the run stops while settling)
@@ -178,14 +178,31 @@ def _run_one(job):
     out = {"key": key, "error": None if r.error is None else str(r.error), "wall_s": r.wall_s, "rows": len(r.t),
            "cpu_s": time.process_time() - cpu0}
     if r.error is None:
-        out.update(capture_metrics(r, settle_s))
+        out.update(capture_metrics(r, settle_s, corners))
     return out
 
 
-def capture_metrics(r, settle_s):
+def mirror_corners(dlpm_bin):
+    """The top mirror's four corners relative to the centre of mass, plate axes, m (4 x 3):
+    `dlpm geometry --json`."""
+    out = subprocess.run([str(dlpm_bin), "geometry", "--json"], check=True, capture_output=True, text=True)
+    return json.loads(out.stdout)["plate"]["top_mirror_corners_from_com"]
+
+
+def edge_error(err, corners):
+    """Displacement (m) of the points `corners` (k x 3, from the centre of mass) by the rigid-body
+    pose errors `err` (n x 6: translation, and rotation as small angles): e_t + e_r x p, n x k x 3."""
+    err = np.asarray(err)
+    return err[:, None, :3] + np.cross(err[:, None, 3:6], np.asarray(corners)[None, :, :])
+
+
+def capture_metrics(r, settle_s, corners=None):
     """What a finished run (`master.run`'s Result) gives over its capture, from `settle_s` on:
     e_l2 of eq. (14) (nm), the worst-case map and the static deformation (nm), the rigid-body
-    tracking q̂ - r (RMS, peak, peak below 100 Hz; m, rad), the reference's x and the times
+    tracking q̂ - r (RMS, peak, peak below 100 Hz; m, rad) and, when the plant outputs it, of the
+    true pose in the metrology frame qm - r (the frame of r); with `corners` (the top mirror's,
+    `mirror_corners`) the peak displacement of the mirror's corners (the plate's edge) by each
+    of the two, per axis x, y, z over corners and time (m); the reference's x and the times
     (every 10th sample, for the figures)."""
     n0 = int(round(settle_s / TS))
     out = {}
@@ -200,6 +217,15 @@ def capture_metrics(r, settle_s):
     out["rms_error_qhat_minus_r"] = np.sqrt(np.mean(err**2, axis=0)).tolist()
     out["peak_error_qhat_minus_r"] = np.max(np.abs(err), axis=0).tolist()
     out["peak_error_below_100hz"] = analysis.peak_below_band(err, FS).tolist()
+    errs = {"qhat": err}
+    if "qm" in r.data:
+        true = r["qm"][n0:] - r["r"][n0:]
+        errs["true"] = true
+        out["rms_error_true_minus_r"] = np.sqrt(np.mean(true**2, axis=0)).tolist()
+        out["peak_error_true_minus_r"] = np.max(np.abs(true), axis=0).tolist()
+    if corners is not None:
+        for name, e in errs.items():
+            out[f"edge_peak_{name}_minus_r"] = np.max(np.abs(edge_error(e, corners)), axis=(0, 1)).tolist()
     out["t"] = r.t[n0:][:: 10].tolist()
     out["r_x"] = r["r"][n0:, 0][:: 10].tolist()
     return out
@@ -339,6 +365,7 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
     pool = multiprocessing.get_context("spawn").Pool(workers)
     try:
         choices = modal_choice(dlpm_bin)
+        corners = mirror_corners(dlpm_bin)
     except BaseException:
         pool.terminate()
         pool.join()
@@ -387,7 +414,7 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
                 # at equal length motion first: its amplifier switching costs a little more
                 cost = settle_s + capture_s + (0.1 if kind == "motion" else 0.0)
                 jobs.append(_Job(key, _run_one, (key, str(dist_dir), plant, ctrl, settle_s, capture_s,
-                                                 None if csv_dir is None else str(csv_dir)),
+                                                 None if csv_dir is None else str(csv_dir), corners),
                                  cost, deps, prepare))
     runs_of = {kind: {j.key for j in jobs if j.key.startswith(kind)} for kind in kinds}
     results = {}
@@ -524,43 +551,54 @@ def format_tables(t):
 
 
 def format_tracking(t):
-    """The rigid-body tracking of every run (capture window): RMS and peak of q̂ - r in x, y, z,
-    against the quality bars of docs/design.md section 7 (standstill Exp. 1: < 10 nm RMS per translation; motion: peak
-    < 1 um), for motion also the peak of its part below 100 Hz (`analysis.peak_below_band`: without
-    the modes the interferometers see, which Exp. 2 drives at resonance), and the learning trials of the motion runs' learned feedforward."""
+    """The rigid-body tracking of every run (capture window), all six DOFs: RMS and peak of q̂ - r
+    (the estimate the feedback sees) and of qm - r (the plant's true pose in the metrology frame,
+    the frame of r), against the quality bars of docs/design.md section 7 (standstill Exp. 1:
+    < 10 nm RMS per translation of q̂ - r; motion: peak < 1 um), for motion also the peak of
+    q̂ - r below 100 Hz (`analysis.peak_below_band`: without the modes the interferometers see,
+    which Exp. 2 drives at resonance); the peak displacement of the top mirror's corners (the
+    plate's edge) by both; and the learning trials of the motion runs' learned feedforward."""
     learned = t.get("settings", {}).get("learn_trials", 0) > 0
-    lines = ["rigid-body tracking over the capture, q̂ - r:",
-             f"  {'run':<26}{'RMS x / y / z [nm]':>26}{'peak x / y / z [nm]':>28}"]
-    for key in sorted(t.get("tracking", {})):
-        r = t["tracking"][key]
-        if not r.get("rms_qhat_minus_r"):
-            continue
+    fmt = lambda v, d: " / ".join(f"{x:.{d}f}" for x in v)  # noqa: E731
+    rows = {k: r for k, r in sorted(t.get("tracking", {}).items()) if r.get("rms_qhat_minus_r")}
+    lines = ["rigid-body tracking over the capture, translations, q̂ - r (estimate) and qm - r (true pose, metrology frame):",
+             f"  {'run':<26}{'RMS x / y / z [nm]':>26}{'peak x / y / z [nm]':>28}{'true peak x / y / z [nm]':>30}"]
+    for key, r in rows.items():
         rms = np.array(r["rms_qhat_minus_r"][:3]) * 1e9
         peak = np.array(r["peak_qhat_minus_r"][:3]) * 1e9
+        true = fmt(np.array(r["peak_true_minus_r"][:3]) * 1e9, 1) if r.get("peak_true_minus_r") else "-"
         note = ""
         if key.endswith("_exp1") and key.startswith("standstill"):
             note = "  (bar < 10 nm RMS: " + ("met" if rms.max() < 10 else "NOT met") + ")"
         if key.startswith("motion"):
             exp = key.rsplit("_", 1)[1]
             low = np.array(r.get("peak_below_100hz") or [np.nan] * 3)[:3] * 1e9
-            note = f"  < 100 Hz: {' / '.join(f'{v:.1f}' for v in low)};"
+            note = f"  < 100 Hz: {fmt(low, 1)};"
             if learned and exp in LEARNED_FROM:
                 note += " learned ff; bar peak < 1000 nm: " + ("met" if peak.max() < 1000 else "NOT met")
             else:
                 note += " the paper's controller (no learned ff)"
-        lines.append(f"  {key:<26}{' / '.join(f'{v:.2f}' for v in rms):>26}"
-                     f"{' / '.join(f'{v:.1f}' for v in peak):>28}{note}")
-    lines.append("rotations of the same runs, q̂ - r (a point 175 mm from the centre, the plate's edge in y, "
-                 "moves by the angle times 175 mm: 1 nrad -> 0.175 nm):")
-    lines.append(f"  {'run':<26}{'RMS rx / ry / rz [nrad]':>30}{'peak rx / ry / rz [nrad]':>32}")
-    for key in sorted(t.get("tracking", {})):
-        r = t["tracking"][key]
-        if len(r.get("rms_qhat_minus_r") or []) < 6:
+        lines.append(f"  {key:<26}{fmt(rms, 2):>26}{fmt(peak, 1):>28}{true:>30}{note}")
+    lines.append("rotations of the same runs, q̂ - r and qm - r (at the plate's edge, 175 mm from the centre, "
+                 "1 nrad moves a point by 0.175 nm):")
+    lines.append(f"  {'run':<26}{'RMS rx / ry / rz [nrad]':>28}{'peak rx / ry / rz [nrad]':>30}"
+                 f"{'true RMS [nrad]':>24}{'true peak [nrad]':>26}")
+    for key, r in rows.items():
+        if len(r["rms_qhat_minus_r"]) < 6:
             continue
         rms = np.array(r["rms_qhat_minus_r"][3:6]) * 1e9
         peak = np.array(r["peak_qhat_minus_r"][3:6]) * 1e9
-        lines.append(f"  {key:<26}{' / '.join(f'{v:.1f}' for v in rms):>30}"
-                     f"{' / '.join(f'{v:.1f}' for v in peak):>32}")
+        t_rms = fmt(np.array(r["rms_true_minus_r"][3:6]) * 1e9, 1) if r.get("rms_true_minus_r") else "-"
+        t_peak = fmt(np.array(r["peak_true_minus_r"][3:6]) * 1e9, 1) if r.get("peak_true_minus_r") else "-"
+        lines.append(f"  {key:<26}{fmt(rms, 1):>28}{fmt(peak, 1):>30}{t_rms:>24}{t_peak:>26}")
+    if any(r.get("edge_peak_qhat_minus_r") for r in rows.values()):
+        lines.append("the plate's edge: peak displacement of the top mirror's four corners "
+                     f"(±{PLATE_MM[0] / 2:g} x ±{PLATE_MM[1] / 2:g} mm) by the six-DOF error, largest over corners and time:")
+        lines.append(f"  {'run':<26}{'by q̂ - r, x / y / z [nm]':>30}{'by qm - r, x / y / z [nm]':>30}")
+        for key, r in rows.items():
+            e_hat, e_true = r.get("edge_peak_qhat_minus_r"), r.get("edge_peak_true_minus_r")
+            lines.append(f"  {key:<26}{fmt(np.array(e_hat) * 1e9, 1) if e_hat else '-':>30}"
+                         f"{fmt(np.array(e_true) * 1e9, 1) if e_true else '-':>30}")
     if t.get("learning"):
         n = max((len(r["trials"]) for r in t["learning"].values() if r), default=1)
         lines.append("learned feedforward (dlpm ilc, in-process trials from the set point), peak |q̂ - r| of x, y, z "

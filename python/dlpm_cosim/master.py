@@ -247,12 +247,16 @@ RECORDED = [
     ("qf", "plant", indexed("qf", 9)),
     ("gap", "plant", ["gap"]),
     ("offset_meas", "plant", indexed("offset_meas", 6)),
+    ("qm", "plant", indexed("qm", 6)),
+    ("W", "plant", indexed("W", 6)),
     ("qhat", "controller", indexed("qhat", 6)),
     ("r", "controller", indexed("r", 6)),
     ("qfhat", "controller", indexed("qfhat", 3)),
+    ("Wpred", "controller", indexed("Wpred", 6)),
     ("i", "controller", indexed("i", 40)),
 ]
-# What the CSV trace holds by default (the currents only when asked: 40 of the 106 columns; the estimated modes neither).
+# What the CSV trace holds by default (the currents only when asked: 40 of the 124 columns; the estimated modes, the
+# offset reading, qm and the wrenches neither).
 CSV_DEFAULT = ("y", "zaux", "q", "qf", "gap", "qhat", "r")
 
 

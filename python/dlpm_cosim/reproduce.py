@@ -64,8 +64,12 @@ def main(argv=None, prog=None):
     t["errors"] = {k: r["error"] for k, r in results.items() if r["error"]}
     t["tracking"] = {k: {"rms_qhat_minus_r": r.get("rms_error_qhat_minus_r"),
                          "peak_qhat_minus_r": r.get("peak_error_qhat_minus_r"),
-                         "peak_below_100hz": r.get("peak_error_below_100hz")} for k, r in results.items()
-                     if not k.startswith(("learn_", "ident_"))}
+                         "peak_below_100hz": r.get("peak_error_below_100hz"),
+                         "rms_true_minus_r": r.get("rms_error_true_minus_r"),
+                         "peak_true_minus_r": r.get("peak_error_true_minus_r"),
+                         "edge_peak_qhat_minus_r": r.get("edge_peak_qhat_minus_r"),
+                         "edge_peak_true_minus_r": r.get("edge_peak_true_minus_r")}
+                     for k, r in results.items() if not k.startswith(("learn_", "ident_"))}
     t["identification"] = {k: r for k, r in results.items() if k.startswith("ident_")}
     (out / "tables.json").write_text(json.dumps(t, indent=2))
     print()

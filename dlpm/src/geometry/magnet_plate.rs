@@ -379,6 +379,17 @@ impl MagnetPlate {
         })
     }
 
+    /// The four corners of the top mirror's surface relative to the centre of mass, plate axes,
+    /// m: the points of the mirror that a rigid-body pose error moves most (the plate's edge).
+    pub fn top_mirror_corners_from_com_m(&self) -> [Vector3<f64>; 4] {
+        let com = self.mass_properties().com_build_m;
+        let b = &self.top_mirror;
+        let top = b.center_m[2] + 0.5 * b.size_m[2];
+        let (hx, hy) = (0.5 * b.size_m[0], 0.5 * b.size_m[1]);
+        [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)]
+            .map(|(x, y)| Vector3::new(b.center_m[0] + x, b.center_m[1] + y, top) - com)
+    }
+
     /// Lowest z (m, stator frame) of any magnet at `pose`: the air gap to the coils' top
     /// surface (z = 0); ≤ 0 means contact (§3.6). The magnets are the plate's lowest parts.
     pub fn lowest_point_z_m(&self, pose: &super::Pose) -> f64 {

@@ -125,6 +125,7 @@ pub fn geometry(args: &EmArgs, pose: Option<&str>, as_json: bool) -> Result<Stri
                 "inertia_plate_axes": m3(&mp.inertia_kg_m2),
                 "com_in_build_frame": v3(&mp.com_build_m),
                 "lattice_center_in_plate_frame": v3(&(-mp.com_build_m)),
+                "top_mirror_corners_from_com": g.plate.top_mirror_corners_from_com_m().iter().map(v3).collect::<Vec<_>>(),
             },
             "magnets": magnets,
             "coils": coils,
