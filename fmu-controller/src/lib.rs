@@ -69,6 +69,8 @@ pub struct Vars {
     pub modal_damping: Real,
     pub offset_meas: RealArray,
     pub offset_filter: Real,
+    pub comm_delay: Integer,
+    pub amplifier_bandwidth: Real,
 }
 
 /// The feedback design, per DOF in pose order, as FMI calculatedParameters: any tool can
@@ -239,6 +241,8 @@ fn config(v: &Vars, view: &View, ctx: &Context) -> Result<ControllerConfig, Mode
         nf_est: non_negative("nf_est", view.integer(v.nf_est))?,
         modal_damping: view.real(v.modal_damping),
         offset_filter_s: view.real(v.offset_filter),
+        comm_delay_samples: f64::from(view.integer(v.comm_delay)),
+        amplifier_bandwidth_hz: view.real(v.amplifier_bandwidth),
         ..ControllerConfig::default()
     };
     c.validate().map_err(e)?;
@@ -569,6 +573,23 @@ impl Slave for Controller {
                 .unit("s")
                 .range(0.0, 100.0),
                 dlpm::control::controller::OFFSET_FILTER_DEFAULT_S,
+            ),
+            comm_delay: t.integer(
+                "comm_delay",
+                Decl::parameter(
+                    "Samples of delay the master's communication order adds between these outputs and the plant, which the delay compensation (feedforward lead, pose prediction, modal-damping phase) includes: 1 for a Jacobi master (outputs at t_k reach the plant at t_k+1: the project's master, fmpy's SSP runner), 0 when the controller steps first and the plant gets its currents in the same step (the container DLPMSystem.fmu sets 0)",
+                )
+                .range(0.0, 10.0),
+                1,
+            ),
+            amplifier_bandwidth: t.real(
+                "amplifier_bandwidth",
+                Decl::parameter(
+                    "Bandwidth of the amplifiers' current loop (first order) that the delay compensation includes (its time constant adds to the lead); 0 = ideal amplifiers, the nominal model's",
+                )
+                .unit("Hz")
+                .range(0.0, 1e6),
+                0.0,
             ),
         }
     }

@@ -9,7 +9,8 @@
 - a container FMU (fmpy's `container_fmu`), one FMU that `fmpy simulate` runs. Its bundled
   binary steps the components in order (parallelDoStep false) and applies the connections
   after each step: the controller (first) sees y(t_k) and its new currents reach the plant
-  (second) within the same step, i.e. no sample of delay beyond the controller's own.
+  (second) within the same step, i.e. no sample of delay beyond the controller's own. The
+  container sets the controller's `comm_delay` to 0 to match (exposed as `controller.comm_delay`).
 
 Connections (docs/design.md section 5): plant y[1..9] -> controller y[1..9]; controller i[1..40] ->
 plant i[1..40]; controller sel[1..40] -> plant sel[1..40]; plant offset_meas[1..6] -> controller
@@ -163,11 +164,17 @@ def make_container(dist_dir, out_path, exposed=None, parameters=None, step=1e-4)
     t.description = "Simulation time"
     md.modelVariables.append(t)
     mappings = {}
-    for comp, name in list(exposed) + list(parameters or []):
+    # The container steps the controller first and applies the connections after each step: its
+    # currents reach the plant within the same step, no sample of communication delay, which the
+    # controller's delay compensation must know (its comm_delay, 1 for a Jacobi master).
+    starts = {("controller", "comm_delay"): "0"}
+    wanted = list(exposed) + list(parameters or [])
+    wanted += [k for k in starts if k not in wanted and k[1] in var[k[0]]]
+    for comp, name in wanted:
         src = var[comp][name]
         v = ModelVariable(name=f"{comp}.{name}", causality=src.causality, variability=src.variability)
         v.type = src.type
-        v.start = src.start
+        v.start = starts.get((comp, name), src.start)
         v.description = src.description
         if src.causality == "output":
             v.initial = "calculated"

@@ -51,6 +51,11 @@ DIST_A = 0.3
 # ζ_a of Exp. 4: ten times the plate's own 1 % (the controller's `modal_damping`)
 MODAL_DAMPING = 0.1
 MOVE_DX = 0.1
+# The realism's amplifier bandwidth (docs/design.md §3.7, `Realism::typical`), Hz: what the
+# controller's delay compensation is told when the plant has it.
+AMPLIFIER_BANDWIDTH_HZ = 5000.0
+# FMU parameter -> controller config key, where the two names differ (for `dlpm ilc`).
+CONFIG_KEY = {"amplifier_bandwidth": "amplifier_bandwidth_hz"}
 # Planform of the reference plate's top mirror, x and y (mm): `plate_side_m` and
 # `plate_side_m + plate_extra_y_m` of the geometry (`dlpm geometry --json`).
 PLATE_MM = (325.0, 350.0)
@@ -93,6 +98,9 @@ def scenario(kind, choice, exp, realism, settle_s, capture_s, seed=1, motion_sta
         x = -MOVE_DX / 2
     plant = dict(x0=x, y0=y, realism=realism, seed=seed)
     ctrl = dict(x_ref=x, y_ref=y, commutation=2, nf_ctrl=4)
+    if realism:
+        # the amplifiers' bandwidth is on their datasheet: the delay compensation includes it
+        ctrl.update(amplifier_bandwidth=AMPLIFIER_BANDWIDTH_HZ)
     if kind == "motion":
         ctrl.update(traj_dx=MOVE_DX, t_move=settle_s + motion_start_s)
     # Every run has the disturbance amplifier out of the commutation (39 coils commutate), as
@@ -251,7 +259,7 @@ def _learn_one(job):
     (key, dlpm_bin, plant, ctrl, path, trials) = job
     cpu0 = time.process_time()
     t0 = time.perf_counter()
-    keys = {k: v for k, v in ctrl.items() if k not in ("x_ref", "y_ref", "t_move")}
+    keys = {CONFIG_KEY.get(k, k): v for k, v in ctrl.items() if k not in ("x_ref", "y_ref", "t_move")}
     cmd = [str(dlpm_bin), "ilc", "--x", repr(ctrl["x_ref"]), "--y", repr(ctrl["y_ref"]), "--seed", str(plant["seed"]),
            "--controller", json.dumps(keys), "--trials", str(trials), "--out", str(path), "--json", "--no-check"]
     if plant["realism"]:

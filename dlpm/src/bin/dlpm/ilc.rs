@@ -382,7 +382,7 @@ pub fn ilc(a: &IlcArgs) -> Result<String, String> {
         cutoff_hz: a.cutoff,
         order: a.order,
         gain: a.gain,
-        lead_samples: a.lead_samples.unwrap_or(ctrl.ff_lead_samples),
+        lead_samples: a.lead_samples.unwrap_or(ctrl.lead_samples()),
         tail_hold_s: a.tail_hold,
     };
     // Fail on bad filter parameters before the first trial.
@@ -523,7 +523,7 @@ mod tests {
             cutoff_hz: CUTOFF_DEFAULT_HZ,
             order: ORDER_DEFAULT,
             gain: GAIN_DEFAULT,
-            lead_samples: ctrl.ff_lead_samples,
+            lead_samples: ctrl.lead_samples(),
             tail_hold_s: TAIL_HOLD_DEFAULT_S,
         };
         let window = Window {

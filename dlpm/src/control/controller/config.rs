@@ -123,10 +123,22 @@ pub struct ControllerConfig {
     pub pair_tolerance: f64,
     /// σ_min/σ_max of the row-scaled Γ̂_ext below which the rank condition (11) fails.
     pub rcond_min: f64,
-    /// The feedforward evaluates r̈ this many samples ahead (delay and hold compensation).
+    /// The lead (samples) that compensates one sample of communication delay and the
+    /// half-sample hold with ideal amplifiers. The delay compensation (feedforward, pose
+    /// prediction, modal-damping phase) uses [`ControllerConfig::lead_samples`]: this plus
+    /// the master's own delay beyond one sample and the amplifiers' lag.
     pub ff_lead_samples: f64,
+    /// Samples of delay the master's communication order puts between the controller's
+    /// outputs and the plant: 1 for a Jacobi master (`master.run`, fmpy's SSP runner: the
+    /// currents computed at t_k reach the plant at t_{k+1}), 0 for the container FMU (the
+    /// controller steps first and its currents reach the plant in the same step).
+    pub comm_delay_samples: f64,
+    /// Bandwidth of the amplifiers' current loop (first order) the controller compensates,
+    /// Hz; 0: ideal amplifiers (the nominal model's). Its time constant 1/(2π f_a) adds to the
+    /// lead (32 µs, 0.32 samples, at 5 kHz: docs/design.md §3.7).
+    pub amplifier_bandwidth_hz: f64,
     /// Commutate (switching and Γ̂) at q̂ advanced by the reference's motion over
-    /// `ff_lead_samples`, where the plate is while the currents act, instead of at q̂.
+    /// the lead, where the plate is while the currents act, instead of at q̂.
     pub predict_pose: bool,
     /// Switching hysteresis, m: an amplifier leaves its coil copy for a nearer one only once
     /// the plate's centre is this far past the line where the two are equally near. Without
@@ -177,6 +189,8 @@ impl Default for ControllerConfig {
             pair_tolerance: PAIR_TOLERANCE_DEFAULT,
             rcond_min: RCOND_MIN_DEFAULT,
             ff_lead_samples: FEEDFORWARD_LEAD_SAMPLES,
+            comm_delay_samples: 1.0,
+            amplifier_bandwidth_hz: 0.0,
             predict_pose: true,
             switch_hysteresis_m: SWITCH_HYSTERESIS_DEFAULT_M,
             metrology_offset: MetrologyOffset::default(),
@@ -184,6 +198,21 @@ impl Default for ControllerConfig {
             sensors: SensorLayout::default(),
             learned_ff: None,
         }
+    }
+}
+
+impl ControllerConfig {
+    /// The whole lead of the delay compensation, samples: `ff_lead_samples` (one sample of
+    /// delay and the hold) + (`comm_delay_samples` − 1) + the amplifiers' time constant
+    /// 1/(2π f_a T_s) (a first-order lag acts as that delay below its bandwidth: 11.7° against
+    /// 11.9° at 1 kHz for 5 kHz).
+    pub fn lead_samples(&self) -> f64 {
+        let lag = if self.amplifier_bandwidth_hz > 0.0 {
+            1.0 / (2.0 * std::f64::consts::PI * self.amplifier_bandwidth_hz * self.ts_s)
+        } else {
+            0.0
+        };
+        self.ff_lead_samples + (self.comm_delay_samples - 1.0) + lag
     }
 }
 
@@ -195,8 +224,8 @@ pub const OFFSET_FILTER_DEFAULT_S: f64 = 0.05;
 /// The modal damping's gains (g_d, g_s) of a mode at ω (rad/s): F̂_f = g_d (q[n] − q[n−1]) +
 /// g_s (q[n] + q[n−1]). The velocity of q̂_f by a backward difference, its lag at ω
 /// compensated. The currents of the sample at t_n act from t_n + T_s on, held over a sample
-/// (`ff_lead_samples` = 1.5 of delay in all), and the difference adds half a sample:
-/// τ = (ff_lead_samples + 0.5) T_s. A velocity measured τ late at ω is v_m = v e^{−jωτ}, so
+/// (`lead_samples()` = 1.5 of delay in all with a Jacobi master and ideal amplifiers), and the
+/// difference adds half a sample: τ = (lead_samples() + 0.5) T_s. A velocity measured τ late at ω is v_m = v e^{−jωτ}, so
 /// v = cos θ v_m − ω sin θ q_m with θ = ω τ, q_m the midpoint (the same half-sample lag), exactly
 /// at ω once the difference's and the midpoint's gains there, sin(x)/x and cos(x) with
 /// x = ω T_s/2 (up to 1.5 % at mode 2), are divided out; then F = −2 ζ_a ω v. Modal
@@ -204,7 +233,7 @@ pub const OFFSET_FILTER_DEFAULT_S: f64 = 0.05;
 /// frequency (mode equation (3)).
 pub(super) fn modal_damping_gains(cfg: &ControllerConfig, w: f64) -> (f64, f64) {
     let ts = cfg.ts_s;
-    let (s, c) = (w * (cfg.ff_lead_samples + 0.5) * ts).sin_cos();
+    let (s, c) = (w * (cfg.lead_samples() + 0.5) * ts).sin_cos();
     let x = 0.5 * w * ts;
     let k = -2.0 * cfg.modal_damping * w;
     (k * c * x / (x.sin() * ts), -k * w * s * 0.5 / x.cos())
@@ -298,6 +327,24 @@ impl ControllerConfig {
         )?;
         if let Some(f) = &self.learned_ff {
             f.validate(self.ts_s)?;
+        }
+        finite(
+            "comm_delay_samples",
+            self.comm_delay_samples,
+            self.comm_delay_samples >= 0.0,
+            "finite >= 0",
+        )?;
+        finite(
+            "amplifier_bandwidth_hz",
+            self.amplifier_bandwidth_hz,
+            self.amplifier_bandwidth_hz >= 0.0,
+            "finite >= 0",
+        )?;
+        if self.lead_samples() < 0.0 {
+            return Err(format!(
+                "config keys ff_lead_samples, comm_delay_samples: the lead ff_lead_samples + comm_delay_samples - 1 = {} samples is negative",
+                self.lead_samples()
+            ));
         }
         finite(
             "offset_filter_s",

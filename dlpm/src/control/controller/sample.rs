@@ -352,11 +352,11 @@ impl Controller {
     }
 
     /// Reference pose r(t) (m, rad) and reference acceleration for the feedforward, taken
-    /// `ff_lead_samples` ahead.
+    /// `lead_samples()` ahead.
     /// The third value is how far the reference moves along x over that lead, m.
     fn reference(&self, t: f64) -> ([f64; 6], [f64; 6], f64) {
         let now = self.motion.at(t);
-        let ahead = self.motion.at(t + self.cfg.ff_lead_samples * self.cfg.ts_s);
+        let ahead = self.motion.at(t + self.cfg.lead_samples() * self.cfg.ts_s);
         (
             [now.pos, self.cfg.y_ref, self.cfg.z_ref, 0.0, 0.0, 0.0],
             [ahead.acc, 0.0, 0.0, 0.0, 0.0, 0.0],

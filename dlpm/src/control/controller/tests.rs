@@ -58,7 +58,7 @@ fn modal_damping_demands_the_velocity_at_the_time_the_force_acts() {
     let (mut c, _) = controller(&cfg);
     assert_eq!(c.damped, 2);
     let ts = cfg.ts_s;
-    let act = cfg.ff_lead_samples * ts;
+    let act = cfg.lead_samples() * ts;
     let mut worst = 0.0f64;
     for k in 0..2 {
         let w = nominal().plate.omega_rad_s[k];
