@@ -851,3 +851,71 @@ fn closed_loop_move(predict_pose: bool) -> (f64, f64) {
     assert!(end < 2e-6, "{end}");
     (worst, qf_max)
 }
+
+/// The measured offset (`offset_meas`) moves only the commutation pose, to where the assumed
+/// offset of the config maps the estimate: Γ̂ at the same stator pose, bit for bit. A zero
+/// reading (not connected) leaves every output as without it; the reading is low-passed.
+#[test]
+fn the_offset_reading_moves_the_commutation_pose_and_a_zero_reading_nothing() {
+    use crate::metrology::offset_sensor::offset_of_reading;
+    let y = readings(&pose());
+    let r = [100e-6, 100e-6, 20e-6, 0.0, 0.0, 50e-6];
+    let cfg = ControllerConfig::default();
+    let (mut plain, mut o_plain) = controller(&cfg);
+    let (mut zero, mut o_zero) = controller(&cfg);
+    let (mut read, mut o_read) = controller(&cfg);
+    let (mut assumed, mut o_assumed) = controller(&ControllerConfig {
+        metrology_offset: offset_of_reading(&r),
+        ..cfg.clone()
+    });
+    zero.set_offset_reading(&[0.0; 6]).unwrap();
+    read.set_offset_reading(&r).unwrap();
+    for k in 0..3 {
+        let t = 37e-4 + k as f64 * TS_S;
+        plain.step(t, &y, &mut o_plain).unwrap();
+        zero.step(t, &y, &mut o_zero).unwrap();
+        read.step(t, &y, &mut o_read).unwrap();
+        assumed.step(t, &y, &mut o_assumed).unwrap();
+        assert_eq!(o_plain, o_zero);
+        let bits = |c: &Controller| c.gamma().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&plain), bits(&zero));
+        assert_eq!(bits(&read), bits(&assumed));
+        assert_ne!(bits(&read), bits(&plain));
+        // the feedback still positions in the metrology frame: q̂ is the estimate's, not moved
+        assert_eq!(o_read.qhat, o_plain.qhat);
+    }
+    // a step of the reading reaches the commutation pose through the first-order low-pass
+    let (mut c, mut o) = controller(&cfg);
+    c.step(0.0, &y, &mut o).unwrap();
+    c.set_offset_reading(&r).unwrap();
+    c.step(TS_S, &y, &mut o).unwrap();
+    let alpha = 1.0 - (-cfg.ts_s / cfg.offset_filter_s).exp();
+    let f = c.state().offset_filtered.unwrap();
+    assert!((f[0] - alpha * r[0]).abs() < 1e-18, "{f:?}");
+    let e = c.set_offset_reading(&[0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0]).unwrap_err();
+    assert!(e.contains("offset_meas[2]"), "{e}");
+}
+
+/// The lead of the delay compensation: one sample of communication delay and the hold by
+/// default, the container's order one sample less, finite amplifiers their time constant more.
+#[test]
+fn the_lead_includes_the_masters_order_and_the_amplifiers_lag() {
+    let c = ControllerConfig::default();
+    assert_eq!(c.lead_samples(), 1.5);
+    let container = ControllerConfig {
+        comm_delay_samples: 0.0,
+        ..c.clone()
+    };
+    assert_eq!(container.lead_samples(), 0.5);
+    let lag = ControllerConfig {
+        amplifier_bandwidth_hz: 5000.0,
+        ..c.clone()
+    };
+    assert!((lag.lead_samples() - (1.5 + 1.0 / (2.0 * std::f64::consts::PI * 5000.0 * 1e-4))).abs() < 1e-12);
+    let bad = ControllerConfig {
+        ff_lead_samples: 0.2,
+        comm_delay_samples: 0.0,
+        ..c
+    };
+    assert!(bad.validate().unwrap_err().contains("negative"));
+}
