@@ -141,7 +141,10 @@ def test_container_fmu_runs_in_simulate_fmu_levitates_and_reduces(dist_dir, tmp_
         start = {f"plant.{k}": v for k, v in plant.items()}
         start.update({f"controller.{k}": v for k, v in ctrl.items()})
         out = [f"plant.{n}" for n in ZAUX] + ["plant.gap"] + [f"controller.{v}[{k}]" for v in ("qhat", "r") for k in (1, 2, 3)]
+        out.append("controller.comm_delay")
         r = simulate_fmu(str(fmu), stop_time=T_END, step_size=1e-4, output_interval=1e-4, start_values=start, output=out)
+        # no sample of communication delay in the container: its controller's lead is told so
+        assert np.all(r["controller.comm_delay"] == 0)
         z = np.column_stack([r[f"plant.{n}"] for n in ZAUX])
         e[ff] = e_l2(z)
         gap = r["plant.gap"][-1]

@@ -1,0 +1,66 @@
+"""The eddy-current reading of the metrology offset through the FMUs (docs/design.md §3.5, §4.1,
+§5.5): the plant's `offset_meas`, and the controller commutating with it (connected, the
+master's default) or at q̂ in the metrology frame (not connected: its input held at 0).
+
+The measure of the commutation pose is the wrench error the plate feels, W − Wpred: the true
+wrench of the applied currents (the plant's W) against what the controller's nominal Γ̂ at its
+commutation pose predicted for them (Wpred). With the realism's offset unseen, Γ̂ is evaluated
+0.14 mm and 50 µrad away from where the plate is in the stator frame."""
+import numpy as np
+import pytest
+
+from dlpm_cosim import master
+
+# Realism::typical's offset: the pose of M in C, [d_x d_y d_z χ ψ γ] (m, rad)
+OFFSET = np.array([100e-6, 100e-6, 20e-6, 0.0, 0.0, 50e-6])
+# OffsetSensor::default: noise RMS and resolution per translation / rotation
+NOISE, LSB = (1e-6, 2e-6), (2e-6, 2e-6)
+T_END = 0.3
+FROM = 0.1  # past the start, where the integrators take up the offset
+
+
+@pytest.fixture(scope="module")
+def runs(dist_dir):
+    plant = {"realism": True, "y0": -0.02}
+    ctrl = {"y_ref": -0.02}
+    return {on: master.run(dist_dir, T_END, plant_params=plant, controller_params=ctrl, offset_reading=on)
+            for on in (True, False)}
+
+
+def wrench_error(r):
+    """|W − Wpred| per step from FROM on: the plant's W at row k + 1 is the wrench of the currents
+    the controller output at row k (Jacobi), whose prediction is Wpred at row k."""
+    k0 = int(round(FROM / 1e-4))
+    return np.abs(r["W"][k0 + 1:] - r["Wpred"][k0:-1])
+
+
+def test_the_plant_reads_the_offset_on_its_grid_with_the_stated_noise(runs):
+    o = runs[True]["offset_meas"]
+    n = len(o)
+    for k in range(6):
+        sigma, lsb = NOISE[k >= 3], LSB[k >= 3]
+        steps = o[:, k] / lsb
+        np.testing.assert_allclose(steps, np.round(steps), atol=1e-6)
+        sd = np.sqrt(sigma**2 + lsb**2 / 12)
+        assert o[:, k].std() == pytest.approx(sd, rel=0.05), k
+        assert abs(o[:, k].mean() - OFFSET[k]) < 5 * sd / np.sqrt(n) + 0.02 * lsb, (k, o[:, k].mean())
+    # a noise stream of its own: the same readings whether the controller takes them or not,
+    # and the interferometers' noise does not depend on it
+    np.testing.assert_array_equal(runs[True]["offset_meas"], runs[False]["offset_meas"])
+    np.testing.assert_array_equal(runs[True]["y"][0], runs[False]["y"][0])
+
+
+def test_connected_the_commutation_is_at_the_plates_stator_pose(runs):
+    on, off = (wrench_error(runs[c]).max(axis=0) for c in (True, False))
+    print(f"peak |W - Wpred| from {FROM} s, connected: {np.array2string(on, precision=4)}; "
+          f"not connected: {np.array2string(off, precision=4)} (N, N.m)")
+    # without the reading the offset dominates the force error; with it, the magnet scatter is left
+    assert np.linalg.norm(off[:3]) > 0.2
+    assert np.linalg.norm(on[:3]) < 0.5 * np.linalg.norm(off[:3])
+    # either way the feedback positions the plate in the metrology frame: the true pose there
+    # (qm) holds the reference, the stator-frame pose q sits the offset away
+    for r in runs.values():
+        k0 = int(round(0.25 / 1e-4))
+        assert np.abs(r["qm"][k0:, 1] - r["r"][k0:, 1]).max() < 2e-6
+        assert np.abs((r["q"][k0:, 1] - r["qm"][k0:, 1]).mean() - 100e-6) < 5e-6
+
