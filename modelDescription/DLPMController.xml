@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{795e4436-e733-04c7-bbd9-3e5422e759c5}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{ad21c247-d15d-2131-06fc-b3b3da242076}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -158,6 +158,15 @@
     </SimpleType>
     <SimpleType name="Dimensionless [0, 1]">
       <Real quantity="Dimensionless" unit="1" min="0" max="1"/>
+    </SimpleType>
+    <SimpleType name="Time [0, 100]">
+      <Real quantity="Time" unit="s" min="0" max="100"/>
+    </SimpleType>
+    <SimpleType name="Integer [0, 10]">
+      <Integer min="0" max="10"/>
+    </SimpleType>
+    <SimpleType name="Frequency [0, 1000000]">
+      <Real quantity="Frequency" unit="Hz" min="0" max="1000000"/>
     </SimpleType>
   </TypeDefinitions>
   <LogCategories>
@@ -774,6 +783,33 @@
     </ScalarVariable>
     <ScalarVariable name="modal_damping" valueReference="201" description="Damping ratio added to the estimated flexible modes 1..min(nf_est, nf_ctrl) by modal feedback through the overactuated commutation (0: off, the paper&apos;s controller)" causality="parameter" variability="fixed" initial="exact">
       <Real declaredType="Dimensionless [0, 1]" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="offset_meas[1]" valueReference="202" description="Measured metrology offset (the plant&apos;s eddy-current reading offset_meas: the metrology frame&apos;s pose in the stator frame), which moves the commutation pose; 0 = not connected: x" causality="input" variability="continuous">
+      <Real declaredType="Length" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="offset_meas[2]" valueReference="203" description="Measured metrology offset (the plant&apos;s eddy-current reading offset_meas: the metrology frame&apos;s pose in the stator frame), which moves the commutation pose; 0 = not connected: y" causality="input" variability="continuous">
+      <Real declaredType="Length" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="offset_meas[3]" valueReference="204" description="Measured metrology offset (the plant&apos;s eddy-current reading offset_meas: the metrology frame&apos;s pose in the stator frame), which moves the commutation pose; 0 = not connected: z" causality="input" variability="continuous">
+      <Real declaredType="Length" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="offset_meas[4]" valueReference="205" description="Measured metrology offset (the plant&apos;s eddy-current reading offset_meas: the metrology frame&apos;s pose in the stator frame), which moves the commutation pose; 0 = not connected: rotation chi about x" causality="input" variability="continuous">
+      <Real declaredType="Angle" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="offset_meas[5]" valueReference="206" description="Measured metrology offset (the plant&apos;s eddy-current reading offset_meas: the metrology frame&apos;s pose in the stator frame), which moves the commutation pose; 0 = not connected: rotation psi about y" causality="input" variability="continuous">
+      <Real declaredType="Angle" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="offset_meas[6]" valueReference="207" description="Measured metrology offset (the plant&apos;s eddy-current reading offset_meas: the metrology frame&apos;s pose in the stator frame), which moves the commutation pose; 0 = not connected: rotation zeta about z" causality="input" variability="continuous">
+      <Real declaredType="Angle" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="offset_filter" valueReference="208" description="Time constant of the first-order low-pass on offset_meas (0: the raw reading)" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Time [0, 100]" start="10"/>
+    </ScalarVariable>
+    <ScalarVariable name="comm_delay" valueReference="209" description="Samples of delay the master&apos;s communication order adds between these outputs and the plant, which the delay compensation (feedforward lead, pose prediction, modal-damping phase) includes: 1 for a Jacobi master (outputs at t_k reach the plant at t_k+1: the project&apos;s master, fmpy&apos;s SSP runner), 0 when the controller steps first and the plant gets its currents in the same step (the container DLPMSystem.fmu sets 0)" causality="parameter" variability="fixed" initial="exact">
+      <Integer declaredType="Integer [0, 10]" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="amplifier_bandwidth" valueReference="210" description="Bandwidth of the amplifiers&apos; current loop (first order) that the delay compensation includes (its time constant adds to the lead); 0 = ideal amplifiers, the nominal model&apos;s" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Frequency [0, 1000000]" start="0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMPlant" guid="{68cd072c-c56d-56b7-0740-986a3d6869cf}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. Outputs at the end of each step; inputs held over it (zero-order hold)." author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMPlant" guid="{93dc5ac0-d89f-dfb4-044d-c7079e6f6aa0}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. Outputs at the end of each step; inputs held over it (zero-order hold)." author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="A">
@@ -541,6 +541,42 @@
     <ScalarVariable name="realism_scale" valueReference="153" description="Factor on every magnitude of the realism (docs/design.md §3.7: magnet scatter sigmas, metrology offset, modulus error, corner mass, amplifier lag time constant), applied after the config file; 0 = the nominal plant, 1 = as configured" causality="parameter" variability="fixed" initial="exact">
       <Real declaredType="Dimensionless [0, 100]" start="1"/>
     </ScalarVariable>
+    <ScalarVariable name="offset_meas[1]" valueReference="154" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise and quantised (config key offset_sensor): x" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Length"/>
+    </ScalarVariable>
+    <ScalarVariable name="offset_meas[2]" valueReference="155" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise and quantised (config key offset_sensor): y" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Length"/>
+    </ScalarVariable>
+    <ScalarVariable name="offset_meas[3]" valueReference="156" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise and quantised (config key offset_sensor): z" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Length"/>
+    </ScalarVariable>
+    <ScalarVariable name="offset_meas[4]" valueReference="157" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise and quantised (config key offset_sensor): rotation chi about x" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Angle"/>
+    </ScalarVariable>
+    <ScalarVariable name="offset_meas[5]" valueReference="158" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise and quantised (config key offset_sensor): rotation psi about y" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Angle"/>
+    </ScalarVariable>
+    <ScalarVariable name="offset_meas[6]" valueReference="159" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise and quantised (config key offset_sensor): rotation zeta about z" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Angle"/>
+    </ScalarVariable>
+    <ScalarVariable name="qm[1]" valueReference="160" description="True pose of the plate&apos;s centre of mass in the metrology frame (q through the metrology offset: the frame of y, of the controller&apos;s estimate and of its reference): x" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Length"/>
+    </ScalarVariable>
+    <ScalarVariable name="qm[2]" valueReference="161" description="True pose of the plate&apos;s centre of mass in the metrology frame (q through the metrology offset: the frame of y, of the controller&apos;s estimate and of its reference): y" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Length"/>
+    </ScalarVariable>
+    <ScalarVariable name="qm[3]" valueReference="162" description="True pose of the plate&apos;s centre of mass in the metrology frame (q through the metrology offset: the frame of y, of the controller&apos;s estimate and of its reference): z" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Length"/>
+    </ScalarVariable>
+    <ScalarVariable name="qm[4]" valueReference="163" description="True pose of the plate&apos;s centre of mass in the metrology frame (q through the metrology offset: the frame of y, of the controller&apos;s estimate and of its reference): rotation chi about x" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Angle"/>
+    </ScalarVariable>
+    <ScalarVariable name="qm[5]" valueReference="164" description="True pose of the plate&apos;s centre of mass in the metrology frame (q through the metrology offset: the frame of y, of the controller&apos;s estimate and of its reference): rotation psi about y" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Angle"/>
+    </ScalarVariable>
+    <ScalarVariable name="qm[6]" valueReference="165" description="True pose of the plate&apos;s centre of mass in the metrology frame (q through the metrology offset: the frame of y, of the controller&apos;s estimate and of its reference): rotation zeta about z" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Angle"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -609,6 +645,18 @@
       <Unknown index="143"/>
       <Unknown index="144"/>
       <Unknown index="145"/>
+      <Unknown index="155"/>
+      <Unknown index="156"/>
+      <Unknown index="157"/>
+      <Unknown index="158"/>
+      <Unknown index="159"/>
+      <Unknown index="160"/>
+      <Unknown index="161"/>
+      <Unknown index="162"/>
+      <Unknown index="163"/>
+      <Unknown index="164"/>
+      <Unknown index="165"/>
+      <Unknown index="166"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="81"/>
@@ -676,6 +724,18 @@
       <Unknown index="143"/>
       <Unknown index="144"/>
       <Unknown index="145"/>
+      <Unknown index="155"/>
+      <Unknown index="156"/>
+      <Unknown index="157"/>
+      <Unknown index="158"/>
+      <Unknown index="159"/>
+      <Unknown index="160"/>
+      <Unknown index="161"/>
+      <Unknown index="162"/>
+      <Unknown index="163"/>
+      <Unknown index="164"/>
+      <Unknown index="165"/>
+      <Unknown index="166"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="DLPMController" instantiationToken="{920e44ab-6384-c397-29b5-6035a75e197c}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi3 layer 0.1.0 (Rust)" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="DLPMController" instantiationToken="{efd7a0d7-428b-79e7-7fdf-901d1aa75143}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi3 layer 0.1.0 (Rust)" variableNamingConvention="structured">
   <CoSimulation modelIdentifier="DLPMController" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -159,6 +159,12 @@
       <Dimension start="3"/>
     </Float64>
     <Float64 name="modal_damping" valueReference="201" description="Damping ratio added to the estimated flexible modes 1..min(nf_est, nf_ctrl) by modal feedback through the overactuated commutation (0: off, the paper&apos;s controller)" causality="parameter" variability="fixed" declaredType="Dimensionless" start="0" initial="exact" min="0" max="1"/>
+    <Float64 name="offset_meas" valueReference="202" description="Measured metrology offset (the plant&apos;s eddy-current reading offset_meas: the metrology frame&apos;s pose in the stator frame), which moves the commutation pose; 0 = not connected: [x (m), y (m), z (m), rotation chi about x (rad), rotation psi about y (rad), rotation zeta about z (rad)]" causality="input" variability="continuous" start="0 0 0 0 0 0">
+      <Dimension start="6"/>
+    </Float64>
+    <Float64 name="offset_filter" valueReference="208" description="Time constant of the first-order low-pass on offset_meas (0: the raw reading)" causality="parameter" variability="fixed" declaredType="Time" start="10" initial="exact" min="0" max="100"/>
+    <Int32 name="comm_delay" valueReference="209" description="Samples of delay the master&apos;s communication order adds between these outputs and the plant, which the delay compensation (feedforward lead, pose prediction, modal-damping phase) includes: 1 for a Jacobi master (outputs at t_k reach the plant at t_k+1: the project&apos;s master, fmpy&apos;s SSP runner), 0 when the controller steps first and the plant gets its currents in the same step (the container DLPMSystem.fmu sets 0)" causality="parameter" variability="fixed" start="1" initial="exact" min="0" max="10"/>
+    <Float64 name="amplifier_bandwidth" valueReference="210" description="Bandwidth of the amplifiers&apos; current loop (first order) that the delay compensation includes (its time constant adds to the lead); 0 = ideal amplifiers, the nominal model&apos;s" causality="parameter" variability="fixed" declaredType="Frequency" start="0" initial="exact" min="0" max="1000000"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="9"/>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="DLPMPlant" instantiationToken="{1b198d6e-7aa0-4eb1-debb-cfa3fc731bb2}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. Outputs at the end of each step; inputs held over it (zero-order hold)." author="DLPM co-simulation project" version="0.1.0" generationTool="fmi3 layer 0.1.0 (Rust)" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="DLPMPlant" instantiationToken="{5a03cacd-f7a0-2fea-24a8-66176406eafa}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. Outputs at the end of each step; inputs held over it (zero-order hold)." author="DLPM co-simulation project" version="0.1.0" generationTool="fmi3 layer 0.1.0 (Rust)" variableNamingConvention="structured">
   <CoSimulation modelIdentifier="DLPMPlant" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
     <Unit name="A">
@@ -83,6 +83,12 @@
       <Start value=""/>
     </String>
     <Float64 name="realism_scale" valueReference="153" description="Factor on every magnitude of the realism (docs/design.md §3.7: magnet scatter sigmas, metrology offset, modulus error, corner mass, amplifier lag time constant), applied after the config file; 0 = the nominal plant, 1 = as configured" causality="parameter" variability="fixed" declaredType="Dimensionless" start="1" initial="exact" min="0" max="100"/>
+    <Float64 name="offset_meas" valueReference="154" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise and quantised (config key offset_sensor): [x (m), y (m), z (m), rotation chi about x (rad), rotation psi about y (rad), rotation zeta about z (rad)]" causality="output" variability="continuous" initial="calculated">
+      <Dimension start="6"/>
+    </Float64>
+    <Float64 name="qm" valueReference="160" description="True pose of the plate&apos;s centre of mass in the metrology frame (q through the metrology offset: the frame of y, of the controller&apos;s estimate and of its reference): [x (m), y (m), z (m), rotation chi about x (rad), rotation psi about y (rad), rotation zeta about z (rad)]" causality="output" variability="continuous" initial="calculated">
+      <Dimension start="6"/>
+    </Float64>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="80"/>
@@ -92,6 +98,8 @@
     <Output valueReference="129"/>
     <Output valueReference="135"/>
     <Output valueReference="144"/>
+    <Output valueReference="154"/>
+    <Output valueReference="160"/>
     <InitialUnknown valueReference="80"/>
     <InitialUnknown valueReference="89"/>
     <InitialUnknown valueReference="114"/>
@@ -99,5 +107,7 @@
     <InitialUnknown valueReference="129"/>
     <InitialUnknown valueReference="135"/>
     <InitialUnknown valueReference="144"/>
+    <InitialUnknown valueReference="154"/>
+    <InitialUnknown valueReference="160"/>
   </ModelStructure>
 </fmiModelDescription>

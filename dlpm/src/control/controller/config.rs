@@ -153,8 +153,9 @@ pub struct ControllerConfig {
     /// Give one of the two: they add.
     pub metrology_offset: MetrologyOffset,
     /// Time constant of the first-order low-pass on the offset reading `offset_meas`, s (0: the
-    /// raw reading). The offset moves only with temperature; the filter keeps the reading's
-    /// noise (µm per sample) out of the commutation pose.
+    /// raw reading), after a running mean over the first τ/T_s samples. The offset moves only
+    /// with temperature; the filter keeps the reading's noise (µm per sample) out of the
+    /// commutation pose.
     pub offset_filter_s: f64,
     /// The interferometer beams (must be the plant's).
     pub sensors: SensorLayout,
@@ -216,10 +217,12 @@ impl ControllerConfig {
     }
 }
 
-/// Default `offset_filter_s`: 50 ms, so the reading's white noise reaches the commutation pose
-/// with an equivalent noise bandwidth 1/(4τ) = 5 Hz of the 5 kHz it has (1 µm → 32 nm RMS),
-/// while a drift of the offset is followed within a fraction of a second.
-pub const OFFSET_FILTER_DEFAULT_S: f64 = 0.05;
+/// Default `offset_filter_s`: 10 s. The offset moves only with temperature (minutes), while
+/// the commutation is sensitive to it: Γ̂ 1 µm off errs by ≈ 7 mN in F_y (0.96 N for the 141 µm
+/// of the realism's offset), and the feedback's low stiffness at a few Hz turns 0.2 mN there into
+/// nm of tracking error (with τ = 50 ms, 5 nm RMS at standstill). At 10 s the reading's white
+/// noise reaches the commutation pose as √(T_s/2τ) of it (1.15 µm → 2.6 nm RMS, below 0.02 Hz).
+pub const OFFSET_FILTER_DEFAULT_S: f64 = 10.0;
 
 /// The modal damping's gains (g_d, g_s) of a mode at ω (rad/s): F̂_f = g_d (q[n] − q[n−1]) +
 /// g_s (q[n] + q[n−1]). The velocity of q̂_f by a backward difference, its lag at ω

@@ -277,14 +277,19 @@ impl Controller {
         Ok(())
     }
 
-    /// This sample's low-passed offset reading (the filter starts at the first sample's reading).
+    /// This sample's low-passed offset reading: the running mean of the readings while it is
+    /// the stronger average (gain 1/n at the n-th sample), then the first-order low-pass (gain
+    /// α). So the filter starts at the first reading and its noise falls as 1/√n from there,
+    /// instead of the first reading's error (µm) decaying over τ, which the feedback's
+    /// integrators would have to follow as a slow force drift.
     fn filtered_offset(&mut self) -> [f64; 6] {
         let r = self.offset_reading;
+        let gain = (1.0 / (self.state.samples as f64 + 1.0)).max(self.offset_alpha);
         let f = match self.state.offset_filtered {
             None => r,
             Some(mut f) => {
                 for (f, r) in f.iter_mut().zip(&r) {
-                    *f += self.offset_alpha * (r - *f);
+                    *f += gain * (r - *f);
                 }
                 f
             }

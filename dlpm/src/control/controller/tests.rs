@@ -884,14 +884,25 @@ fn the_offset_reading_moves_the_commutation_pose_and_a_zero_reading_nothing() {
         // the feedback still positions in the metrology frame: q̂ is the estimate's, not moved
         assert_eq!(o_read.qhat, o_plain.qhat);
     }
-    // a step of the reading reaches the commutation pose through the first-order low-pass
-    let (mut c, mut o) = controller(&cfg);
+    // the reading is averaged: the running mean of the first samples (the second reading weighs
+    // 1/2), then the first-order low-pass (1 - exp(-T_s/τ) per sample)
+    let (mut c, mut o) = controller(&ControllerConfig {
+        offset_filter_s: 1e-3,
+        ..cfg.clone()
+    });
     c.step(0.0, &y, &mut o).unwrap();
     c.set_offset_reading(&r).unwrap();
     c.step(TS_S, &y, &mut o).unwrap();
-    let alpha = 1.0 - (-cfg.ts_s / cfg.offset_filter_s).exp();
     let f = c.state().offset_filtered.unwrap();
-    assert!((f[0] - alpha * r[0]).abs() < 1e-18, "{f:?}");
+    assert!((f[0] - 0.5 * r[0]).abs() < 1e-18, "{f:?}");
+    for k in 2..40 {
+        c.step(k as f64 * TS_S, &y, &mut o).unwrap();
+    }
+    let alpha = 1.0 - (-1e-4f64 / 1e-3).exp();
+    let f38 = c.state().offset_filtered.unwrap()[0];
+    c.step(40.0 * TS_S, &y, &mut o).unwrap();
+    let f39 = c.state().offset_filtered.unwrap()[0];
+    assert!((f39 - (f38 + alpha * (r[0] - f38))).abs() < 1e-18, "{f38} {f39}");
     let e = c.set_offset_reading(&[0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0]).unwrap_err();
     assert!(e.contains("offset_meas[2]"), "{e}");
 }
