@@ -212,10 +212,10 @@ pub fn closed_loop(a: &ClosedLoopArgs) -> Result<String, String> {
     o += &format!(
         "    mean {}{}\n",
         nm(&p.true_mean),
-        if a.realism {
-            " (the realism's metrology offset, which the controller does not know: it holds q̂ = r in its assumed frame)"
-        } else {
-            ""
+        match (a.realism, a.no_offset_reading) {
+            (true, false) => " (the realism's metrology offset: the controller holds q̂ = r in the metrology frame and commutates in the stator frame through its offset reading)",
+            (true, true) => " (the realism's metrology offset: the controller holds q̂ = r in the metrology frame and, without its offset reading, commutates there too)",
+            _ => "",
         }
     );
     o += &format!("    rms about the mean {}\n", nm(&p.true_rms_about_mean));
