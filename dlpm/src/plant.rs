@@ -648,10 +648,10 @@ impl Plant {
         self.out.q_metrology = q_m;
         self.out.q_f.copy_from_slice(&s.q_f);
         self.out.gap_m = gap_m;
-        self.out.offset_meas = self
-            .config
-            .offset_sensor
-            .read(&self.config.realism.metrology_offset, &mut self.state.offset_rng);
+        self.out.offset_meas = self.config.offset_sensor.read(
+            &self.config.realism.metrology_offset,
+            &mut self.state.offset_rng,
+        );
         Ok(())
     }
 }

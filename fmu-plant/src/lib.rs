@@ -130,7 +130,8 @@ fn write_outputs(v: &Vars, view: &mut View, o: &PlantOutputs) {
     view.reals_mut(v.w).copy_from_slice(&o.wrench);
     view.reals_mut(v.ff).copy_from_slice(&o.modal_force);
     view.set_real(v.gap, o.gap_m);
-    view.reals_mut(v.offset_meas).copy_from_slice(&o.offset_meas);
+    view.reals_mut(v.offset_meas)
+        .copy_from_slice(&o.offset_meas);
     view.reals_mut(v.qm).copy_from_slice(&o.q_metrology);
 }
 

@@ -80,7 +80,12 @@ impl OffsetSensor {
             } else {
                 (self.noise_rms_rad, self.resolution_rad)
             };
-            let v = exact[k] + if sigma > 0.0 { sigma * rng.normal() } else { 0.0 };
+            let v = exact[k]
+                + if sigma > 0.0 {
+                    sigma * rng.normal()
+                } else {
+                    0.0
+                };
             if lsb > 0.0 {
                 (v / lsb).round() * lsb
             } else {
@@ -126,9 +131,17 @@ mod tests {
         for _ in 0..n {
             let r = s.read(&offset(), &mut rng);
             for k in 0..6 {
-                let lsb = if k < 3 { s.resolution_m } else { s.resolution_rad };
+                let lsb = if k < 3 {
+                    s.resolution_m
+                } else {
+                    s.resolution_rad
+                };
                 let steps = r[k] / lsb;
-                assert!((steps - steps.round()).abs() < 1e-6, "reading {k} not on the grid: {}", r[k]);
+                assert!(
+                    (steps - steps.round()).abs() < 1e-6,
+                    "reading {k} not on the grid: {}",
+                    r[k]
+                );
                 sum[k] += r[k];
                 sq[k] += r[k] * r[k];
             }
@@ -144,8 +157,14 @@ mod tests {
             };
             // quantisation adds lsb²/12 to the variance and keeps the mean (dithered by the noise)
             let expect = (sigma * sigma + lsb * lsb / 12.0).sqrt();
-            assert!((mean - exact[k]).abs() < 4.0 * expect / (n as f64).sqrt() + 1e-12, "mean {k}: {mean}");
-            assert!((sd / expect - 1.0).abs() < 0.05, "sd {k}: {sd} against {expect}");
+            assert!(
+                (mean - exact[k]).abs() < 4.0 * expect / (n as f64).sqrt() + 1e-12,
+                "mean {k}: {mean}"
+            );
+            assert!(
+                (sd / expect - 1.0).abs() < 0.05,
+                "sd {k}: {sd} against {expect}"
+            );
         }
     }
 
@@ -155,6 +174,9 @@ mod tests {
             resolution_m: -1.0,
             ..OffsetSensor::default()
         };
-        assert!(s.validate().unwrap_err().contains("offset_sensor.resolution_m"));
+        assert!(s
+            .validate()
+            .unwrap_err()
+            .contains("offset_sensor.resolution_m"));
     }
 }

@@ -902,8 +902,13 @@ fn the_offset_reading_moves_the_commutation_pose_and_a_zero_reading_nothing() {
     let f38 = c.state().offset_filtered.unwrap()[0];
     c.step(40.0 * TS_S, &y, &mut o).unwrap();
     let f39 = c.state().offset_filtered.unwrap()[0];
-    assert!((f39 - (f38 + alpha * (r[0] - f38))).abs() < 1e-18, "{f38} {f39}");
-    let e = c.set_offset_reading(&[0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0]).unwrap_err();
+    assert!(
+        (f39 - (f38 + alpha * (r[0] - f38))).abs() < 1e-18,
+        "{f38} {f39}"
+    );
+    let e = c
+        .set_offset_reading(&[0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0])
+        .unwrap_err();
     assert!(e.contains("offset_meas[2]"), "{e}");
 }
 
@@ -922,7 +927,10 @@ fn the_lead_includes_the_masters_order_and_the_amplifiers_lag() {
         amplifier_bandwidth_hz: 5000.0,
         ..c.clone()
     };
-    assert!((lag.lead_samples() - (1.5 + 1.0 / (2.0 * std::f64::consts::PI * 5000.0 * 1e-4))).abs() < 1e-12);
+    assert!(
+        (lag.lead_samples() - (1.5 + 1.0 / (2.0 * std::f64::consts::PI * 5000.0 * 1e-4))).abs()
+            < 1e-12
+    );
     let bad = ControllerConfig {
         ff_lead_samples: 0.2,
         comm_delay_samples: 0.0,
