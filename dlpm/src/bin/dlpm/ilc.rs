@@ -499,6 +499,7 @@ mod tests {
     /// t_move one second later than the trials', 0.5 s longer than the learned window).
     fn learn_motion(
         realism: Realism,
+        offset_reading: bool,
         dx: f64,
         settle: f64,
         after: f64,
@@ -511,7 +512,8 @@ mod tests {
             realism,
             ..PlantConfig::default()
         };
-        let machine = Machine::new(plant, &|s| eprintln!("{s}")).unwrap();
+        let mut machine = Machine::new(plant, &|s| eprintln!("{s}")).unwrap();
+        machine.offset_reading = offset_reading;
         let ctrl = ControllerConfig {
             x_ref: -0.05,
             y_ref: y,
@@ -578,7 +580,8 @@ mod tests {
     }
 
     /// CI variant (nominal tables, so no table build on a fresh cache): the §3.7 metrology
-    /// offset (the controller commutates 0.14 mm off) and the 5 kHz current loop, a 30 mm move
+    /// offset unread (the offset reading not connected: the controller commutates 0.14 mm off;
+    /// read, trial 1 peaks at 0.74 µm) and the 5 kHz current loop, a 30 mm move
     /// (0.69 s), window to 0.5 s after it. Trial 1 tracks to ≈ 2–7 µm; the learned wrench
     /// brings every peak below 1 µm after one trial, and holds with another noise seed and
     /// t_move, and past its last sample. ≈ 10 s in the dev profile.
@@ -589,7 +592,7 @@ mod tests {
             amplifier_bandwidth_hz: Realism::typical().amplifier_bandwidth_hz,
             ..Realism::off()
         };
-        let (reports, check) = learn_motion(realism, 0.03, 1.5, 1.2, 3);
+        let (reports, check) = learn_motion(realism, false, 0.03, 1.5, 1.2, 3);
         assert_learned(&reports, &check, 2e-6);
     }
 
@@ -601,7 +604,8 @@ mod tests {
     #[test]
     #[ignore]
     fn learned_feedforward_takes_the_full_realism_motion_error_below_1_um() {
-        let (reports, check) = learn_motion(Realism::typical(), 0.1, SETTLE_DEFAULT_S, 3.085, 4);
+        let (reports, check) =
+            learn_motion(Realism::typical(), true, 0.1, SETTLE_DEFAULT_S, 3.085, 4);
         assert_learned(&reports, &check, 5e-6);
     }
 }
