@@ -71,8 +71,10 @@ def test_the_summary_names_its_window_and_separates_the_transient_and_the_metrol
     s = json.loads(subprocess.run(args + ["--json"], check=True, capture_output=True, text=True).stdout)
     assert s["settled_from_s"] == 2.5 and s["settled_samples"] == 1000
     # the window's peak is the transient at its start; settled, the tracking is at the noise
-    assert s["peak_x_time_s"] == 0.5 and s["peak_error"][0] > 1e-6
-    assert max(s["settled_peak_error"][:3]) < 5e-9 and max(s["settled_rms_error"][:3]) < 1e-9
+    # (the offset reading connected: without it the start is 1.2 um in x, with it 73 nm)
+    assert s["peak_x_time_s"] == 0.5 and s["peak_error"][0] > 20 * s["settled_peak_error"][0]
+    # settled: the noise, and the offset reading's noise through the commutation (1.2 nm RMS in z)
+    assert max(s["settled_peak_error"][:3]) < 5e-9 and max(s["settled_rms_error"][:3]) < 2e-9
     # q - r is the realism's metrology offset (100, 100, 20 um; 50 urad about z) plus what is left
     offset = np.array([100e-6, 100e-6, 20e-6])
     assert np.all(np.abs(np.array(s["mean_true_error"][:3]) - offset) < 2e-6), s["mean_true_error"]

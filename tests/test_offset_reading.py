@@ -19,9 +19,14 @@ T_END = 0.3
 FROM = 0.1  # past the start, where the integrators take up the offset
 
 
+# The plate starts where the controller holds it, r = (0, -20 mm) in the metrology frame: in the
+# stator frame (R_z(50 urad) r + d, the realism's offset) at the nominal 1 mm gap plus d_z.
+START = {"x0": 50e-6 * 0.02 + 100e-6, "y0": -0.02 + 100e-6, "z0": 0.00780866963139961 + 20e-6}
+
+
 @pytest.fixture(scope="module")
 def runs(dist_dir):
-    plant = {"realism": True, "y0": -0.02}
+    plant = {"realism": True, **START}
     ctrl = {"y_ref": -0.02}
     return {on: master.run(dist_dir, T_END, plant_params=plant, controller_params=ctrl, offset_reading=on)
             for on in (True, False)}
@@ -57,10 +62,18 @@ def test_connected_the_commutation_is_at_the_plates_stator_pose(runs):
     # without the reading the offset dominates the force error; with it, the magnet scatter is left
     assert np.linalg.norm(off[:3]) > 0.2
     assert np.linalg.norm(on[:3]) < 0.5 * np.linalg.norm(off[:3])
-    # either way the feedback positions the plate in the metrology frame: the true pose there
-    # (qm) holds the reference, the stator-frame pose q sits the offset away
+    # qm is the true pose in the metrology frame: q = R_z(γ) qm + d, exactly the offset's map
     for r in runs.values():
-        k0 = int(round(0.25 / 1e-4))
-        assert np.abs(r["qm"][k0:, 1] - r["r"][k0:, 1]).max() < 2e-6
-        assert np.abs((r["q"][k0:, 1] - r["qm"][k0:, 1]).mean() - 100e-6) < 5e-6
-
+        q, qm = r["q"], r["qm"]
+        c, s_ = np.cos(OFFSET[5]), np.sin(OFFSET[5])
+        np.testing.assert_allclose(q[:, 0], c * qm[:, 0] - s_ * qm[:, 1] + OFFSET[0], atol=1e-15)
+        np.testing.assert_allclose(q[:, 1], s_ * qm[:, 0] + c * qm[:, 1] + OFFSET[1], atol=1e-15)
+        np.testing.assert_allclose(q[:, 2], qm[:, 2] + OFFSET[2], atol=1e-15)
+        np.testing.assert_allclose(q[:, 5], qm[:, 5] + OFFSET[5], atol=1e-15)
+    # the start from rest on the feedforward alone sets the plate moving by µm, more with the
+    # commutation's force error when the offset is unread; both settle toward r in the metrology
+    # frame (the feedback's), the connected one faster: over the run's last 20 ms
+    k0 = int(round((T_END - 0.02) / 1e-4))
+    err = {on: np.abs(r["qm"][k0:, :3] - r["r"][k0:, :3]).max() for on, r in runs.items()}
+    print(f"peak |qm - r| over the last 20 ms: connected {err[True] * 1e9:.1f} nm, not {err[False] * 1e9:.1f} nm")
+    assert err[True] < 0.5 * err[False]

@@ -86,7 +86,7 @@ def test_a_controller_with_only_the_interface_records_what_it_has():
     plant.update({n: _Var("input", "Integer") for n in master.indexed("sel", 40)})
     master.check_contract("plant", plant)
     keys = [k for k, _, _ in master.layout(plant, ctrl)]
-    assert keys == ["y", "zaux", "q", "qf", "gap", "i"]
+    assert keys == ["y", "zaux", "q", "qf", "gap", "offset_meas", "qm", "W", "i"]
     cols, names = master._columns(master.CSV_DEFAULT, master.layout(plant, ctrl))
     assert "qhat[1]" not in names and len(cols) == 9 + 25 + 6 + 9 + 1
     del ctrl["sel[40]"]
