@@ -23,6 +23,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import zipfile
 
 HERE = pathlib.Path(__file__).resolve().parent
 FMUS = ("DLPMPlant.fmu", "DLPMController.fmu")
@@ -49,7 +50,7 @@ def _retag(wheel, platform):
 
 def build(fmus, dlpm, trace_csv, out):
     fmus, out = pathlib.Path(fmus), pathlib.Path(out)
-    for name in FMUS:
+    for name in FMUS + tuple(f"fmi3/{n}" for n in FMUS):
         if not (fmus / name).is_file():
             raise FileNotFoundError(f"no {name} in {fmus} (`cargo xtask dist` writes them)")
     with tempfile.TemporaryDirectory(prefix="dlpm-wheel-") as tmp:
@@ -62,6 +63,12 @@ def build(fmus, dlpm, trace_csv, out):
         data.mkdir()
         for name in FMUS:
             shutil.copy2(fmus / name, data / name)
+        # the FMI 3.0 FMUs are the same libraries with another description: only the descriptions
+        # are carried (artefacts.fmu_path(..., fmi=3) assembles the FMUs from them on first use)
+        (data / "fmi3").mkdir()
+        for name in FMUS:
+            with zipfile.ZipFile(fmus / "fmi3" / name) as z:
+                (data / "fmi3" / name.replace(".fmu", ".xml")).write_bytes(z.read("modelDescription.xml"))
         shutil.copy2(dlpm, data / "dlpm")
         (data / "dlpm").chmod(0o755)
         if trace_csv:

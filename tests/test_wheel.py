@@ -58,7 +58,7 @@ def test_the_wheel_is_a_platform_wheel_with_the_fmus_and_the_tool(installed):
     wheel = installed["wheel"]
     # py3-none: no Python ABI; the platform from auditwheel (build_wheel.py)
     assert re.fullmatch(r"dlpm_cosim-0\.1\.0-py3-none-(manylinux_\d+_\d+|linux)_x86_64\.whl", wheel.name), wheel.name
-    for f in ("data/DLPMPlant.fmu", "data/DLPMController.fmu", "data/dlpm", "cli.py", "master.py"):
+    for f in ("data/DLPMPlant.fmu", "data/DLPMController.fmu", "data/dlpm", "data/fmi3/DLPMPlant.xml", "cli.py", "master.py"):
         assert f in installed["files"], f
     assert os.access(installed["site"] / "data" / "dlpm", os.X_OK)
     # the package imported is the installed one, not the checkout's
@@ -102,4 +102,26 @@ def test_fmpy_simulates_the_system_fmu_assembled_into_the_cache(installed):
     t, gap = map(float, rows[-1].split(","))
     assert t == pytest.approx(0.3) and gap == pytest.approx(1e-3, abs=1e-5)
     # nothing was written into the installed package
+    assert _files(installed["site"]) == installed["files"]
+
+
+def test_the_fmi3_fmus_are_assembled_into_the_cache_and_validate(installed):
+    run, tmp = installed["run"], installed["tmp"]
+    for kind in ("plant", "controller"):
+        path = pathlib.Path(run("dlpm-cosim", "fmu", kind, "--fmi", "3").stdout.strip())
+        assert (tmp / "cache") in path.parents and path.suffix == ".fmu", path
+        info = run("fmpy", "info", str(path)).stdout
+        assert re.search(r"FMI Version\s+3\.0", info), info
+        out = run("python", "-c", f"from fmpy.validation import validate_fmu; print(validate_fmu({str(path)!r}))")
+        assert out.stdout.strip() == "[]", out.stdout
+    # the plant alone through fmpy's FMI 3.0 path: free fall from the 1 mm gap for 10 ms
+    plant = run("dlpm-cosim", "fmu", "plant", "--fmi", "3").stdout.strip()
+    run("fmpy", "simulate", plant, "--stop-time", "0.01", "--step-size", "1e-4",
+        "--output-variables", "gap", "--output-file", "plant3.csv")
+    rows = (tmp / "work" / "plant3.csv").read_text().split()
+    gap = float(rows[-1].split(",")[1])
+    # g t^2 / 2 = 0.49 mm of fall from the 1 mm gap
+    assert gap == pytest.approx(1e-3 - 0.5 * 9.80665 * 0.01**2, abs=2e-6), rows[-1]
+    with pytest.raises(AssertionError):
+        run("dlpm-cosim", "fmu", "system", "--fmi", "3")
     assert _files(installed["site"]) == installed["files"]

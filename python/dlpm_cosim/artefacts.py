@@ -22,6 +22,7 @@ import os
 import pathlib
 import shutil
 import tempfile
+import zipfile
 
 PACKAGE_DATA = pathlib.Path(__file__).resolve().parent / "data"
 # the checkout this module is in, when it is in one (python/dlpm_cosim/ -> the repository)
@@ -61,19 +62,63 @@ def dist_dir():
         "or in a checkout run `cargo xtask dist`, or set DLPM_DIST to a folder with both")
 
 
-def fmu_path(kind="plant"):
+def fmu_path(kind="plant", fmi=2):
     """Path of an FMU or of the assembled system: `kind` is "plant" (DLPMPlant.fmu), "controller"
     (DLPMController.fmu), "system" (DLPMSystem.fmu, the container FMU of the pair that
     `fmpy simulate` runs) or "ssp" (dlpm.ssp, SSP 1.0). The system and the SSP file are taken
     beside the FMUs when they are there (a checkout's dist/), else assembled from the FMUs into
-    the cache directory on first use."""
+    the cache directory on first use. `fmi`: 2 (FMI 2.0) or 3 (FMI 3.0, plant and controller
+    only: the same libraries, `dist/fmi3/` in a checkout, else assembled into the cache from
+    the FMI 2.0 FMU and the FMI 3.0 description the package carries)."""
     if kind not in FMU_FILES:
         raise ValueError(f"fmu_path: expected one of {', '.join(map(repr, FMU_FILES))}, got {kind!r}")
+    if fmi not in (2, 3):
+        raise ValueError(f"fmu_path: fmi: expected 2 or 3, got {fmi!r}")
+    if fmi == 3 and kind not in ("plant", "controller"):
+        raise ValueError(f"fmu_path: {kind!r} exists for FMI 2.0 only (assembled from the FMI 2.0 FMUs)")
     src = dist_dir()
+    if fmi == 3:
+        path = src / "fmi3" / FMU_FILES[kind]
+        return path if path.is_file() else _fmi3(src, kind)
     path = src / FMU_FILES[kind]
     if kind in ("plant", "controller") or path.is_file():
         return path
     return _assembled(src, kind)
+
+
+def _fmi3(src, kind):
+    """The FMI 3.0 FMU of `kind`, from the FMI 2.0 one in `src`: its library (which exports both
+    ABIs) under binaries/x86_64-linux/, its resources, and the package's FMI 3.0 description
+    (data/fmi3/, written from the same library when the wheel was built)."""
+    name = FMU_FILES[kind]
+    xml = PACKAGE_DATA / "fmi3" / name.replace(".fmu", ".xml")
+    if not xml.is_file():
+        raise FileNotFoundError(f"the FMI 3.0 {name}: not in {src / 'fmi3'}, and no description {xml} to "
+                                "assemble it from (`cargo xtask dist` writes dist/fmi3/)")
+    h = hashlib.sha256(xml.read_bytes())
+    with open(src / name, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    folder = cache_dir() / "fmi3" / h.hexdigest()[:16]
+    path = folder / name
+    if path.is_file():
+        return path
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = pathlib.Path(tempfile.mkdtemp(prefix=f".{kind}-", dir=folder))
+    try:
+        part = tmp / name
+        with zipfile.ZipFile(src / name) as zin, zipfile.ZipFile(part, "w") as zout:
+            zout.writestr("modelDescription.xml", xml.read_bytes(), zipfile.ZIP_DEFLATED)
+            for info in zin.infolist():
+                if info.filename == "modelDescription.xml":
+                    continue
+                target = info.filename.replace("binaries/linux64/", "binaries/x86_64-linux/", 1)
+                # the coupling tables stay stored, as in the FMI 2.0 FMU
+                zout.writestr(target, zin.read(info), info.compress_type)
+        os.replace(part, path)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return path
 
 
 def _assembled(src, kind):

@@ -4,7 +4,7 @@ own `dlpm` tool, the physics from the command line).
     dlpm-cosim simulate [--stop-time 0.3] [--x 0] [--y -0.02] [--realism] [--csv PATH]
     dlpm-cosim reproduce [options]    the paper's experiments (as `cargo xtask reproduce`)
     dlpm-cosim sweep [options]        a robustness sweep on Dask (as `cargo xtask sweep`)
-    dlpm-cosim fmu plant|controller|system|ssp    the path of an FMU (assembled on first use)
+    dlpm-cosim fmu plant|controller|system|ssp [--fmi 3]    the path of an FMU (assembled on first use)
 
 Each subcommand has `--help`. The FMUs and the tool are the installed package's, or a
 checkout's build (`artefacts`).
@@ -44,6 +44,8 @@ def _parser():
                        description="Prints the path of an FMU. The container FMU (system) and the SSP file "
                                    "are assembled from the two FMUs into the cache directory on first use.")
     f.add_argument("kind", choices=list(artefacts.FMU_FILES), help="which one")
+    f.add_argument("--fmi", type=int, choices=(2, 3), default=2,
+                   help="FMI version: 2 (default) or 3 (plant and controller; assembled on first use)")
     return ap
 
 
@@ -82,7 +84,7 @@ def main(argv=None):
     try:
         if a.command == "simulate":
             return _simulate(a)
-        print(artefacts.fmu_path(a.kind))
+        print(artefacts.fmu_path(a.kind, fmi=a.fmi))
         return 0
     except (FileNotFoundError, ValueError) as e:
         print(f"dlpm-cosim {a.command}: error: {e}", file=sys.stderr)
