@@ -130,7 +130,7 @@ IDENT_CAPTURE_S = 0.3
 
 
 def identify_resonance(dist_dir, choice, realism, seed=1, steps=IDENT_STEPS, settle_s=IDENT_SETTLE_S,
-                       capture_s=IDENT_CAPTURE_S, progress=None):
+                       capture_s=IDENT_CAPTURE_S, progress=None, offset_reading=True):
     """The plant's resonance of the mode of `choice` (`modal_choice`), measured through the FMUs
     by a stepped sine (IDENT_STEPS) and fitted with one mode (`analysis.fit_resonance`); when the
     fit lands outside the frequencies tried, three more at f_n (1 - ζ, 1, 1 + ζ) and a second fit
@@ -143,7 +143,8 @@ def identify_resonance(dist_dir, choice, realism, seed=1, steps=IDENT_STEPS, set
     def measure(f):
         plant, ctrl = scenario("standstill", dict(choice, frequency_hz=f), "exp2", realism, settle_s, capture_s,
                                seed=seed)
-        r = master.run(dist_dir, settle_s + capture_s, plant_params=plant, controller_params=ctrl)
+        r = master.run(dist_dir, settle_s + capture_s, plant_params=plant, controller_params=ctrl,
+                       offset_reading=offset_reading)
         if r.error is not None:
             raise RuntimeError(f"stepped sine at {f:.3f} Hz: {r.error}")
         n0 = int(round(settle_s / TS))
@@ -164,12 +165,12 @@ def identify_resonance(dist_dir, choice, realism, seed=1, steps=IDENT_STEPS, set
 
 
 def _identify_one(job):
-    (key, dist_dir, choice, realism, seed) = job
+    (key, dist_dir, choice, realism, seed, offset_reading) = job
     cpu0 = time.process_time()
     t0 = time.perf_counter()
     res = {"key": key, "error": None}
     try:
-        res.update(identify_resonance(dist_dir, choice, realism, seed=seed))
+        res.update(identify_resonance(dist_dir, choice, realism, seed=seed, offset_reading=offset_reading))
     except RuntimeError as e:
         res["error"] = str(e)
     res.update(wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - cpu0)
@@ -177,12 +178,12 @@ def _identify_one(job):
 
 
 def _run_one(job):
-    (key, dist_dir, plant, ctrl, settle_s, capture_s, csv_dir, corners) = job
+    (key, dist_dir, plant, ctrl, settle_s, capture_s, csv_dir, corners, offset_reading) = job
     csv = pathlib.Path(csv_dir) / f"{key}.csv.gz" if csv_dir else None
     cpu0 = time.process_time()
     # the settling rows stay in memory (written only if the run stops while settling)
     r = master.run(dist_dir, settle_s + capture_s, plant_params=plant, controller_params=ctrl, csv_path=csv,
-                   csv_from=settle_s)
+                   csv_from=settle_s, offset_reading=offset_reading)
     out = {"key": key, "error": None if r.error is None else str(r.error), "wall_s": r.wall_s, "rows": len(r.t),
            "cpu_s": time.process_time() - cpu0}
     if r.error is None:
@@ -256,7 +257,7 @@ def _learn_one(job):
     """`dlpm ilc` for one motion scenario (the in-process loop, bit-identical to the FMUs):
     trials of the move on the same machine, then the learned feedforward written as a
     controller `config` file."""
-    (key, dlpm_bin, plant, ctrl, path, trials) = job
+    (key, dlpm_bin, plant, ctrl, path, trials, offset_reading) = job
     cpu0 = time.process_time()
     t0 = time.perf_counter()
     keys = {CONFIG_KEY.get(k, k): v for k, v in ctrl.items() if k not in ("x_ref", "y_ref", "t_move")}
@@ -264,6 +265,8 @@ def _learn_one(job):
            "--controller", json.dumps(keys), "--trials", str(trials), "--out", str(path), "--json", "--no-check"]
     if plant["realism"]:
         cmd.append("--realism")
+    if not offset_reading:
+        cmd.append("--no-offset-reading")
     out = subprocess.run(cmd, capture_output=True, text=True)
     res = {"key": key, "error": None, "path": str(path), "wall_s": time.perf_counter() - t0}
     if out.returncode != 0:
@@ -348,7 +351,7 @@ def trial_labels(n):
 
 def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6.0, workers=2,
             kinds=("standstill", "motion"), modes=None, exps=PAPER_EXPS,
-            progress=None, on_kind_done=None, learn_trials=1, traces=True, identify=True):
+            progress=None, on_kind_done=None, learn_trials=1, traces=True, identify=True, offset_reading=True):
     """Runs every (kind, mode, experiment) in `workers` processes; prints a line per finished
     run or learning job (its wall and CPU time), counted apart, and the totals.
     `on_kind_done(kind, choices, results)` runs in this process once every run of a kind is
@@ -358,7 +361,8 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
     `learn_motion_mode{m}_{exp}`. `traces`: write each run's capture to out_dir/traces/.
     `modes`: the modes of every kind, default MODES. `identify`: drive Exp. 2-4 at the resonance
     `identify_resonance` finds in the plant (a job per mode, results under `ident_mode{m}`),
-    else at the model's frequency."""
+    else at the model's frequency. `offset_reading`: connect the plant's offset reading to the
+    controller (`master.run`), in the learning too."""
     progress = progress or (lambda line: print(line, flush=True))
     out_dir = pathlib.Path(out_dir)
     csv_dir = out_dir / "traces" if traces else None
@@ -384,7 +388,7 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
     for m in sorted({m for kind in kinds for m in (MODES[kind] if modes is None else modes)}):
         if identify and driven:
             # before the driven runs of this mode, which wait for it (the cost orders the queue)
-            jobs.append(_Job(f"ident_mode{m}", _identify_one, (f"ident_mode{m}", str(dist_dir), choices[m], realism, 1),
+            jobs.append(_Job(f"ident_mode{m}", _identify_one, (f"ident_mode{m}", str(dist_dir), choices[m], realism, 1, offset_reading),
                              5e2))
     for kind in kinds:
         for m in (MODES[kind] if modes is None else modes):
@@ -408,7 +412,7 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
                         _, learn_ctrl = scenario(kind, choices[m], src, realism, settle_s, capture_s)
                         jobs.append(_Job(learn_key, _learn_one, (learn_key, str(dlpm_bin), dict(plant), learn_ctrl,
                                                                  str(learn_dir / f"motion_mode{m}_{src}.json"),
-                                                                 learn_trials), 1e3))
+                                                                 learn_trials, offset_reading), 1e3))
                     deps.append(learn_key)
 
                     def learned(arg, done, learn_key=learn_key):
@@ -422,7 +426,8 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
                 # at equal length motion first: its amplifier switching costs a little more
                 cost = settle_s + capture_s + (0.1 if kind == "motion" else 0.0)
                 jobs.append(_Job(key, _run_one, (key, str(dist_dir), plant, ctrl, settle_s, capture_s,
-                                                 None if csv_dir is None else str(csv_dir), corners),
+                                                 None if csv_dir is None else str(csv_dir), corners,
+                                                 offset_reading),
                                  cost, deps, prepare))
     runs_of = {kind: {j.key for j in jobs if j.key.startswith(kind)} for kind in kinds}
     results = {}

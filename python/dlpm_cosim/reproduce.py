@@ -28,6 +28,9 @@ def parser(prog="python -m dlpm_cosim.reproduce"):
     ap.add_argument("--learn-trials", type=int, default=1,
                     help="trials of the learned feedforward (ILC) for the motion runs; 0: the paper's controller")
     ap.add_argument("--no-traces", action="store_true", help="write no out/traces/ (245 MB)")
+    ap.add_argument("--no-offset-reading", action="store_true",
+                    help="leave the plant's offset reading unconnected: the controller commutates at its estimate "
+                         "in the metrology frame")
     ap.add_argument("--shared-scale", action="store_true",
                     help="Exp. 3's maps on Exp. 2's colour scale (default: each its own)")
     # given by `cargo xtask reproduce`: its fresh build
@@ -53,13 +56,14 @@ def main(argv=None, prog=None):
     choices, results = experiments.run_all(dist, dlpm_bin, out, realism=not a.nominal,
                                            settle_s=a.settle, capture_s=a.capture, workers=a.workers,
                                            kinds=kinds, learn_trials=a.learn_trials, traces=not a.no_traces,
+                                           offset_reading=not a.no_offset_reading,
                                            exps=experiments.PAPER_EXPS + (("exp4",) if a.beyond else ()),
                                            on_kind_done=lambda kind, c, r: experiments.figure(
                                                kind, c, r, out, shared_scale=a.shared_scale))
     t = experiments.tables(choices, results)
     t["settings"] = {"realism": not a.nominal, "capture_s": a.capture, "settle_s": a.settle,
                      "learn_trials": a.learn_trials, "trace_csv_formatter": csvfast.BACKEND,
-                     "beyond": a.beyond, "traces": not a.no_traces}
+                     "beyond": a.beyond, "traces": not a.no_traces, "offset_reading": not a.no_offset_reading}
     t["learning"] = {k: r.get("report") for k, r in results.items() if k.startswith("learn_")}
     t["errors"] = {k: r["error"] for k, r in results.items() if r["error"]}
     t["tracking"] = {k: {"rms_qhat_minus_r": r.get("rms_error_qhat_minus_r"),

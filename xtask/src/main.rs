@@ -860,6 +860,10 @@ const REPRODUCE_OPTS: &[Opt] = &[
         "also Exp. 4, beyond the paper: the disturbance damped by modal feedback",
     ),
     flag(
+        "--no-offset-reading",
+        "leave the plant's offset reading unconnected: the controller commutates at its estimate in the metrology frame",
+    ),
+    flag(
         "--no-traces",
         "no out/traces/ (16 runs, 245 MB): the tables and figures only",
     ),
