@@ -228,7 +228,10 @@ def capture_metrics(r, settle_s, corners=None):
     out["peak_error_below_100hz"] = analysis.peak_below_band(err, FS).tolist()
     errs = {"qhat": err}
     if "qm" in r.data:
-        true = r["qm"][n0:] - r["r"][n0:]
+        # the controller's outputs of row k are its sample at t_(k-1) (the master's one sample of
+        # delay): r of row k + 1 is r(t_k), the instant of the plant's qm of row k (during the move
+        # a row apart is v T_s = 5 um of x)
+        true = r["qm"][n0:-1] - r["r"][n0 + 1:]
         errs["true"] = true
         out["rms_error_true_minus_r"] = np.sqrt(np.mean(true**2, axis=0)).tolist()
         out["peak_error_true_minus_r"] = np.max(np.abs(true), axis=0).tolist()
