@@ -597,8 +597,8 @@ def format_tracking(t):
         lines.append(f"  {key:<26}{fmt(rms, 2):>26}{fmt(peak, 1):>28}{true:>30}{note}")
     lines.append("rotations of the same runs, q̂ - r and qm - r (at the plate's edge, 175 mm from the centre, "
                  "1 nrad moves a point by 0.175 nm):")
-    lines.append(f"  {'run':<26}{'RMS rx / ry / rz [nrad]':>28}{'peak rx / ry / rz [nrad]':>30}"
-                 f"{'true RMS [nrad]':>24}{'true peak [nrad]':>26}")
+    lines.append(f"  {'run':<26}{'RMS rx / ry / rz [nrad]':>30}{'peak rx / ry / rz [nrad]':>32}"
+                 f"{'true RMS [nrad]':>30}{'true peak [nrad]':>32}")
     for key, r in rows.items():
         if len(r["rms_qhat_minus_r"]) < 6:
             continue
@@ -606,7 +606,7 @@ def format_tracking(t):
         peak = np.array(r["peak_qhat_minus_r"][3:6]) * 1e9
         t_rms = fmt(np.array(r["rms_true_minus_r"][3:6]) * 1e9, 1) if r.get("rms_true_minus_r") else "-"
         t_peak = fmt(np.array(r["peak_true_minus_r"][3:6]) * 1e9, 1) if r.get("peak_true_minus_r") else "-"
-        lines.append(f"  {key:<26}{fmt(rms, 1):>28}{fmt(peak, 1):>30}{t_rms:>24}{t_peak:>26}")
+        lines.append(f"  {key:<26}{fmt(rms, 1):>30}{fmt(peak, 1):>32}{t_rms:>30}{t_peak:>32}")
     if any(r.get("edge_peak_qhat_minus_r") for r in rows.values()):
         lines.append("the plate's edge: peak displacement of the top mirror's four corners "
                      f"(±{PLATE_MM[0] / 2:g} x ±{PLATE_MM[1] / 2:g} mm) by the six-DOF error, largest over corners and time:")
