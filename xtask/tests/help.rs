@@ -47,7 +47,7 @@ fn reproduce_help_lists_the_users_options_only_and_exits_0_without_building() {
         .lines()
         .filter_map(|l| l.trim_start().strip_prefix("--"))
         .collect();
-    assert_eq!(options.len(), 10, "{out}");
+    assert_eq!(options.len(), 11, "{out}");
     for name in [
         "learn-trials N",
         "settle S",
@@ -55,6 +55,7 @@ fn reproduce_help_lists_the_users_options_only_and_exits_0_without_building() {
         "nominal",
         "only",
         "beyond",
+        "no-offset-reading",
         "no-traces",
         "shared-scale",
         "workers N",
