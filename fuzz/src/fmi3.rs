@@ -10,7 +10,7 @@
 //! canonical sequence and must give, bit for bit, what it gave before any fuzzing, which is
 //! also what the FMI 2.0 ABI of the same library gives (the targets check that).
 
-use crate::{real, string, test_files, Policy};
+use crate::{real, string, test_files, Api, Policy};
 use ::fmi3::types::*;
 use libfuzzer_sys::arbitrary::{Result as AResult, Unstructured};
 use std::ffi::{c_char, c_void, CStr, CString};
@@ -961,4 +961,111 @@ pub fn float64_names(model3: &Model3) -> Vec<&str> {
         .filter(|v| v.kind == Kind3::Float64 && v.name != "time")
         .map(|v| v.name.as_str())
         .collect()
+}
+
+/// One FMI 3.0 fuzz target (each `fuzz_targets/abi3_*.rs` is one of these): the library's two
+/// ABIs and how the inputs drive it.
+pub struct Target3 {
+    pub api: &'static Api,
+    pub api3: &'static Api3,
+    pub policy: Policy,
+    /// Inputs between two fresh-instance checks (every input with `DLPM_FUZZ_CHECK_ALL`, as when
+    /// replaying files).
+    pub check_every: usize,
+    /// Steps of `h_s` (s) of the canonical run.
+    pub steps: usize,
+    pub h_s: f64,
+    /// Keep an initialised FMI 2.0 instance for the whole process, so that what the instances of
+    /// the library share (the coupling tables) stays loaded between inputs.
+    pub keep_alive: bool,
+    /// The valid start of an input is [`Driver3::base_prologue`] (else [`Driver3::prologue`]).
+    pub base_prologue: bool,
+}
+
+struct Fixture3 {
+    model: Model3,
+    golden: Vec<f64>,
+    /// An FMI 2.0 component of the same library: a handle the FMI 3.0 ABI must refuse.
+    foreign: usize,
+}
+
+impl Target3 {
+    fn canonical(&self, model: &Model3) -> Vec<f64> {
+        canonical_run3(
+            self.api3,
+            model,
+            &float64_names(model),
+            self.steps,
+            self.h_s,
+        )
+    }
+
+    /// The model, its canonical run before any input (checked equal, bit for bit, to the FMI
+    /// 2.0 ABI's) and the foreign handle; once per process (a fuzz target is one process).
+    fn fixture(&self) -> &'static Fixture3 {
+        static F: std::sync::OnceLock<Fixture3> = std::sync::OnceLock::new();
+        F.get_or_init(|| {
+            let model2 = crate::Model::of(self.api);
+            if self.keep_alive {
+                crate::keep_alive(self.api, &model2);
+            }
+            let model = Model3::of(self.api3);
+            let golden = self.canonical(&model);
+            let golden2 = crate::canonical_run(self.api, &model2, &[], self.steps, self.h_s);
+            assert_eq!(golden.len(), golden2.len());
+            for (k, (a, b)) in golden.iter().zip(&golden2).enumerate() {
+                assert_eq!(
+                    a.to_bits(),
+                    b.to_bits(),
+                    "FMI 3.0 and FMI 2.0 differ at Real {k}: {a} vs {b}"
+                );
+            }
+            let cb = Box::leak(Box::new(crate::callbacks()));
+            // SAFETY: a valid FMI 2.0 instantiation; the component lives for the process.
+            let foreign = unsafe {
+                (self.api.instantiate)(
+                    c"foreign".as_ptr(),
+                    fmi2::types::fmi2Type::CO_SIMULATION,
+                    model2.guid.as_ptr(),
+                    std::ptr::null(),
+                    cb,
+                    0,
+                    0,
+                )
+            } as usize;
+            Fixture3 {
+                model,
+                golden,
+                foreign,
+            }
+        })
+    }
+
+    /// One fuzz input, then (every `check_every` inputs) the canonical run on a fresh instance,
+    /// which must equal the one before any input bit for bit.
+    pub fn fuzz(&self, data: &[u8]) {
+        let f = self.fixture();
+        fuzz_one3(
+            self.api3,
+            &f.model,
+            &self.policy,
+            f.foreign as *mut c_void,
+            self.base_prologue,
+            data,
+        );
+        static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        if !n.is_multiple_of(self.check_every) && std::env::var_os("DLPM_FUZZ_CHECK_ALL").is_none()
+        {
+            return;
+        }
+        let now = self.canonical(&f.model);
+        for (k, (a, b)) in f.golden.iter().zip(&now).enumerate() {
+            assert_eq!(
+                a.to_bits(),
+                b.to_bits(),
+                "a fresh FMI 3.0 instance after the fuzzed calls differs at Float64 value {k}: {b}, was {a}"
+            );
+        }
+    }
 }
