@@ -8,6 +8,7 @@ commutation pose predicted for them (Wpred). With the realism's offset unseen, Î
 0.14 mm and 50 Âµrad away from where the plate is in the stator frame."""
 import numpy as np
 import pytest
+from fmpy import read_model_description
 
 from dlpm_cosim import master
 
@@ -19,14 +20,13 @@ T_END = 0.3
 FROM = 0.1  # past the start, where the integrators take up the offset
 
 
-# The plate starts where the controller holds it, r = (0, -20 mm) in the metrology frame: in the
-# stator frame (R_z(50 urad) r + d, the realism's offset) at the nominal 1 mm gap plus d_z.
-START = {"x0": 50e-6 * 0.02 + 100e-6, "y0": -0.02 + 100e-6, "z0": 0.00780866963139961 + 20e-6}
-
-
 @pytest.fixture(scope="module")
 def runs(dist_dir):
-    plant = {"realism": True, **START}
+    # The plate starts where the controller holds it, r = (0, -20 mm) at the nominal gap in the
+    # metrology frame: in the stator frame R_z(50 urad) r + d (the realism's offset).
+    md = read_model_description(str(dist_dir / "DLPMPlant.fmu"))
+    z_nominal = float(next(v.start for v in md.modelVariables if v.name == "z0"))
+    plant = {"realism": True, "x0": 50e-6 * 0.02 + 100e-6, "y0": -0.02 + 100e-6, "z0": z_nominal + 20e-6}
     ctrl = {"y_ref": -0.02}
     return {on: master.run(dist_dir, T_END, plant_params=plant, controller_params=ctrl, offset_reading=on)
             for on in (True, False)}
