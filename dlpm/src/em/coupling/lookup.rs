@@ -18,7 +18,9 @@ pub struct Grid3 {
 
 impl Grid3 {
     pub fn upper_m(&self, axis: usize) -> f64 {
-        self.origin_m[axis] + self.spacing_m[axis] * (self.n[axis] - 1) as f64
+        // through i64: the same exact integer as `usize as f64`, one instruction instead of
+        // the unsigned conversion's six (this runs three times per lookup)
+        self.origin_m[axis] + self.spacing_m[axis] * (self.n[axis] as i64 - 1) as f64
     }
     pub fn n_nodes(&self) -> usize {
         self.n[0] * self.n[1] * self.n[2]
@@ -53,8 +55,10 @@ pub struct CouplingTable {
 fn axis_weights(u: f64, n: usize) -> (usize, [f64; 4]) {
     // truncation, not floor(): floor is a libm call without SSE4.1 (x86_64 baseline), and for
     // u < 0 (within the tolerance) both give cell 0 after the clamp
-    let i = (u as isize).clamp(0, n as isize - 2) as usize;
+    let i = (u as isize).clamp(0, n as isize - 2);
+    // the same value as `i as usize as f64`, without the unsigned conversion
     let t = u - i as f64;
+    let i = i as usize;
     let (t2, t3) = (t * t, t * t * t);
     let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
     let h10 = t3 - 2.0 * t2 + t;
@@ -115,6 +119,14 @@ impl CouplingTable {
     }
 
     pub(super) fn window(&self, delta_m: &[f64; 3]) -> Result<Window, String> {
+        self.window_inside(delta_m)
+            .ok_or_else(|| self.outside_message(delta_m))
+    }
+
+    /// [`Self::window`] without the message: None when Δ is outside the grid (beyond the
+    /// 1e-9 m tolerance). Inlined, so that it compiles with the instruction set of its caller.
+    #[inline(always)]
+    fn window_inside(&self, delta_m: &[f64; 3]) -> Option<Window> {
         let g = &self.grid;
         let mut w = Window {
             starts: [0; 3],
@@ -123,18 +135,51 @@ impl CouplingTable {
         for a in 0..3 {
             let x = delta_m[a];
             if !(x >= g.origin_m[a] - 1e-9 && x <= g.upper_m(a) + 1e-9) {
-                return Err(format!(
+                return None;
+            }
+            let u = (x - g.origin_m[a]) / g.spacing_m[a];
+            (w.starts[a], w.ws[a]) = axis_weights(u, g.n[a]);
+        }
+        Some(w)
+    }
+
+    /// The error of a Δ outside the grid, naming the first axis outside.
+    #[cold]
+    fn outside_message(&self, delta_m: &[f64; 3]) -> String {
+        let g = &self.grid;
+        for a in 0..3 {
+            let x = delta_m[a];
+            if !(x >= g.origin_m[a] - 1e-9 && x <= g.upper_m(a) + 1e-9) {
+                return format!(
                     "coupling table ({}) Δ{}: expected in [{}, {}] m, got {x}",
                     self.layer.name(),
                     ["x", "y", "z"][a],
                     g.origin_m[a],
                     g.upper_m(a)
-                ));
+                );
             }
-            let u = (x - g.origin_m[a]) / g.spacing_m[a];
-            (w.starts[a], w.ws[a]) = axis_weights(u, g.n[a]);
         }
-        Ok(w)
+        format!(
+            "coupling table ({}): Δ {delta_m:?} is inside",
+            self.layer.name()
+        )
+    }
+
+    /// One lookup of a one-block table (n_out ≤ 16) into `out` (n_out values), or false when
+    /// Δ is outside the grid (`out` then untouched): the window, the accumulation
+    /// ([`Self::accumulate_one_block`]) and the f32 → f64 conversion (exact) in one inlined
+    /// body, so that the AVX copies of [`CouplingTables::eval_many_warm`] compile all of it
+    /// for their instruction set and nothing crosses a call or the stack between the parts.
+    #[inline(always)]
+    fn eval_one_block(&self, delta_m: &[f64; 3], out: &mut [f64]) -> bool {
+        let Some(w) = self.window_inside(delta_m) else {
+            return false;
+        };
+        let acc = self.accumulate_one_block(&w);
+        for (o, a) in out.iter_mut().zip(&acc) {
+            *o = *a as f64;
+        }
+        true
     }
 
     /// Σ over the 4×4×4 window of w_x·w_y·w_z·node, in f32 (64 terms: ~1e-6 relative). The 4
@@ -337,7 +382,7 @@ impl CouplingTables {
     /// `out.len()` must be n_out·queries.len(). Err naming the first query found outside its
     /// grid; `out` is then partly written (unspecified which columns).
     pub fn eval_many(&self, queries: &[(Layer, [f64; 3])], out: &mut [f64]) -> Result<(), String> {
-        self.eval_many_impl(queries, out, true)
+        self.eval_many_impl(queries, out)
     }
 
     /// [`Self::eval_many`] without the prefetch, for positions at or next to those of the
@@ -345,20 +390,101 @@ impl CouplingTables {
     /// a 2.08 mm cell in hundreds of steps), whose lines are still in the cache: there the 64
     /// prefetches per lookup cost more than they save (docs/performance.md: 40 lookups 14.1
     /// against 21.6 µs, and 0.25 s of CPU in 30 000 closed-loop samples). Same numbers.
+    ///
+    /// One lookup after the other, each fused (window, accumulation, conversion) and, for
+    /// one-block tables, the whole batch compiled for AVX-512F or AVX when the CPU has it
+    /// (chosen at run time; bit-identical to the SSE2 baseline, as
+    /// [`CouplingTable::accumulate_one_block_avx`] is, tested).
     pub fn eval_many_warm(
         &self,
         queries: &[(Layer, [f64; 3])],
         out: &mut [f64],
     ) -> Result<(), String> {
-        self.eval_many_impl(queries, out, false)
+        let n_out = self.check_many_len(queries, out)?;
+        if self.top.blocks_per_node != 1 || self.bottom.blocks_per_node != 1 {
+            for (q, (layer, d)) in queries.iter().enumerate() {
+                let tab = self.table(*layer);
+                let w = tab
+                    .window(d)
+                    .map_err(|e| format!("coupling eval_many query {q}: {e}"))?;
+                tab.accumulate(&w, &mut out[q * n_out..(q + 1) * n_out]);
+            }
+            return Ok(());
+        }
+        #[cfg(target_arch = "x86_64")]
+        let outside = if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F (checked just above).
+            unsafe { self.eval_many_warm_avx512(queries, out, n_out) }
+        } else if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX (checked just above).
+            unsafe { self.eval_many_warm_avx(queries, out, n_out) }
+        } else {
+            self.eval_many_warm_one_block(queries, out, n_out)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let outside = self.eval_many_warm_one_block(queries, out, n_out);
+        match outside {
+            None => Ok(()),
+            Some(q) => {
+                let (layer, d) = &queries[q];
+                Err(format!(
+                    "coupling eval_many query {q}: {}",
+                    self.table(*layer).outside_message(d)
+                ))
+            }
+        }
     }
 
-    fn eval_many_impl(
+    /// The body of [`Self::eval_many_warm`] for one-block tables, in the baseline instruction
+    /// set: the index of the first query outside its grid, if any.
+    #[inline(always)]
+    pub(super) fn eval_many_warm_one_block(
         &self,
         queries: &[(Layer, [f64; 3])],
         out: &mut [f64],
-        prefetch: bool,
-    ) -> Result<(), String> {
+        n_out: usize,
+    ) -> Option<usize> {
+        for (q, ((layer, d), col)) in queries.iter().zip(out.chunks_exact_mut(n_out)).enumerate() {
+            if !self.table(*layer).eval_one_block(d, col) {
+                return Some(q);
+            }
+        }
+        None
+    }
+
+    /// [`Self::eval_many_warm_one_block`] compiled for AVX (same operations per lane in the
+    /// same order, no fused multiply-add: bit-identical, tested).
+    ///
+    /// # Safety
+    /// The CPU must support AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    pub(super) unsafe fn eval_many_warm_avx(
+        &self,
+        queries: &[(Layer, [f64; 3])],
+        out: &mut [f64],
+        n_out: usize,
+    ) -> Option<usize> {
+        self.eval_many_warm_one_block(queries, out, n_out)
+    }
+
+    /// [`Self::eval_many_warm_one_block`] compiled for AVX-512F (bit-identical, tested).
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn eval_many_warm_avx512(
+        &self,
+        queries: &[(Layer, [f64; 3])],
+        out: &mut [f64],
+        n_out: usize,
+    ) -> Option<usize> {
+        self.eval_many_warm_one_block(queries, out, n_out)
+    }
+
+    /// n_out, or the error of an `out` whose length is not n_out per query.
+    fn check_many_len(&self, queries: &[(Layer, [f64; 3])], out: &[f64]) -> Result<usize, String> {
         let n_out = self.top.n_out;
         if out.len() != n_out * queries.len() {
             return Err(format!(
@@ -369,6 +495,11 @@ impl CouplingTables {
                 out.len()
             ));
         }
+        Ok(n_out)
+    }
+
+    fn eval_many_impl(&self, queries: &[(Layer, [f64; 3])], out: &mut [f64]) -> Result<(), String> {
+        let n_out = self.check_many_len(queries, out)?;
         // Software pipeline: the 64 cache lines of the next CHUNK lookups are prefetched while
         // the current ones are summed, so that the memory latency of scattered positions
         // overlaps with arithmetic instead of stalling each lookup in turn.
@@ -379,9 +510,7 @@ impl CouplingTables {
             let w = tab
                 .window(d)
                 .map_err(|e| format!("coupling eval_many query {q}: {e}"))?;
-            if prefetch {
-                tab.prefetch(&w);
-            }
+            tab.prefetch(&w);
             Ok(w)
         };
         let empty = || Window {

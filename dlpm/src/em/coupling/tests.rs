@@ -105,12 +105,14 @@ fn avx_and_avx512_accumulation_is_bit_identical_to_the_baseline() {
             values,
             peak: vec![1.0; 15],
         };
+        let mut queries = Vec::with_capacity(2000);
         for _ in 0..2000 {
             let d = [
                 -0.01 + 0.02 * rng.uniform(),
                 -0.01 + 0.0175 * rng.uniform(),
                 0.002 * rng.uniform(),
             ];
+            queries.push((Layer::Top, d));
             let w = tab.window(&d).unwrap();
             let base = tab.accumulate_one_block(&w);
             // SAFETY: AVX detected above.
@@ -125,6 +127,43 @@ fn avx_and_avx512_accumulation_is_bit_identical_to_the_baseline() {
                     "AVX-512 at {d:?}"
                 );
             }
+        }
+        // the fused batch (window, accumulation, conversion) of eval_many_warm, per build
+        let tables = CouplingTables {
+            key: 0,
+            n_flexible: 9,
+            bottom: tab.clone(),
+            top: tab,
+        };
+        let mut base = vec![0.0; 15 * queries.len()];
+        let mut avx = base.clone();
+        assert_eq!(
+            tables.eval_many_warm_one_block(&queries, &mut base, 15),
+            None
+        );
+        // SAFETY: AVX detected above.
+        assert_eq!(
+            unsafe { tables.eval_many_warm_avx(&queries, &mut avx, 15) },
+            None
+        );
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&base), bits(&avx), "fused AVX batch");
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            let mut avx512 = base.clone();
+            // SAFETY: AVX-512F detected just above.
+            let outside = unsafe { tables.eval_many_warm_avx512(&queries, &mut avx512, 15) };
+            assert_eq!(outside, None);
+            assert_eq!(bits(&base), bits(&avx512), "fused AVX-512 batch");
+        }
+        // and the per-query path that eval uses
+        let mut one = vec![0.0; 15];
+        for (q, (layer, d)) in queries.iter().enumerate() {
+            tables.eval(*layer, d, &mut one).unwrap();
+            assert_eq!(
+                bits(&one),
+                bits(&base[q * 15..(q + 1) * 15]),
+                "eval at {d:?}"
+            );
         }
     }
 }
