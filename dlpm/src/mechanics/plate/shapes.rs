@@ -202,15 +202,31 @@ pub struct TopSurfaceTable {
 }
 
 impl TopSurfaceTable {
-    /// `out[k]` = w_k(x, y) (frame T), interpolated.
+    /// `out[k]` = w_k(x, y) (frame T), interpolated. Compiled for AVX when the CPU has it
+    /// (chosen at run time): a lane of 4 modes is then one 256-bit register instead of two
+    /// SSE2 ones; the same operations per lane in the same order and no fused multiply-add,
+    /// so the result is bit-identical to the SSE2 build (tested).
     pub fn eval(&self, x: f64, y: f64, out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX (checked just above).
+            return unsafe { self.eval_avx(x, y, out) };
+        }
+        self.eval_baseline(x, y, out)
+    }
+
+    /// [`Self::eval`] in the baseline instruction set (SSE2 on x86_64).
+    #[inline(always)]
+    pub(super) fn eval_baseline(&self, x: f64, y: f64, out: &mut [f64]) {
         let fx = (x - self.x0) / self.dx;
         let fy = (y - self.y0) / self.dy;
         // truncation after the clamp at 0 is floor() there (floor is a libm call without
         // SSE4.1); NaN clamps to 0 as before
         let ix = (fx.max(0.0) as usize).min(self.nx - 2);
         let iy = (fy.max(0.0) as usize).min(self.ny - 2);
-        let (u, v) = (fx - ix as f64, fy - iy as f64);
+        // through i64: the same exact integers as `usize as f64`, without the unsigned
+        // conversion's instruction sequence
+        let (u, v) = (fx - ix as i64 as f64, fy - iy as i64 as f64);
         let herm = |t: f64| {
             let (t2, t3) = (t * t, t * t * t);
             [
@@ -264,6 +280,16 @@ impl TopSurfaceTable {
         for (k, o) in out[..self.nf].iter_mut().enumerate() {
             *o = acc[k / 4][k % 4];
         }
+    }
+
+    /// [`Self::eval_baseline`] compiled for AVX (bit-identical: tested).
+    ///
+    /// # Safety
+    /// The CPU must support AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    pub(super) unsafe fn eval_avx(&self, x: f64, y: f64, out: &mut [f64]) {
+        self.eval_baseline(x, y, out)
     }
 }
 
@@ -332,12 +358,34 @@ pub struct EdgeTable {
 }
 
 impl EdgeTable {
-    /// `out[k]` = displacement along the face normal at body point p (frame T).
+    /// `out[k]` = displacement along the face normal at body point p (frame T). Compiled for
+    /// AVX when the CPU has it, as [`TopSurfaceTable::eval`] (bit-identical, tested).
     pub fn eval(&self, p: [f64; 3], out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX (checked just above).
+            return unsafe { self.eval_avx(p, out) };
+        }
+        self.eval_baseline(p, out)
+    }
+
+    /// [`Self::eval_baseline`] compiled for AVX (bit-identical: tested).
+    ///
+    /// # Safety
+    /// The CPU must support AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    pub(super) unsafe fn eval_avx(&self, p: [f64; 3], out: &mut [f64]) {
+        self.eval_baseline(p, out)
+    }
+
+    /// [`Self::eval`] in the baseline instruction set (SSE2 on x86_64).
+    #[inline(always)]
+    pub(super) fn eval_baseline(&self, p: [f64; 3], out: &mut [f64]) {
         let along = if self.axis == 0 { p[1] } else { p[0] };
         let f = (along - self.s0) / self.ds;
         let i = (f.max(0.0) as usize).min(self.n - 2); // = floor() after the clamp
-        let t = f - i as f64;
+        let t = f - i as i64 as f64; // the same exact integer as `i as f64`
         let (t2, t3) = (t * t, t * t * t);
         let h = [
             2.0 * t3 - 3.0 * t2 + 1.0,

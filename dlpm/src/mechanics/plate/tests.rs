@@ -496,6 +496,47 @@ fn top_surface_table_interpolates_the_modes_to_a_millionth() {
     assert!(worst < 1e-6 * scale);
 }
 
+/// The AVX builds of the surface and edge table lookups give exactly the SSE2 ones (same
+/// lane operations in the same order, no fused multiply-add): the readings do not depend on
+/// the CPU. Random points over the planform and a little beyond (the clamped end cells).
+#[test]
+fn avx_surface_and_edge_lookups_are_bit_identical_to_the_baseline() {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            println!("no AVX on this CPU: nothing to compare");
+            return;
+        }
+        let m = updated_model();
+        let t = m.top_surface_table(0.005).unwrap();
+        let edges = [
+            m.edge_table(0, 0.005).unwrap(),
+            m.edge_table(1, 0.005).unwrap(),
+        ];
+        let (x0, x1, y0, y1) = m.planform_t_m();
+        let (ztop, zbot) = m.top_and_bottom_z_t_m();
+        let nf = m.n_flexible();
+        let (mut base, mut avx) = (vec![0.0; nf], vec![0.0; nf]);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let mut rng = crate::rng::Rng::new(5);
+        for _ in 0..2000 {
+            let x = x0 - 0.01 + (x1 - x0 + 0.02) * rng.uniform();
+            let y = y0 - 0.01 + (y1 - y0 + 0.02) * rng.uniform();
+            t.eval_baseline(x, y, &mut base);
+            // SAFETY: AVX detected above.
+            unsafe { t.eval_avx(x, y, &mut avx) };
+            assert_eq!(bits(&base), bits(&avx), "top surface at ({x}, {y})");
+            let p = [x, y, zbot + (ztop - zbot) * rng.uniform()];
+            for e in &edges {
+                e.eval_baseline(p, &mut base);
+                // SAFETY: AVX detected above.
+                unsafe { e.eval_avx(p, &mut avx) };
+                assert_eq!(bits(&base), bits(&avx), "edge at {p:?}");
+            }
+        }
+    }
+}
+
 #[test]
 fn corner_mass_and_modulus_error_survive_the_update() {
     let spec = PlateSpec {
