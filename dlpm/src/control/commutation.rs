@@ -14,8 +14,10 @@
 //! forces become comparable for the rank decision). Then:
 //!
 //! - fast path, every sample: Cholesky G = (DΓ̂)(DΓ̂)ᵀ = RᵀR, i = (DΓ̂)ᵀ R⁻¹R⁻ᵀ D d (two
-//!   triangular solves). Singular values of D Γ̂ are those of R; σ_min is estimated by inverse
-//!   iteration and σ_max by power iteration on R, warm-started from the previous solve.
+//!   triangular solves). Singular values of D Γ̂ are those of R. First two bounds that need no
+//!   iteration, σ_min ≥ 1/‖R⁻¹‖_F and σ_max ≤ √(max row sum of |G|); only when they do not
+//!   already keep clear of the band below are σ_min estimated by inverse iteration and σ_max
+//!   by power iteration on R, warm-started from the last solve that needed them.
 //!   Squaring the condition number is harmless here: the path is only taken when the
 //!   estimated σ_min/σ_max exceeds 1000·`rcond_min` (1e-3 by default), where the relative
 //!   error of the currents is about ε·(σ_max/σ_min)² < 1e-9.
@@ -54,7 +56,10 @@ pub struct SolveStatus {
     /// do not deliver the demand exactly.
     pub rank_deficient: bool,
     /// Smallest and largest singular value of the row-scaled Γ̂ (rows of unit 2-norm), so
-    /// σ_min/σ_max is its reciprocal condition number.
+    /// σ_min/σ_max is its reciprocal condition number: exact (faer's SVD) on the exact path;
+    /// on the fast path a lower bound of σ_min and an upper bound of σ_max (within √r and
+    /// r^¼ of them) when those keep the ratio clear of the band, else the iterative estimates
+    /// (an upper bound of σ_min and a lower bound of σ_max, to about 1e-9).
     pub sigma_min: f64,
     pub sigma_max: f64,
     /// Numerical rank used (= number of rows when not deficient).
@@ -175,7 +180,45 @@ impl MinNormSolver {
     /// Minimum-norm currents for Γ̂ i = d: `gamma` is r × n (all coils, one column each),
     /// `removed` a coil left out of the commutation (its current is set to 0 here; the caller
     /// drives it with i_d), `demand` the r-vector d, `currents` the n-vector written.
+    ///
+    /// Compiled for AVX when the CPU has it (chosen at run time): the dot products' four
+    /// partial sums are then one 256-bit register; the same operations in the same order and
+    /// no fused multiply-add, so the currents are bit-identical to the SSE2 build (tested).
     pub fn solve(
+        &mut self,
+        gamma: MatRef<'_, f64>,
+        removed: Option<usize>,
+        demand: &[f64],
+        currents: &mut [f64],
+    ) -> Result<SolveStatus, String> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX (checked just above).
+            return unsafe { self.solve_avx(gamma, removed, demand, currents) };
+        }
+        self.solve_baseline(gamma, removed, demand, currents)
+    }
+
+    /// [`Self::solve_baseline`] compiled for AVX.
+    ///
+    /// # Safety
+    /// The CPU must support AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn solve_avx(
+        &mut self,
+        gamma: MatRef<'_, f64>,
+        removed: Option<usize>,
+        demand: &[f64],
+        currents: &mut [f64],
+    ) -> Result<SolveStatus, String> {
+        self.solve_baseline(gamma, removed, demand, currents)
+    }
+
+    /// [`Self::solve`] in the baseline instruction set (SSE2 on x86_64); inlined into the AVX
+    /// copy with the kernels of the fast path.
+    #[inline(always)]
+    fn solve_baseline(
         &mut self,
         gamma: MatRef<'_, f64>,
         removed: Option<usize>,
@@ -265,17 +308,34 @@ impl MinNormSolver {
         // Fast path: Cholesky of the Gram matrix G = (DΓ̂)(DΓ̂)ᵀ = RᵀR. Its R has the same
         // singular values as D Γ̂ to a relative accuracy of about ε(σ_max/σ_min)², below 1e-9
         // wherever the estimates keep clear of the suspicious band (σ_min/σ_max > 1e-3).
-        let chol_ok = gram_cholesky(&self.a, ld, na, r, &mut self.gram, self.max_rows);
+        let chol_ok = gram_cholesky(
+            &self.a,
+            ld,
+            na,
+            r,
+            &mut self.gram,
+            self.max_rows,
+            &mut self.tmp_r2,
+        );
         let (smin_est, smax_est) = if chol_ok {
-            sigma_estimates(
-                &self.gram,
-                self.max_rows,
-                r,
-                &mut self.x_min,
-                &mut self.x_max,
-                &mut self.tmp_r,
-                &mut self.tmp_r2,
-            )
+            // First the bounds (≈ r³/6 operations, no iteration): when they already keep
+            // clear of the band, the iterative estimates could only have agreed (they lie
+            // between the bounds and the true values), so they are not computed.
+            let (lo, hi) =
+                sigma_bounds(&self.gram, self.max_rows, r, &self.tmp_r2, &mut self.tmp_r);
+            if lo > EXACT_SVD_MARGIN * self.rcond_min * hi.max(1.0) {
+                (lo, hi)
+            } else {
+                sigma_estimates(
+                    &self.gram,
+                    self.max_rows,
+                    r,
+                    &mut self.x_min,
+                    &mut self.x_max,
+                    &mut self.tmp_r,
+                    &mut self.tmp_r2,
+                )
+            }
         } else {
             (0.0, 1.0)
         };
@@ -404,6 +464,7 @@ impl MinNormSolver {
 /// the pose moves little between samples). The inverse iteration's estimate 1/‖R⁻ᵀx‖ is an
 /// upper bound of σ_min that converges from above, fastest exactly when σ_min is far below the
 /// next singular value, i.e. when the rank condition is in danger.
+#[inline(always)]
 fn sigma_estimates(
     rb: &[f64],
     ld: usize,
@@ -465,14 +526,56 @@ fn sigma_estimates(
     (est, smax)
 }
 
+/// Bounds on the extreme singular values of D Γ̂ from its Gram factor R (`rb`, as in
+/// [`sigma_estimates`]) and the absolute row sums of G = RᵀR (`row_abs`, from
+/// [`gram_cholesky`]), up to rounding: σ_min ≥ 1/‖R⁻¹‖_F (‖R⁻¹‖_F² = Σ_k 1/σ_k², so the
+/// bound is within √r of σ_min, and close to it when σ_min is well below the others) and
+/// σ_max ≤ √(max_i Σ_j |G_ij|) (Gershgorin: λ_max(G) = σ_max²; within r^¼ of σ_max).
+/// ‖R⁻¹‖_F from the r forward substitutions Rᵀ y = e_k (y_i = 0 for i < k). A zero or
+/// non-finite pivot gives σ_min ≥ 0.
+#[inline(always)]
+fn sigma_bounds(rb: &[f64], ld: usize, r: usize, row_abs: &[f64], y: &mut [f64]) -> (f64, f64) {
+    let mut fro2 = 0.0;
+    for k in 0..r {
+        for i in k..r {
+            let col = &rb[i * ld..i * ld + i + 1];
+            let mut s = if i == k { 1.0 } else { 0.0 };
+            for m in k..i {
+                s -= col[m] * y[m];
+            }
+            y[i] = s / col[i];
+            fro2 += y[i] * y[i];
+        }
+    }
+    let lo = 1.0 / fro2.sqrt();
+    let lo = if lo.is_finite() { lo } else { 0.0 };
+    let hi = row_abs[..r].iter().fold(0.0f64, |a, v| a.max(*v)).sqrt();
+    (lo, hi)
+}
+
 /// Cholesky factor of G = AᵀA for the n × r column-major `a` (its columns are the scaled
 /// rows of Γ̂), written as the upper triangular R with RᵀR = G into `rb` (leading dimension
-/// `ldr`). False when a pivot is not positive and finite (numerically singular G).
-fn gram_cholesky(a: &[f64], ld: usize, n: usize, r: usize, rb: &mut [f64], ldr: usize) -> bool {
+/// `ldr`), and the absolute row sums Σ_j |G_ij| into `row_abs` (for [`sigma_bounds`]). False
+/// when a pivot is not positive and finite (numerically singular G).
+#[inline(always)]
+fn gram_cholesky(
+    a: &[f64],
+    ld: usize,
+    n: usize,
+    r: usize,
+    rb: &mut [f64],
+    ldr: usize,
+    row_abs: &mut [f64],
+) -> bool {
+    row_abs[..r].iter_mut().for_each(|v| *v = 0.0);
     for j in 0..r {
         let aj = &a[j * ld..j * ld + n];
         for i in 0..=j {
             let g = dot(&a[i * ld..i * ld + n], aj);
+            row_abs[j] += g.abs();
+            if i < j {
+                row_abs[i] += g.abs();
+            }
             // R_ij = (G_ij − Σ_{k<i} R_ki R_kj) / R_ii, R_jj = sqrt(G_jj − Σ_{k<j} R_kj²).
             let s = g - dot(&rb[i * ldr..i * ldr + i], &rb[j * ldr..j * ldr + i]);
             if i < j {
@@ -491,7 +594,7 @@ fn gram_cholesky(a: &[f64], ld: usize, n: usize, r: usize, rb: &mut [f64], ldr: 
 /// Dot product with four independent partial sums, so that the compiler can keep them in
 /// SIMD lanes (a single running sum is a serial dependency chain); the QR's cost is mostly
 /// these 30-element dot products.
-#[inline]
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
@@ -511,11 +614,13 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
 }
 
+#[inline(always)]
 fn norm(x: &[f64]) -> f64 {
     x.iter().map(|v| v * v).sum::<f64>().sqrt()
 }
 
 /// Scales `x` to unit norm; false when it is zero or not finite.
+#[inline(always)]
 fn normalise(x: &mut [f64]) -> bool {
     let n = norm(x);
     if n > 0.0 && n.is_finite() {
@@ -584,6 +689,7 @@ fn apply_q(house: &[f64], beta: &[f64], ld: usize, n: usize, r: usize, y: &mut [
 
 /// Solves Rᵀ y = b in place (forward substitution; R_{ij} = a[j·ld + i], i ≤ j). False if a
 /// diagonal entry is zero.
+#[inline(always)]
 fn solve_rt(a: &[f64], ld: usize, r: usize, b: &mut [f64]) -> bool {
     for i in 0..r {
         let col = &a[i * ld..i * ld + i + 1];
@@ -600,6 +706,7 @@ fn solve_rt(a: &[f64], ld: usize, r: usize, b: &mut [f64]) -> bool {
 }
 
 /// Solves R y = b in place (back substitution).
+#[inline(always)]
 fn solve_r(a: &[f64], ld: usize, r: usize, b: &mut [f64]) -> bool {
     for i in (0..r).rev() {
         let d = a[i * ld + i];
@@ -617,6 +724,7 @@ fn solve_r(a: &[f64], ld: usize, r: usize, b: &mut [f64]) -> bool {
 }
 
 /// out = R x.
+#[inline(always)]
 fn mul_r(a: &[f64], ld: usize, r: usize, x: &[f64], out: &mut [f64]) {
     out[..r].iter_mut().for_each(|v| *v = 0.0);
     for j in 0..r {
@@ -628,6 +736,7 @@ fn mul_r(a: &[f64], ld: usize, r: usize, x: &[f64], out: &mut [f64]) {
 }
 
 /// out = Rᵀ x.
+#[inline(always)]
 fn mul_rt(a: &[f64], ld: usize, r: usize, x: &[f64], out: &mut [f64]) {
     for j in 0..r {
         let col = &a[j * ld..j * ld + j + 1];
@@ -937,20 +1046,106 @@ mod tests {
         assert_eq!(st.rank, 9);
     }
 
-    /// Without the exact SVD: the iterative σ estimates agree with nalgebra's SVD, from a
-    /// cold start and along a sequence of slowly changing Γ̂ (warm starts).
+    /// Bounds that do not clear the band hand over to the iterative estimates, which decide as
+    /// before: with rcond_min just above what the bounds can certify, the estimates (nearer
+    /// the true σ) still keep the fast path, and the currents are those of the cheap decision.
     #[test]
-    fn well_conditioned_sigma_estimates_match_svd() {
+    fn inconclusive_bounds_fall_back_to_the_estimates() {
+        let mut rng = Rng::new(4);
+        let gamma = random_gamma(&mut rng, 10, 40);
+        let d: Vec<f64> = (0..10).map(|k| 0.5 + 0.1 * k as f64).collect();
+        let mut cheap = MinNormSolver::new(10, 40);
+        let mut i_cheap = vec![0.0; 40];
+        let st = cheap
+            .solve(gamma.as_ref(), Some(4), &d, &mut i_cheap)
+            .unwrap();
+        let bounds_ratio = st.sigma_min / st.sigma_max;
+        let mut fallback = MinNormSolver::new(10, 40);
+        fallback.rcond_min = 1.01 * bounds_ratio / EXACT_SVD_MARGIN;
+        let x_before = fallback.x_min.clone();
+        let mut i_fallback = vec![0.0; 40];
+        let sf = fallback
+            .solve(gamma.as_ref(), Some(4), &d, &mut i_fallback)
+            .unwrap();
+        assert_ne!(fallback.x_min, x_before, "the estimates ran");
+        assert!(!sf.rank_deficient);
+        assert!(sf.sigma_min / sf.sigma_max > EXACT_SVD_MARGIN * fallback.rcond_min);
+        assert!(sf.sigma_min >= st.sigma_min && sf.sigma_max <= st.sigma_max);
+        assert_eq!(i_cheap, i_fallback);
+    }
+
+    /// The AVX build of the solve gives exactly the SSE2 one, currents and status, on the fast
+    /// path (well-conditioned, warm-started along a drift) and on the exact path (a matrix
+    /// near the rank limit): the currents do not depend on the CPU.
+    #[test]
+    fn avx_solve_is_bit_identical_to_the_baseline() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if !std::arch::is_x86_feature_detected!("avx") {
+                println!("no AVX on this CPU: nothing to compare");
+                return;
+            }
+            let mut rng = Rng::new(7);
+            let (mut base, mut avx) = (MinNormSolver::new(10, 40), MinNormSolver::new(10, 40));
+            let g0 = random_gamma(&mut rng, 10, 40);
+            let drift = random_gamma(&mut rng, 10, 40);
+            let d: Vec<f64> = (0..10).map(|k| 1.0 + 0.1 * k as f64).collect();
+            let (mut ib, mut ia) = (vec![0.0; 40], vec![0.0; 40]);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            for step in 0..40 {
+                let t = step as f64 * 0.01;
+                let mut gamma = Mat::from_fn(10, 40, |r, c| g0[(r, c)] + t * drift[(r, c)]);
+                if step >= 30 {
+                    // rows 8 and 9 nearly parallel: the exact QR + SVD path
+                    for c in 0..40 {
+                        gamma[(9, c)] = gamma[(8, c)] * (1.0 + 1e-9 * (step as f64) * c as f64);
+                    }
+                }
+                let sb = base
+                    .solve_baseline(gamma.as_ref(), Some(4), &d, &mut ib)
+                    .unwrap();
+                // SAFETY: AVX detected above.
+                let sa = unsafe { avx.solve_avx(gamma.as_ref(), Some(4), &d, &mut ia) }.unwrap();
+                assert_eq!(bits(&ib), bits(&ia), "currents at step {step}");
+                assert_eq!(sb.rank_deficient, sa.rank_deficient);
+                assert_eq!(sb.rank, sa.rank);
+                assert_eq!(
+                    sb.sigma_min.to_bits(),
+                    sa.sigma_min.to_bits(),
+                    "σ_min at step {step}"
+                );
+                assert_eq!(
+                    sb.sigma_max.to_bits(),
+                    sa.sigma_max.to_bits(),
+                    "σ_max at step {step}"
+                );
+            }
+        }
+    }
+
+    /// Without the exact SVD: the bounds of a well-conditioned Γ̂ bracket nalgebra's singular
+    /// values within their factors (√r, r^¼) and decide the fast path alone; the iterative
+    /// estimates on the same R agree with the SVD to 1e-6, from a cold start and along a
+    /// sequence of slowly changing Γ̂ (warm starts).
+    #[test]
+    fn well_conditioned_sigma_bounds_and_estimates_match_svd() {
         let mut rng = Rng::new(2);
         let mut solver = MinNormSolver::new(10, 40);
         let base = random_gamma(&mut rng, 10, 40);
         let drift = random_gamma(&mut rng, 10, 40);
         let d = vec![1.0; 10];
         let mut i = vec![0.0; 40];
+        let start: Vec<f64> = (0..10)
+            .map(|k| 1.0 + 0.37 * ((k * 7919) % 13) as f64)
+            .collect();
+        let (mut x_min, mut x_max) = (start.clone(), start);
+        let (mut t1, mut t2) = (vec![0.0; 10], vec![0.0; 10]);
         let mut worst: f64 = 0.0;
+        let mut loosest: f64 = 1.0;
         for step in 0..20 {
             let t = step as f64 * 0.01;
             let gamma = Mat::from_fn(10, 40, |r, c| base[(r, c)] + t * drift[(r, c)]);
+            let x_before = solver.x_min.clone();
             let st = solver.solve(gamma.as_ref(), Some(4), &d, &mut i).unwrap();
             let cols: Vec<usize> = (0..40).filter(|&c| c != 4).collect();
             let mut g = DMatrix::from_fn(10, 39, |r, j| gamma[(r, cols[j])]);
@@ -959,13 +1154,33 @@ mod tests {
                 g.row_mut(r).scale_mut(s);
             }
             let sv = g.transpose().svd(false, false).singular_values;
+            // the bounds: lower of σ_min, upper of σ_max (up to rounding), within their factors
+            assert!(!st.rank_deficient);
+            assert!(st.sigma_min <= sv.min() * (1.0 + 1e-12));
+            assert!(st.sigma_min >= sv.min() / 10f64.sqrt() * (1.0 - 1e-12));
+            assert!(st.sigma_max >= sv.max() * (1.0 - 1e-12));
+            assert!(st.sigma_max <= sv.max() * 10f64.powf(0.25) * (1.0 + 1e-12));
+            loosest = loosest.min((st.sigma_min / st.sigma_max) / (sv.min() / sv.max()));
+            // no iteration ran: the warm start is untouched
+            assert_eq!(solver.x_min, x_before, "step {step}");
+            // the estimates on the same factor R
+            let (smin, smax) = sigma_estimates(
+                &solver.gram,
+                10,
+                10,
+                &mut x_min,
+                &mut x_max,
+                &mut t1,
+                &mut t2,
+            );
             // Upper bound of σ_min, lower bound of σ_max (up to rounding).
-            assert!(st.sigma_min >= sv.min() * (1.0 - 1e-12));
-            assert!(st.sigma_max <= sv.max() * (1.0 + 1e-12));
+            assert!(smin >= sv.min() * (1.0 - 1e-12));
+            assert!(smax <= sv.max() * (1.0 + 1e-12));
             worst = worst
-                .max((st.sigma_min / sv.min() - 1.0).abs())
-                .max((st.sigma_max / sv.max() - 1.0).abs());
+                .max((smin / sv.min() - 1.0).abs())
+                .max((smax / sv.max() - 1.0).abs());
         }
+        println!("bounds' ratio σ_min/σ_max at worst {loosest:.3} of the true one");
         assert!(
             worst < 1e-6,
             "worst relative error of the σ estimates {worst}"
