@@ -3,9 +3,9 @@
 //! (both answer before anything is built). The commands and options are the tables [`COMMANDS`],
 //! checked before any work starts, so that a typo fails at once instead of after a build.
 //!
-//! - `dist [--dev]`: build the FMU libraries (release, or the optimised dev profile) and write
-//!   `dist/DLPMPlant.fmu`, `dist/DLPMController.fmu` (and the layer's test model
-//!   `Dahlquist.fmu`), each with its generated modelDescription.xml, the FMI 3.0 FMUs of the
+//! - `dist [--dev] [--with-test-model]`: build the FMU libraries (release, or the optimised dev
+//!   profile) and write `dist/DLPMPlant.fmu`, `dist/DLPMController.fmu` (and, with
+//!   `--with-test-model`, the layer's test model `Dahlquist.fmu`), each with its generated modelDescription.xml, the FMI 3.0 FMUs of the
 //!   same libraries under `dist/fmi3/` (same names, `binaries/x86_64-linux/`), then the assembled system
 //!   `dist/dlpm.ssp` (also `examples/dlpm.ssp`) and `dist/DLPMSystem.fmu` (fmpy container);
 //! - `model-descriptions`: rewrite the committed `modelDescription/*.xml` and
@@ -951,10 +951,16 @@ const COMMANDS: &[Cmd] = &[
     Cmd {
         name: "dist",
         about: "dist/DLPMPlant.fmu, DLPMController.fmu, dlpm.ssp, DLPMSystem.fmu (and examples/dlpm.ssp); the FMI 3.0 FMUs in dist/fmi3/",
-        opts: &[flag(
-            "--dev",
-            "the optimised dev profile instead of release (the build `test` already made)",
-        )],
+        opts: &[
+            flag(
+                "--dev",
+                "the optimised dev profile instead of release (the build `test` already made)",
+            ),
+            flag(
+                "--with-test-model",
+                "also dist/Dahlquist.fmu, the layer's test model (the anchor of python/bench_dostep.py)",
+            ),
+        ],
     },
     Cmd {
         name: "wheel",
@@ -1102,7 +1108,7 @@ fn main() -> ExitCode {
             "dist" => dist(
                 !rest.iter().any(|a| a == "--dev"),
                 &root().join("dist"),
-                false,
+                rest.iter().any(|a| a == "--with-test-model"),
                 true,
             )
             .map(|_| ()),
