@@ -247,6 +247,7 @@ impl Sensors {
 
     /// Hit point of a beam on the rigidly moved mirror: (reading without deformation, hit
     /// point in body frame T, cosine between mirror normal and beam).
+    #[inline(always)]
     fn rigid_hit(
         beam: &Beam,
         mirror: &Mirror,
@@ -270,6 +271,7 @@ impl Sensors {
     /// polynomial modes of `model` (an error if there is none). Returns (rigid reading, cosine
     /// between beam and mirror normal). Errors if the beam misses its mirror (naming the beam
     /// and the hit point).
+    #[inline(always)]
     fn modes_at_hit(
         &mut self,
         model: Option<&PlateModel>,
@@ -311,8 +313,43 @@ impl Sensors {
     }
 
     /// Noise-free readings at pose q_r with modal coordinates q_f. Errors if a beam misses its
-    /// mirror (naming the beam and the hit point).
+    /// mirror (naming the beam and the hit point). Compiled for AVX when the CPU has it
+    /// (chosen at run time; the same operations in the same order, no fused multiply-add:
+    /// bit-identical to the SSE2 build, tested).
     pub fn read_exact(
+        &mut self,
+        model: &PlateModel,
+        q_r: &[f64; 6],
+        q_f: &[f64],
+        out: &mut Readings,
+    ) -> Result<(), String> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX (checked just above).
+            return unsafe { self.read_exact_avx(model, q_r, q_f, out) };
+        }
+        self.read_exact_baseline(model, q_r, q_f, out)
+    }
+
+    /// [`Self::read_exact_baseline`] compiled for AVX.
+    ///
+    /// # Safety
+    /// The CPU must support AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    pub(crate) unsafe fn read_exact_avx(
+        &mut self,
+        model: &PlateModel,
+        q_r: &[f64; 6],
+        q_f: &[f64],
+        out: &mut Readings,
+    ) -> Result<(), String> {
+        self.read_exact_baseline(model, q_r, q_f, out)
+    }
+
+    /// [`Self::read_exact`] in the baseline instruction set (SSE2 on x86_64).
+    #[inline(always)]
+    pub(crate) fn read_exact_baseline(
         &mut self,
         model: &PlateModel,
         q_r: &[f64; 6],
@@ -615,6 +652,60 @@ mod tests {
         fast.read_exact(model(), &q, &qf, &mut b).unwrap();
         for (x, y) in a.y.iter().zip(&b.y).chain(a.zaux.iter().zip(&b.zaux)) {
             assert!((x - y).abs() < 1e-13, "{x} vs {y}");
+        }
+    }
+
+    /// The AVX build of the readings gives exactly the SSE2 one (tables and exact modes, the
+    /// plate moved and tilted over the stroke, random modal coordinates).
+    #[test]
+    fn avx_readings_are_bit_identical_to_the_baseline() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if !std::arch::is_x86_feature_detected!("avx") {
+                println!("no AVX on this CPU: nothing to compare");
+                return;
+            }
+            let layout = SensorLayout {
+                noise_rms_m: 0.0,
+                top_table_spacing_m: 0.005,
+                aux_x_m: [-0.02, -0.01, 0.0, 0.01, 0.02],
+                aux_y_m: [-0.02, -0.01, 0.0, 0.01, 0.02],
+                ..SensorLayout::default()
+            };
+            let mut tabled = Sensors::new(model(), layout.clone(), 1).unwrap();
+            let mut exact = Sensors::new(
+                model(),
+                SensorLayout {
+                    top_table_spacing_m: 0.0,
+                    ..layout
+                },
+                1,
+            )
+            .unwrap();
+            let mut rng = crate::rng::Rng::new(12);
+            let (mut a, mut b) = (Readings::default(), Readings::default());
+            let bits = |r: &Readings| {
+                r.y.iter()
+                    .chain(&r.zaux)
+                    .map(|v| v.to_bits())
+                    .collect::<Vec<_>>()
+            };
+            for k in 0..300 {
+                let mut q = nominal();
+                q[0] = 0.08 * (2.0 * rng.uniform() - 1.0);
+                q[1] = 0.08 * (2.0 * rng.uniform() - 1.0);
+                q[3] = 1e-3 * (2.0 * rng.uniform() - 1.0);
+                q[4] = 1e-3 * (2.0 * rng.uniform() - 1.0);
+                q[5] = 1e-2 * (2.0 * rng.uniform() - 1.0);
+                let qf: Vec<f64> = (0..model().n_flexible())
+                    .map(|_| 1e-6 * (2.0 * rng.uniform() - 1.0))
+                    .collect();
+                let s = if k % 3 == 0 { &mut exact } else { &mut tabled };
+                s.read_exact_baseline(model(), &q, &qf, &mut a).unwrap();
+                // SAFETY: AVX detected above.
+                unsafe { s.read_exact_avx(model(), &q, &qf, &mut b) }.unwrap();
+                assert_eq!(bits(&a), bits(&b), "pose {q:?}");
+            }
         }
     }
 
