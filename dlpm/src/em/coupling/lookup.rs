@@ -243,15 +243,29 @@ impl CouplingTable {
     pub(super) fn accumulate_one_block(&self, w: &Window) -> [f32; BLOCK] {
         let g = &self.grid;
         let wx: [f32; 4] = w.ws[0].map(|v| v as f32);
-        let mut acc = [0f32; BLOCK];
+        // the 16 row weights w_z·w_y up front (the same products and roundings as inside the
+        // loop), so that a row costs its loads, multiplies and adds and a broadcast
+        let mut wzy = [0f32; 16];
         for (kz, wz) in w.ws[2].iter().enumerate() {
-            let plane = (w.starts[2] + kz) * g.n[1] + w.starts[1];
             for (ky, wy) in w.ws[1].iter().enumerate() {
-                let wzy = (wz * wy) as f32;
+                wzy[4 * kz + ky] = (wz * wy) as f32;
+            }
+        }
+        // one bounds check for the window instead of one per row: the row index grows with
+        // kz and ky, so every row lies at or before the last one
+        let last = ((w.starts[2] + 3) * g.n[1] + w.starts[1] + 3) * g.n[0] + w.starts[0];
+        let mut acc = [0f32; BLOCK];
+        if last + 4 > self.values.len() {
+            return acc; // unreachable: the window is inside the grid
+        }
+        for kz in 0..4 {
+            let plane = (w.starts[2] + kz) * g.n[1] + w.starts[1];
+            for ky in 0..4 {
+                let wzy = wzy[4 * kz + ky];
                 let row = (plane + ky) * g.n[0] + w.starts[0];
-                let Some([n0, n1, n2, n3]) = self.values.get(row..row + 4) else {
-                    continue; // unreachable: the window is inside the grid
-                };
+                // SAFETY: row + 4 <= last + 4 <= values.len() (checked above)
+                let [n0, n1, n2, n3] =
+                    unsafe { &*(self.values.as_ptr().add(row) as *const [NodeBlock; 4]) };
                 // indexed on purpose: this form becomes mulps/addps, the iterator form
                 // (clippy's suggestion) stayed scalar mulss/addss (checked in the
                 // disassembly, 2.5× slower)

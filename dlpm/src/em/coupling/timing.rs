@@ -87,6 +87,20 @@ fn lookup_timing_on_the_full_default_table() {
     stats("40 eval_many, warm", &mut |_| {
         t.eval_many(&pool[..40], &mut out).unwrap();
     });
+    // what the plant and the controller call: its floor (L1) and its working set in L2
+    stats("40 eval_many_warm, one position 40 times (L1)", &mut |_| {
+        t.eval_many_warm(&same, &mut out).unwrap();
+    });
+    stats(
+        "40 eval_many_warm, the same 40 positions each time (L2)",
+        &mut |_| {
+            t.eval_many_warm(&pool[..40], &mut out).unwrap();
+        },
+    );
+    stats("40 eval_many_warm, random", &mut |r| {
+        let b = &pool[(r * 40) % (pool.len() - 40)..][..40];
+        t.eval_many_warm(b, &mut out).unwrap();
+    });
     println!("{}", out[2]);
     let t0 = std::time::Instant::now();
     let name = default_tables_file_name().unwrap();
