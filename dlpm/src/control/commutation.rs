@@ -292,22 +292,9 @@ impl MinNormSolver {
                 }
             }
         }
-        // the rows' squared norms, four at a time (independent; the same sums as `dot`)
-        let mut k = 0;
-        while k + 4 <= r {
-            let rows: [&[f64]; 4] =
-                std::array::from_fn(|m| &self.a[(k + m) * ld..(k + m) * ld + na]);
-            let ss = dots(rows, rows);
-            self.tmp_r[k..k + 4].copy_from_slice(&ss);
-            k += 4;
-        }
-        for k in k..r {
-            let col = &self.a[k * ld..k * ld + na];
-            self.tmp_r[k] = dot(col, col);
-        }
         for k in 0..r {
             let col = &mut self.a[k * ld..k * ld + na];
-            let ss = self.tmp_r[k];
+            let ss = dot(col, col);
             if !ss.is_finite() {
                 return Err(format!(
                     "commutation: Γ̂ row {k}: expected finite entries, got NaN or ∞"
@@ -581,25 +568,10 @@ fn gram_cholesky(
     row_abs: &mut [f64],
 ) -> bool {
     row_abs[..r].iter_mut().for_each(|v| *v = 0.0);
-    // G_ij (i ≤ j) into rb first, four independent dot products at a time (each one the
-    // same sums as `dot`: bit-identical, but four dependency chains in flight instead of
-    // one); then the factorisation in place (R_ij overwrites G_ij after reading it).
     for j in 0..r {
         let aj = &a[j * ld..j * ld + n];
-        let mut i = 0;
-        while i + 4 <= j + 1 {
-            let rows: [&[f64]; 4] = std::array::from_fn(|m| &a[(i + m) * ld..(i + m) * ld + n]);
-            let g = dots(rows, [aj; 4]);
-            rb[j * ldr + i..j * ldr + i + 4].copy_from_slice(&g);
-            i += 4;
-        }
-        for i in i..=j {
-            rb[j * ldr + i] = dot(&a[i * ld..i * ld + n], aj);
-        }
-    }
-    for j in 0..r {
         for i in 0..=j {
-            let g = rb[j * ldr + i];
+            let g = dot(&a[i * ld..i * ld + n], aj);
             row_abs[j] += g.abs();
             if i < j {
                 row_abs[i] += g.abs();
@@ -617,38 +589,6 @@ fn gram_cholesky(
         }
     }
     true
-}
-
-/// K dot products a_k · b_k at once, each with exactly the operations of [`dot`] in its
-/// order (so bit-identical to K calls of it), interleaved so that their K dependency chains
-/// overlap.
-#[inline(always)]
-fn dots<const K: usize>(a: [&[f64]; K], b: [&[f64]; K]) -> [f64; K] {
-    debug_assert!((0..K).all(|k| a[k].len() == a[0].len() && b[k].len() == a[0].len()));
-    let n = (0..K)
-        .map(|k| a[k].len().min(b[k].len()))
-        .min()
-        .unwrap_or(0);
-    let a = a.map(|x| &x[..n]);
-    let b = b.map(|x| &x[..n]);
-    let mut acc = [[0.0f64; 4]; K];
-    let full = n / 4 * 4;
-    let mut c = 0;
-    while c < full {
-        for k in 0..K {
-            for l in 0..4 {
-                acc[k][l] += a[k][c + l] * b[k][c + l];
-            }
-        }
-        c += 4;
-    }
-    std::array::from_fn(|k| {
-        let mut tail = 0.0;
-        for m in full..n {
-            tail += a[k][m] * b[k][m];
-        }
-        (acc[k][0] + acc[k][2]) + (acc[k][1] + acc[k][3]) + tail
-    })
 }
 
 /// Dot product with four independent partial sums, so that the compiler can keep them in
@@ -1104,56 +1044,6 @@ mod tests {
         let st = solver.solve(gamma.as_ref(), None, &d, &mut i).unwrap();
         assert!(st.rank_deficient);
         assert_eq!(st.rank, 9);
-    }
-
-    /// The Gram factor with the Gram entries computed four at a time first equals the
-    /// one-entry-at-a-time factorisation bit for bit (the reference below is that earlier
-    /// form), and the row norms batched likewise equal `dot`.
-    #[test]
-    fn batched_gram_cholesky_equals_the_one_at_a_time_form_bit_for_bit() {
-        fn reference(a: &[f64], ld: usize, n: usize, r: usize, rb: &mut [f64], ldr: usize) -> bool {
-            for j in 0..r {
-                let aj = &a[j * ld..j * ld + n];
-                for i in 0..=j {
-                    let g = dot(&a[i * ld..i * ld + n], aj);
-                    let s = g - dot(&rb[i * ldr..i * ldr + i], &rb[j * ldr..j * ldr + i]);
-                    if i < j {
-                        rb[j * ldr + i] = s / rb[i * ldr + i];
-                    } else {
-                        if !(s.is_finite() && s > 0.0) {
-                            return false;
-                        }
-                        rb[j * ldr + j] = s.sqrt();
-                    }
-                }
-            }
-            true
-        }
-        let mut rng = Rng::new(8);
-        for (r, n) in [(6, 39), (10, 39), (7, 40), (10, 13), (3, 5), (9, 38)] {
-            let ld = 40;
-            let a: Vec<f64> = (0..ld * r).map(|_| rng.normal()).collect();
-            let (mut r1, mut r2) = (vec![0.0; 10 * 10], vec![0.0; 10 * 10]);
-            let mut row_abs = vec![0.0; 10];
-            assert!(reference(&a, ld, n, r, &mut r1, 10));
-            assert!(gram_cholesky(&a, ld, n, r, &mut r2, 10, &mut row_abs));
-            for j in 0..r {
-                for i in 0..=j {
-                    assert_eq!(
-                        r1[j * 10 + i].to_bits(),
-                        r2[j * 10 + i].to_bits(),
-                        "({i}, {j})"
-                    );
-                }
-            }
-            if r >= 4 {
-                let rows: [&[f64]; 4] = std::array::from_fn(|m| &a[m * ld..m * ld + n]);
-                let batched = dots(rows, rows);
-                for m in 0..4 {
-                    assert_eq!(batched[m].to_bits(), dot(rows[m], rows[m]).to_bits());
-                }
-            }
-        }
     }
 
     /// Bounds that do not clear the band hand over to the iterative estimates, which decide as
