@@ -132,8 +132,7 @@ impl CouplingTable {
             starts: [0; 3],
             ws: [[0.0; 4]; 3],
         };
-        for a in 0..3 {
-            let x = delta_m[a];
+        for (a, &x) in delta_m.iter().enumerate() {
             if !(x >= g.origin_m[a] - 1e-9 && x <= g.upper_m(a) + 1e-9) {
                 return None;
             }
@@ -147,8 +146,7 @@ impl CouplingTable {
     #[cold]
     fn outside_message(&self, delta_m: &[f64; 3]) -> String {
         let g = &self.grid;
-        for a in 0..3 {
-            let x = delta_m[a];
+        for (a, &x) in delta_m.iter().enumerate() {
             if !(x >= g.origin_m[a] - 1e-9 && x <= g.upper_m(a) + 1e-9) {
                 return format!(
                     "coupling table ({}) Δ{}: expected in [{}, {}] m, got {x}",
