@@ -2,7 +2,7 @@
 dlpm-cosim package with the built artefacts inside.
 
 Copies the package (python/dlpm_cosim, pyproject.toml, README.md) into a build tree, puts the
-two FMUs, the `dlpm` tool and `libtrace_csv.so` into its dlpm_cosim/data/, builds the wheel with
+two FMUs, the `dlpm` tool, `libtrace_csv.so` and `libmaster_loop.so` into its dlpm_cosim/data/, builds the wheel with
 the pinned setuptools (pip, no build isolation: nothing unpinned is fetched), then tags it:
 setuptools calls a package without extension modules pure (`py3-none-any`), but this one holds
 x86_64 Linux executables, so the tag becomes `py3-none-<platform>` — no Python ABI (nothing
@@ -13,7 +13,7 @@ zips, where auditwheel does not look; they are built by the same toolchain again
 library as the tool, so the tool's tag holds for them too (the wheel test runs them from a
 fresh venv).
 
-Usage: python python/build_wheel.py --fmus DIR --dlpm BIN [--trace-csv LIB] --out DIR
+Usage: python python/build_wheel.py --fmus DIR --dlpm BIN [--trace-csv LIB] [--master-loop LIB] --out DIR
 Prints the wheel's path, size and tag.
 """
 import argparse
@@ -48,7 +48,7 @@ def _retag(wheel, platform):
     return wheel.parent / out.stdout.strip().splitlines()[-1]
 
 
-def build(fmus, dlpm, trace_csv, out):
+def build(fmus, dlpm, trace_csv, out, master_loop=None):
     fmus, out = pathlib.Path(fmus), pathlib.Path(out)
     for name in FMUS + tuple(f"fmi3/{n}" for n in FMUS):
         if not (fmus / name).is_file():
@@ -73,6 +73,8 @@ def build(fmus, dlpm, trace_csv, out):
         (data / "dlpm").chmod(0o755)
         if trace_csv:
             shutil.copy2(trace_csv, data / "libtrace_csv.so")
+        if master_loop:
+            shutil.copy2(master_loop, data / "libmaster_loop.so")
         built = pathlib.Path(tmp) / "wheel"
         _run("-m", "pip", "wheel", "--quiet", "--disable-pip-version-check", "--no-deps",
              "--no-build-isolation", "--wheel-dir", str(built), str(tree))
@@ -96,9 +98,10 @@ def main(argv=None):
     ap.add_argument("--fmus", required=True, help="folder with DLPMPlant.fmu and DLPMController.fmu")
     ap.add_argument("--dlpm", required=True, help="the dlpm tool")
     ap.add_argument("--trace-csv", help="libtrace_csv.so (else the traces use the numpy formatter)")
+    ap.add_argument("--master-loop", help="libmaster_loop.so (else master.run steps in Python)")
     ap.add_argument("--out", required=True, help="folder for the wheel (older dlpm_cosim wheels there are removed)")
     a = ap.parse_args(argv)
-    wheel = build(a.fmus, a.dlpm, a.trace_csv, a.out)
+    wheel = build(a.fmus, a.dlpm, a.trace_csv, a.out, a.master_loop)
     tag = wheel.stem.split("-", 2)[2]
     print(f"build_wheel: wrote {wheel} ({wheel.stat().st_size / 1e6:.1f} MB, tag {tag})", file=sys.stderr)
     print(wheel)

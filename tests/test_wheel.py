@@ -27,6 +27,8 @@ def installed(tmp_path_factory, dist_dir, dlpm_bin):
              "--dlpm", str(dlpm_bin), "--out", str(tmp / "dist")]
     if os.environ.get("DLPM_TRACE_CSV_LIB"):
         build += ["--trace-csv", os.environ["DLPM_TRACE_CSV_LIB"]]
+    if os.environ.get("DLPM_MASTER_LOOP_LIB"):
+        build += ["--master-loop", os.environ["DLPM_MASTER_LOOP_LIB"]]
     out = subprocess.run(build, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     wheel = pathlib.Path(out.stdout.strip().splitlines()[-1])

@@ -176,3 +176,17 @@ def trace_csv_library():
         target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR") or CHECKOUT / "target")
         candidates += [target / p / "libtrace_csv.so" for p in ("release", "debug")]
     return next((p for p in candidates if p.exists()), None)
+
+
+def master_loop_library():
+    """Path of the compiled master loop (`libmaster_loop.so`, crate master-loop, used by
+    `master.run`) or None: `$DLPM_MASTER_LOOP_LIB` (an error later if it is not there), else the
+    package's own, else the checkout's `$CARGO_TARGET_DIR` or `target/` (release, then debug)."""
+    env = os.environ.get("DLPM_MASTER_LOOP_LIB")
+    if env:
+        return pathlib.Path(env)
+    candidates = [PACKAGE_DATA / "libmaster_loop.so"]
+    if CHECKOUT:
+        target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR") or CHECKOUT / "target")
+        candidates += [target / p / "libmaster_loop.so" for p in ("release", "debug")]
+    return next((p for p in candidates if p.exists()), None)

@@ -19,6 +19,14 @@ over [t_k, t_{k+1}] are based on the measurement one sample old: exactly one sam
 the computational delay of a real-time controller (docs/design.md section 3.7), independent of the
 step order.
 
+Compiled loop. When its library is there (crate master-loop, `libmaster_loop.so`: in the
+wheel, or a checkout's target/; `artefacts.master_loop_library`) `run` makes the calls of each
+step below from compiled code (`dlpm_master_steps`, in chunks of 1000 steps, the trace and the
+progress between chunks): the same calls with the same arguments in the same order, so the same
+table and trace bit for bit (tests/test_master_loop.py), without the interpreter and ctypes
+between the calls: 34-51 against 63-68 us of CPU per step of a realism run alternating the two
+(2026-12-17, idle AMD EPYC VM, `run(..., compiled=False)` forces the Python loop).
+
 Speed. CPU time per 10 kHz step (`python python/bench_master.py dist`, machine shared,
 load 4-7): the FMUs' doSteps cost 25-35 us (controller) + 42-65 us (plant). The
 master that came before this one added ~57 us (8 gets and 4 sets, each through a Python
@@ -378,6 +386,37 @@ class Result:
         return self.data[key]
 
 
+class _Loop(ctypes.Structure):
+    """`Loop` of master-loop/src/lib.rs, field for field."""
+    _fields_ = [(n, ctypes.c_void_p) for n in (
+        "plant", "ctrl", "get_p", "get_c", "geti_c", "setr_c", "setr_p", "seti_p", "step_c", "step_p")] + [
+        ("vr_p", ctypes.c_void_p), ("n_p", ctypes.c_size_t), ("vr_c", ctypes.c_void_p), ("n_c", ctypes.c_size_t),
+        ("vr_cy", ctypes.c_void_p), ("vr_pi", ctypes.c_void_p), ("vr_csel", ctypes.c_void_p),
+        ("vr_psel", ctypes.c_void_p), ("vr_coff", ctypes.c_void_p), ("n_off", ctypes.c_size_t),
+        ("table", ctypes.c_void_p), ("row", ctypes.c_size_t), ("col_c", ctypes.c_size_t),
+        ("col_i", ctypes.c_size_t), ("col_off", ctypes.c_size_t), ("sel", ctypes.c_void_p), ("h", ctypes.c_double)]
+
+
+class _Stop(ctypes.Structure):
+    _fields_ = [("k", ctypes.c_uint64), ("group", ctypes.c_uint32), ("status", ctypes.c_int32 * 5)]
+
+
+_LOOP_FN = []
+
+
+def _compiled_steps():
+    """`dlpm_master_steps` of the compiled loop, or None when the library is not there."""
+    if not _LOOP_FN:
+        path = artefacts.master_loop_library()
+        fn = None
+        if path is not None:
+            fn = ctypes.CDLL(str(path)).dlpm_master_steps
+            fn.argtypes = [ctypes.c_void_p, ctypes.c_uint64, ctypes.c_uint64, ctypes.c_uint64, ctypes.c_void_p]
+            fn.restype = ctypes.c_uint64
+        _LOOP_FN.append(fn)
+    return _LOOP_FN[0]
+
+
 def run(
     dist_dir=None,
     stop_time=1.0,
@@ -393,6 +432,7 @@ def run(
     plant=None,
     controller=None,
     offset_reading=True,
+    compiled=None,
 ):
     """Runs the assembled system from 0 to `stop_time` (s) with communication step `step` (s).
 
@@ -407,7 +447,10 @@ def run(
     `csv_columns` of RECORDED that the pair has); `keep`: leave this run's instances loaded
     until the next run in this process (module docstring). `offset_reading`: connect the
     plant's offset_meas to the controller's (when both have it; off: the controller's input
-    stays at its start value 0)."""
+    stays at its start value 0). `compiled`: step through the compiled loop (crate master-loop,
+    the same calls in the same order: the same table bit for bit, without the interpreter
+    between the calls); None: when its library is there (`artefacts.master_loop_library`),
+    False: the Python loop, True: it must be there."""
     dist_dir = pathlib.Path(dist_dir) if dist_dir is not None else artefacts.dist_dir()
     t0 = time.perf_counter()
     paths = {"plant": pathlib.Path(plant or dist_dir / "DLPMPlant.fmu"),
@@ -508,7 +551,45 @@ def run(
         # (numpy, scipy, fmpy: 2-3 % of a run's CPU in `perf`).
         gc_was_on = gc.isenabled()
         gc.disable()
-        for k in range(n_steps + 1):
+        steps_fn = _compiled_steps() if compiled in (None, True) else None
+        if compiled and steps_fn is None:
+            raise FileNotFoundError("master.run(compiled=True): no libmaster_loop.so (`cargo build -p master-loop`)")
+        if steps_fn is not None:
+            ptr = {n: ctypes.cast(f, ctypes.c_void_p).value for n, f in (
+                ("get_p", get_p), ("get_c", get_c), ("geti_c", geti_c), ("setr_c", setr_c), ("setr_p", setr_p),
+                ("seti_p", seti_p), ("step_c", step_c), ("step_p", step_p))}
+            lp = _Loop(plant=pc, ctrl=cc, vr_p=a_vr_p, n_p=n_p, vr_c=a_vr_c, n_c=n_c, vr_cy=a_vr_cy, vr_pi=a_vr_pi,
+                       vr_csel=a_vr_csel, vr_psel=a_vr_psel, vr_coff=a_vr_coff, n_off=6 if connect_offset else 0,
+                       table=base, row=width, col_c=n_p, col_i=offsets["i"],
+                       col_off=offsets["offset_meas"] if connect_offset else 0, sel=a_sel, h=h, **ptr)
+            stop = _Stop()
+            chunk = 1000
+            k = 0
+            while k <= n_steps:
+                if k >= next_progress:
+                    progress(k, n_steps)
+                    next_progress += every
+                done = int(steps_fn(ctypes.byref(lp), k, min(k + chunk, n_steps + 1), n_steps, ctypes.byref(stop)))
+                if stop.group:
+                    t, st = stop.k * h, list(stop.status)
+                    if stop.group == 1:
+                        plant.check("fmi2GetReal", st[0], t)
+                        ctrl.check("fmi2GetReal", st[1], t)
+                    elif stop.group == 2:
+                        ctrl.check("fmi2SetReal", st[4], t)
+                        ctrl.check("fmi2GetInteger", st[0], t)
+                        ctrl.check("fmi2SetReal", st[1], t)
+                        plant.check("fmi2SetReal", st[2], t)
+                        plant.check("fmi2SetInteger", st[3], t)
+                    else:
+                        ctrl.check("fmi2DoStep", st[0], t)
+                        plant.check("fmi2DoStep", st[1], t)
+                    raise RuntimeError(f"compiled loop: stopped at step {stop.k} with statuses {st}")
+                if done >= next_flush:
+                    writer.rows_done(times, table, done)
+                    next_flush = writer.rows + flush
+                k = done
+        for k in range(n_steps + 1 if steps_fn is None else 0):
             t = k * h
             off = k * row
             # outputs at t_k, straight into row k

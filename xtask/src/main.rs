@@ -86,6 +86,10 @@ fn run(cmd: &mut Command) -> Result<(), String> {
 /// `python/dlpm_cosim/csvfast.py` where it is.
 const TRACE_CSV_LIB: &str = "libtrace_csv.so";
 const TRACE_CSV_ENV: &str = "DLPM_TRACE_CSV_LIB";
+/// The compiled loop of the Python master (crate `master-loop`) and the variable that tells
+/// `python/dlpm_cosim/master.py` where it is.
+const MASTER_LOOP_LIB: &str = "libmaster_loop.so";
+const MASTER_LOOP_ENV: &str = "DLPM_MASTER_LOOP_LIB";
 
 /// Cargo's target directory: `CARGO_TARGET_DIR`, else `target/` of the repository.
 fn target_dir() -> PathBuf {
@@ -132,7 +136,7 @@ fn dist(
         }
         // the CLI that builds the shipped coupling tables, and the trace formatter the
         // Python master loads (python/dlpm_cosim/csvfast.py)
-        build.args(["-p", "dlpm", "-p", "trace-csv"]);
+        build.args(["-p", "dlpm", "-p", "trace-csv", "-p", "master-loop"]);
     } else {
         build.args(DEV_SELECTION);
     }
@@ -444,6 +448,10 @@ fn test() -> Result<(), String> {
             TRACE_CSV_ENV,
             target_dir().join("debug").join(TRACE_CSV_LIB),
         )
+        .env(
+            MASTER_LOOP_ENV,
+            target_dir().join("debug").join(MASTER_LOOP_LIB),
+        )
         // `dlpm modes --shapes` draws with this Python's matplotlib.
         .env("DLPM_PYTHON", &py)
         // tests/test_xtask_help.py compares `reproduce --help` with the script's options. Not
@@ -515,6 +523,10 @@ fn reproduce(extra: &[String]) -> Result<(), String> {
             TRACE_CSV_ENV,
             target_dir().join("release").join(TRACE_CSV_LIB),
         )
+        .env(
+            MASTER_LOOP_ENV,
+            target_dir().join("release").join(MASTER_LOOP_LIB),
+        )
         .status()
         .map_err(|e| format!("cannot run python -m dlpm_cosim.reproduce: {e}"))?;
     eprintln!(
@@ -547,6 +559,8 @@ fn wheel() -> Result<(), String> {
         .arg(release.join("dlpm"))
         .arg("--trace-csv")
         .arg(release.join(TRACE_CSV_LIB))
+        .arg("--master-loop")
+        .arg(release.join(MASTER_LOOP_LIB))
         .arg("--out")
         .arg(&dist_dir)
         .stderr(std::process::Stdio::inherit())
