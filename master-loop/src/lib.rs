@@ -115,7 +115,7 @@ pub unsafe extern "C" fn dlpm_master_steps(
     while k < k1 && k <= n_steps {
         // the same t as the master's `k * h` (Python floats are f64)
         let t = k as f64 * l.h;
-        let row = l.table.add(k as usize * l.row);
+        let row = l.table.add((k as usize).wrapping_mul(l.row));
         let s1 = get_p(l.plant, l.vr_p, l.n_p, row);
         let s2 = get_c(l.ctrl, l.vr_c, l.n_c, row.add(l.col_c));
         if s1 >= ERROR || s2 >= ERROR {
