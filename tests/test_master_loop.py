@@ -51,3 +51,12 @@ def test_compiled_true_without_the_library_says_so(dist_dir, monkeypatch):
         master.run(dist_dir, 0.001, compiled=True)
     # and the default then steps in Python
     assert master.run(dist_dir, 0.001).error is None
+
+
+def test_the_progress_callback_sees_the_same_steps_in_both_loops(dist_dir):
+    seen = {}
+    for compiled in (False, True):
+        calls = []
+        master.run(dist_dir, 0.25, progress=lambda k, n, calls=calls: calls.append((k, n)), compiled=compiled)
+        seen[compiled] = calls
+    assert seen[False] == seen[True] == [(0, 2500), (1000, 2500), (2000, 2500)]

@@ -566,10 +566,10 @@ def run(
             chunk = 1000
             k = 0
             while k <= n_steps:
-                if k >= next_progress:
-                    progress(k, n_steps)
-                    next_progress += every
-                done = int(steps_fn(ctypes.byref(lp), k, min(k + chunk, n_steps + 1), n_steps, ctypes.byref(stop)))
+                # a chunk ends at the next progress point: the callback sees the rows the Python
+                # loop has when it calls it (after the steps of row k)
+                last = min(next_progress if progress else k + chunk - 1, n_steps)
+                done = int(steps_fn(ctypes.byref(lp), k, last + 1, n_steps, ctypes.byref(stop)))
                 if stop.group:
                     t, st = stop.k * h, list(stop.status)
                     if stop.group == 1:
@@ -589,6 +589,9 @@ def run(
                     writer.rows_done(times, table, done)
                     next_flush = writer.rows + flush
                 k = done
+                if progress and last < n_steps and last >= next_progress:
+                    progress(last, n_steps)
+                    next_progress += every
         for k in range(n_steps + 1 if steps_fn is None else 0):
             t = k * h
             off = k * row
