@@ -10,7 +10,7 @@
 //! coupling lookup determines.
 //!
 //! Before timing, 2000 samples run under a counting global allocator: the bench aborts if a
-//! sample allocates (STYLE.md: doStep allocates nothing).
+//! sample allocates (a doStep allocates nothing: a real-time step must not wait on the allocator).
 //!
 //! Load-independent figure: with `DLPM_BENCH_SAMPLES=N` the binary runs N more samples after
 //! the allocation check and exits without criterion; callgrind's instruction counts for two N

@@ -1,5 +1,5 @@
 //! The controller's per-sample work and the plant's step allocate nothing once their
-//! workspaces exist (STYLE.md: "doStep allocates nothing"): counted with a global allocator
+//! workspaces exist (a real-time step must not wait on the allocator): counted with a global allocator
 //! wrapper in this test binary.
 
 use dlpm::control::commutation::{
