@@ -145,11 +145,15 @@ def main():
     per_row("ISA-L gzip level 1 of that (the master)", n, lambda: isal_zlib.compress(text, 1))
     per_row(f"csvfast.format_rows, {rows.shape[1]} columns (with the currents)", n, lambda: format_rows(rows))
     master.run(dist, 1e-4, pp, cp)  # loads the pair that the next run finds (keep=True)
-    t0, c0 = time.perf_counter(), time.process_time()
-    r = master.run(dist, a.steps * 1e-4, pp, cp)
-    print(f"master.run of {a.steps} steps without a trace, after a first run: "
-          f"{(time.process_time() - c0) / a.steps * 1e6:.1f} us CPU per step including its set-up "
-          f"({time.perf_counter() - t0:.2f} s wall), error {r.error}")
+    # the Python loop and the compiled one (crate master-loop, when built), alternating
+    loops = [False] + ([True] if master._compiled_steps() else [])
+    for compiled in loops * 2:
+        t0, c0 = time.perf_counter(), time.process_time()
+        r = master.run(dist, a.steps * 1e-4, pp, cp, compiled=compiled)
+        print(f"master.run of {a.steps} steps without a trace, after a first run, "
+              f"{'compiled' if compiled else 'Python'} loop: "
+              f"{(time.process_time() - c0) / a.steps * 1e6:.1f} us CPU per step including its set-up "
+              f"({time.perf_counter() - t0:.2f} s wall), error {r.error}")
     return 0
 
 

@@ -86,6 +86,30 @@ def fmu_path(kind="plant", fmi=2):
     return _assembled(src, kind)
 
 
+def _cached(group, name, sources, write):
+    """`name` in the cache folder `group`/<key>, the key a hash of the files `sources`: built by
+    `write(path)` when not there yet, written beside and then renamed, so that a reader in
+    another process never sees half a file."""
+    h = hashlib.sha256()
+    for src in sources:
+        with open(src, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+    folder = cache_dir() / group / h.hexdigest()[:16]
+    path = folder / name
+    if path.is_file():
+        return path
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = pathlib.Path(tempfile.mkdtemp(prefix=f".{name}-", dir=folder))
+    try:
+        part = tmp / name
+        write(part)
+        os.replace(part, path)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return path
+
+
 def _fmi3(src, kind):
     """The FMI 3.0 FMU of `kind`, from the FMI 2.0 one in `src`: its library (which exports both
     ABIs) under binaries/x86_64-linux/, its resources, and the package's FMI 3.0 description
@@ -95,18 +119,8 @@ def _fmi3(src, kind):
     if not xml.is_file():
         raise FileNotFoundError(f"the FMI 3.0 {name}: not in {src / 'fmi3'}, and no description {xml} to "
                                 "assemble it from (`cargo xtask dist` writes dist/fmi3/)")
-    h = hashlib.sha256(xml.read_bytes())
-    with open(src / name, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    folder = cache_dir() / "fmi3" / h.hexdigest()[:16]
-    path = folder / name
-    if path.is_file():
-        return path
-    folder.mkdir(parents=True, exist_ok=True)
-    tmp = pathlib.Path(tempfile.mkdtemp(prefix=f".{kind}-", dir=folder))
-    try:
-        part = tmp / name
+
+    def write(part):
         with zipfile.ZipFile(src / name) as zin, zipfile.ZipFile(part, "w") as zout:
             zout.writestr("modelDescription.xml", xml.read_bytes(), zipfile.ZIP_DEFLATED)
             for info in zin.infolist():
@@ -115,37 +129,20 @@ def _fmi3(src, kind):
                 target = info.filename.replace("binaries/linux64/", "binaries/x86_64-linux/", 1)
                 # the coupling tables stay stored, as in the FMI 2.0 FMU
                 zout.writestr(target, zin.read(info), info.compress_type)
-        os.replace(part, path)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return path
+
+    return _cached("fmi3", name, (xml, src / name), write)
 
 
 def _assembled(src, kind):
     from . import assemble
 
-    h = hashlib.sha256()
-    for k in ("plant", "controller"):
-        with open(src / FMU_FILES[k], "rb") as f:
-            for block in iter(lambda: f.read(1 << 20), b""):
-                h.update(block)
-    folder = cache_dir() / "system" / h.hexdigest()[:16]
-    path = folder / FMU_FILES[kind]
-    if path.is_file():
-        return path
-    folder.mkdir(parents=True, exist_ok=True)
-    # written beside, then renamed: a reader in another process never sees half a file
-    tmp = pathlib.Path(tempfile.mkdtemp(prefix=f".{kind}-", dir=folder))
-    try:
-        part = tmp / FMU_FILES[kind]
+    def write(part):
         if kind == "ssp":
             assemble.make_ssp(src, part)
         else:
             assemble.make_container(src, part, **assemble.container_defaults(src))
-        os.replace(part, path)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return path
+
+    return _cached("system", FMU_FILES[kind], [src / FMU_FILES[k] for k in ("plant", "controller")], write)
 
 
 def dlpm_tool(dlpm_bin=None):
@@ -164,29 +161,27 @@ def dlpm_tool(dlpm_bin=None):
                             f"PATH{where}; install the wheel, or build it with `cargo xtask dist`")
 
 
-def trace_csv_library():
-    """Path of the trace formatter's library (`libtrace_csv.so`, csvfast.py) or None:
-    `$DLPM_TRACE_CSV_LIB` (an error later if it is not there), else the package's own, else
-    `libtrace_csv.so` in the checkout's `$CARGO_TARGET_DIR` or `target/` (release, then debug)."""
-    env = os.environ.get("DLPM_TRACE_CSV_LIB")
-    if env:
-        return pathlib.Path(env)
-    candidates = [PACKAGE_DATA / "libtrace_csv.so"]
+def _native_library(file, env):
+    """Path of one of the package's own compiled libraries or None: `$env` (an error later if it is
+    not there), else the package's data, else the checkout's `$CARGO_TARGET_DIR` or `target/`
+    (release, then debug)."""
+    given = os.environ.get(env)
+    if given:
+        return pathlib.Path(given)
+    candidates = [PACKAGE_DATA / file]
     if CHECKOUT:
         target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR") or CHECKOUT / "target")
-        candidates += [target / p / "libtrace_csv.so" for p in ("release", "debug")]
+        candidates += [target / p / file for p in ("release", "debug")]
     return next((p for p in candidates if p.exists()), None)
+
+
+def trace_csv_library():
+    """Path of the trace formatter's library (`libtrace_csv.so`, csvfast.py) or None
+    (`_native_library`, `$DLPM_TRACE_CSV_LIB`)."""
+    return _native_library("libtrace_csv.so", "DLPM_TRACE_CSV_LIB")
 
 
 def master_loop_library():
     """Path of the compiled master loop (`libmaster_loop.so`, crate master-loop, used by
-    `master.run`) or None: `$DLPM_MASTER_LOOP_LIB` (an error later if it is not there), else the
-    package's own, else the checkout's `$CARGO_TARGET_DIR` or `target/` (release, then debug)."""
-    env = os.environ.get("DLPM_MASTER_LOOP_LIB")
-    if env:
-        return pathlib.Path(env)
-    candidates = [PACKAGE_DATA / "libmaster_loop.so"]
-    if CHECKOUT:
-        target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR") or CHECKOUT / "target")
-        candidates += [target / p / "libmaster_loop.so" for p in ("release", "debug")]
-    return next((p for p in candidates if p.exists()), None)
+    `master.run`) or None (`_native_library`, `$DLPM_MASTER_LOOP_LIB`)."""
+    return _native_library("libmaster_loop.so", "DLPM_MASTER_LOOP_LIB")

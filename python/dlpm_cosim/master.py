@@ -24,8 +24,9 @@ wheel, or a checkout's target/; `artefacts.master_loop_library`) `run` makes the
 step below from compiled code (`dlpm_master_steps`, in chunks of 1000 steps, the trace and the
 progress between chunks): the same calls with the same arguments in the same order, so the same
 table and trace bit for bit (tests/test_master_loop.py), without the interpreter and ctypes
-between the calls: 34-51 against 63-68 us of CPU per step of a realism run alternating the two
-(2026-12-17, idle AMD EPYC VM, `run(..., compiled=False)` forces the Python loop).
+between the calls: 34.0-34.3 against 40.9-42.8 us of CPU per step, the two alternating
+(`python python/bench_master.py dist --steps 20000`, 2026-12-17, idle AMD EPYC VM);
+`run(..., compiled=False)` forces the Python loop.
 
 Speed. CPU time per 10 kHz step (`python python/bench_master.py dist`, machine shared,
 load 4-7): the FMUs' doSteps cost 25-35 us (controller) + 42-65 us (plant). The
