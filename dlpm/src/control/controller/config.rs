@@ -220,7 +220,7 @@ impl ControllerConfig {
 /// Default `offset_filter_s`: 10 s. The offset moves only with temperature (minutes), while
 /// the commutation is sensitive to it: Γ̂ 1 µm off errs by ≈ 7 mN in F_y (0.96 N for the 141 µm
 /// of the realism's offset), and the feedback's low stiffness at a few Hz turns 0.2 mN there into
-/// nm of tracking error (with τ = 50 ms, 5 nm RMS at standstill). At 10 s the reading's white
+/// nm of tracking error (with τ = 50 ms, 5 / 20 / 16 nm RMS in x / y / z at standstill). At 10 s the reading's white
 /// noise reaches the commutation pose as √(T_s/2τ) of it (1.15 µm → 2.6 nm RMS, below 0.02 Hz).
 pub const OFFSET_FILTER_DEFAULT_S: f64 = 10.0;
 
