@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{ad21c247-d15d-2131-06fc-b3b3da242076}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{cdc495c3-fee3-13b3-463d-0c9d1bf26913}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -526,16 +526,16 @@
     <ScalarVariable name="Ffhat[9]" valueReference="115" description="Modal force demand F-hat_f of flexible mode 9 (zero: the controlled modes are demanded zero, the others carry no demand)" causality="output" variability="discrete" initial="calculated">
       <Real declaredType="ModalForce"/>
     </ScalarVariable>
-    <ScalarVariable name="commutation" valueReference="116" description="Commutation: 1 rigid-body, eqs. (5)-(6); 2 overactuated, eqs. (10)-(12)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="commutation" valueReference="116" description="Commutation: 1 rigid-body, eqs. (5)-(6); 2 overactuated, eqs. (10)-(12) (tunable: a change between steps acts from the next sample on)" causality="parameter" variability="tunable" initial="exact">
       <Integer declaredType="Integer [1, 2]" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="nf_ctrl" valueReference="117" description="Number of flexible modes controlled by the overactuated commutation (S_f)" causality="parameter" variability="fixed" initial="exact">
       <Integer declaredType="Integer [0, 9]" start="4"/>
     </ScalarVariable>
-    <ScalarVariable name="ff_oa" valueReference="118" description="Overactuation feedforward -Gamma_d(q) i_d of eq. (13) on" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="ff_oa" valueReference="118" description="Overactuation feedforward -Gamma_d(q) i_d of eq. (13) on (tunable)" causality="parameter" variability="tunable" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
-    <ScalarVariable name="dist_amp" valueReference="119" description="Disturbance current amplitude" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="dist_amp" valueReference="119" description="Disturbance current amplitude (tunable: a change between steps acts from the next sample on)" causality="parameter" variability="tunable" initial="exact">
       <Real declaredType="Current [0, 10]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="dist_freq" valueReference="120" description="Disturbance current frequency" causality="parameter" variability="fixed" initial="exact">
@@ -781,7 +781,7 @@
     <ScalarVariable name="qfhat[3]" valueReference="200" description="Estimated modal coordinate of flexible mode 3 (mass-normalised; zero beyond nf_est)" causality="output" variability="discrete" initial="calculated">
       <Real declaredType="ModalCoordinate"/>
     </ScalarVariable>
-    <ScalarVariable name="modal_damping" valueReference="201" description="Damping ratio added to the estimated flexible modes 1..min(nf_est, nf_ctrl) by modal feedback through the overactuated commutation (0: off, the paper&apos;s controller)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="modal_damping" valueReference="201" description="Damping ratio added to the estimated flexible modes 1..min(nf_est, nf_ctrl) by modal feedback through the overactuated commutation (0: off, the paper&apos;s controller; tunable)" causality="parameter" variability="tunable" initial="exact">
       <Real declaredType="Dimensionless [0, 1]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="offset_meas[1]" valueReference="202" description="Measured metrology offset (the plant&apos;s eddy-current reading offset_meas: the metrology frame&apos;s pose in the stator frame), which moves the commutation pose; 0 = not connected: x" causality="input" variability="continuous">

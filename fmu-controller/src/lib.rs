@@ -191,6 +191,8 @@ pub struct State {
 pub struct Controller {
     ctrl: Ctrl,
     out: ControllerOutputs,
+    /// The tunable parameters `ctrl` was built with.
+    tuned: Tuned,
     /// A state that did not fit this controller (reported by the next step).
     restore_error: Option<String>,
     /// Whether the all-zero-readings warning was given.
@@ -256,6 +258,31 @@ fn config(v: &Vars, view: &View, ctx: &Context) -> Result<ControllerConfig, Mode
     Ok(c)
 }
 
+/// The tunable parameters (`commutation`, `ff_oa`, `dist_amp`, `modal_damping`): what a master
+/// may change between steps, e.g. to run several experiments on from one settled FMU state
+/// (`fmi2SetFMUstate`, then the experiment's settings) instead of settling each from rest. A
+/// change rebuilds the controller from all parameters and carries its evolving state
+/// (`ControllerState`: filters, integrators, estimator warm start, switching) over, so the
+/// loop goes on without a restart; it acts from the next sample on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Tuned {
+    commutation: i32,
+    ff_oa: bool,
+    dist_amp: f64,
+    modal_damping: f64,
+}
+
+impl Tuned {
+    fn of(v: &Vars, view: &View) -> Self {
+        Tuned {
+            commutation: view.integer(v.commutation),
+            ff_oa: view.boolean(v.ff_oa),
+            dist_amp: view.real(v.dist_amp),
+            modal_damping: view.real(v.modal_damping),
+        }
+    }
+}
+
 /// The input `offset_meas`, m and rad.
 fn offset_input(v: &Vars, view: &View) -> [f64; 6] {
     let mut o = [0.0; 6];
@@ -291,6 +318,24 @@ const GRID_TOLERANCE: f64 = 1e-6;
 /// sample by sample, so a communication step of, say, 1e9 s would otherwise look like a hung
 /// FMU (the fuzzer found one that ran past its 120 s timeout); such a step is refused instead.
 pub const MAX_SAMPLES_PER_STEP: f64 = 1e5;
+
+impl Controller {
+    /// Rebuilds the controller from the parameters now in `view` (a tunable one changed) and
+    /// carries the evolving state over.
+    fn retune(&mut self, v: &Vars, view: &View, ctx: &Context, t: f64) -> Result<(), ModelError> {
+        let fail = |e: String| {
+            ModelError::error(format!(
+                "tunable parameters changed before the step at t = {t} s: {e}"
+            ))
+        };
+        let cfg = config(v, view, ctx).map_err(|e| fail(e.message))?;
+        let model = nominal(ctx)?;
+        let mut ctrl = Ctrl::new(&cfg, &model).map_err(fail)?;
+        ctrl.restore(self.ctrl.state()).map_err(fail)?;
+        self.ctrl = ctrl;
+        Ok(())
+    }
+}
 
 impl Slave for Controller {
     type Vars = Vars;
@@ -377,8 +422,8 @@ impl Slave for Controller {
             ),
             commutation: t.integer(
                 "commutation",
-                Decl::parameter(
-                    "Commutation: 1 rigid-body, eqs. (5)-(6); 2 overactuated, eqs. (10)-(12)",
+                Decl::tunable(
+                    "Commutation: 1 rigid-body, eqs. (5)-(6); 2 overactuated, eqs. (10)-(12) (tunable: a change between steps acts from the next sample on)",
                 )
                 .range(1.0, 2.0),
                 2,
@@ -393,12 +438,12 @@ impl Slave for Controller {
             ),
             ff_oa: t.boolean(
                 "ff_oa",
-                Decl::parameter("Overactuation feedforward -Gamma_d(q) i_d of eq. (13) on"),
+                Decl::tunable("Overactuation feedforward -Gamma_d(q) i_d of eq. (13) on (tunable)"),
                 false,
             ),
             dist_amp: t.real(
                 "dist_amp",
-                Decl::parameter("Disturbance current amplitude")
+                Decl::tunable("Disturbance current amplitude (tunable: a change between steps acts from the next sample on)")
                     .unit("A")
                     .range(0.0, 10.0),
                 0.0,
@@ -546,8 +591,8 @@ impl Slave for Controller {
             ),
             modal_damping: t.real(
                 "modal_damping",
-                Decl::parameter(
-                    "Damping ratio added to the estimated flexible modes 1..min(nf_est, nf_ctrl) by modal feedback through the overactuated commutation (0: off, the paper's controller)",
+                Decl::tunable(
+                    "Damping ratio added to the estimated flexible modes 1..min(nf_est, nf_ctrl) by modal feedback through the overactuated commutation (0: off, the paper's controller; tunable)",
                 )
                 .unit("1")
                 .range(0.0, 1.0),
@@ -609,6 +654,7 @@ impl Slave for Controller {
         Ok(Controller {
             ctrl,
             out,
+            tuned: Tuned::of(v, view),
             restore_error: None,
             warned_zero_y: false,
         })
@@ -624,6 +670,11 @@ impl Slave for Controller {
     ) -> Result<(), ModelError> {
         if let Some(e) = self.restore_error.take() {
             return Err(ModelError::error(e));
+        }
+        let tuned = Tuned::of(v, view);
+        if tuned != self.tuned {
+            self.retune(v, view, ctx, t)?;
+            self.tuned = tuned;
         }
         let ts = self.ctrl.config().ts_s;
         let mut y = [0.0; 9];

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="DLPMController" instantiationToken="{efd7a0d7-428b-79e7-7fdf-901d1aa75143}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi3 layer 0.1.0 (Rust)" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="DLPMController" instantiationToken="{9e2265da-6b15-3fc4-d68e-1665310453f7}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi3 layer 0.1.0 (Rust)" variableNamingConvention="structured">
   <CoSimulation modelIdentifier="DLPMController" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -104,10 +104,10 @@
     <Float64 name="Ffhat" valueReference="107" description="Modal force demand F-hat_f of flexible mode k (zero: the controlled modes are demanded zero, the others carry no demand) (k = 1..9)" causality="output" variability="discrete" declaredType="ModalForce" initial="calculated">
       <Dimension start="9"/>
     </Float64>
-    <Int32 name="commutation" valueReference="116" description="Commutation: 1 rigid-body, eqs. (5)-(6); 2 overactuated, eqs. (10)-(12)" causality="parameter" variability="fixed" start="2" initial="exact" min="1" max="2"/>
+    <Int32 name="commutation" valueReference="116" description="Commutation: 1 rigid-body, eqs. (5)-(6); 2 overactuated, eqs. (10)-(12) (tunable: a change between steps acts from the next sample on)" causality="parameter" variability="tunable" start="2" initial="exact" min="1" max="2"/>
     <Int32 name="nf_ctrl" valueReference="117" description="Number of flexible modes controlled by the overactuated commutation (S_f)" causality="parameter" variability="fixed" start="4" initial="exact" min="0" max="9"/>
-    <Boolean name="ff_oa" valueReference="118" description="Overactuation feedforward -Gamma_d(q) i_d of eq. (13) on" causality="parameter" variability="fixed" initial="exact" start="false"/>
-    <Float64 name="dist_amp" valueReference="119" description="Disturbance current amplitude" causality="parameter" variability="fixed" declaredType="Current" start="0" initial="exact" min="0" max="10"/>
+    <Boolean name="ff_oa" valueReference="118" description="Overactuation feedforward -Gamma_d(q) i_d of eq. (13) on (tunable)" causality="parameter" variability="tunable" initial="exact" start="false"/>
+    <Float64 name="dist_amp" valueReference="119" description="Disturbance current amplitude (tunable: a change between steps acts from the next sample on)" causality="parameter" variability="tunable" declaredType="Current" start="0" initial="exact" min="0" max="10"/>
     <Float64 name="dist_freq" valueReference="120" description="Disturbance current frequency" causality="parameter" variability="fixed" declaredType="Frequency" start="0" initial="exact" min="0" max="5000"/>
     <Int32 name="dist_coil" valueReference="121" description="Amplifier carrying the disturbance, taken out of the commutation (0: none)" causality="parameter" variability="fixed" start="0" initial="exact" min="0" max="40"/>
     <Float64 name="bandwidth" valueReference="122" description="Crossover frequency of the feedback loops" causality="parameter" variability="fixed" declaredType="Frequency" start="9.5" initial="exact" min="0.1" max="500"/>
@@ -158,7 +158,7 @@
     <Float64 name="qfhat" valueReference="198" description="Estimated modal coordinate of flexible mode k (mass-normalised; zero beyond nf_est) (k = 1..3)" causality="output" variability="discrete" declaredType="ModalCoordinate" initial="calculated">
       <Dimension start="3"/>
     </Float64>
-    <Float64 name="modal_damping" valueReference="201" description="Damping ratio added to the estimated flexible modes 1..min(nf_est, nf_ctrl) by modal feedback through the overactuated commutation (0: off, the paper&apos;s controller)" causality="parameter" variability="fixed" declaredType="Dimensionless" start="0" initial="exact" min="0" max="1"/>
+    <Float64 name="modal_damping" valueReference="201" description="Damping ratio added to the estimated flexible modes 1..min(nf_est, nf_ctrl) by modal feedback through the overactuated commutation (0: off, the paper&apos;s controller; tunable)" causality="parameter" variability="tunable" declaredType="Dimensionless" start="0" initial="exact" min="0" max="1"/>
     <Float64 name="offset_meas" valueReference="202" description="Measured metrology offset (the plant&apos;s eddy-current reading offset_meas: the metrology frame&apos;s pose in the stator frame), which moves the commutation pose; 0 = not connected: [x (m), y (m), z (m), rotation chi about x (rad), rotation psi about y (rad), rotation zeta about z (rad)]" causality="input" variability="continuous" start="0 0 0 0 0 0">
       <Dimension start="6"/>
     </Float64>

@@ -327,7 +327,7 @@ class TraceWriter:
     Rows from `first_row` on are appended in blocks of `flush_every` as the run goes; rows
     before it only when the run stops before any later row was written (`close`)."""
 
-    def __init__(self, path, cols, names, first_row=0, flush_every=2000, level=1):
+    def __init__(self, path, cols, names, first_row=0, flush_every=2000, level=1, start_row=0):
         self.path = pathlib.Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         if self.path.suffix == ".gz":
@@ -338,6 +338,7 @@ class TraceWriter:
         self.f.write((",".join(["t"] + list(names)) + "\n").encode())
         self.flush_every = flush_every
         self.first_row = first_row
+        self.start_row = start_row  # the run's first row (a run from a snapshot starts later)
         self.rows = first_row  # rows [first, self.rows) are in the file
         self.first_written = None
 
@@ -363,7 +364,7 @@ class TraceWriter:
 
     def close(self, times, table, upto, stopped=None):
         if stopped is not None and self.first_written is None:
-            self.rows = 0  # stopped before a row from first_row on was written: keep them all
+            self.rows = self.start_row  # stopped before a row from first_row on was written: keep them all
         self._write(times, table, upto)
         n = 0 if self.first_written is None else self.rows - self.first_written
         if stopped is not None:
@@ -375,13 +376,69 @@ class TraceWriter:
         self.f.close()
 
 
+class Snapshot:
+    """Both FMUs' states at communication point `k` (t = k h) of a run, serialised by the FMUs
+    themselves (`fmi2SerializeFMUstate`), with the FMUs and the parameters the run had: what
+    `run(start=...)` goes on from. Plain bytes and dicts, so it pickles (a worker process can
+    settle once and hand the state to others)."""
+
+    def __init__(self, k, step, paths, plant_params, controller_params, offset_reading, plant_state, controller_state):
+        self.k, self.step = k, step
+        self.paths = {w: str(p) for w, p in paths.items()}
+        self.plant_params, self.controller_params = dict(plant_params), dict(controller_params)
+        self.offset_reading = offset_reading
+        self.plant_state, self.controller_state = plant_state, controller_state
+
+    @property
+    def t(self):
+        return self.k * self.step
+
+
+def _save_state(unit):
+    st = unit.fmu.getFMUstate()
+    try:
+        return unit.fmu.serializeFMUstate(st)
+    finally:
+        unit.fmu.freeFMUstate(st)
+
+
+def _restore_state(unit, data):
+    st = unit.fmu.deSerializeFMUstate(data)
+    try:
+        unit.fmu.setFMUstate(st)
+    finally:
+        unit.fmu.freeFMUstate(st)
+
+
+def _tuned(name, variables, base, wanted):
+    """The parameters of `wanted` whose values differ from `base` (the snapshot's), after
+    checking that each is a tunable parameter of `variables` (only those may change after
+    initialisation) and that `wanted` keeps every parameter `base` set."""
+    diff = {k: v for k, v in wanted.items() if k not in base or base[k] != v}
+    gone = [k for k in base if k not in wanted]
+    if gone:
+        raise ValueError(f"run(start=...): {name} parameters {gone} of the snapshot's run are missing; "
+                         "give the snapshot's parameters with the tunable ones changed")
+    for k in diff:
+        v = variables.get(k)
+        if v is None:
+            raise KeyError(f"{name}: no parameter {k!r}")
+        if v.causality != "parameter" or v.variability != "tunable":
+            raise ValueError(f"run(start=...): {name} parameter {k!r} is {v.variability}, not tunable: "
+                             f"it cannot change after the snapshot (snapshot {base.get(k)!r}, asked {wanted[k]!r}); "
+                             "run from the start instead")
+    return diff
+
+
 class Result:
-    def __init__(self, data, t, error, wall_s, messages):
+    def __init__(self, data, t, error, wall_s, messages, snapshot=None):
         self.data = data
         self.t = t
         self.error = error
         self.wall_s = wall_s
         self.messages = messages
+        # the FMUs' states at the last row (run(save_state=True)), else None
+        self.snapshot = snapshot
 
     def __getitem__(self, key):
         return self.data[key]
@@ -434,6 +491,8 @@ def run(
     controller=None,
     offset_reading=True,
     compiled=None,
+    start=None,
+    save_state=False,
 ):
     """Runs the assembled system from 0 to `stop_time` (s) with communication step `step` (s).
 
@@ -451,7 +510,22 @@ def run(
     stays at its start value 0). `compiled`: step through the compiled loop (crate master-loop,
     the same calls in the same order: the same table bit for bit, without the interpreter
     between the calls); None: when its library is there (`artefacts.master_loop_library`),
-    False: the Python loop, True: it must be there."""
+    False: the Python loop, True: it must be there.
+
+    Forking. `save_state=True`: `Result.snapshot` holds both FMUs' states at the last row (a
+    `Snapshot`); `start=snapshot`: the run goes on from it instead of from rest, its rows from
+    the snapshot's time to `stop_time` (the FMUs are instantiated with the snapshot's
+    parameters, their states restored by `fmi2SetFMUstate`, then the parameters of
+    `plant_params` / `controller_params` that differ from the snapshot's set: they must be
+    tunable, a fixed one that differs is a ValueError). A run from a snapshot with unchanged
+    parameters gives the rows of the run that was not interrupted, bit for bit. `dist_dir`,
+    `plant`, `controller` and `offset_reading` default to the snapshot's."""
+    if start is not None:
+        plant = plant or start.paths["plant"]
+        controller = controller or start.paths["controller"]
+        offset_reading = start.offset_reading
+        if abs(step - start.step) > 1e-15:
+            raise ValueError(f"run(start=...): step {step} s differs from the snapshot's {start.step} s")
     dist_dir = pathlib.Path(dist_dir) if dist_dir is not None else artefacts.dist_dir()
     t0 = time.perf_counter()
     paths = {"plant": pathlib.Path(plant or dist_dir / "DLPMPlant.fmu"),
@@ -467,9 +541,21 @@ def run(
     c_off = vars_["controller"].get("offset_meas[1]")
     connect_offset = bool(offset_reading) and any(k == "offset_meas" for k, _, _ in recorded) and (
         c_off is not None and c_off.causality == "input" and c_off.type == "Real")
+    n_steps = int(round(stop_time / step))
+    k0 = 0
+    if start is not None:
+        k0 = start.k
+        if k0 > n_steps:
+            raise ValueError(f"run(start=...): the snapshot is at {start.t} s, after stop_time {stop_time} s")
+        plant_params = start.plant_params if plant_params is None else plant_params
+        controller_params = start.controller_params if controller_params is None else controller_params
+        tune = {w: _tuned(w, vars_[w], base, wanted) for w, base, wanted in (
+            ("plant", start.plant_params, plant_params), ("controller", start.controller_params, controller_params))}
+        build = {"plant": start.plant_params, "controller": start.controller_params}
+    else:
+        build = {"plant": plant_params or {}, "controller": controller_params or {}}
     plant = Unit(paths["plant"], "plant", echo, mds["plant"])
     ctrl = Unit(paths["controller"], "controller", echo, mds["controller"])
-    n_steps = int(round(stop_time / step))
     widths = {key: len(names) for key, _, names in recorded}
     offsets, col = {}, 0
     for key, _, names in recorded:
@@ -484,15 +570,16 @@ def run(
     if csv_path:
         cols, names = _columns(csv_columns, recorded)
         first = min(int(round(csv_from / step)), n_steps) if csv_from > 0 else 0
-        writer = TraceWriter(csv_path, cols, names, first_row=first)
+        writer = TraceWriter(csv_path, cols, names, first_row=max(first, k0), start_row=k0)
     error = None
-    done = 0
+    done = k0
+    snapshot = None
     completed = False
     gc_was_on = False
     try:
         unit = plant
         try:
-            for unit, p in ((plant, plant_params or {}), (ctrl, controller_params or {})):
+            for unit, p in ((plant, build["plant"]), (ctrl, build["controller"])):
                 unit.fmu.setupExperiment(startTime=0.0, stopTime=stop_time)
                 unit.set_parameters(p)
                 unit.fmu.enterInitializationMode()
@@ -511,6 +598,10 @@ def run(
             unit = ctrl
             ctrl.fmu.exitInitializationMode()
             ctrl.initialized = True
+            if start is not None:
+                for unit, data in ((plant, start.plant_state), (ctrl, start.controller_state)):
+                    _restore_state(unit, data)
+                    unit.set_parameters(tune[unit.name])
         except FMICallException as e:  # fmpy's wrappers (set-up only): the same report as the loop's
             raise FmuError(unit.name, e.function, e.status, 0.0, unit.messages) from None
         _release_warm()  # the new pair holds the libraries and tables now
@@ -545,7 +636,7 @@ def run(
         flush = writer.flush_every if writer else n_steps + 2
         next_flush = (writer.rows + flush) if writer else n_steps + 2
         every = 1000 if progress else n_steps + 2
-        next_progress = 0 if progress else n_steps + 2
+        next_progress = k0 if progress else n_steps + 2
         h = float(step)
         # The loop makes no reference cycles, but each foreign call allocates an argument tuple,
         # which triggers the cyclic collector every few hundred steps to walk the whole heap
@@ -565,7 +656,7 @@ def run(
                        col_off=offsets["offset_meas"] if connect_offset else 0, sel=a_sel, h=h, **ptr)
             stop = _Stop()
             chunk = 1000
-            k = 0
+            k = k0
             while k <= n_steps:
                 # a chunk ends at the next progress point: the callback sees the rows the Python
                 # loop has when it calls it (after the steps of row k)
@@ -593,7 +684,7 @@ def run(
                 if progress and last < n_steps and last >= next_progress:
                     progress(last, n_steps)
                     next_progress += every
-        for k in range(n_steps + 1 if steps_fn is None else 0):
+        for k in range(k0, n_steps + 1 if steps_fn is None else k0):
             t = k * h
             off = k * row
             # outputs at t_k, straight into row k
@@ -630,6 +721,9 @@ def run(
             if k >= next_progress:
                 progress(k, n_steps)
                 next_progress += every
+        if save_state:
+            snapshot = Snapshot(n_steps, step, paths, plant_params or {}, controller_params or {}, offset_reading,
+                                _save_state(plant), _save_state(ctrl))
         completed = True
     except FmuError as e:
         error = e
@@ -640,7 +734,7 @@ def run(
             reason = None
             if not completed:
                 reason = str(error) if error is not None else "interrupted (exception in the master)"
-            stop = None if reason is None else (float(times[max(done - 1, 0)]), reason)
+            stop = None if reason is None else (float(times[max(done - 1, k0)]), reason)
             writer.close(times, table, done, stop)
         messages = {"plant": plant.messages, "controller": ctrl.messages}
         if keep and completed:
@@ -651,5 +745,5 @@ def run(
             ctrl.close()
     data = {}
     for key, _, _ in recorded:
-        data[key] = table[:done, offsets[key] : offsets[key] + widths[key]]
-    return Result(data, times[:done], error, time.perf_counter() - t0, messages)
+        data[key] = table[k0:done, offsets[key] : offsets[key] + widths[key]]
+    return Result(data, times[k0:done], error, time.perf_counter() - t0, messages, snapshot)

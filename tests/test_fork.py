@@ -1,0 +1,83 @@
+"""Forking runs from an FMU state (`master.run(save_state=True)`, `run(start=snapshot)`): the
+FMUs' own fmi2GetFMUstate / fmi2SerializeFMUstate / fmi2DeSerializeFMUstate / fmi2SetFMUstate,
+and the controller's tunable parameters (commutation, ff_oa, dist_amp, modal_damping) set after
+the restore. A fork with the snapshot's parameters continues the uninterrupted run bit for bit;
+a tuned parameter acts from the next sample; a fixed one cannot change."""
+import gzip
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+from dlpm_cosim import master
+
+PLANT = {"realism": True, "y0": -0.02}
+CTRL = {"y_ref": -0.02, "dist_freq": 222.1, "dist_coil": 11}
+TS = 1e-4
+
+
+@pytest.fixture(scope="module")
+def settled(dist_dir):
+    """A run to 0.1 s with its snapshot, and the same run on to 0.2 s uninterrupted."""
+    a = master.run(dist_dir, 0.1, plant_params=PLANT, controller_params=CTRL, save_state=True)
+    full = master.run(dist_dir, 0.2, plant_params=PLANT, controller_params=CTRL)
+    assert a.error is None and full.error is None
+    return a, full
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_a_fork_with_the_snapshots_parameters_continues_the_run_bit_for_bit(dist_dir, settled, tmp_path, compiled):
+    a, full = settled
+    snap = pickle.loads(pickle.dumps(a.snapshot))  # as it travels to another worker process
+    assert snap.k == 1000 and snap.t == pytest.approx(0.1)
+    csv = tmp_path / "fork.csv.gz"
+    b = master.run(dist_dir, 0.2, start=snap, csv_path=csv, csv_from=0.15, compiled=compiled)
+    assert b.error is None
+    assert b.t[0] == pytest.approx(0.1) and len(b.t) == 1001
+    assert b.t.tobytes() == full.t[1000:].tobytes()
+    for key in full.data:
+        assert b[key].tobytes() == full[key][1000:].tobytes(), key
+    lines = gzip.open(csv, "rt").read().splitlines()
+    assert float(lines[1].split(",")[0]) == pytest.approx(0.15) and lines[-1].startswith("# complete: 501 rows")
+
+
+def test_a_tuned_disturbance_acts_from_the_next_sample(dist_dir, settled):
+    a, _ = settled
+    amp, f = 0.3, CTRL["dist_freq"]
+    b = master.run(dist_dir, 0.11, start=a.snapshot, controller_params=dict(CTRL, dist_amp=amp, ff_oa=True))
+    assert b.error is None
+    i_d = b["i"][:, CTRL["dist_coil"] - 1]
+    # row k holds the controller's sample at t_(k-1) (the master's one sample of delay): the
+    # snapshot's row is still without the disturbance, the next one the tuned generator's
+    assert i_d[0] == 0.0
+    for j in range(1, 50):
+        t = b.t[j - 1]
+        assert i_d[j] == pytest.approx(amp * math.sin(2 * math.pi * f * t), abs=1e-12), j
+    # and the snapshot itself is unchanged by the fork: the same state forks again the same way
+    c = master.run(dist_dir, 0.11, start=a.snapshot, controller_params=dict(CTRL, dist_amp=amp, ff_oa=True))
+    assert c["q"].tobytes() == b["q"].tobytes()
+
+
+def test_a_fixed_parameter_cannot_change_at_a_fork(dist_dir, settled):
+    a, _ = settled
+    with pytest.raises(ValueError, match="'bandwidth' is fixed, not tunable"):
+        master.run(dist_dir, 0.2, start=a.snapshot, controller_params=dict(CTRL, bandwidth=12.0))
+    with pytest.raises(ValueError, match="'y0' is fixed, not tunable"):
+        master.run(dist_dir, 0.2, start=a.snapshot, plant_params=dict(PLANT, y0=0.0))
+    with pytest.raises(ValueError, match="after stop_time"):
+        master.run(dist_dir, 0.05, start=a.snapshot)
+
+
+def test_tunables_the_controller_cannot_build_stop_the_step_naming_them(dist_dir, settled):
+    a, _ = settled
+    # modal damping needs the overactuated commutation: refused at the first step after the set
+    r = master.run(dist_dir, 0.2, start=a.snapshot, controller_params=dict(CTRL, commutation=1, modal_damping=0.1))
+    assert r.error is not None and r.error.which == "controller"
+    assert "tunable parameters changed" in str(r.error) and "modal_damping" in str(r.error), r.error
+    assert len(r.t) == 1 and r.t[0] == pytest.approx(0.1)
+    # the rigid-body commutation alone builds, and goes on from the settled state
+    r = master.run(dist_dir, 0.2, start=a.snapshot, controller_params=dict(CTRL, commutation=1))
+    # (0.1 s after lift-off the start-up transient is still 14 um; it keeps decaying)
+    err = np.abs(r["qhat"][:, :3] - r["r"][:, :3]).max(axis=1)
+    assert r.error is None and err[-1] < err[0] < 2e-5
