@@ -81,3 +81,28 @@ def test_tunables_the_controller_cannot_build_stop_the_step_naming_them(dist_dir
     # (0.1 s after lift-off the start-up transient is still 14 um; it keeps decaying)
     err = np.abs(r["qhat"][:, :3] - r["r"][:, :3]).max(axis=1)
     assert r.error is None and err[-1] < err[0] < 2e-5
+
+
+def test_the_experiments_fork_from_one_settling_per_position(dist_dir, dlpm_bin, tmp_path):
+    from dlpm_cosim import experiments
+
+    kw = dict(realism=True, settle_s=0.3, capture_s=0.1, workers=1, kinds=("standstill",), modes=(2,),
+              exps=("exp1", "exp2", "rigid"), learn_trials=0, traces=False, identify=False,
+              progress=lambda line: None)
+    _, forked = experiments.run_all(dist_dir, dlpm_bin, tmp_path / "a", resettle_s=0.1, **kw)
+    _, rest = experiments.run_all(dist_dir, dlpm_bin, tmp_path / "b", resettle_s=0.0, **kw)
+    assert set(forked) == {"settle_standstill_mode2", "standstill_mode2_exp1", "standstill_mode2_exp2",
+                           "standstill_mode2_rigid"}
+    assert set(rest) == set(forked) - {"settle_standstill_mode2"}
+    assert all(r["error"] is None for r in forked.values())
+    settle = forked["settle_standstill_mode2"]
+    assert settle["rows"] == 2001 and settle["snapshot"].k == 2000
+    # Exp. 1 goes on from its own settling: the run from rest, bit for bit; the rigid-body
+    # baseline settles from rest in both (its switch of commutation would not settle in time)
+    for exp in ("exp1", "rigid"):
+        a, b = forked[f"standstill_mode2_{exp}"], rest[f"standstill_mode2_{exp}"]
+        assert a["e_l2_nm"] == b["e_l2_nm"] and a["worst_map_nm"] == b["worst_map_nm"], exp
+        assert a["rows"] == (2001 if exp == "exp1" else 4001) and b["rows"] == 4001
+    # Exp. 2 switches its disturbance on 0.1 s before the recording instead of at rest
+    a, b = forked["standstill_mode2_exp2"]["e_l2_nm"], rest["standstill_mode2_exp2"]["e_l2_nm"]
+    assert a != b and abs(a - b) < 0.05 * b

@@ -16,7 +16,12 @@ largest modal force per ampere on m over the stroke the auxiliary grid covers (c
 Each run settles for `settle_s` (the disturbance and the loops start at t = 0 from rest, and
 with realism on the plate starts 100 um from where the controller, which does not know the
 metrology offset, wants it: the slowest closed-loop pole, tau ~ 0.18 s, needs about 2 s to bring
-that below a nanometre; the paper measured in steady state), then records `capture_s` (6 s as the paper) at 10 kHz; the 25
+that below a nanometre; the paper measured in steady state), then records `capture_s` (6 s as the paper) at 10 kHz. The
+runs at one position share the first `settle_s - resettle_s` of it (RESETTLE_S: one run of Exp. 1's
+settings, whose FMU state each forks from with its own, set through the controller's tunable
+parameters; Exp. 1 is then the uninterrupted run bit for bit, Exp. 2-4 switch the disturbance,
+the feedforward or the damping on 0.5 s before the recording; the rigid-body baselines settle
+from rest). The 25
 auxiliary z signals of the capture are post-processed by `analysis` (mean, plane, band-pass
 100-1500 Hz, eqs. (14), (15)).
 
@@ -177,13 +182,25 @@ def _identify_one(job):
     return res
 
 
+def _settle_one(job):
+    """The common settling of the runs at one position (`run_all`, forking): Exp. 1's settings
+    from rest to `fork_s`, and both FMUs' states there (`master.Snapshot`)."""
+    (key, dist_dir, plant, ctrl, fork_s, offset_reading) = job
+    cpu0 = time.process_time()
+    r = master.run(dist_dir, fork_s, plant_params=plant, controller_params=ctrl, offset_reading=offset_reading,
+                   save_state=True)
+    return {"key": key, "error": None if r.error is None else str(r.error), "wall_s": r.wall_s, "rows": len(r.t),
+            "snapshot": r.snapshot, "cpu_s": time.process_time() - cpu0}
+
+
 def _run_one(job):
-    (key, dist_dir, plant, ctrl, settle_s, capture_s, csv_dir, corners, offset_reading) = job
+    (key, dist_dir, plant, ctrl, settle_s, capture_s, csv_dir, corners, offset_reading, start) = job
     csv = pathlib.Path(csv_dir) / f"{key}.csv.gz" if csv_dir else None
     cpu0 = time.process_time()
-    # the settling rows stay in memory (written only if the run stops while settling)
+    # the settling rows stay in memory (written only if the run stops while settling); from a
+    # snapshot (`start`) the run goes on from the common settling with its own settings
     r = master.run(dist_dir, settle_s + capture_s, plant_params=plant, controller_params=ctrl, csv_path=csv,
-                   csv_from=settle_s, offset_reading=offset_reading)
+                   csv_from=settle_s, offset_reading=offset_reading, start=start)
     out = {"key": key, "error": None if r.error is None else str(r.error), "wall_s": r.wall_s, "rows": len(r.t),
            "cpu_s": time.process_time() - cpu0}
     if r.error is None:
@@ -213,7 +230,7 @@ def capture_metrics(r, settle_s, corners=None):
     `mirror_corners`) the peak displacement of the mirror's corners (the plate's edge) by each
     of the two, per axis x, y, z over corners and time (m); the reference's x and the times
     (every 10th sample, for the figures)."""
-    n0 = int(round(settle_s / TS))
+    n0 = int(round((settle_s - r.t[0]) / TS))  # a run from a snapshot starts at its time
     out = {}
     z = r["zaux"][n0:]
     d = analysis.deformation(z, AUX_X, AUX_Y, FS)  # once: 0.23 s of CPU per run
@@ -352,9 +369,19 @@ def trial_labels(n):
         f"trial {k}, learned from trial{'s 1-' if k > 2 else ' '}{k - 1}" for k in range(2, n + 1)]
 
 
+# Forking (`run_all`): the runs at one position share their first `settle_s - RESETTLE_S` of
+# settling (Exp. 1's settings from rest, one job), then each goes on from that FMU state with its
+# own settings (the controller's tunable dist_amp, ff_oa, commutation, modal_damping) for
+# RESETTLE_S before its recording. 0.5 s is 6.9 time constants of the slowest driven mode's
+# switch-on transient (mode 1, 222 Hz at ζ = 0.01: 72 ms), which leaves 1e-3 of it at the
+# recording's start and ~1e-5 of e_l2.
+RESETTLE_S = 0.5
+
+
 def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6.0, workers=2,
             kinds=("standstill", "motion"), modes=None, exps=PAPER_EXPS,
-            progress=None, on_kind_done=None, learn_trials=1, traces=True, identify=True, offset_reading=True):
+            progress=None, on_kind_done=None, learn_trials=1, traces=True, identify=True, offset_reading=True,
+            resettle_s=RESETTLE_S):
     """Runs every (kind, mode, experiment) in `workers` processes; prints a line per finished
     run or learning job (its wall and CPU time), counted apart, and the totals.
     `on_kind_done(kind, choices, results)` runs in this process once every run of a kind is
@@ -365,7 +392,9 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
     `modes`: the modes of every kind, default MODES. `identify`: drive Exp. 2-4 at the resonance
     `identify_resonance` finds in the plant (a job per mode, results under `ident_mode{m}`),
     else at the model's frequency. `offset_reading`: connect the plant's offset reading to the
-    controller (`master.run`), in the learning too."""
+    controller (`master.run`), in the learning too. `resettle_s`: fork the runs of each position
+    from one settling (RESETTLE_S; results under `settle_{kind}_mode{m}`), each run settling
+    `resettle_s` with its own settings; 0 (or >= `settle_s`): every run settles from rest."""
     progress = progress or (lambda line: print(line, flush=True))
     out_dir = pathlib.Path(out_dir)
     csv_dir = out_dir / "traces" if traces else None
@@ -393,13 +422,22 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
             # before the driven runs of this mode, which wait for it (the cost orders the queue)
             jobs.append(_Job(f"ident_mode{m}", _identify_one, (f"ident_mode{m}", str(dist_dir), choices[m], realism, 1, offset_reading),
                              5e2))
+    fork = 0.0 < resettle_s < settle_s
+    n_forked = 0
     for kind in kinds:
         for m in (MODES[kind] if modes is None else modes):
-            for exp in exps:
+            # the common settling's settings: Exp. 1's, with what the forked runs share (their
+            # fixed parameters: the frequency the stepped sine found, the learned feedforward)
+            settle_key = f"settle_{kind}_mode{m}"
+            learned_from = (lambda e: LEARNED_FROM.get(e)) if kind == "motion" and learn_trials > 0 else (lambda e: None)
+            for exp in (("exp1",) if fork else ()) + tuple(exps):
+                base = exp == "exp1" and not any(j.key == settle_key for j in jobs) and fork
                 plant, ctrl = scenario(kind, choices[m], exp, realism, settle_s, capture_s)
-                key = f"{kind}_mode{m}_{exp}"
+                key = settle_key if base else f"{kind}_mode{m}_{exp}"
                 deps, steps = [], []
-                if identify and exp in DRIVEN_EXPS:
+                if identify and driven:
+                    # every run of the position at the resonance (with dist_amp 0 it changes
+                    # nothing), so that they share the fixed parameters of the common settling
                     deps.append(f"ident_mode{m}")
 
                     def at_resonance(arg, done, ident=deps[-1]):
@@ -423,14 +461,34 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
                             arg[3]["config"] = done[learn_key]["path"]
                     steps.append(learned)
 
+                # The rigid-body baselines settle from rest: the switch of commutation moves the
+                # wrench the model errs by, a step the slowest rigid-body pole (tau ~ 0.18 s)
+                # takes seconds to settle (forked at 2 s: 0.22 -> 2.5 nm RMS tracking error in x,
+                # e_l2 up to 1.8 % higher). (Nor would the motion one share the learned
+                # feedforward.)
+                forked = fork and not base and exp != "rigid" and learned_from(exp) == learned_from("exp1")
+                if forked:
+                    deps.append(settle_key)
+
+                    def from_settled(arg, done, settle_key=settle_key):
+                        if done[settle_key]["error"] is None:
+                            arg[-1] = done[settle_key]["snapshot"]
+                    steps.append(from_settled)
+                    n_forked += 1
+
                 def prepare(arg, done, steps=tuple(steps)):
                     for step in steps:
                         step(arg, done)
+                if base:
+                    # before the runs that wait for it
+                    jobs.append(_Job(key, _settle_one, [key, str(dist_dir), plant, ctrl, settle_s - resettle_s,
+                                                        offset_reading], 1e2, deps, prepare))
+                    continue
                 # at equal length motion first: its amplifier switching costs a little more
-                cost = settle_s + capture_s + (0.1 if kind == "motion" else 0.0)
-                jobs.append(_Job(key, _run_one, (key, str(dist_dir), plant, ctrl, settle_s, capture_s,
+                cost = (resettle_s if forked else settle_s) + capture_s + (0.1 if kind == "motion" else 0.0)
+                jobs.append(_Job(key, _run_one, [key, str(dist_dir), plant, ctrl, settle_s, capture_s,
                                                  None if csv_dir is None else str(csv_dir), corners,
-                                                 offset_reading),
+                                                 offset_reading, None],
                                  cost, deps, prepare))
     runs_of = {kind: {j.key for j in jobs if j.key.startswith(kind)} for kind in kinds}
     results = {}
@@ -438,19 +496,23 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
     n = len(jobs)
     n_learn = sum(j.key.startswith("learn_") for j in jobs)
     n_ident = sum(j.key.startswith("ident_") for j in jobs)
-    counts = {"learning": [0, n_learn], "identification": [0, n_ident], "run": [0, n - n_learn - n_ident]}
+    n_settle = sum(j.key.startswith("settle_") for j in jobs)
+    counts = {"learning": [0, n_learn], "identification": [0, n_ident], "settling": [0, n_settle],
+              "run": [0, n - n_learn - n_ident - n_settle]}
     labels = trial_labels(learn_trials)
     before = [f"{n_learn} learning jobs of {learn_trials} trial{'s' if learn_trials > 1 else ''} each "
               "(the motion runs' feedforward)"] if n_learn else []
     if n_ident:
         before.append(f"{n_ident} stepped sines of {len(IDENT_STEPS)}+ points (each mode's resonance in the plant, "
                       "where Exp. 2-4 drive it)")
-    progress(f"{counts['run'][1]} runs of {settle_s:g} s settling + {capture_s:g} s recording"
+    forks = (f" ({n_forked} of them forked from {n_settle} common settlings of {settle_s - resettle_s:g} s, one per "
+             f"position, then {resettle_s:g} s with their own settings)") if n_forked else ""
+    progress(f"{counts['run'][1]} runs of {settle_s:g} s settling + {capture_s:g} s recording{forks}"
              + (f", after {' and '.join(before)}" if before else ""))
 
     def on_result(job, res):
         results[res["key"]] = res
-        what = {"learn_": "learning", "ident_": "identification"}.get(res["key"][:6], "run")
+        what = {"learn_": "learning", "ident_": "identification", "settle": "settling"}.get(res["key"][:6], "run")
         counts[what][0] += 1
         bar = "#" * int(30 * len(results) / n)
         status = "ok" if res["error"] is None else f"ERROR: {res['error']}"
@@ -473,7 +535,8 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
     total = time.perf_counter() - t0
     runs = sum(r["wall_s"] for r in results.values())
     cpu = sum(r["cpu_s"] for r in results.values())
-    progress(f"{counts['run'][1]} runs, {n_learn} learning jobs and {n_ident} identifications in {total:.1f} s "
+    progress(f"{counts['run'][1]} runs, {n_settle} common settlings, {n_learn} learning jobs and {n_ident} "
+             f"identifications in {total:.1f} s "
              f"with {workers} workers: "
              f"their wall times sum to {runs:.1f} s, their CPU times to {cpu:.1f} s "
              f"({cpu / max(total, 1e-9):.2f} cores busy on average; the rest: worker start-up and "

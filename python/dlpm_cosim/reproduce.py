@@ -31,6 +31,10 @@ def parser(prog="python -m dlpm_cosim.reproduce"):
     ap.add_argument("--no-offset-reading", action="store_true",
                     help="leave the plant's offset reading unconnected: the controller commutates at its estimate "
                          "in the metrology frame")
+    ap.add_argument("--resettle", type=float, default=experiments.RESETTLE_S,
+                    help="the runs at one position share their first SETTLE - RESETTLE s (Exp. 1's settings, one FMU "
+                         "state), then each settles RESETTLE s with its own (default %(default)g); 0: every run "
+                         "settles from rest")
     ap.add_argument("--shared-scale", action="store_true",
                     help="Exp. 3's maps on Exp. 2's colour scale (default: each its own)")
     # given by `cargo xtask reproduce`: its fresh build
@@ -56,12 +60,12 @@ def main(argv=None, prog=None):
     choices, results = experiments.run_all(dist, dlpm_bin, out, realism=not a.nominal,
                                            settle_s=a.settle, capture_s=a.capture, workers=a.workers,
                                            kinds=kinds, learn_trials=a.learn_trials, traces=not a.no_traces,
-                                           offset_reading=not a.no_offset_reading,
+                                           offset_reading=not a.no_offset_reading, resettle_s=a.resettle,
                                            exps=experiments.PAPER_EXPS + (("exp4",) if a.beyond else ()),
                                            on_kind_done=lambda kind, c, r: experiments.figure(
                                                kind, c, r, out, shared_scale=a.shared_scale))
     t = experiments.tables(choices, results)
-    t["settings"] = {"realism": not a.nominal, "capture_s": a.capture, "settle_s": a.settle,
+    t["settings"] = {"realism": not a.nominal, "capture_s": a.capture, "settle_s": a.settle, "resettle_s": a.resettle,
                      "learn_trials": a.learn_trials, "trace_csv_formatter": csvfast.BACKEND,
                      "beyond": a.beyond, "traces": not a.no_traces, "offset_reading": not a.no_offset_reading}
     t["learning"] = {k: r.get("report") for k, r in results.items() if k.startswith("learn_")}
@@ -73,7 +77,7 @@ def main(argv=None, prog=None):
                          "peak_true_minus_r": r.get("peak_error_true_minus_r"),
                          "edge_peak_qhat_minus_r": r.get("edge_peak_qhat_minus_r"),
                          "edge_peak_true_minus_r": r.get("edge_peak_true_minus_r")}
-                     for k, r in results.items() if not k.startswith(("learn_", "ident_"))}
+                     for k, r in results.items() if not k.startswith(("learn_", "ident_", "settle_"))}
     t["identification"] = {k: r for k, r in results.items() if k.startswith("ident_")}
     (out / "tables.json").write_text(json.dumps(t, indent=2))
     print()

@@ -860,6 +860,11 @@ const REPRODUCE_OPTS: &[Opt] = &[
     ),
     SETTLE,
     CAPTURE,
+    valued(
+        "--resettle",
+        "S",
+        "the runs at one position share their first SETTLE - S seconds (one FMU state, Exp. 1's settings), then each settles S with its own (default 0.5; 0: each from rest)",
+    ),
     flag(
         "--nominal",
         "realism off: the plant is exactly the controller's model",
