@@ -16,7 +16,7 @@
 use crate::instance::{c_str, panic_message, Instance, Registry, StateNames};
 use crate::state_machine::{Func, State};
 use crate::types::*;
-use crate::variables::{SetPhase, Value, VarType, View};
+use crate::variables::{SetPhase, Table, Value, Var, VarType, View};
 use crate::Slave;
 use std::ffi::CString;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -320,33 +320,29 @@ unsafe fn get_values<S: Slave, T>(
         }
         for k in 0..nvr {
             let r = *vr.add(k);
-            let slot = match inst.table.var(r) {
-                None => {
-                    return inst.fail(
-                        func,
-                        format!(
-                            "unknown value reference {r} (at position {k}); this FMU has 0..{}",
-                            inst.table.vars.len() - 1
-                        ),
-                    )
-                }
-                Some(v) if v.vtype != vtype => {
-                    return inst.fail(
-                        func,
-                        format!(
-                            "value reference {r} is {} `{}`, not a {}",
-                            v.vtype.name(),
-                            v.name,
-                            vtype.name()
-                        ),
-                    );
-                }
-                Some(v) => v.slot,
-            };
-            *value.add(k) = read(inst, slot);
+            match inst.table.checks.get(r as usize).copied() {
+                Some(c) if c.vtype == vtype => *value.add(k) = read(inst, c.slot as usize),
+                _ => return inst.fail(func, unknown_or_other_type(&inst.table, r, k, vtype)),
+            }
         }
         fmi2Status::fmi2OK
     })
+}
+
+/// Why value reference `r` (at position `k` of the call) is not a `vtype` of this table.
+fn unknown_or_other_type(table: &Table, r: fmi2ValueReference, k: usize, vtype: VarType) -> String {
+    match table.var(r) {
+        None => format!(
+            "unknown value reference {r} (at position {k}); this FMU has 0..{}",
+            table.vars.len() - 1
+        ),
+        Some(v) => format!(
+            "value reference {r} is {} `{}`, not a {}",
+            v.vtype.name(),
+            v.name,
+            vtype.name()
+        ),
+    }
 }
 
 pub unsafe fn get_real<S: Slave>(
@@ -443,44 +439,50 @@ unsafe fn set_values<S: Slave, T: Copy>(
             State::InitializationMode => SetPhase::Initialization,
             _ => SetPhase::Stepping,
         };
-        let mut checked = Vec::with_capacity(nvr);
+        // Two passes over the arguments (no buffer: a step's sets allocate nothing), the first
+        // checking all, in the order a refusal names the first bad one.
         for k in 0..nvr {
             let r = *vr.add(k);
-            let Some(v) = inst.table.var(r) else {
-                return inst.fail(
-                    func,
-                    format!(
-                        "unknown value reference {r} (at position {k}); this FMU has 0..{}",
-                        inst.table.vars.len() - 1
-                    ),
-                );
+            let c = match inst.table.checks.get(r as usize).copied() {
+                Some(c) if c.vtype == vtype => c,
+                _ => return inst.fail(func, unknown_or_other_type(&inst.table, r, k, vtype)),
             };
-            if v.vtype != vtype {
-                return inst.fail(
-                    func,
-                    format!(
-                        "value reference {r} is {} `{}`, not a {}",
-                        v.vtype.name(),
-                        v.name,
-                        vtype.name()
-                    ),
-                );
-            }
-            if let Err(e) = v.check_settable(phase, inst.state.name()) {
+            let refusal = |inst: &Instance<S>, f: &dyn Fn(&Var) -> Result<(), String>| {
+                inst.table.var(r).map_or_else(
+                    || "internal: no variable".to_string(),
+                    |v| {
+                        f(v).err()
+                            .unwrap_or_else(|| "internal: checks disagree".to_string())
+                    },
+                )
+            };
+            if !c.settable_in(phase) {
+                let e = refusal(inst, &|v| v.check_settable(phase, inst.state.name()));
                 return inst.fail(func, e);
             }
             let x = match convert(*value.add(k)) {
                 Ok(x) => x,
-                Err(e) => return inst.fail(func, format!("`{}`: {e}", v.name)),
+                Err(e) => {
+                    let name = inst.table.var(r).map_or("", |v| v.name.as_str());
+                    return inst.fail(func, format!("`{name}`: {e}"));
+                }
             };
-            if let Err(e) = v.check_range(&x) {
+            let in_range = match x {
+                Value::Real(x) => c.in_range(x),
+                Value::Integer(i) => c.in_range(f64::from(i)),
+                _ => true,
+            };
+            if !in_range {
+                let e = refusal(inst, &|v| v.check_range(&x));
                 return inst.fail(func, e);
             }
-            checked.push((v.slot, v.causality, x));
         }
-        for (slot, causality, x) in checked {
-            let initializing = inst.state == State::InitializationMode;
-            inst.write_value(slot, causality, x, initializing);
+        let initializing = inst.state == State::InitializationMode;
+        for k in 0..nvr {
+            let c = inst.table.checks[*vr.add(k) as usize];
+            if let Ok(x) = convert(*value.add(k)) {
+                inst.write_value(c.slot as usize, c.causality, x, initializing);
+            }
         }
         fmi2Status::fmi2OK
     })

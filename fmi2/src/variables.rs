@@ -89,23 +89,89 @@ impl Var {
     /// May the master set this variable in the given phase? (FMI 2.0 §2.2.7 and the
     /// co-simulation state table, footnotes 1–3.)
     pub fn settable_in(&self, phase: SetPhase) -> bool {
-        if self.variability == Variability::Constant {
-            return false;
+        settable(self.causality, self.variability, self.initial, phase)
+    }
+}
+
+fn settable(
+    causality: Causality,
+    variability: Variability,
+    initial: Option<Initial>,
+    phase: SetPhase,
+) -> bool {
+    if variability == Variability::Constant {
+        return false;
+    }
+    match phase {
+        SetPhase::Instantiated => {
+            matches!(initial, Some(Initial::Exact | Initial::Approx))
+                || causality == Causality::Input
         }
-        match phase {
-            SetPhase::Instantiated => {
-                matches!(self.initial, Some(Initial::Exact | Initial::Approx))
-                    || self.causality == Causality::Input
-            }
-            SetPhase::Initialization => {
-                self.initial == Some(Initial::Exact) || self.causality == Causality::Input
-            }
-            SetPhase::Stepping => {
-                self.causality == Causality::Input
-                    || (self.causality == Causality::Parameter
-                        && self.variability == Variability::Tunable)
+        SetPhase::Initialization => {
+            initial == Some(Initial::Exact) || causality == Causality::Input
+        }
+        SetPhase::Stepping => {
+            causality == Causality::Input
+                || (causality == Causality::Parameter && variability == Variability::Tunable)
+        }
+    }
+}
+
+/// What every get and set checks of a variable, packed (32 bytes, two to a cache line) apart
+/// from its [`Var`] (≈ 170 bytes with the name and description): a step's gets and sets of
+/// some 200 values touch these lines only, and the `Var` only to word a refusal.
+#[derive(Clone, Copy, Debug)]
+pub struct Checks {
+    pub slot: u32,
+    pub vtype: VarType,
+    pub causality: Causality,
+    /// Settable in [`SetPhase`] `k`: bit k.
+    settable: u8,
+    /// The declared range, ±∞ when none (Real and Integer).
+    min: f64,
+    max: f64,
+}
+
+impl Checks {
+    fn of(v: &Var) -> Self {
+        let mut settable_bits = 0u8;
+        for (k, phase) in [
+            SetPhase::Instantiated,
+            SetPhase::Initialization,
+            SetPhase::Stepping,
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            if v.settable_in(phase) {
+                settable_bits |= 1 << k;
             }
         }
+        Checks {
+            slot: v.slot as u32,
+            vtype: v.vtype,
+            causality: v.causality,
+            settable: settable_bits,
+            min: v.min.unwrap_or(f64::NEG_INFINITY),
+            max: v.max.unwrap_or(f64::INFINITY),
+        }
+    }
+
+    /// [`Var::settable_in`].
+    #[inline]
+    pub fn settable_in(&self, phase: SetPhase) -> bool {
+        let k = match phase {
+            SetPhase::Instantiated => 0,
+            SetPhase::Initialization => 1,
+            SetPhase::Stepping => 2,
+        };
+        self.settable & (1 << k) != 0
+    }
+
+    /// Whether `x` is within the declared range ([`Var::check_range`] words the refusal).
+    #[inline]
+    pub fn in_range(&self, x: f64) -> bool {
+        !(x < self.min || x > self.max)
     }
 }
 
@@ -509,6 +575,7 @@ impl TableBuilder {
             }
         }
         Table {
+            checks: self.vars.iter().map(Checks::of).collect(),
             vars: self.vars,
             counts: self.counts,
             arrays: self.arrays,
@@ -521,6 +588,8 @@ impl TableBuilder {
 #[derive(Clone, Debug)]
 pub struct Table {
     pub vars: Vec<Var>,
+    /// [`Checks`] of each variable, by value reference.
+    pub checks: Vec<Checks>,
     counts: [usize; 4],
     pub arrays: Vec<Array>,
     /// For each variable, the index in `arrays` of the array it is an element of.
@@ -633,5 +702,60 @@ impl View<'_> {
     pub fn integers_mut(&mut self, h: IntegerArray) -> &mut [i32] {
         let s = self.table.slot(h.first);
         &mut self.store.integers[s..s + h.len]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The packed checks decide as the variables do: every kind of variable, every phase, and
+    /// values at, inside and just outside each range.
+    #[test]
+    fn packed_checks_agree_with_the_variables() {
+        let mut t = TableBuilder::new();
+        t.real("p", Decl::parameter("fixed").range(-1.0, 2.0), 0.0);
+        t.real("k", Decl::tunable("tunable").range(0.0, 10.0), 1.0);
+        t.integer("n", Decl::parameter("fixed").range(1.0, 4.0), 1);
+        t.real("c", Decl::calculated("calculated"), 0.0);
+        t.real_array("u", 3, Decl::input("input {k}").unit("m"), |_| 0.0);
+        t.real("x", Decl::continuous_input("continuous input"), 0.0);
+        t.real("y", Decl::output("output"), 0.0);
+        t.integer("s", Decl::discrete_output("discrete output"), 0);
+        t.boolean("b", Decl::parameter("flag"), false);
+        let table = t.build();
+        assert_eq!(table.checks.len(), table.vars.len());
+        let phases = [
+            SetPhase::Instantiated,
+            SetPhase::Initialization,
+            SetPhase::Stepping,
+        ];
+        for (v, c) in table.vars.iter().zip(&table.checks) {
+            assert_eq!(
+                (c.slot as usize, c.vtype, c.causality),
+                (v.slot, v.vtype, v.causality)
+            );
+            for p in phases {
+                assert_eq!(c.settable_in(p), v.settable_in(p), "{} {p:?}", v.name);
+            }
+            let (lo, hi) = (v.min.unwrap_or(-1e300), v.max.unwrap_or(1e300));
+            for x in [lo, hi, 0.5 * (lo + hi), lo - 1e-9, hi + 1e-9, -1e308, 1e308] {
+                let value = match v.vtype {
+                    VarType::Integer => Value::Integer(x.clamp(-1e9, 1e9) as i32),
+                    _ => Value::Real(x),
+                };
+                let xf = match value {
+                    Value::Integer(i) => f64::from(i),
+                    Value::Real(x) => x,
+                    _ => unreachable!(),
+                };
+                assert_eq!(
+                    c.in_range(xf),
+                    v.check_range(&value).is_ok(),
+                    "{} = {xf}",
+                    v.name
+                );
+            }
+        }
     }
 }
