@@ -8,7 +8,6 @@ band-pass applied forward and backward (zero phase, so a phase shift cannot move
 experiments), as second-order sections.
 """
 import numpy as np
-from scipy import signal
 
 BAND_HZ = (100.0, 1500.0)
 
@@ -23,6 +22,8 @@ def remove_mean_and_plane(z, x, y):
 
 
 def band_pass(z, fs, band=BAND_HZ, order=4):
+    from scipy import signal  # here: its import costs ~1 s of CPU, which a process that only tabulates saves
+
     sos = signal.butter(order, band, btype="bandpass", fs=fs, output="sos")
     return signal.sosfiltfilt(sos, z, axis=0)
 
@@ -31,6 +32,8 @@ def below_band(e, fs, order=4):
     """The part of signals e (N, k) below the deformation band (low-pass at its 100 Hz edge,
     Butterworth forward and backward): of a tracking error q̂ - r, the rigid-body motion
     without the flexible modes that the interferometers see at their beam points."""
+    from scipy import signal
+
     sos = signal.butter(order, BAND_HZ[0], btype="lowpass", fs=fs, output="sos")
     return signal.sosfiltfilt(sos, e, axis=0)
 

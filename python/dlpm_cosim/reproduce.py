@@ -7,6 +7,7 @@ OUT/fig6_standstill.png, OUT/fig7_motion.png and OUT/traces/*.csv.gz (OUT: --out
 them before its build, and tests/test_xtask_help.py keeps its list and this parser's the same.
 """
 import argparse
+import concurrent.futures
 import json
 import pathlib
 import sys
@@ -56,14 +57,21 @@ def main(argv=None, prog=None):
     out.mkdir(parents=True, exist_ok=True)
     kinds = (a.only,) if a.only else ("standstill", "motion")
     print(f"trace CSV formatter: {csvfast.BACKEND}")
-    # a figure is drawn as soon as the runs of its kind are done, while the pool goes on
+    # a figure is drawn as soon as the runs of its kind are done, while the pool goes on: on a
+    # thread of its own, so that the scheduler hands the workers their next jobs meanwhile
+    drawer = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="figures")
+    drawn = []
     choices, results = experiments.run_all(dist, dlpm_bin, out, realism=not a.nominal,
                                            settle_s=a.settle, capture_s=a.capture, workers=a.workers,
                                            kinds=kinds, learn_trials=a.learn_trials, traces=not a.no_traces,
                                            offset_reading=not a.no_offset_reading, resettle_s=a.resettle,
                                            exps=experiments.PAPER_EXPS + (("exp4",) if a.beyond else ()),
-                                           on_kind_done=lambda kind, c, r: experiments.figure(
-                                               kind, c, r, out, shared_scale=a.shared_scale))
+                                           on_kind_done=lambda kind, c, r: drawn.append(drawer.submit(
+                                               experiments.figure, kind, c, dict(r), out,
+                                               shared_scale=a.shared_scale)))
+    for f in drawn:
+        f.result()
+    drawer.shutdown()
     t = experiments.tables(choices, results)
     t["settings"] = {"realism": not a.nominal, "capture_s": a.capture, "settle_s": a.settle, "resettle_s": a.resettle,
                      "learn_trials": a.learn_trials, "trace_csv_formatter": csvfast.BACKEND,
