@@ -484,8 +484,10 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
                     jobs.append(_Job(key, _settle_one, [key, str(dist_dir), plant, ctrl, settle_s - resettle_s,
                                                         offset_reading], 1e2, deps, prepare))
                     continue
-                # at equal length motion first: its amplifier switching costs a little more
-                cost = (resettle_s if forked else settle_s) + capture_s + (0.1 if kind == "motion" else 0.0)
+                # at equal length standstill first: its figure (8 maps) takes longer to draw than
+                # the motion one, and the figure of the kind that finishes last is drawn while
+                # the workers have nothing left to do
+                cost = (resettle_s if forked else settle_s) + capture_s + (0.1 if kind == "standstill" else 0.0)
                 jobs.append(_Job(key, _run_one, [key, str(dist_dir), plant, ctrl, settle_s, capture_s,
                                                  None if csv_dir is None else str(csv_dir), corners,
                                                  offset_reading, None],
