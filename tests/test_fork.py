@@ -106,3 +106,18 @@ def test_the_experiments_fork_from_one_settling_per_position(dist_dir, dlpm_bin,
     # Exp. 2 switches its disturbance on 0.1 s before the recording instead of at rest
     a, b = forked["standstill_mode2_exp2"]["e_l2_nm"], rest["standstill_mode2_exp2"]["e_l2_nm"]
     assert a != b and abs(a - b) < 0.05 * b
+
+
+def test_a_sweep_task_forks_its_three_experiments_from_one_settling(dist_dir, dlpm_json):
+    from dlpm_cosim import experiments, sweep
+
+    choice = {m["mode"]: m for m in dlpm_json("coupling", "--modal-choice", "--half-range", "0.05", "--step", "0.005",
+                                               "--max-leak", str(experiments.MAX_LEAK))["modes"]}[2]
+    args = (str(dist_dir / "DLPMPlant.fmu"), str(dist_dir / "DLPMController.fmu"), "standstill", 2, choice, 3, 1.0,
+            0.3, 0.1)
+    forked, rest = sweep.run_task(*args, resettle_s=0.1), sweep.run_task(*args, resettle_s=0.0)
+    assert forked["status"] == rest["status"] == "ok", (forked, rest)
+    assert forked["exp1_nm"] == rest["exp1_nm"]  # the uninterrupted run, bit for bit
+    for k in ("exp2_nm", "exp3_nm"):
+        assert forked[k] != rest[k] and abs(forked[k] - rest[k]) < 0.05 * rest[k], k
+    assert {"dist_amp", "ff_oa", "commutation", "modal_damping"} <= master.tunables(dist_dir / "DLPMController.fmu")

@@ -410,6 +410,12 @@ def _restore_state(unit, data):
         unit.fmu.freeFMUstate(st)
 
 
+def tunables(fmu):
+    """The names of the tunable parameters of the FMU at `fmu` (what `run(start=...)` may change)."""
+    return {v.name for v in read_model_description(str(fmu)).modelVariables
+            if v.causality == "parameter" and v.variability == "tunable"}
+
+
 def _tuned(name, variables, base, wanted):
     """The parameters of `wanted` whose values differ from `base` (the snapshot's), after
     checking that each is a tunable parameter of `variables` (only those may change after

@@ -28,7 +28,7 @@ def parser(prog="python -m dlpm_cosim.reproduce"):
                     help="also Exp. 4 (beyond the paper): the disturbance damped by modal feedback, no feedforward")
     ap.add_argument("--learn-trials", type=int, default=1,
                     help="trials of the learned feedforward (ILC) for the motion runs; 0: the paper's controller")
-    ap.add_argument("--no-traces", action="store_true", help="write no out/traces/ (245 MB)")
+    ap.add_argument("--no-traces", action="store_true", help="write no out/traces/ (24 runs, 365 MB)")
     ap.add_argument("--no-offset-reading", action="store_true",
                     help="leave the plant's offset reading unconnected: the controller commutates at its estimate "
                          "in the metrology frame")

@@ -74,20 +74,33 @@ def task_key(scale, seed, kind, mode):
     return (repr(float(scale)), str(int(seed)), str(kind), str(int(mode)))
 
 
-def run_task(plant_fmu, controller_fmu, kind, mode, choice, seed, scale, settle_s, capture_s):
+def run_task(plant_fmu, controller_fmu, kind, mode, choice, seed, scale, settle_s, capture_s,
+             resettle_s=experiments.RESETTLE_S):
     """One task, in a worker: Exp. 1-3 of (kind, mode) at `seed` and realism scale `scale`.
-    Returns its row (a dict of COLUMNS). A pure function of its arguments."""
+    Returns its row (a dict of COLUMNS). A pure function of its arguments. As in `reproduce`, the
+    three share the first `settle_s - resettle_s` of their settling (Exp. 1's settings, one FMU
+    state) and settle `resettle_s` with their own, when the controller's `dist_amp` and `ff_oa`
+    are tunable (0 < resettle_s < settle_s; else each from rest)."""
     import socket
 
     t0 = time.perf_counter()
     row = dict(seed=int(seed), scale=float(scale), kind=kind, mode=int(mode), status="ok", error=None)
     e, rms, peak = {}, [], []
     try:
+        start = None
+        if 0.0 < resettle_s < settle_s and {"dist_amp", "ff_oa"} <= master.tunables(controller_fmu):
+            plant, ctrl = experiments.scenario(kind, choice, "exp1", True, settle_s, capture_s, seed=int(seed))
+            plant["realism_scale"] = float(scale)
+            r = master.run(None, settle_s - resettle_s, plant_params=plant, controller_params=ctrl,
+                           plant=plant_fmu, controller=controller_fmu, save_state=True)
+            if r.error is not None:
+                raise r.error
+            start = r.snapshot
         for exp in ("exp1", "exp2", "exp3"):
             plant, ctrl = experiments.scenario(kind, choice, exp, True, settle_s, capture_s, seed=int(seed))
             plant["realism_scale"] = float(scale)
             r = master.run(None, settle_s + capture_s, plant_params=plant, controller_params=ctrl,
-                           plant=plant_fmu, controller=controller_fmu)
+                           plant=plant_fmu, controller=controller_fmu, start=start)
             if r.error is not None:
                 raise r.error
             m = experiments.capture_metrics(r, settle_s)
@@ -285,7 +298,7 @@ def _hms(s):
 
 def run_sweep(out_dir, dlpm_bin, dist_dir=None, controller=None, plant=None, seeds=16, first_seed=1,
               scales=(1.0,), kinds=("standstill",), modes=(1, 2), scheduler=None, workers=None,
-              settle_s=2.5, capture_s=6.0, client=None, progress=None):
+              settle_s=2.5, capture_s=6.0, client=None, progress=None, resettle_s=experiments.RESETTLE_S):
     """Runs the tasks of the sweep that DIR/results.csv does not hold yet and writes the
     summary and the figure (of every row of the file). `scheduler`: a Dask scheduler's address;
     else `client` (a distributed.Client), else a LocalCluster of `workers` processes (default
@@ -310,7 +323,8 @@ def run_sweep(out_dir, dlpm_bin, dist_dir=None, controller=None, plant=None, see
     if any(not (math.isfinite(s) and s >= 0) for s in scales):
         raise ValueError(f"--scales: expected finite values >= 0, got {list(scales)}")
     # the settings a row depends on besides its key: a resume must not mix two of them
-    settings = {"settle_s": settle_s, "capture_s": capture_s, "plant": plant_fmu, "controller": ctrl_fmu}
+    settings = {"settle_s": settle_s, "capture_s": capture_s, "resettle_s": resettle_s, "plant": plant_fmu,
+                "controller": ctrl_fmu}
     # and the modal choice (position and disturbance amplifier per mode; 20 s of CPU in `dlpm`),
     # kept with them: a resume uses the same, whatever `dlpm` has become
     sf = out / "sweep.json"
@@ -354,7 +368,7 @@ def run_sweep(out_dir, dlpm_bin, dist_dir=None, controller=None, plant=None, see
             futures = {}
             for t in todo:
                 scale, seed, kind, m = t
-                args = (plant_fmu, ctrl_fmu, kind, m, choices[m], seed, scale, settle_s, capture_s)
+                args = (plant_fmu, ctrl_fmu, kind, m, choices[m], seed, scale, settle_s, capture_s, resettle_s)
                 key = f"sweep-{kind}-mode{m}-scale{scale:g}-seed{seed}-{tokenize(*args)}"
                 futures[client.submit(run_task, *args, key=key, retries=RETRIES, pure=True)] = t
             t0 = time.perf_counter()
@@ -414,6 +428,9 @@ def parser(prog="python -m dlpm_cosim.sweep"):
     ap.add_argument("--out", default="out/sweep", help="output folder (default out/sweep)")
     ap.add_argument("--settle", type=float, default=2.5, help="seconds each run settles (default 2.5)")
     ap.add_argument("--capture", type=float, default=6.0, help="seconds recorded per run (default 6)")
+    ap.add_argument("--resettle", type=float, default=experiments.RESETTLE_S,
+                    help="Exp. 1-3 of a task share their first SETTLE - RESETTLE s (one FMU state), then each "
+                         "settles RESETTLE s with its own (default %(default)g; 0: each from rest)")
     ap.add_argument("--require", action="append", default=[],
                     help="COLUMN OP NUMBER every row must meet, e.g. reduction_pct>=85 (repeatable)")
     # given by `cargo xtask sweep`
@@ -445,7 +462,7 @@ def main(argv=None, prog=None):
         rows, lost = run_sweep(a.out, dlpm_bin, dist_dir=a.dist, controller=a.controller, seeds=a.seeds,
                                first_seed=a.first_seed, scales=words(a.scales, "scales", float), kinds=kinds,
                                modes=words(a.modes, "modes", int), scheduler=a.scheduler, workers=a.workers,
-                               settle_s=a.settle, capture_s=a.capture)
+                               settle_s=a.settle, capture_s=a.capture, resettle_s=a.resettle)
     except (ValueError, FileNotFoundError) as e:
         print(f"sweep: error: {e}", file=sys.stderr)
         return 2

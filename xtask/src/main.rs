@@ -843,6 +843,11 @@ const SETTLE: Opt = valued(
     "S",
     "seconds each run settles before its recording (default 2.5)",
 );
+const RESETTLE: Opt = valued(
+    "--resettle",
+    "S",
+    "the runs at one position share their first SETTLE - S seconds (one FMU state, Exp. 1's settings), then each settles S with its own (default 0.5; 0: each from rest)",
+);
 const CAPTURE: Opt = valued(
     "--capture",
     "S",
@@ -860,11 +865,7 @@ const REPRODUCE_OPTS: &[Opt] = &[
     ),
     SETTLE,
     CAPTURE,
-    valued(
-        "--resettle",
-        "S",
-        "the runs at one position share their first SETTLE - S seconds (one FMU state, Exp. 1's settings), then each settles S with its own (default 0.5; 0: each from rest)",
-    ),
+    RESETTLE,
     flag(
         "--nominal",
         "realism off: the plant is exactly the controller's model",
@@ -884,7 +885,7 @@ const REPRODUCE_OPTS: &[Opt] = &[
     ),
     flag(
         "--no-traces",
-        "no out/traces/ (16 runs, 245 MB): the tables and figures only",
+        "no out/traces/ (24 runs, 365 MB): the tables and figures only",
     ),
     flag(
         "--shared-scale",
@@ -948,6 +949,7 @@ const SWEEP_OPTS: &[Opt] = &[
     ),
     SETTLE,
     CAPTURE,
+    RESETTLE,
     valued(
         "--require",
         "EXPR",

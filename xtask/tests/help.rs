@@ -47,11 +47,12 @@ fn reproduce_help_lists_the_users_options_only_and_exits_0_without_building() {
         .lines()
         .filter_map(|l| l.trim_start().strip_prefix("--"))
         .collect();
-    assert_eq!(options.len(), 11, "{out}");
+    assert_eq!(options.len(), 12, "{out}");
     for name in [
         "learn-trials N",
         "settle S",
         "capture S",
+        "resettle S",
         "nominal",
         "only",
         "beyond",
