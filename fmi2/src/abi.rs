@@ -16,7 +16,7 @@
 use crate::instance::{c_str, panic_message, Instance, Registry, StateNames};
 use crate::state_machine::{Func, State};
 use crate::types::*;
-use crate::variables::{SetPhase, Table, Value, Var, VarType, View};
+use crate::variables::{SetPhase, Table, Value, VarType, View};
 use crate::Slave;
 use std::ffi::CString;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -443,37 +443,19 @@ unsafe fn set_values<S: Slave, T: Copy>(
         // checking all, in the order a refusal names the first bad one.
         for k in 0..nvr {
             let r = *vr.add(k);
-            let c = match inst.table.checks.get(r as usize).copied() {
-                Some(c) if c.vtype == vtype => c,
+            match inst.table.checks.get(r as usize) {
+                Some(c) if c.vtype == vtype => {}
                 _ => return inst.fail(func, unknown_or_other_type(&inst.table, r, k, vtype)),
-            };
-            let refusal = |inst: &Instance<S>, f: &dyn Fn(&Var) -> Result<(), String>| {
-                inst.table.var(r).map_or_else(
-                    || "internal: no variable".to_string(),
-                    |v| {
-                        f(v).err()
-                            .unwrap_or_else(|| "internal: checks disagree".to_string())
-                    },
-                )
-            };
-            if !c.settable_in(phase) {
-                let e = refusal(inst, &|v| v.check_settable(phase, inst.state.name()));
+            }
+            let r = r as usize;
+            if let Err(e) = inst.table.check_settable(r, phase, inst.state.name()) {
                 return inst.fail(func, e);
             }
             let x = match convert(*value.add(k)) {
                 Ok(x) => x,
-                Err(e) => {
-                    let name = inst.table.var(r).map_or("", |v| v.name.as_str());
-                    return inst.fail(func, format!("`{name}`: {e}"));
-                }
+                Err(e) => return inst.fail(func, format!("`{}`: {e}", inst.table.vars[r].name)),
             };
-            let in_range = match x {
-                Value::Real(x) => c.in_range(x),
-                Value::Integer(i) => c.in_range(f64::from(i)),
-                _ => true,
-            };
-            if !in_range {
-                let e = refusal(inst, &|v| v.check_range(&x));
+            if let Err(e) = inst.table.check_range(r, &x) {
                 return inst.fail(func, e);
             }
         }

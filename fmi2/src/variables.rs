@@ -598,6 +598,38 @@ pub struct Table {
 
 impl Table {
     /// The array that variable `vr` is an element of.
+    /// May variable `vr` be set in `phase`? Decided on its packed [`Checks`]; the refusal
+    /// (worded by the variable, naming the ABI's `state`) is built only when it is one. Both
+    /// ABIs' sets call this, then [`Self::check_range`].
+    #[inline]
+    pub fn check_settable(&self, vr: usize, phase: SetPhase, state: &str) -> Result<(), String> {
+        if self.checks[vr].settable_in(phase) {
+            return Ok(());
+        }
+        Err(self.vars[vr]
+            .check_settable(phase, state)
+            .err()
+            .unwrap_or_else(|| "internal: the packed checks disagree".to_string()))
+    }
+
+    /// Is `x` within variable `vr`'s declared range? As [`Self::check_settable`].
+    #[inline]
+    pub fn check_range(&self, vr: usize, x: &Value) -> Result<(), String> {
+        let c = &self.checks[vr];
+        let inside = match *x {
+            Value::Real(x) => c.in_range(x),
+            Value::Integer(i) => c.in_range(f64::from(i)),
+            _ => true,
+        };
+        if inside {
+            return Ok(());
+        }
+        Err(self.vars[vr]
+            .check_range(x)
+            .err()
+            .unwrap_or_else(|| "internal: the packed checks disagree".to_string()))
+    }
+
     pub fn array_of(&self, vr: usize) -> Option<&Array> {
         self.array_of
             .get(vr)

@@ -604,7 +604,8 @@ unsafe fn set_values<S: Slave, T: Copy>(
             State::InitializationMode => SetPhase::Initialization,
             _ => SetPhase::Stepping,
         };
-        let mut checked = Vec::with_capacity(n_values);
+        // Two passes over the arguments, as fmi2's sets: all checked (the first bad one named),
+        // then all written, without a buffer.
         let mut at = 0;
         for k in 0..nvr {
             let (first, len) = match span(inst, vtype, *vr.add(k), k) {
@@ -615,24 +616,34 @@ unsafe fn set_values<S: Slave, T: Copy>(
                 Err(e) => return fail(inst, func, e),
             };
             for vrn in first..first + len {
-                let v = &inst.table.vars[vrn];
-                if let Err(e) = v.check_settable(phase, inst.state.name()) {
+                if let Err(e) = inst.table.check_settable(vrn, phase, inst.state.name()) {
                     return fail(inst, func, e);
                 }
                 let x = match convert(*values.add(at)) {
                     Ok(x) => x,
-                    Err(e) => return fail(inst, func, format!("`{}`: {e}", v.name)),
+                    Err(e) => {
+                        return fail(inst, func, format!("`{}`: {e}", inst.table.vars[vrn].name))
+                    }
                 };
-                if let Err(e) = v.check_range(&x) {
+                if let Err(e) = inst.table.check_range(vrn, &x) {
                     return fail(inst, func, e);
                 }
-                checked.push((v.slot, v.causality, x));
                 at += 1;
             }
         }
         let initializing = inst.state == State::InitializationMode;
-        for (slot, causality, x) in checked {
-            inst.write_value(slot, causality, x, initializing);
+        let mut at = 0;
+        for k in 0..nvr {
+            let Ok(Span::Vars { first, len }) = span(inst, vtype, *vr.add(k), k) else {
+                continue; // refused above
+            };
+            for vrn in first..first + len {
+                let c = inst.table.checks[vrn];
+                if let Ok(x) = convert(*values.add(at)) {
+                    inst.write_value(c.slot as usize, c.causality, x, initializing);
+                }
+                at += 1;
+            }
         }
         fmi3Status::fmi3OK
     })
