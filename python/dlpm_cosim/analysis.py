@@ -78,7 +78,12 @@ def static_deformation(z, x, y):
     """RMS over the 25 beams of the time-averaged deformation (mean and plane removed, NOT
     band-passed): the quasi-static bending that eq. (14)'s 100-1500 Hz band leaves out, e.g. the
     levitation currents' bending under rigid-body commutation at standstill."""
-    return float(np.sqrt(np.mean(np.mean(remove_mean_and_plane(z, x, y), axis=0) ** 2)))
+    return static_deformation_of(remove_mean_and_plane(z, x, y))
+
+
+def static_deformation_of(residual):
+    """`static_deformation` of signals whose mean and plane `remove_mean_and_plane` removed."""
+    return float(np.sqrt(np.mean(np.mean(residual, axis=0) ** 2)))
 
 
 def worst_case_map(z, x, y, fs):

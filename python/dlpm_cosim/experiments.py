@@ -233,10 +233,12 @@ def capture_metrics(r, settle_s, corners=None):
     n0 = int(round((settle_s - r.t[0]) / TS))  # a run from a snapshot starts at its time
     out = {}
     z = r["zaux"][n0:]
-    d = analysis.deformation(z, AUX_X, AUX_Y, FS)  # once: 0.23 s of CPU per run
+    # the mean and plane removed once for both (`analysis.deformation` band-passes the residual)
+    residual = analysis.remove_mean_and_plane(z, AUX_X, AUX_Y)
+    d = analysis.band_pass(residual, FS)
     out["e_l2_nm"] = analysis.e_l2_of(d) * 1e9
     out["worst_map_nm"] = (analysis.worst_case_map_of(d) * 1e9).tolist()
-    out["static_nm"] = analysis.static_deformation(z, AUX_X, AUX_Y) * 1e9
+    out["static_nm"] = analysis.static_deformation_of(residual) * 1e9
     if "qhat" not in r.data or "r" not in r.data:  # a controller of your own may not output them
         return out
     err = r["qhat"][n0:] - r["r"][n0:]
