@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{cdc495c3-fee3-13b3-463d-0c9d1bf26913}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMController" guid="{2e96ee9c-126c-00cf-b214-c0ac89e5e955}" description="Double layer planar motor controller: estimation, 4th-order trajectory, PID feedback, feedforward, rigid-body or overactuated commutation with coil switching and a disturbance generator (Ts = 100 us)" author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -538,7 +538,7 @@
     <ScalarVariable name="dist_amp" valueReference="119" description="Disturbance current amplitude (tunable: a change between steps acts from the next sample on)" causality="parameter" variability="tunable" initial="exact">
       <Real declaredType="Current [0, 10]" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="dist_freq" valueReference="120" description="Disturbance current frequency" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="dist_freq" valueReference="120" description="Disturbance current frequency (tunable)" causality="parameter" variability="tunable" initial="exact">
       <Real declaredType="Frequency [0, 5000]" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="dist_coil" valueReference="121" description="Amplifier carrying the disturbance, taken out of the commutation (0: none)" causality="parameter" variability="fixed" initial="exact">

@@ -121,3 +121,23 @@ def test_a_sweep_task_forks_its_three_experiments_from_one_settling(dist_dir, dl
     for k in ("exp2_nm", "exp3_nm"):
         assert forked[k] != rest[k] and abs(forked[k] - rest[k]) < 0.05 * rest[k], k
     assert {"dist_amp", "ff_oa", "commutation", "modal_damping"} <= master.tunables(dist_dir / "DLPMController.fmu")
+
+
+def test_the_stepped_sine_forks_from_the_levitated_plate(dist_dir, dlpm_json):
+    from dlpm_cosim import experiments
+
+    choice = {m["mode"]: m for m in dlpm_json("coupling", "--modal-choice", "--half-range", "0.05", "--step", "0.005",
+                                               "--max-leak", str(experiments.MAX_LEAK))["modes"]}[2]
+    plant, ctrl = experiments.scenario("standstill", choice, "exp1", True, 2.5, 6.0)
+    settled = master.run(dist_dir, 0.5, plant_params=plant, controller_params=ctrl, save_state=True)
+    assert settled.error is None
+    steps = (-0.02, -0.01, 0.0, 0.01)
+    forked = experiments.identify_resonance(dist_dir, choice, True, steps=steps, start=settled.snapshot)
+    rest = experiments.identify_resonance(dist_dir, choice, True, steps=steps)
+    # 7 time constants of mode 2 (546.5 Hz in the model): 0.20 s per point instead of 0.5 s
+    assert experiments.ident_settle_s(choice["frequency_hz"]) == pytest.approx(0.204, abs=1e-3)
+    assert len(forked["points"]) == len(rest["points"]) >= 4
+    assert (forked["start_s"], rest["start_s"]) == (pytest.approx(0.5), 0.0)
+    assert (forked["settle_s"], rest["settle_s"]) == (pytest.approx(0.204, abs=1e-3), experiments.IDENT_SETTLE_S)
+    assert forked["frequency_hz"] == pytest.approx(rest["frequency_hz"], rel=2e-4)
+    assert 0.97 * choice["frequency_hz"] < forked["frequency_hz"] < 0.995 * choice["frequency_hz"]

@@ -284,7 +284,7 @@ def test_controller_refuses_bad_readings_types_outputs_fixed_parameters_and_huge
                 c,
                 wrong_types=[("y[1]", "Integer", 1), ("commutation", "Real", 1.5), ("dist_coil", "Boolean", 1),
                              ("ff_oa", "Real", 0.5), ("bandwidth", "String", "9.5"), ("config", "Real", 1.0)],
-                fixed=[("nf_ctrl", 2), ("dist_freq", 226.5),
+                fixed=[("nf_ctrl", 2),
                        ("dist_coil", 11), ("bandwidth", 12.0), ("x_ref", 0.01), ("y_ref", 0.01),
                        ("z_ref", 0.0079), ("traj_dx", 0.1), ("v_max", 0.04), ("a_max", 0.5), ("j_max", 50.0),
                        ("s_max", 5000.0), ("t_move", 0.5), ("config", "other.json")],

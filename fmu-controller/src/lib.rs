@@ -258,7 +258,7 @@ fn config(v: &Vars, view: &View, ctx: &Context) -> Result<ControllerConfig, Mode
     Ok(c)
 }
 
-/// The tunable parameters (`commutation`, `ff_oa`, `dist_amp`, `modal_damping`): what a master
+/// The tunable parameters (`commutation`, `ff_oa`, `dist_amp`, `dist_freq`, `modal_damping`): what a master
 /// may change between steps, e.g. to run several experiments on from one settled FMU state
 /// (`fmi2SetFMUstate`, then the experiment's settings) instead of settling each from rest. A
 /// change rebuilds the controller from all parameters and carries its evolving state
@@ -269,6 +269,7 @@ struct Tuned {
     commutation: i32,
     ff_oa: bool,
     dist_amp: f64,
+    dist_freq: f64,
     modal_damping: f64,
 }
 
@@ -278,6 +279,7 @@ impl Tuned {
             commutation: view.integer(v.commutation),
             ff_oa: view.boolean(v.ff_oa),
             dist_amp: view.real(v.dist_amp),
+            dist_freq: view.real(v.dist_freq),
             modal_damping: view.real(v.modal_damping),
         }
     }
@@ -450,7 +452,7 @@ impl Slave for Controller {
             ),
             dist_freq: t.real(
                 "dist_freq",
-                Decl::parameter("Disturbance current frequency")
+                Decl::tunable("Disturbance current frequency (tunable)")
                     .unit("Hz")
                     .range(0.0, 5000.0),
                 0.0,

@@ -127,32 +127,50 @@ def scenario(kind, choice, exp, realism, settle_s, capture_s, seed=1, motion_sta
 # at ζ = 0.01, so driving at the model's frequency would be off resonance): the Exp. 2 setup at
 # the mode's position, the disturbance amplifier driven at each frequency in turn, the response
 # read on the 25 auxiliary beams. The frequencies relative to the model's, and per point the
-# settling (the mode's transient from rest decays as exp(-ζ ω t): 70 ms at 226.5 Hz, so 0.5 s
-# leaves 0.1 %) and the recording (whole periods of it are demodulated).
+# settling (the mode's transient decays as exp(-ζ ω t): 70 ms at 226.5 Hz, so 0.5 s from rest
+# leaves 0.1 %; from a levitated plate, IDENT_SETTLE_TAUS time constants of the mode's own) and
+# the recording (whole periods of it are demodulated).
 IDENT_STEPS = (-0.03, -0.02, -0.01, 0.0, 0.01)
 IDENT_SETTLE_S = 0.5
+IDENT_SETTLE_TAUS = 7.0
 IDENT_CAPTURE_S = 0.3
+# The plate's modal damping ratio (docs/design.md §3.4): the time constant 1/(ζ ω) of a mode's
+# transient, which the stepped sine waits out.
+PLATE_ZETA = 0.01
 
 
-def identify_resonance(dist_dir, choice, realism, seed=1, steps=IDENT_STEPS, settle_s=IDENT_SETTLE_S,
-                       capture_s=IDENT_CAPTURE_S, progress=None, offset_reading=True):
+def ident_settle_s(f_hz):
+    """IDENT_SETTLE_TAUS time constants of a mode at `f_hz` (s): 0.50 s at 222 Hz, 0.11 s at 1 kHz."""
+    return IDENT_SETTLE_TAUS / (2.0 * math.pi * PLATE_ZETA * f_hz)
+
+
+def identify_resonance(dist_dir, choice, realism, seed=1, steps=IDENT_STEPS, settle_s=None,
+                       capture_s=IDENT_CAPTURE_S, progress=None, offset_reading=True, start=None):
     """The plant's resonance of the mode of `choice` (`modal_choice`), measured through the FMUs
     by a stepped sine (IDENT_STEPS) and fitted with one mode (`analysis.fit_resonance`); when the
     fit lands outside the frequencies tried, three more at f_n (1 - ζ, 1, 1 + ζ) and a second fit
-    with all. Returns {"frequency_hz", "damping_ratio", "rms_misfit", "points": [[f, |h| (m/A)],
-    ...]} or raises RuntimeError naming the run that failed."""
+    with all. `start`: a snapshot of the plate levitated at the mode's position with this seed
+    (`run_all`'s common settling, Exp. 1's settings); each point then goes on from it with the
+    disturbance on (`dist_amp`, `dist_freq` tunable) and settles `settle_s`, by default
+    `ident_settle_s` of the model's frequency; without, each point starts from rest and settles
+    IDENT_SETTLE_S (the lift-off as well). Returns {"frequency_hz", "damping_ratio",
+    "rms_misfit", "points": [[f, |h| (m/A)], ...], "start_s", "settle_s"} or raises RuntimeError
+    naming the run that failed."""
     f0 = choice["frequency_hz"]
     amp = choice["amplifier"]
     freqs, resp = [], []
+    if settle_s is None:
+        settle_s = IDENT_SETTLE_S if start is None else ident_settle_s(f0)
+    t0 = 0.0 if start is None else start.t
 
     def measure(f):
         plant, ctrl = scenario("standstill", dict(choice, frequency_hz=f), "exp2", realism, settle_s, capture_s,
                                seed=seed)
-        r = master.run(dist_dir, settle_s + capture_s, plant_params=plant, controller_params=ctrl,
-                       offset_reading=offset_reading)
+        r = master.run(dist_dir, t0 + settle_s + capture_s, plant_params=plant, controller_params=ctrl,
+                       offset_reading=offset_reading, start=start)
         if r.error is not None:
             raise RuntimeError(f"stepped sine at {f:.3f} Hz: {r.error}")
-        n0 = int(round(settle_s / TS))
+        n0 = int(round(settle_s / TS))  # from the run's first row (the snapshot's, with `start`)
         freqs.append(f)
         resp.append(analysis.frequency_response(r["zaux"][n0:], AUX_X, AUX_Y, r["i"][n0:, amp - 1], r.t[n0:], f))
         if progress:
@@ -166,16 +184,19 @@ def identify_resonance(dist_dir, choice, realism, seed=1, steps=IDENT_STEPS, set
             measure(fit["frequency_hz"] * (1.0 + s * fit["damping_ratio"]))
         fit = analysis.fit_resonance(freqs, resp)
     fit["points"] = [[f, float(np.linalg.norm(h))] for f, h in zip(freqs, resp)]
+    # where each point started (the snapshot's time, or 0 from rest) and how long it settled, s
+    fit.update(start_s=t0, settle_s=settle_s)
     return fit
 
 
 def _identify_one(job):
-    (key, dist_dir, choice, realism, seed, offset_reading) = job
+    (key, dist_dir, choice, realism, seed, offset_reading, start) = job
     cpu0 = time.process_time()
     t0 = time.perf_counter()
     res = {"key": key, "error": None}
     try:
-        res.update(identify_resonance(dist_dir, choice, realism, seed=seed, offset_reading=offset_reading))
+        res.update(identify_resonance(dist_dir, choice, realism, seed=seed, offset_reading=offset_reading,
+                                      start=start))
     except RuntimeError as e:
         res["error"] = str(e)
     res.update(wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - cpu0)
@@ -373,10 +394,11 @@ def trial_labels(n):
 
 # Forking (`run_all`): the runs at one position share their first `settle_s - RESETTLE_S` of
 # settling (Exp. 1's settings from rest, one job), then each goes on from that FMU state with its
-# own settings (the controller's tunable dist_amp, ff_oa, commutation, modal_damping) for
-# RESETTLE_S before its recording. 0.5 s is 6.9 time constants of the slowest driven mode's
+# own settings (the controller's tunable dist_amp, dist_freq, ff_oa, commutation, modal_damping)
+# for RESETTLE_S before its recording. 0.5 s is 6.9 time constants of the slowest driven mode's
 # switch-on transient (mode 1, 222 Hz at ζ = 0.01: 72 ms), which leaves 1e-3 of it at the
-# recording's start and ~1e-5 of e_l2.
+# recording's start and ~1e-5 of e_l2. The stepped sine's points go on from the standstill
+# settling too, each for `ident_settle_s` of its mode (`identify_resonance`).
 RESETTLE_S = 0.5
 
 
@@ -419,12 +441,20 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
     jobs = []
     learn_dir = out_dir / "learned"
     driven = [e for e in exps if e in DRIVEN_EXPS]
+    fork = 0.0 < resettle_s < settle_s
     for m in sorted({m for kind in kinds for m in (MODES[kind] if modes is None else modes)}):
         if identify and driven:
-            # before the driven runs of this mode, which wait for it (the cost orders the queue)
-            jobs.append(_Job(f"ident_mode{m}", _identify_one, (f"ident_mode{m}", str(dist_dir), choices[m], realism, 1, offset_reading),
-                             5e2))
-    fork = 0.0 < resettle_s < settle_s
+            # before the driven runs of this mode, which wait for it (the cost orders the queue);
+            # forking, from the levitated plate of the mode's standstill settling
+            settled = f"settle_standstill_mode{m}"
+            forked = fork and "standstill" in kinds and m in (MODES["standstill"] if modes is None else modes)
+
+            def from_settled(arg, done, settled=settled):
+                if done[settled]["error"] is None:
+                    arg[-1] = done[settled]["snapshot"]
+            jobs.append(_Job(f"ident_mode{m}", _identify_one,
+                             [f"ident_mode{m}", str(dist_dir), choices[m], realism, 1, offset_reading, None], 5e2,
+                             (settled,) if forked else (), from_settled if forked else None))
     n_forked = 0
     for kind in kinds:
         for m in (MODES[kind] if modes is None else modes):
@@ -437,9 +467,9 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
                 plant, ctrl = scenario(kind, choices[m], exp, realism, settle_s, capture_s)
                 key = settle_key if base else f"{kind}_mode{m}_{exp}"
                 deps, steps = [], []
-                if identify and driven:
+                if identify and driven and not base:
                     # every run of the position at the resonance (with dist_amp 0 it changes
-                    # nothing), so that they share the fixed parameters of the common settling
+                    # nothing; a forked run sets the tunable dist_freq)
                     deps.append(f"ident_mode{m}")
 
                     def at_resonance(arg, done, ident=deps[-1]):
