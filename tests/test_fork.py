@@ -141,3 +141,18 @@ def test_the_stepped_sine_forks_from_the_levitated_plate(dist_dir, dlpm_json):
     assert (forked["settle_s"], rest["settle_s"]) == (pytest.approx(0.204, abs=1e-3), experiments.IDENT_SETTLE_S)
     assert forked["frequency_hz"] == pytest.approx(rest["frequency_hz"], rel=2e-4)
     assert 0.97 * choice["frequency_hz"] < forked["frequency_hz"] < 0.995 * choice["frequency_hz"]
+
+
+def test_the_fork_example_runs_the_three_experiments_through_plain_fmi_calls(dist_dir, repo_root):
+    import re
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, str(repo_root / "examples" / "fork_experiments.py"), "--dist", str(dist_dir),
+                          "--settle", "0.5", "--resettle", "0.3", "--record", "0.2"],
+                         capture_output=True, text=True, timeout=300)
+    print(out.stdout, out.stderr)
+    assert out.returncode == 0
+    e = {int(k): float(v) for k, v in re.findall(r"Exp\. (\d):.*e_l2 = (\S+) nm", out.stdout)}
+    assert set(e) == {1, 2, 3} and e[2] > 1000.0 and e[3] < 0.05 * e[2] and e[1] < 1.0, e
+    assert float(re.search(r"reduction \(15\): (\S+) %", out.stdout).group(1)) > 95.0
