@@ -6,11 +6,14 @@ a tuned parameter acts from the next sample; a fixed one cannot change."""
 import gzip
 import math
 import pickle
+import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
-from dlpm_cosim import master
+from dlpm_cosim import experiments, master, sweep
 
 PLANT = {"realism": True, "y0": -0.02}
 CTRL = {"y_ref": -0.02, "dist_freq": 222.1, "dist_coil": 11}
@@ -84,8 +87,6 @@ def test_tunables_the_controller_cannot_build_stop_the_step_naming_them(dist_dir
 
 
 def test_the_experiments_fork_from_one_settling_per_position(dist_dir, dlpm_bin, tmp_path):
-    from dlpm_cosim import experiments
-
     kw = dict(realism=True, settle_s=0.3, capture_s=0.1, workers=1, kinds=("standstill",), modes=(2,),
               exps=("exp1", "exp2", "rigid"), learn_trials=0, traces=False, identify=False,
               progress=lambda line: None)
@@ -109,8 +110,6 @@ def test_the_experiments_fork_from_one_settling_per_position(dist_dir, dlpm_bin,
 
 
 def test_a_sweep_task_forks_its_three_experiments_from_one_settling(dist_dir, dlpm_json):
-    from dlpm_cosim import experiments, sweep
-
     choice = {m["mode"]: m for m in dlpm_json("coupling", "--modal-choice", "--half-range", "0.05", "--step", "0.005",
                                                "--max-leak", str(experiments.MAX_LEAK))["modes"]}[2]
     args = (str(dist_dir / "DLPMPlant.fmu"), str(dist_dir / "DLPMController.fmu"), "standstill", 2, choice, 3, 1.0,
@@ -124,8 +123,6 @@ def test_a_sweep_task_forks_its_three_experiments_from_one_settling(dist_dir, dl
 
 
 def test_the_stepped_sine_forks_from_the_levitated_plate(dist_dir, dlpm_json):
-    from dlpm_cosim import experiments
-
     choice = {m["mode"]: m for m in dlpm_json("coupling", "--modal-choice", "--half-range", "0.05", "--step", "0.005",
                                                "--max-leak", str(experiments.MAX_LEAK))["modes"]}[2]
     plant, ctrl = experiments.scenario("standstill", choice, "exp1", True, 2.5, 6.0)
@@ -144,10 +141,6 @@ def test_the_stepped_sine_forks_from_the_levitated_plate(dist_dir, dlpm_json):
 
 
 def test_the_fork_example_runs_the_three_experiments_through_plain_fmi_calls(dist_dir, repo_root):
-    import re
-    import subprocess
-    import sys
-
     out = subprocess.run([sys.executable, str(repo_root / "examples" / "fork_experiments.py"), "--dist", str(dist_dir),
                           "--settle", "0.5", "--resettle", "0.3", "--record", "0.2"],
                          capture_output=True, text=True, timeout=300)

@@ -214,6 +214,15 @@ def _settle_one(job):
             "snapshot": r.snapshot, "cpu_s": time.process_time() - cpu0}
 
 
+def _from_snapshot(settle_key):
+    """A job's `prepare` step: its last argument, the run's start, becomes the snapshot of the
+    settling `settle_key` (when that settled; else the job runs from rest)."""
+    def prepare(arg, done):
+        if done[settle_key]["error"] is None:
+            arg[-1] = done[settle_key]["snapshot"]
+    return prepare
+
+
 def _run_one(job):
     (key, dist_dir, plant, ctrl, settle_s, capture_s, csv_dir, corners, offset_reading, start) = job
     csv = pathlib.Path(csv_dir) / f"{key}.csv.gz" if csv_dir else None
@@ -448,13 +457,9 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
             # forking, from the levitated plate of the mode's standstill settling
             settled = f"settle_standstill_mode{m}"
             forked = fork and "standstill" in kinds and m in (MODES["standstill"] if modes is None else modes)
-
-            def from_settled(arg, done, settled=settled):
-                if done[settled]["error"] is None:
-                    arg[-1] = done[settled]["snapshot"]
             jobs.append(_Job(f"ident_mode{m}", _identify_one,
                              [f"ident_mode{m}", str(dist_dir), choices[m], realism, 1, offset_reading, None], 5e2,
-                             (settled,) if forked else (), from_settled if forked else None))
+                             (settled,) if forked else (), _from_snapshot(settled) if forked else None))
     n_forked = 0
     for kind in kinds:
         for m in (MODES[kind] if modes is None else modes):
@@ -501,11 +506,7 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
                 forked = fork and not base and exp != "rigid" and learned_from(exp) == learned_from("exp1")
                 if forked:
                     deps.append(settle_key)
-
-                    def from_settled(arg, done, settle_key=settle_key):
-                        if done[settle_key]["error"] is None:
-                            arg[-1] = done[settle_key]["snapshot"]
-                    steps.append(from_settled)
+                    steps.append(_from_snapshot(settle_key))
                     n_forked += 1
 
                 def prepare(arg, done, steps=tuple(steps)):

@@ -410,10 +410,13 @@ def _restore_state(unit, data):
         unit.fmu.freeFMUstate(st)
 
 
+def _is_tunable(v):
+    return v.causality == "parameter" and v.variability == "tunable"
+
+
 def tunables(fmu):
     """The names of the tunable parameters of the FMU at `fmu` (what `run(start=...)` may change)."""
-    return {v.name for v in read_model_description(str(fmu)).modelVariables
-            if v.causality == "parameter" and v.variability == "tunable"}
+    return {v.name for v in read_model_description(str(fmu)).modelVariables if _is_tunable(v)}
 
 
 def _tuned(name, variables, base, wanted):
@@ -429,7 +432,7 @@ def _tuned(name, variables, base, wanted):
         v = variables.get(k)
         if v is None:
             raise KeyError(f"{name}: no parameter {k!r}")
-        if v.causality != "parameter" or v.variability != "tunable":
+        if not _is_tunable(v):
             raise ValueError(f"run(start=...): {name} parameter {k!r} is {v.variability}, not tunable: "
                              f"it cannot change after the snapshot (snapshot {base.get(k)!r}, asked {wanted[k]!r}); "
                              "run from the start instead")
