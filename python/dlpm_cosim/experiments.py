@@ -42,6 +42,7 @@ import multiprocessing
 import os
 import pathlib
 import subprocess
+import threading
 import time
 
 import numpy as np
@@ -384,13 +385,15 @@ def _schedule(pool, jobs, workers, on_result):
             done[j.key] = r
             on_result(j, r)
         # workers that exit by themselves run their atexit handlers, which free the kept FMU
-        # instances and delete the FMUs each extracted (a terminated worker would leave them)
+        # instances and delete the FMUs each extracted (a terminated worker would leave them);
+        # that takes a few tenths of a second, which the caller's tables and figures overlap:
+        # the joining thread is not a daemon, so the interpreter waits for it before it exits
         pool.close()
+        threading.Thread(target=pool.join, name="pool-join").start()
     except BaseException:
         pool.terminate()
-        raise
-    finally:
         pool.join()
+        raise
     return done
 
 
@@ -417,8 +420,9 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
             resettle_s=RESETTLE_S):
     """Runs every (kind, mode, experiment) in `workers` processes; prints a line per finished
     run or learning job (its wall and CPU time), counted apart, and the totals.
-    `on_kind_done(kind, choices, results)` runs in this process once every run of a kind is
-    done, while the pool goes on with the others. With `learn_trials` > 0 the motion runs use a
+    `on_kind_done(kind, choices, results)` runs in this process once every run of a kind but
+    its rigid-body baselines is done (what the kind's figure shows), while the pool goes on
+    with the others. With `learn_trials` > 0 the motion runs use a
     feedforward learned by `dlpm ilc` over that many trials (LEARNED_FROM); the learning jobs
     run first in the same pool and their results come back under the keys
     `learn_motion_mode{m}_{exp}`. `traces`: write each run's capture to out_dir/traces/.
@@ -518,14 +522,19 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
                                                         offset_reading], 1e2, deps, prepare))
                     continue
                 # at equal length standstill first: its figure (8 maps) takes longer to draw than
-                # the motion one, and the figure of the kind that finishes last is drawn while
-                # the workers have nothing left to do
+                # the motion one. The rigid-body baselines last, whatever their length: no figure
+                # shows them, so both figures are drawn while the workers run the baselines,
+                # not after the last run.
                 cost = (resettle_s if forked else settle_s) + capture_s + (0.1 if kind == "standstill" else 0.0)
+                if exp == "rigid":
+                    cost = 0.0
                 jobs.append(_Job(key, _run_one, [key, str(dist_dir), plant, ctrl, settle_s, capture_s,
                                                  None if csv_dir is None else str(csv_dir), corners,
                                                  offset_reading, None],
                                  cost, deps, prepare))
-    runs_of = {kind: {j.key for j in jobs if j.key.startswith(kind)} for kind in kinds}
+    # what each kind's figure shows: its runs but the rigid-body baselines
+    runs_of = {kind: {j.key for j in jobs if j.key.startswith(kind) and not j.key.endswith("_rigid")}
+               for kind in kinds}
     results = {}
     t0 = time.perf_counter()
     n = len(jobs)
