@@ -16,7 +16,8 @@
 //! - [`metrology`]: the interferometers and the pose estimation from them;
 //! - [`control`]: trajectory, feedback, commutation, learned feedforward, the controller's sample;
 //! - [`plant`] and [`closed_loop`]: where the pieces meet, the plant of the plant FMU and the
-//!   two in one process; [`config`] and [`rng`]: configuration files and seeded noise.
+//!   two in one process; [`config`] and [`rng`]: configuration files and seeded noise;
+//!   [`shared`]: read-only data shared by the instances in one process.
 //!
 //! Frames: stator/coil frame C (z up, top of the coil array at z = 0); plate frame T at the
 //! plate's centre of mass. Pose q_r = [x y z χ ψ ζ] (4): metres and (small) radians.
@@ -29,6 +30,7 @@ pub mod mechanics;
 pub mod metrology;
 pub mod plant;
 pub mod rng;
+pub mod shared;
 
 /// FMI unit names of the pose q_r = [x y z χ ψ ζ], eq. (4).
 pub const POSE_UNITS: [&str; 6] = ["m", "m", "m", "rad", "rad", "rad"];

@@ -21,9 +21,10 @@ use crate::em::coupling::{table_key_of, CouplingTables, MagnetErrors, TableSpec,
 use crate::em::force::DirectModel;
 use crate::geometry::{CoilArray, Layer, Pose};
 use crate::mechanics::plate::PlateModel;
+use crate::shared::Shared;
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex, Weak};
+use std::sync::Arc;
 
 /// Environment variable naming the directory where tables are cached when they are not
 /// shipped; unset, every part (FMUs, `dlpm`, `cargo xtask`) uses the same default, [`cache_dir`].
@@ -56,7 +57,7 @@ pub fn load_tables(
     threads: usize,
     log: &dyn Fn(&str),
 ) -> Result<Arc<CouplingTables>, String> {
-    static LIVE: Mutex<Vec<(u64, Weak<CouplingTables>)>> = Mutex::new(Vec::new());
+    static LIVE: Shared<CouplingTables> = Shared::new();
     let key = table_key_of(
         model.geometry(),
         model.quadrature(),
@@ -64,22 +65,9 @@ pub fn load_tables(
         spec,
         errors,
     )?;
-    let find = || -> Option<Arc<CouplingTables>> {
-        let live = LIVE.lock().unwrap_or_else(|e| e.into_inner());
-        live.iter()
-            .find(|(k, _)| *k == key)
-            .and_then(|(_, w)| w.upgrade())
-    };
-    if let Some(t) = find() {
-        return Ok(t);
-    }
-    let t = Arc::new(read_or_build(
-        shipped, key, model, plate, spec, errors, threads, log,
-    )?);
-    let mut live = LIVE.lock().unwrap_or_else(|e| e.into_inner());
-    live.retain(|(_, w)| w.strong_count() > 0);
-    live.push((key, Arc::downgrade(&t)));
-    Ok(t)
+    LIVE.get_or_try_build(key, || {
+        read_or_build(shipped, key, model, plate, spec, errors, threads, log)
+    })
 }
 
 #[allow(clippy::too_many_arguments)]

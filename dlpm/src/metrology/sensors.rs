@@ -14,11 +14,12 @@
 //!
 //! Units: m, rad. Pose q_r = [x y z χ ψ ζ] of frame T (centre of mass) in the metrology frame.
 
-use crate::mechanics::plate::{EdgeTable, MirrorFace, PlateModel, TopSurfaceTable};
+use crate::mechanics::plate::{MirrorFace, PlateModel, SurfaceTables};
 use crate::mechanics::rigid_body::rotation;
 use crate::rng::Rng;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// Number of main interferometers (3 x, 3 y, 3 z) and of auxiliary z beams.
 pub const N_LIFM: usize = 9;
@@ -97,9 +98,9 @@ pub struct Sensors {
     /// The 34 beams in reading order, each with the index of its mirror (0 = +x, 1 = +y,
     /// 2 = top).
     beams: Vec<(Beam, usize)>,
-    table: Option<TopSurfaceTable>,
-    /// Side-mirror tables (+x, +y) when `top_table_spacing_m` > 0.
-    edge_tables: Option<[EdgeTable; 2]>,
+    /// The top surface's and the side mirrors' (+x, +y) tables when `top_table_spacing_m` > 0
+    /// (shared with the other instances in the process that use the same plate).
+    tables: Option<Arc<SurfaceTables>>,
     buf: Vec<f64>,
 }
 
@@ -201,8 +202,8 @@ impl Sensors {
                 ));
             }
         }
-        let table = if layout.top_table_spacing_m > 0.0 {
-            Some(model.top_surface_table(layout.top_table_spacing_m)?)
+        let tables = if layout.top_table_spacing_m > 0.0 {
+            Some(model.surface_tables(layout.top_table_spacing_m)?)
         } else if layout.top_table_spacing_m == 0.0 {
             None
         } else {
@@ -211,17 +212,9 @@ impl Sensors {
                 layout.top_table_spacing_m
             ));
         };
-        let edge_tables = match &table {
-            Some(_) => Some([
-                model.edge_table(0, layout.top_table_spacing_m)?,
-                model.edge_table(1, layout.top_table_spacing_m)?,
-            ]),
-            None => None,
-        };
         Ok(Sensors {
             beams,
-            table,
-            edge_tables,
+            tables,
             x_mirror: side(MirrorFace::PlusX, "+x")?,
             y_mirror: side(MirrorFace::PlusY, "+y")?,
             top: Mirror {
@@ -298,10 +291,10 @@ impl Sensors {
                 beam_name(i), mirror.name, q_r, mirror.lo[0], mirror.hi[0], mirror.lo[1], mirror.hi[1]
             ));
         }
-        match (&self.table, &self.edge_tables, mirror.axis, model) {
-            (Some(t), _, 2, _) => t.eval(pb[0], pb[1], &mut self.buf),
-            (_, Some(e), a, _) if a < 2 => e[a].eval(pb, &mut self.buf),
-            (_, _, a, Some(m)) => m.mode_component(pb, a, &mut self.buf),
+        match (&self.tables, mirror.axis, model) {
+            (Some(t), 2, _) => t.top.eval(pb[0], pb[1], &mut self.buf),
+            (Some(t), a, _) if a < 2 => t.edges[a].eval(pb, &mut self.buf),
+            (_, a, Some(m)) => m.mode_component(pb, a, &mut self.buf),
             _ => {
                 return Err(
                     "sensors: mode shapes without a plate model need the surface tables (top_table_spacing_m > 0)"

@@ -16,16 +16,8 @@ const MAGIC: &[u8; 8] = b"DLPMCPL2";
 const PAIR_FORMAT_VERSION: u64 = 1;
 const PAIR_MAGIC: &[u8; 8] = b"DLPMPAR1";
 
-/// FNV-1a, 64 bit: the cache key and the payload checksum (not cryptographic; it detects
-/// truncation and corruption, and distinguishes configurations).
-pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
+/// The cache key and the payload checksum (FNV-1a, 64 bit).
+pub use crate::shared::fnv1a64;
 
 /// Hash of everything the pair lattices (stage 1) depend on: the geometry (magnet types,
 /// lattice, coils, stroke: it fixes the grid), the quadrature, the table spec, the format.

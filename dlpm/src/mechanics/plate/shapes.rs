@@ -3,7 +3,9 @@
 //! surface and side mirrors that the interferometers read fast.
 
 use super::*;
+use crate::shared::{fnv1a64, Shared};
 use faer::Mat;
+use std::sync::Arc;
 
 impl PlateModel {
     /// Displacement (x, y, z) of every flexible mode at a body point p (frame T), per unit modal
@@ -410,7 +412,41 @@ impl EdgeTable {
     }
 }
 
+/// What the interferometers read the plate's modes from: the top surface and the two side
+/// mirrors' edges, tabulated at one node spacing.
+#[derive(Clone, Debug)]
+pub struct SurfaceTables {
+    pub top: TopSurfaceTable,
+    /// +x (axis 0) and +y (axis 1) edges.
+    pub edges: [EdgeTable; 2],
+}
+
 impl PlateModel {
+    /// The [`SurfaceTables`] of this model with nodes at most `spacing_m` apart, shared with
+    /// every live user in this process of the same modes and spacing ([`crate::shared`]):
+    /// building them evaluates the modes at every node (≈ 10 ms), and each instance of the
+    /// plant and of the controller (and each retuning of one) needs them.
+    pub fn surface_tables(&self, spacing_m: f64) -> Result<Arc<SurfaceTables>, String> {
+        static LIVE: Shared<SurfaceTables> = Shared::new();
+        // keyed by what the tables are computed from: the spec (planform, mirrors) and the
+        // mode coefficients themselves
+        let spec = serde_json::to_string(&self.spec).map_err(|e| format!("plate spec: {e}"))?;
+        let mut bytes = spec.into_bytes();
+        bytes.extend_from_slice(&spacing_m.to_le_bytes());
+        for c in &self.coeffs {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+        LIVE.get_or_try_build(fnv1a64(&bytes), || {
+            Ok(SurfaceTables {
+                top: self.top_surface_table(spacing_m)?,
+                edges: [
+                    self.edge_table(0, spacing_m)?,
+                    self.edge_table(1, spacing_m)?,
+                ],
+            })
+        })
+    }
+
     /// Builds the [`EdgeTable`] of the +x (axis 0) or +y (axis 1) edge, nodes ≤ `spacing_m`.
     pub fn edge_table(&self, axis: usize, spacing_m: f64) -> Result<EdgeTable, String> {
         let (x0, x1, y0, y1) = self.planform_t_m();
