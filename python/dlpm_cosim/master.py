@@ -114,14 +114,33 @@ class FmuError(RuntimeError):
 
 # fmu path -> ((size, mtime_ns), folder): extracted once per process
 _EXTRACTED = {}
+# fmu path -> ((size, mtime_ns), ModelDescription): parsed once per process (a run after
+# another at a few ms apiece: fmpy reads it from the zip and checks it against the schema)
+_DESCRIBED = {}
 # the last run's units (kept loaded until the next run's are initialised; see the docstring)
 _WARM = []
 
 
-def _extracted(fmu_path):
+def _file_key(fmu_path):
     p = pathlib.Path(fmu_path).resolve()
     st = p.stat()
-    key = (st.st_size, st.st_mtime_ns)
+    return p, (st.st_size, st.st_mtime_ns)
+
+
+def model_description(fmu_path):
+    """fmpy's ModelDescription of `fmu_path`, read once per process and version of the file
+    (shared: read it, do not change it)."""
+    p, key = _file_key(fmu_path)
+    hit = _DESCRIBED.get(p)
+    if hit and hit[0] == key:
+        return hit[1]
+    md = read_model_description(str(p))
+    _DESCRIBED[p] = (key, md)
+    return md
+
+
+def _extracted(fmu_path):
+    p, key = _file_key(fmu_path)
     hit = _EXTRACTED.get(p)
     if hit and hit[0] == key and os.path.isdir(hit[1]):
         return hit[1]
@@ -151,7 +170,7 @@ class Unit:
     def __init__(self, fmu_path, name, echo=None, md=None):
         self.name = name
         self.dir = _extracted(fmu_path)
-        self.md = md or read_model_description(str(fmu_path))
+        self.md = md or model_description(fmu_path)
         self.var = {v.name: v for v in self.md.modelVariables}
         self.messages = []
         self.echo = echo
@@ -416,7 +435,7 @@ def _is_tunable(v):
 
 def tunables(fmu):
     """The names of the tunable parameters of the FMU at `fmu` (what `run(start=...)` may change)."""
-    return {v.name for v in read_model_description(str(fmu)).modelVariables if _is_tunable(v)}
+    return {v.name for v in model_description(fmu).modelVariables if _is_tunable(v)}
 
 
 def _tuned(name, variables, base, wanted):
@@ -542,7 +561,7 @@ def run(
     for which, p in paths.items():
         if not p.is_file():
             raise FileNotFoundError(f"{which}: no FMU at {p} (`cargo xtask dist` writes dist/; or pass {which}=PATH)")
-    mds = {which: read_model_description(str(p)) for which, p in paths.items()}
+    mds = {which: model_description(p) for which, p in paths.items()}
     vars_ = {which: {v.name: v for v in md.modelVariables} for which, md in mds.items()}
     for which in paths:
         check_contract(which, vars_[which], paths[which])
