@@ -10,8 +10,10 @@
 //! parses back to is the nearest 9-digit decimal except within ~1e-7 of a unit of the 9th digit
 //! from a tie.
 //!
-//! Speed: about 20 ns per value against about 150 ns for the numpy formatter (the trace rows
-//! have 63 values).
+//! Speed: 1.7 µs per trace row of 63 values (27 ns a value) on a 2-core AMD EPYC VM, against
+//! about 150 ns a value for the numpy formatter (docs/performance.md). The digits go out two at
+//! a time and rows are walked as rows: a division per value to find the row's end cost a
+//! quarter of the time.
 
 use std::sync::OnceLock;
 
@@ -35,6 +37,18 @@ fn powers_of_ten() -> &'static [f64; 609] {
         p
     })
 }
+
+/// "00", "01", …, "99": the decimal digits of 0..100, two bytes each.
+const DIGIT_PAIRS: [u8; 200] = {
+    let mut t = [0u8; 200];
+    let mut i = 0;
+    while i < 100 {
+        t[2 * i] = b'0' + (i / 10) as u8;
+        t[2 * i + 1] = b'0' + (i % 10) as u8;
+        i += 1;
+    }
+    t
+};
 
 /// Appends one value (no separator) to `out`; `None` for a value left to the caller.
 fn put(v: f64, p10: &[f64; 609], out: &mut [u8]) -> Option<usize> {
@@ -74,20 +88,29 @@ fn put(v: f64, p10: &[f64; 609], out: &mut [u8]) -> Option<usize> {
         out[n] = b'-';
         n += 1;
     }
-    out[n] = b'0' + (q / 100_000_000) as u8;
+    let lead = q / 100_000_000;
+    out[n] = b'0' + lead as u8;
     n += 1;
-    let mut rest = q % 100_000_000;
+    let rest = q - lead * 100_000_000;
     if rest != 0 {
         out[n] = b'.';
-        n += 1;
-        let mut digits = [0u8; 8];
-        for d in digits.iter_mut().rev() {
-            *d = b'0' + (rest % 10) as u8;
-            rest /= 10;
+        // all 8 digits, two at a time (the bytes past the last non-zero digit are overwritten
+        // by what follows: `out` holds MAX_BYTES_PER_VALUE per value)
+        let (hi, lo) = (rest / 10_000, rest % 10_000);
+        for (k, pair) in [hi / 100, hi % 100, lo / 100, lo % 100]
+            .into_iter()
+            .enumerate()
+        {
+            let i = 2 * pair as usize;
+            out[n + 1 + 2 * k..n + 3 + 2 * k].copy_from_slice(&DIGIT_PAIRS[i..i + 2]);
         }
-        let len = 8 - digits.iter().rev().take_while(|&&d| d == b'0').count();
-        out[n..n + len].copy_from_slice(&digits[..len]);
-        n += len;
+        let mut len = 8;
+        let mut r = rest;
+        while r % 10 == 0 {
+            r /= 10;
+            len -= 1;
+        }
+        n += 1 + len;
     }
     out[n] = b'e';
     out[n + 1] = if e < 0 { b'-' } else { b'+' };
@@ -97,8 +120,8 @@ fn put(v: f64, p10: &[f64; 609], out: &mut [u8]) -> Option<usize> {
         out[n] = b'0' + (ae / 100) as u8;
         n += 1;
     }
-    out[n] = b'0' + (ae / 10 % 10) as u8;
-    out[n + 1] = b'0' + (ae % 10) as u8;
+    let i = 2 * (ae % 100) as usize;
+    out[n..n + 2].copy_from_slice(&DIGIT_PAIRS[i..i + 2]);
     Some(n + 2)
 }
 
@@ -115,10 +138,14 @@ pub fn format_rows(data: &[f64], cols: usize, out: &mut [u8]) -> Result<usize, u
     );
     let p10 = powers_of_ten();
     let mut n = 0;
-    for (i, &v) in data.iter().enumerate() {
-        n += put(v, p10, &mut out[n..]).ok_or(i)?;
-        out[n] = if (i + 1) % cols == 0 { b'\n' } else { b',' };
-        n += 1;
+    // row by row: no division per value to find the row's end
+    for (r, row) in data.chunks_exact(cols).enumerate() {
+        for (c, &v) in row.iter().enumerate() {
+            n += put(v, p10, &mut out[n..]).ok_or(r * cols + c)?;
+            out[n] = b',';
+            n += 1;
+        }
+        out[n - 1] = b'\n';
     }
     Ok(n)
 }
