@@ -106,7 +106,7 @@ fn put(v: f64, p10: &[f64; 609], out: &mut [u8]) -> Option<usize> {
         }
         let mut len = 8;
         let mut r = rest;
-        while r % 10 == 0 {
+        while r.is_multiple_of(10) {
             r /= 10;
             len -= 1;
         }
