@@ -797,8 +797,15 @@ def figure(kind, choices, results, out_dir, shared_scale=False):
     name = {"standstill": "fig6_standstill.png", "motion": "fig7_motion.png"}[kind]
     fig_modes = modes_of(results, kind)
     rows = len(fig_modes) + (1 if kind == "motion" else 0)
-    fig = plt.figure(figsize=(10, 4.2 * rows + 0.6))
-    grid = fig.add_gridspec(rows, 6)
+    height = 4.2 * rows + 0.6
+    fig = plt.figure(figsize=(10, height))
+    # fixed margins, set before the colorbars take their share of each map's space, instead of
+    # tight_layout, which measures every label of every map (40 % of drawing the figure): the
+    # margins tight_layout finds for these figures, rounded up, in inches where they are lengths
+    # (the legend's row at the bottom, the titles at the top); the gap between a row's two maps
+    # holds the left one's colorbar labels and the right one's y axis (checked by eye)
+    grid = fig.add_gridspec(rows, 6, left=0.082, right=0.98, bottom=1.2 / height, top=1 - 0.52 / height,
+                            wspace=1.7, hspace=0.3)
     r0 = 0
     if kind == "motion":
         res = results.get("motion_mode1_exp1")
@@ -846,6 +853,6 @@ def figure(kind, choices, results, out_dir, shared_scale=False):
         handles += [Line2D([], [], color="b", lw=1.5, ls="--", label="top mirror at the start of the move"),
                     Line2D([], [], color="r", lw=1.5, label="travel of the plate's centre")]
     fig.legend(handles=handles, loc="lower center", ncol=2, fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0, 0.045 if kind == "motion" else 0.03, 1, 1))
+
     fig.savefig(out_dir / name, dpi=110)
     plt.close(fig)
