@@ -145,6 +145,15 @@ def main():
     per_row("ISA-L gzip level 1 of that (the master)", n, lambda: isal_zlib.compress(text, 1))
     per_row(f"csvfast.format_rows, {rows.shape[1]} columns (with the currents)", n, lambda: format_rows(rows))
     master.run(dist, 1e-4, pp, cp)  # loads the pair that the next run finds (keep=True)
+    # a run's fixed cost: instantiating the pair next to the kept one, initialising, 10 steps,
+    # the Result (the reproduction makes about 60 runs)
+    fixed = []
+    for _ in range(7):
+        c0 = time.process_time()
+        master.run(dist, 1e-3, pp, cp)
+        fixed.append(time.process_time() - c0)
+    print(f"master.run of 10 steps after a first (a run's fixed cost), CPU: median {np.median(fixed) * 1e3:.1f} ms "
+          f"(min {min(fixed) * 1e3:.1f}, max {max(fixed) * 1e3:.1f}, 7 runs)")
     # the Python loop and the compiled one (crate master-loop, when built), alternating
     loops = [False] + ([True] if master._compiled_steps() else [])
     for compiled in loops * 2:
