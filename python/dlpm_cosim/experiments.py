@@ -455,18 +455,21 @@ def run_all(dist_dir, dlpm_bin, out_dir, realism=True, settle_s=2.5, capture_s=6
     learn_dir = out_dir / "learned"
     driven = [e for e in exps if e in DRIVEN_EXPS]
     fork = 0.0 < resettle_s < settle_s
-    for m in sorted({m for kind in kinds for m in (MODES[kind] if modes is None else modes)}):
+
+    def modes_of_kind(kind):
+        return MODES[kind] if modes is None else modes
+    for m in sorted({m for kind in kinds for m in modes_of_kind(kind)}):
         if identify and driven:
             # before the driven runs of this mode, which wait for it (the cost orders the queue);
             # forking, from the levitated plate of the mode's standstill settling
             settled = f"settle_standstill_mode{m}"
-            forked = fork and "standstill" in kinds and m in (MODES["standstill"] if modes is None else modes)
+            forked = fork and "standstill" in kinds and m in modes_of_kind("standstill")
             jobs.append(_Job(f"ident_mode{m}", _identify_one,
                              [f"ident_mode{m}", str(dist_dir), choices[m], realism, 1, offset_reading, None], 5e2,
                              (settled,) if forked else (), _from_snapshot(settled) if forked else None))
     n_forked = 0
     for kind in kinds:
-        for m in (MODES[kind] if modes is None else modes):
+        for m in modes_of_kind(kind):
             # the common settling's settings: Exp. 1's, with what the forked runs share (their
             # fixed parameters: the frequency the stepped sine found, the learned feedforward)
             settle_key = f"settle_{kind}_mode{m}"
@@ -853,6 +856,5 @@ def figure(kind, choices, results, out_dir, shared_scale=False):
         handles += [Line2D([], [], color="b", lw=1.5, ls="--", label="top mirror at the start of the move"),
                     Line2D([], [], color="r", lw=1.5, label="travel of the plate's centre")]
     fig.legend(handles=handles, loc="lower center", ncol=2, fontsize=8, frameon=False)
-
     fig.savefig(out_dir / name, dpi=110)
     plt.close(fig)

@@ -86,19 +86,22 @@ def run_task(plant_fmu, controller_fmu, kind, mode, choice, seed, scale, settle_
     t0 = time.perf_counter()
     row = dict(seed=int(seed), scale=float(scale), kind=kind, mode=int(mode), status="ok", error=None)
     e, rms, peak = {}, [], []
+    def setup(exp):
+        plant, ctrl = experiments.scenario(kind, choice, exp, True, settle_s, capture_s, seed=int(seed))
+        plant["realism_scale"] = float(scale)
+        return plant, ctrl
+
     try:
         start = None
         if 0.0 < resettle_s < settle_s and {"dist_amp", "ff_oa"} <= master.tunables(controller_fmu):
-            plant, ctrl = experiments.scenario(kind, choice, "exp1", True, settle_s, capture_s, seed=int(seed))
-            plant["realism_scale"] = float(scale)
+            plant, ctrl = setup("exp1")
             r = master.run(None, settle_s - resettle_s, plant_params=plant, controller_params=ctrl,
                            plant=plant_fmu, controller=controller_fmu, save_state=True)
             if r.error is not None:
                 raise r.error
             start = r.snapshot
         for exp in ("exp1", "exp2", "exp3"):
-            plant, ctrl = experiments.scenario(kind, choice, exp, True, settle_s, capture_s, seed=int(seed))
-            plant["realism_scale"] = float(scale)
+            plant, ctrl = setup(exp)
             r = master.run(None, settle_s + capture_s, plant_params=plant, controller_params=ctrl,
                            plant=plant_fmu, controller=controller_fmu, start=start)
             if r.error is not None:
