@@ -74,6 +74,20 @@ def test_the_tracking_report_gives_the_true_pose_and_the_plate_edge():
     assert "7.0 / 8.0 / 9.0" in rows[2] and "70.0 / 80.0 / 90.0" in rows[2], text
 
 
+def test_the_edge_peak_equals_the_peak_of_the_edge_error_bit_for_bit():
+    rng = np.random.default_rng(7)
+    corners = [[0.1625, 0.175, 0.01], [-0.1625, 0.175, 0.01], [0.1625, -0.175, 0.01], [-0.1625, -0.175, 0.01]]
+    # a strided view, as a run's columns are
+    table = rng.standard_normal((5000, 20)) * np.array([1e-8] * 3 + [1e-7] * 3 + [1.0] * 14)
+    err = table[:, :6]
+    want = np.max(np.abs(experiments.edge_error(err, corners)), axis=(0, 1))
+    got = experiments.edge_peak(err, corners)
+    assert got.tobytes() == want.tobytes(), (got, want)
+    err = err.copy()
+    err[17, 4] = np.nan
+    assert np.isnan(experiments.edge_peak(err, corners)[[0, 2]]).all()
+
+
 def test_the_edge_error_is_the_rigid_motion_of_the_corners():
     corners = [[0.1625, 0.175, 0.01], [-0.1625, -0.175, 0.01]]
     # 1 nm along x, then 1 µrad about z: a corner at (x, y) moves by (-y, x) µm per µrad; 2 µrad

@@ -7,6 +7,8 @@ The paper does not state the band-pass filter's type or order; here it is a 4th-
 band-pass applied forward and backward (zero phase, so a phase shift cannot move energy between
 experiments), as second-order sections.
 """
+import functools
+
 import numpy as np
 
 BAND_HZ = (100.0, 1500.0)
@@ -17,15 +19,31 @@ def remove_mean_and_plane(z, x, y):
     after a least-squares fit of a + b x + c y per instant (mean and plane in one fit: the mean
     removal of the paper is the a term; with it the fit of the plane is the same)."""
     a = np.column_stack([np.ones_like(x), x, y])
-    coef, *_ = np.linalg.lstsq(a, np.asarray(z).T, rcond=None)
-    return np.asarray(z) - (a @ coef).T
+    # one contiguous copy of the beams' columns (z is often a strided view of a run's table),
+    # which lstsq would make anyway; the residual comes back as its transpose, each beam's
+    # samples contiguous for the band-pass (the same values as fitting z.T itself)
+    zt = np.ascontiguousarray(np.asarray(z).T)
+    coef, *_ = np.linalg.lstsq(a, zt, rcond=None)
+    return (zt - a @ coef).T
+
+
+def _butter_sos(order, band, btype, fs):
+    """The filter's second-order sections, designed once per process (a copy each call:
+    sosfilt wants a writable array)."""
+    return _butter_sos_cached(order, band, btype, fs).copy()
+
+
+@functools.lru_cache(maxsize=None)
+def _butter_sos_cached(order, band, btype, fs):
+    from scipy import signal  # here: its import costs ~1 s of CPU, which a process that only tabulates saves
+
+    return signal.butter(order, band, btype=btype, fs=fs, output="sos")
 
 
 def band_pass(z, fs, band=BAND_HZ, order=4):
-    from scipy import signal  # here: its import costs ~1 s of CPU, which a process that only tabulates saves
+    from scipy import signal
 
-    sos = signal.butter(order, band, btype="bandpass", fs=fs, output="sos")
-    return signal.sosfiltfilt(sos, z, axis=0)
+    return signal.sosfiltfilt(_butter_sos(order, tuple(band), "bandpass", fs), z, axis=0)
 
 
 def below_band(e, fs, order=4):
@@ -34,8 +52,7 @@ def below_band(e, fs, order=4):
     without the flexible modes that the interferometers see at their beam points."""
     from scipy import signal
 
-    sos = signal.butter(order, BAND_HZ[0], btype="lowpass", fs=fs, output="sos")
-    return signal.sosfiltfilt(sos, e, axis=0)
+    return signal.sosfiltfilt(_butter_sos(order, BAND_HZ[0], "lowpass", fs), e, axis=0)
 
 
 EDGE_S = 0.05

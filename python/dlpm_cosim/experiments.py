@@ -253,6 +253,20 @@ def edge_error(err, corners):
     return err[:, None, :3] + np.cross(err[:, None, 3:6], np.asarray(corners)[None, :, :])
 
 
+def edge_peak(err, corners):
+    """Per axis x, y, z the largest |edge_error(err, corners)| over time and corners (m, 3):
+    corner by corner on contiguous columns, without the n x k x 3 array (a quarter of a run's
+    post-processing). The same products and sums as np.cross and edge_error, so the same
+    values bit for bit (tested)."""
+    e = np.ascontiguousarray(np.asarray(err, dtype=float).T)
+    peak = np.zeros(3)
+    for px, py, pz in np.asarray(corners, dtype=float):
+        for a, rot in enumerate((e[4] * pz - e[5] * py, e[5] * px - e[3] * pz, e[3] * py - e[4] * px)):
+            rot += e[a]
+            peak[a] = np.maximum(peak[a], np.max(np.abs(rot, out=rot)))  # NaN stays NaN
+    return peak
+
+
 def capture_metrics(r, settle_s, corners=None):
     """What a finished run (`master.run`'s Result) gives over its capture, from `settle_s` on:
     e_l2 of eq. (14) (nm), the worst-case map and the static deformation (nm), the rigid-body
@@ -287,7 +301,7 @@ def capture_metrics(r, settle_s, corners=None):
         out["peak_error_true_minus_r"] = np.max(np.abs(true), axis=0).tolist()
     if corners is not None:
         for name, e in errs.items():
-            out[f"edge_peak_{name}_minus_r"] = np.max(np.abs(edge_error(e, corners)), axis=(0, 1)).tolist()
+            out[f"edge_peak_{name}_minus_r"] = edge_peak(e, corners).tolist()
     out["t"] = r.t[n0:][:: 10].tolist()
     out["r_x"] = r["r"][n0:, 0][:: 10].tolist()
     return out
