@@ -1,6 +1,6 @@
-"""The post-processing's rigid-body band (`analysis.peak_below_band`): the part of a tracking
+"""The post-processing: the rigid-body band (`analysis.peak_below_band`), the part of a tracking
 error below the paper's 100-1500 Hz deformation band, without the forward-backward filter's
-edge transients."""
+edge transients; the layout of the plane fit's residual."""
 import numpy as np
 
 from dlpm_cosim import analysis
@@ -19,3 +19,14 @@ def test_peak_below_band_keeps_a_slow_error_and_drops_a_resonance_and_the_filter
     # the edges it leaves out are where the resonance leaks through the zero-phase filter
     whole = np.max(np.abs(analysis.below_band(e, FS)), axis=0)
     assert whole[1] > 10 * peak[1], (whole, peak)
+
+
+def test_the_residual_of_the_plane_fit_is_row_major_like_a_runs_table():
+    # a reduction over time sums in another order on a column-major array (pairwise along the
+    # contiguous axis): a transposed residual moved an identified resonance by 1e-14 and every
+    # run driven there; the stepped sine and the capture metrics expect rows
+    from dlpm_cosim.experiments import AUX_X, AUX_Y
+
+    table = np.random.default_rng(3).standard_normal((2000, 40))
+    d = analysis.remove_mean_and_plane(table[:, 5:30], AUX_X, AUX_Y)
+    assert d.flags["C_CONTIGUOUS"]

@@ -19,12 +19,8 @@ def remove_mean_and_plane(z, x, y):
     after a least-squares fit of a + b x + c y per instant (mean and plane in one fit: the mean
     removal of the paper is the a term; with it the fit of the plane is the same)."""
     a = np.column_stack([np.ones_like(x), x, y])
-    # one contiguous copy of the beams' columns (z is often a strided view of a run's table),
-    # which lstsq would make anyway; the residual comes back as its transpose, each beam's
-    # samples contiguous for the band-pass (the same values as fitting z.T itself)
-    zt = np.ascontiguousarray(np.asarray(z).T)
-    coef, *_ = np.linalg.lstsq(a, zt, rcond=None)
-    return (zt - a @ coef).T
+    coef, *_ = np.linalg.lstsq(a, np.asarray(z).T, rcond=None)
+    return np.asarray(z) - (a @ coef).T
 
 
 def _butter_sos(order, band, btype, fs):
