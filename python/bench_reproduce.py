@@ -12,6 +12,10 @@ dist/Dahlquist.fmu, the default anchor). The steps of the anchor: every run of t
 settle + capture at 10 kHz; the stepped sines and the learning trials come on top in the
 reproduction and are not counted in the anchor (they are printed beside it). The traces are
 written (as `cargo xtask reproduce` does) unless --no-traces is passed on.
+
+The anchor runs before and after the reproduction, and the ratio is to their mean: on a shared
+machine the speed of the same code drifts by tens of percent within minutes, and an anchor
+taken on one side only moved the ratio by as much (the ratios to each are printed too).
 """
 import argparse
 import os
@@ -44,12 +48,16 @@ def main(argv=None):
     beyond = "--beyond" in rest
     runs, steps = anchor_steps(exps=experiments.PAPER_EXPS + (("exp4",) if beyond else ()))
     print(f"load: {os.getloadavg()}", flush=True)
-    t0 = time.perf_counter()
-    simulate_fmu(str(fmu), stop_time=steps * experiments.TS, step_size=experiments.TS,
-                 output_interval=experiments.TS, fmi_type="CoSimulation")
-    anchor = time.perf_counter() - t0
-    print(f"anchor: fmpy simulate_fmu, {fmu.name}, {steps} steps ({runs} runs x 8.5 s at 10 kHz): {anchor:.1f} s",
-          flush=True)
+
+    def anchor(when):
+        t0 = time.perf_counter()
+        simulate_fmu(str(fmu), stop_time=steps * experiments.TS, step_size=experiments.TS,
+                     output_interval=experiments.TS, fmi_type="CoSimulation")
+        took = time.perf_counter() - t0
+        print(f"anchor {when}: fmpy simulate_fmu, {fmu.name}, {steps} steps ({runs} runs x 8.5 s at 10 kHz): "
+              f"{took:.1f} s", flush=True)
+        return took
+    before = anchor("before")
     out = a.out or pathlib.Path(tempfile.mkdtemp(prefix="bench-reproduce-"))
     cmd = [sys.executable, "-m", "dlpm_cosim.reproduce", "--dist", str(a.dist), "--out", str(out)] + rest
     t0 = time.perf_counter()
@@ -60,8 +68,11 @@ def main(argv=None):
         print(f"bench_reproduce: the reproduction failed ({r.returncode})", file=sys.stderr)
         return 1
     line = next((s for s in r.stdout.splitlines() if s.startswith("wall time of the experiments")), "")
-    print(f"reproduction ({' '.join(rest) or 'defaults'}): {wall:.1f} s wall in all; {line}")
-    print(f"ratio reproduction / anchor: {wall / anchor:.2f} (the goal: <= 2)")
+    print(f"reproduction ({' '.join(rest) or 'defaults'}): {wall:.1f} s wall in all; {line}", flush=True)
+    after = anchor("after")
+    mean = 0.5 * (before + after)
+    print(f"ratio reproduction / anchor: {wall / mean:.2f} (the goal: <= 2; to the anchor before "
+          f"{wall / before:.2f}, after {wall / after:.2f})")
     print(f"load: {os.getloadavg()}")
     return 0
 
