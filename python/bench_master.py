@@ -2,8 +2,9 @@
 processes on a loaded machine count less) of each part of a 10 kHz communication step, and of
 the CSV trace per row, old way against new.
 
-Usage: python python/bench_master.py DIST_DIR [--steps N]
-(mode-1 Exp. 2 scenario at (0, -20) mm with realism on: the work of a reproduce run.)
+Usage: python python/bench_master.py DIST_DIR [--steps N] [--dlpm PATH]
+(mode-1 Exp. 2 scenario at (0, -20) mm with realism on: the work of a reproduce run. `--dlpm`,
+default target/release/dlpm: the tool that gives the mirror's corners for the capture metrics.)
 
 The per-call figures are upper bounds: the timer around each group is a system call, after which
 the next foreign call pays for its TLB misses (the FMUs' 34 MB tables in 4 KiB pages; with
@@ -108,6 +109,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("dist")
     ap.add_argument("--steps", type=int, default=5000)
+    ap.add_argument("--dlpm", type=pathlib.Path, default=pathlib.Path("target/release/dlpm"))
     a = ap.parse_args()
     dist = pathlib.Path(a.dist)
     print(f"load: {os.popen('uptime').read().strip()}")
@@ -163,6 +165,15 @@ def main():
               f"{'compiled' if compiled else 'Python'} loop: "
               f"{(time.process_time() - c0) / a.steps * 1e6:.1f} us CPU per step including its set-up "
               f"({time.perf_counter() - t0:.2f} s wall), error {r.error}")
+    # what a reproduction's worker does with each run after it (e_l2, maps, tracking, corners)
+    corners = experiments.mirror_corners(a.dlpm) if a.dlpm.is_file() else None
+    took = []
+    for _ in range(5):
+        c0 = time.process_time()
+        experiments.capture_metrics(r, 0.0, corners)
+        took.append(time.process_time() - c0)
+    print(f"capture metrics of that run ({len(r.t)} rows{'' if corners else ', no mirror corners: no --dlpm'}), "
+          f"CPU: median {np.median(took) * 1e3:.1f} ms of 5 (a reproduction's run has 60 001 rows)")
     return 0
 
 
