@@ -16,7 +16,7 @@
 use crate::instance::{c_str, panic_message, Instance, Registry, StateNames};
 use crate::state_machine::{Func, State};
 use crate::types::*;
-use crate::variables::{Causality, SetPhase, Store, Table, Value, VarType, View};
+use crate::variables::{Number, SetPhase, Table, Value, VarType, View};
 use crate::Slave;
 use std::ffi::CString;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -484,64 +484,8 @@ fn set_start<S: Slave>(
     })
 }
 
-/// The numbers of `fmi2SetReal` and `fmi2SetInteger` (a step's 40 currents and quadrants): the
-/// checks of [`set_values`] on the number itself, without a [`Value`] per element (a quarter
-/// of a plant step's FMI time went to building, range-checking and matching those).
-trait Number: Copy {
-    const VTYPE: VarType;
-    /// The value as the declared range compares it.
-    fn in_range_as(self) -> f64;
-    /// Whether a value of this type may be set at all (Real: finite).
-    fn valid(self) -> bool;
-    /// The general path's value, for the words of a refusal.
-    fn value(self) -> Result<Value, String>;
-    fn store(self, store: &mut Store, slot: usize);
-}
-
-impl Number for f64 {
-    const VTYPE: VarType = VarType::Real;
-    #[inline]
-    fn in_range_as(self) -> f64 {
-        self
-    }
-    #[inline]
-    fn valid(self) -> bool {
-        self.is_finite()
-    }
-    fn value(self) -> Result<Value, String> {
-        if self.is_finite() {
-            Ok(Value::Real(self))
-        } else {
-            Err(format!("value must be finite, got {self}"))
-        }
-    }
-    #[inline]
-    fn store(self, store: &mut Store, slot: usize) {
-        store.reals[slot] = self;
-    }
-}
-
-impl Number for i32 {
-    const VTYPE: VarType = VarType::Integer;
-    #[inline]
-    fn in_range_as(self) -> f64 {
-        f64::from(self)
-    }
-    #[inline]
-    fn valid(self) -> bool {
-        true
-    }
-    fn value(self) -> Result<Value, String> {
-        Ok(Value::Integer(self))
-    }
-    #[inline]
-    fn store(self, store: &mut Store, slot: usize) {
-        store.integers[slot] = self;
-    }
-}
-
-/// [`set_values`] for numbers: the same checks in the same order (a refusal names the first
-/// bad element with the same words), then the same writes.
+/// [`set_values`] for numbers ([`Number`]): the same checks in the same order (a refusal names
+/// the first bad element with the same words), then the same writes.
 unsafe fn set_numbers<S: Slave, T: Number>(
     c: fmi2Component,
     func: Func,
@@ -556,50 +500,23 @@ unsafe fn set_numbers<S: Slave, T: Number>(
         };
         for k in 0..nvr {
             let (r, x) = (*vr.add(k), *value.add(k));
-            let ok = match inst.table.checks.get(r as usize) {
-                Some(c) if c.vtype == T::VTYPE => {
-                    c.settable_in(phase) && x.valid() && c.in_range(x.in_range_as())
-                }
+            match inst.table.checks.get(r as usize) {
+                Some(c) if c.vtype == T::VTYPE => {}
                 _ => return inst.fail(func, unknown_or_other_type(&inst.table, r, k, T::VTYPE)),
-            };
-            if !ok {
-                let e = number_refusal(&inst.table, r as usize, phase, inst.state.name(), x);
+            }
+            if let Err(e) = inst
+                .table
+                .check_number(r as usize, phase, inst.state.name(), x)
+            {
                 return inst.fail(func, e);
             }
         }
         let initializing = inst.state == State::InitializationMode;
         for k in 0..nvr {
-            let c = inst.table.checks[*vr.add(k) as usize];
-            (*value.add(k)).store(&mut inst.store, c.slot as usize);
-            // as `Instance::write_value`: initial outputs may depend on inputs too
-            if c.causality == Causality::Parameter || initializing {
-                inst.stale = true;
-            }
+            inst.write_number(*vr.add(k) as usize, *value.add(k), initializing);
         }
         fmi2Status::fmi2OK
     })
-}
-
-/// Why number `x` cannot be set to variable `r` (one of its checks failed): the general path's
-/// checks in their order, for their words.
-#[cold]
-fn number_refusal<T: Number>(
-    table: &Table,
-    r: usize,
-    phase: SetPhase,
-    state: &str,
-    x: T,
-) -> String {
-    if let Err(e) = table.check_settable(r, phase, state) {
-        return e;
-    }
-    match x.value() {
-        Err(e) => format!("`{}`: {e}", table.vars[r].name),
-        Ok(v) => table
-            .check_range(r, &v)
-            .err()
-            .unwrap_or_else(|| "internal: the packed checks disagree".to_string()),
-    }
 }
 
 pub unsafe fn set_real<S: Slave>(

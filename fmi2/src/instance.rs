@@ -11,7 +11,7 @@
 
 use crate::state_machine::{FuncName, State};
 use crate::types::*;
-use crate::variables::{Causality, Store, Table, Value, View};
+use crate::variables::{Causality, Number, Store, Table, Value, View};
 use crate::{ModelError, Severity, Slave};
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
@@ -349,6 +349,17 @@ impl<S: Slave, M: Mode> Instance<S, M> {
             last_step_status: fmi2Status::fmi2OK,
             string_buf: vec![],
             snapshots: HashSet::new(),
+        }
+    }
+
+    /// Write number `x` to variable `vr` after [`Table::check_number`] passed: as
+    /// [`Self::write_value`], without the [`Value`].
+    #[inline]
+    pub fn write_number<T: Number>(&mut self, vr: usize, x: T, initializing: bool) {
+        let c = self.table.checks[vr];
+        x.store(&mut self.store, c.slot as usize);
+        if c.causality == Causality::Parameter || initializing {
+            self.stale = true;
         }
     }
 

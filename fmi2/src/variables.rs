@@ -597,6 +597,39 @@ pub struct Table {
 }
 
 impl Table {
+    /// Whether number `x` may be set to variable `vr` in `phase`: [`Self::check_settable`],
+    /// the type's own validity (a Real must be finite) and [`Self::check_range`], in that
+    /// order, from the packed checks; Err with their words (naming the variable).
+    #[inline]
+    pub fn check_number<T: Number>(
+        &self,
+        vr: usize,
+        phase: SetPhase,
+        state: &str,
+        x: T,
+    ) -> Result<(), String> {
+        let c = &self.checks[vr];
+        if c.settable_in(phase) && x.valid() && c.in_range(x.in_range_as()) {
+            return Ok(());
+        }
+        Err(self.number_refusal(vr, phase, state, x))
+    }
+
+    /// The words of a refused [`Self::check_number`].
+    #[cold]
+    fn number_refusal<T: Number>(&self, vr: usize, phase: SetPhase, state: &str, x: T) -> String {
+        if let Err(e) = self.check_settable(vr, phase, state) {
+            return e;
+        }
+        match x.value() {
+            Err(e) => format!("`{}`: {e}", self.vars[vr].name),
+            Ok(v) => self
+                .check_range(vr, &v)
+                .err()
+                .unwrap_or_else(|| "internal: the packed checks disagree".to_string()),
+        }
+    }
+
     /// The array that variable `vr` is an element of.
     /// May variable `vr` be set in `phase`? Decided on its packed [`Checks`]; the refusal
     /// (worded by the variable, naming the ABI's `state`) is built only when it is one. Both
@@ -734,6 +767,64 @@ impl View<'_> {
     pub fn integers_mut(&mut self, h: IntegerArray) -> &mut [i32] {
         let s = self.table.slot(h.first);
         &mut self.store.integers[s..s + h.len]
+    }
+}
+
+/// The numbers of the sets of Real and Integer variables (fmi2SetReal, fmi2SetInteger,
+/// fmi3SetFloat64, fmi3SetInt32: a step's 40 currents and quadrants): checked
+/// ([`Table::check_number`]) and written ([`crate::instance::Instance::write_number`]) as
+/// themselves, without a [`Value`] per element (building, range-checking out of line and
+/// matching those was a quarter of a plant step's FMI time).
+pub trait Number: Copy {
+    const VTYPE: VarType;
+    /// The value as the declared range compares it.
+    fn in_range_as(self) -> f64;
+    /// Whether a value of this type may be set at all (Real: finite).
+    fn valid(self) -> bool;
+    /// The general path's value, for the words of a refusal.
+    fn value(self) -> Result<Value, String>;
+    fn store(self, store: &mut Store, slot: usize);
+}
+
+impl Number for f64 {
+    const VTYPE: VarType = VarType::Real;
+    #[inline]
+    fn in_range_as(self) -> f64 {
+        self
+    }
+    #[inline]
+    fn valid(self) -> bool {
+        self.is_finite()
+    }
+    fn value(self) -> Result<Value, String> {
+        if self.is_finite() {
+            Ok(Value::Real(self))
+        } else {
+            Err(format!("value must be finite, got {self}"))
+        }
+    }
+    #[inline]
+    fn store(self, store: &mut Store, slot: usize) {
+        store.reals[slot] = self;
+    }
+}
+
+impl Number for i32 {
+    const VTYPE: VarType = VarType::Integer;
+    #[inline]
+    fn in_range_as(self) -> f64 {
+        f64::from(self)
+    }
+    #[inline]
+    fn valid(self) -> bool {
+        true
+    }
+    fn value(self) -> Result<Value, String> {
+        Ok(Value::Integer(self))
+    }
+    #[inline]
+    fn store(self, store: &mut Store, slot: usize) {
+        store.integers[slot] = self;
     }
 }
 

@@ -24,7 +24,7 @@ use crate::state_machine::{Func, State};
 use crate::types::*;
 use crate::TIME_VR;
 use fmi2::instance::{c_str, panic_message, Instance, Registry, Sink, StateNames};
-use fmi2::variables::{SetPhase, Value, VarType, View};
+use fmi2::variables::{Number, SetPhase, Value, VarType, View};
 use fmi2::Slave;
 use std::ffi::CString;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -577,6 +577,41 @@ pub unsafe fn get_string<S: Slave>(
     )
 }
 
+/// The start of every `fmi3Set*`: the phase the values are set in, None when there is nothing
+/// to set, or why the arrays or `nValues` are refused.
+unsafe fn set_start<S: Slave>(
+    inst: &Inst<S>,
+    vtype: VarType,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    values_null: bool,
+    n_values: usize,
+) -> Result<Option<SetPhase>, String> {
+    if arrays(nvr, n_values, vr.is_null() || values_null)? {
+        return Ok(None);
+    }
+    count_values(inst, vtype, vr, nvr, n_values)?;
+    Ok(Some(match inst.state {
+        State::Instantiated => SetPhase::Instantiated,
+        State::InitializationMode => SetPhase::Initialization,
+        _ => SetPhase::Stepping,
+    }))
+}
+
+/// The variables value reference `r` (position `k`) sets, first and count, or why it cannot
+/// be set (not a number of this type, `time`, an element of an array).
+fn set_span<S: Slave>(
+    inst: &Inst<S>,
+    vtype: VarType,
+    r: u32,
+    k: usize,
+) -> Result<(usize, usize), String> {
+    match span(inst, vtype, r, k)? {
+        Span::Vars { first, len } => Ok((first, len)),
+        Span::Time => Err("`time` (causality independent) cannot be set".into()),
+    }
+}
+
 /// Shared body of `fmi3Set*`: pointers, value references, `nValues`, phase,
 /// causality/variability, finiteness and range; all values are checked before any is
 /// written, so a refused call changes nothing.
@@ -591,28 +626,17 @@ unsafe fn set_values<S: Slave, T: Copy>(
     convert: impl Fn(T) -> Result<Value, String>,
 ) -> fmi3Status {
     call::<S>(c, func, |inst| {
-        match arrays(nvr, n_values, vr.is_null() || values.is_null()) {
-            Ok(true) => return fmi3Status::fmi3OK,
-            Ok(false) => {}
+        let phase = match set_start(inst, vtype, vr, nvr, values.is_null(), n_values) {
+            Ok(Some(phase)) => phase,
+            Ok(None) => return fmi3Status::fmi3OK,
             Err(e) => return fail(inst, func, e),
-        }
-        if let Err(e) = count_values(inst, vtype, vr, nvr, n_values) {
-            return fail(inst, func, e);
-        }
-        let phase = match inst.state {
-            State::Instantiated => SetPhase::Instantiated,
-            State::InitializationMode => SetPhase::Initialization,
-            _ => SetPhase::Stepping,
         };
         // Two passes over the arguments, as fmi2's sets: all checked (the first bad one named),
         // then all written, without a buffer.
         let mut at = 0;
         for k in 0..nvr {
-            let (first, len) = match span(inst, vtype, *vr.add(k), k) {
-                Ok(Span::Vars { first, len }) => (first, len),
-                Ok(Span::Time) => {
-                    return fail(inst, func, "`time` (causality independent) cannot be set")
-                }
+            let (first, len) = match set_span(inst, vtype, *vr.add(k), k) {
+                Ok(span) => span,
                 Err(e) => return fail(inst, func, e),
             };
             for vrn in first..first + len {
@@ -634,7 +658,7 @@ unsafe fn set_values<S: Slave, T: Copy>(
         let initializing = inst.state == State::InitializationMode;
         let mut at = 0;
         for k in 0..nvr {
-            let Ok(Span::Vars { first, len }) = span(inst, vtype, *vr.add(k), k) else {
+            let Ok((first, len)) = set_span(inst, vtype, *vr.add(k), k) else {
                 continue; // refused above
             };
             for vrn in first..first + len {
@@ -649,6 +673,51 @@ unsafe fn set_values<S: Slave, T: Copy>(
     })
 }
 
+/// [`set_values`] for numbers ([`Number`]): the same checks in the same order (the first bad
+/// value named with the same words), then the same writes, without a [`Value`] per element.
+unsafe fn set_numbers<S: Slave, T: Number>(
+    c: fmi3Instance,
+    func: Func,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    values: *const T,
+    n_values: usize,
+) -> fmi3Status {
+    call::<S>(c, func, |inst| {
+        let phase = match set_start(inst, T::VTYPE, vr, nvr, values.is_null(), n_values) {
+            Ok(Some(phase)) => phase,
+            Ok(None) => return fmi3Status::fmi3OK,
+            Err(e) => return fail(inst, func, e),
+        };
+        let mut at = 0;
+        for k in 0..nvr {
+            let (first, len) = match set_span(inst, T::VTYPE, *vr.add(k), k) {
+                Ok(span) => span,
+                Err(e) => return fail(inst, func, e),
+            };
+            for vrn in first..first + len {
+                let x = *values.add(at);
+                if let Err(e) = inst.table.check_number(vrn, phase, inst.state.name(), x) {
+                    return fail(inst, func, e);
+                }
+                at += 1;
+            }
+        }
+        let initializing = inst.state == State::InitializationMode;
+        let mut at = 0;
+        for k in 0..nvr {
+            let Ok((first, len)) = set_span(inst, T::VTYPE, *vr.add(k), k) else {
+                continue; // refused above
+            };
+            for vrn in first..first + len {
+                inst.write_number(vrn, *values.add(at), initializing);
+                at += 1;
+            }
+        }
+        fmi3Status::fmi3OK
+    })
+}
+
 pub unsafe fn set_float64<S: Slave>(
     c: fmi3Instance,
     vr: *const fmi3ValueReference,
@@ -656,22 +725,7 @@ pub unsafe fn set_float64<S: Slave>(
     values: *const fmi3Float64,
     n_values: usize,
 ) -> fmi3Status {
-    set_values::<S, f64>(
-        c,
-        Func::SetFloat64,
-        VarType::Real,
-        vr,
-        nvr,
-        values,
-        n_values,
-        |x| {
-            if x.is_finite() {
-                Ok(Value::Real(x))
-            } else {
-                Err(format!("value must be finite, got {x}"))
-            }
-        },
-    )
+    set_numbers::<S, f64>(c, Func::SetFloat64, vr, nvr, values, n_values)
 }
 
 pub unsafe fn set_int32<S: Slave>(
@@ -681,16 +735,7 @@ pub unsafe fn set_int32<S: Slave>(
     values: *const fmi3Int32,
     n_values: usize,
 ) -> fmi3Status {
-    set_values::<S, i32>(
-        c,
-        Func::SetInt32,
-        VarType::Integer,
-        vr,
-        nvr,
-        values,
-        n_values,
-        |x| Ok(Value::Integer(x)),
-    )
+    set_numbers::<S, i32>(c, Func::SetInt32, vr, nvr, values, n_values)
 }
 
 pub unsafe fn set_boolean<S: Slave>(
