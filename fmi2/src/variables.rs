@@ -630,10 +630,10 @@ impl Table {
         }
     }
 
-    /// The array that variable `vr` is an element of.
     /// May variable `vr` be set in `phase`? Decided on its packed [`Checks`]; the refusal
     /// (worded by the variable, naming the ABI's `state`) is built only when it is one. Both
-    /// ABIs' sets call this, then [`Self::check_range`].
+    /// ABIs' sets call this, then [`Self::check_range`] (numbers through
+    /// [`Self::check_number`]).
     #[inline]
     pub fn check_settable(&self, vr: usize, phase: SetPhase, state: &str) -> Result<(), String> {
         if self.checks[vr].settable_in(phase) {
@@ -663,6 +663,7 @@ impl Table {
             .unwrap_or_else(|| "internal: the packed checks disagree".to_string()))
     }
 
+    /// The array that variable `vr` is an element of.
     pub fn array_of(&self, vr: usize) -> Option<&Array> {
         self.array_of
             .get(vr)
