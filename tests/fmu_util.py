@@ -3,6 +3,7 @@ import ctypes
 import pathlib
 import shutil
 import tempfile
+import weakref
 
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
@@ -35,6 +36,9 @@ class Slave:
 
     def __init__(self, fmu_path, instance_name="instance"):
         self.dir = tempfile.mkdtemp(prefix="fmu-")
+        # removed at close(), or when the slave is collected or the process exits: a test that
+        # never closes it (a failure, a deliberate misuse) leaves no extracted FMU (52 MB) behind
+        self._remove_dir = weakref.finalize(self, shutil.rmtree, self.dir, ignore_errors=True)
         extract(str(fmu_path), self.dir)
         self.md = read_model_description(str(fmu_path))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
@@ -75,7 +79,7 @@ class Slave:
         except Exception:
             pass
         self.fmu.freeInstance()
-        shutil.rmtree(self.dir, ignore_errors=True)
+        self._remove_dir()
 
 
 def raw_call(slave, name, *args):
@@ -111,6 +115,7 @@ class Slave3:
         from fmpy.fmi3 import FMU3Slave
 
         self.dir = tempfile.mkdtemp(prefix="fmu3-")
+        self._remove_dir = weakref.finalize(self, shutil.rmtree, self.dir, ignore_errors=True)  # as Slave's
         extract(str(fmu_path), self.dir)
         self.md = read_model_description(str(fmu_path))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
@@ -150,4 +155,4 @@ class Slave3:
         except Exception:
             pass
         self.fmu.freeInstance()
-        shutil.rmtree(self.dir, ignore_errors=True)
+        self._remove_dir()

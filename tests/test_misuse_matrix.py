@@ -8,7 +8,9 @@ instance in the state it was in (a probe call valid only there still succeeds) a
 process alive."""
 import ctypes
 from ctypes import POINTER, byref, c_char_p, c_double, c_int, c_size_t, c_uint, c_void_p
+import shutil
 import tempfile
+import weakref
 import zipfile
 
 import pytest
@@ -47,6 +49,8 @@ class Callbacks(ctypes.Structure):
 class Lib:
     def __init__(self, fmu_path, name):
         self.dir = tempfile.mkdtemp()
+        # the extracted FMU goes when this object does (or at exit): nothing left in the temp dir
+        weakref.finalize(self, shutil.rmtree, self.dir, ignore_errors=True)
         with zipfile.ZipFile(fmu_path) as z:
             z.extractall(self.dir)
         self.dll = ctypes.CDLL(f"{self.dir}/binaries/linux64/{name}.so")

@@ -12,7 +12,9 @@ off (directional derivatives, event mode, ...) must return fmi3Error saying "not
 allowed, provided call must succeed."""
 import ctypes
 from ctypes import POINTER, byref, c_bool, c_char_p, c_double, c_int, c_size_t, c_uint32, c_uint64, c_void_p
+import shutil
 import tempfile
+import weakref
 import zipfile
 
 import pytest
@@ -69,6 +71,8 @@ FMI3_TYPES = {"Float64": c_double, "Int32": ctypes.c_int32, "Boolean": c_bool, "
 class Lib:
     def __init__(self, fmu_path, name):
         self.dir = tempfile.mkdtemp()
+        # the extracted FMU goes when this object does (or at exit): nothing left in the temp dir
+        weakref.finalize(self, shutil.rmtree, self.dir, ignore_errors=True)
         with zipfile.ZipFile(fmu_path) as z:
             z.extractall(self.dir)
         self.dll = ctypes.CDLL(f"{self.dir}/binaries/x86_64-linux/{name}.so")

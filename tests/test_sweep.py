@@ -21,12 +21,22 @@ CLI = ["--seeds", "2", "--scales", "1", "--kinds", "standstill", "--modes", "1,2
 
 
 @pytest.fixture(scope="module")
-def client():
+def client(tmp_path_factory):
     from distributed import Client, LocalCluster
 
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
+    # the workers (and the ones their nannies restart) extract their FMUs into pytest's temporary
+    # tree, not the system's: the worker the kill test SIGKILLs cannot remove its copy (≈ 100 MB)
+    was = os.environ.get("TMPDIR")
+    os.environ["TMPDIR"] = str(tmp_path_factory.mktemp("workers-tmp"))
+    try:
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
+    finally:
+        if was is None:
+            os.environ.pop("TMPDIR")
+        else:
+            os.environ["TMPDIR"] = was
     c = Client(cluster)
     yield c
     c.close()
