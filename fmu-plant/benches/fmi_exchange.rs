@@ -4,6 +4,7 @@
 //! functions of this library. `cargo bench -p fmu-plant --bench fmi_exchange`
 use criterion::{criterion_group, criterion_main, Criterion};
 use fmi2::types::*;
+use fmi2::variables::Causality;
 use std::ffi::{c_void, CStr, CString};
 
 unsafe extern "C" fn logger(
@@ -18,29 +19,10 @@ unsafe extern "C" fn logger(
     }
 }
 
-/// The value references of the variables of `causality` in the generated model description,
-/// and their names.
-fn refs(xml: &str, causality: &str) -> Vec<(u32, String)> {
-    let attr = |s: &str, a: &str| -> Option<String> {
-        let i = s.find(&format!(" {a}=\""))? + a.len() + 3;
-        Some(s[i..i + s[i..].find('"')?].to_string())
-    };
-    xml.split("<ScalarVariable")
-        .skip(1)
-        .filter(|s| attr(s, "causality").as_deref() == Some(causality))
-        .map(|s| {
-            (
-                attr(s, "valueReference").unwrap().parse().unwrap(),
-                attr(s, "name").unwrap(),
-            )
-        })
-        .collect()
-}
-
 fn bench(c: &mut Criterion) {
-    let xml = fmu_plant::model_description();
-    let i = xml.find("guid=\"").unwrap() + 6;
-    let guid = CString::new(&xml[i..i + xml[i..].find('"').unwrap()]).unwrap();
+    // the variable table the model description is generated from: value reference = index
+    let (table, _) = fmi2::description::table_of::<fmu_plant::Plant>();
+    let guid = CString::new(fmi2::description::guid::<fmu_plant::Plant>(&table)).unwrap();
     let cb = fmi2CallbackFunctions {
         // SAFETY: a C variadic logger called with a format and no arguments reads none.
         logger: unsafe {
@@ -51,18 +33,17 @@ fn bench(c: &mut Criterion) {
         stepFinished: None,
         componentEnvironment: std::ptr::null_mut(),
     };
-    let inputs = refs(&xml, "input");
-    let currents: Vec<u32> = inputs
-        .iter()
-        .filter(|(_, n)| n.starts_with("i["))
-        .map(|r| r.0)
-        .collect();
-    let quadrants: Vec<u32> = inputs
-        .iter()
-        .filter(|(_, n)| n.starts_with("sel["))
-        .map(|r| r.0)
-        .collect();
-    let outputs: Vec<u32> = refs(&xml, "output").iter().map(|r| r.0).collect();
+    let refs = |causality: Causality, prefix: &str| -> Vec<u32> {
+        (0..table.vars.len() as u32)
+            .filter(|&r| {
+                let v = &table.vars[r as usize];
+                v.causality == causality && v.name.starts_with(prefix)
+            })
+            .collect()
+    };
+    let currents = refs(Causality::Input, "i[");
+    let quadrants = refs(Causality::Input, "sel[");
+    let outputs = refs(Causality::Output, "");
     assert_eq!((currents.len(), quadrants.len()), (40, 40));
     // SAFETY: the FMI calls in their order, on an instance of this library.
     unsafe {
