@@ -64,6 +64,10 @@ pub struct Realism {
     pub metrology_offset: MetrologyOffset,
     /// Factor on every Young's modulus of the plate. Typical 0.97 (3 % off).
     pub modulus_factor: f64,
+    /// Factor on the magnet array's in-plane shear stiffness (`PlateSpec::magnet_shear_factor`,
+    /// in (0, 1]): the glue joints between the blocks, softer in shear than the model's smeared
+    /// layer; lowers the twist mode most and changes its shape. Typical 1 (off).
+    pub magnet_shear_factor: f64,
     /// Unmodelled point mass (glue, mirror mount), kg, at `corner_mass_position_g_m`. Typical 0.02.
     pub corner_mass_kg: f64,
     /// Its position in the plate model's frame G (planform centre, bottom of the magnets), m;
@@ -78,6 +82,7 @@ impl Realism {
     /// (§3.7). What the plant's plate is, and what `dlpm modes --realism` shows.
     pub fn apply_to_plate(&self, spec: &mut PlateSpec) {
         spec.modulus_factor = self.modulus_factor;
+        spec.magnet_shear_factor = self.magnet_shear_factor;
         spec.corner_mass_kg = self.corner_mass_kg;
         if let Some(p) = self.corner_mass_position_g_m {
             spec.corner_mass_position_g_m = p;
@@ -91,6 +96,7 @@ impl Realism {
             placement_scatter_m: 0.0,
             metrology_offset: MetrologyOffset::default(),
             modulus_factor: 1.0,
+            magnet_shear_factor: 1.0,
             corner_mass_kg: 0.0,
             corner_mass_position_g_m: None,
             amplifier_bandwidth_hz: 0.0,
@@ -107,6 +113,7 @@ impl Realism {
                 rotation_z_rad: 50e-6,
             },
             modulus_factor: 0.97,
+            magnet_shear_factor: 1.0,
             corner_mass_kg: 0.020,
             corner_mass_position_g_m: None,
             amplifier_bandwidth_hz: 5000.0,
@@ -142,6 +149,7 @@ impl Realism {
                 rotation_z_rad: o.rotation_z_rad * k,
             },
             modulus_factor: 1.0 - (1.0 - self.modulus_factor) * k,
+            magnet_shear_factor: 1.0 - (1.0 - self.magnet_shear_factor) * k,
             corner_mass_kg: self.corner_mass_kg * k,
             corner_mass_position_g_m: self.corner_mass_position_g_m,
             amplifier_bandwidth_hz: if k == 0.0 {
@@ -171,6 +179,12 @@ impl Realism {
         nonneg("placement_scatter_m", self.placement_scatter_m)?;
         nonneg("corner_mass_kg", self.corner_mass_kg)?;
         nonneg("amplifier_bandwidth_hz", self.amplifier_bandwidth_hz)?;
+        if !(self.magnet_shear_factor > 0.0 && self.magnet_shear_factor <= 1.0) {
+            return Err(format!(
+                "realism.magnet_shear_factor: expected a value in (0, 1], got {}",
+                self.magnet_shear_factor
+            ));
+        }
         if !(self.modulus_factor.is_finite() && self.modulus_factor > 0.0) {
             return Err(format!(
                 "realism.modulus_factor: expected a finite value > 0, got {}",

@@ -97,12 +97,21 @@ def modal_choice(dlpm_bin, half_range=0.05, step=0.005, max_leak=None):
     return {m["mode"]: m for m in json.loads(out.stdout)["modes"]}
 
 
+def plant_realism(realism):
+    """The plant FMU's parameters of a realism: False (nominal), True (the typical one of
+    docs/design.md section 3.7) or the path of a plant `config` file whose `realism.*` and
+    `sensors.*` keys override the typical realism (e.g. the calibrated one, `calibration`)."""
+    if isinstance(realism, (str, os.PathLike)):
+        return dict(realism=True, config=str(realism))
+    return dict(realism=bool(realism))
+
+
 def scenario(kind, choice, exp, realism, settle_s, capture_s, seed=1, motion_start_s=1.0):
-    """FMU parameters (plant, controller) of one run."""
+    """FMU parameters (plant, controller) of one run; `realism` as `plant_realism`."""
     x, y = choice["x_m"], choice["y_m"]
     if kind == "motion":
         x = -MOVE_DX / 2
-    plant = dict(x0=x, y0=y, realism=realism, seed=seed)
+    plant = dict(x0=x, y0=y, seed=seed, **plant_realism(realism))
     ctrl = dict(x_ref=x, y_ref=y, commutation=2, nf_ctrl=4)
     if realism:
         # the amplifiers' bandwidth is on their datasheet: the delay compensation includes it
@@ -332,6 +341,9 @@ def _learn_one(job):
            "--controller", json.dumps(keys), "--trials", str(trials), "--out", str(path), "--json", "--no-check"]
     if plant["realism"]:
         cmd.append("--realism")
+    if plant.get("config"):
+        # the learning's plant is the runs' plant: the config file's keys over the realism
+        cmd += ["--plant", pathlib.Path(plant["config"]).read_text()]
     if not offset_reading:
         cmd.append("--no-offset-reading")
     out = subprocess.run(cmd, capture_output=True, text=True)

@@ -16,12 +16,39 @@ import time
 from . import artefacts, csvfast, experiments
 
 
+REALISMS = ("calibrated", "typical", "nominal")
+
+
+def realism_of(name, calibration=None, out=None):
+    """`experiments.run_all`'s realism of a name of REALISMS, and the calibration file it came from
+    (None but for calibrated): calibrated writes the calibration's plant `config` into `out` and
+    gives that file's path."""
+    if name != "calibrated":
+        return name == "typical", None
+    from . import calibrate
+    path = pathlib.Path(calibration) if calibration else calibrate.SHIPPED
+    cfg = json.loads(path.read_text())["plant_config"]
+    target = pathlib.Path(out) / "plant_config_calibrated.json"
+    target.write_text(json.dumps(cfg, indent=2))
+    return str(target.resolve()), str(path)
+
+
 def parser(prog="python -m dlpm_cosim.reproduce"):
     ap = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default="out", help="output folder (default out)")
     ap.add_argument("--capture", type=float, default=6.0, help="recorded seconds per run (paper: 6)")
     ap.add_argument("--settle", type=float, default=2.5, help="seconds before recording")
-    ap.add_argument("--nominal", action="store_true", help="realism off (plant = controller model)")
+    ap.add_argument("--realism", choices=REALISMS, default="calibrated",
+                    help="the plant's model errors (docs/design.md section 3.7): calibrated (default; the typical "
+                         "ones with the magnitudes `calibrate` fitted on Table II, read from --calibration), "
+                         "typical (the physically typical magnitudes, uncalibrated) or nominal (plant = "
+                         "controller model)")
+    ap.add_argument("--calibration", default=None,
+                    help="calibration.json of `calibrate` for --realism calibrated (default: the package's own)")
+    ap.add_argument("--nominal", action="store_true", help="realism off (plant = controller model): --realism nominal")
+    ap.add_argument("--drive", choices=("model", "identified"), default="model",
+                    help="where Exp. 2-4 drive: model (default, the paper's: the controller model's frequency, "
+                         "Table I) or identified (the plant's resonance, found by a stepped sine first)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--only", choices=["standstill", "motion"], help="one kind of experiment")
     ap.add_argument("--beyond", action="store_true",
@@ -61,7 +88,14 @@ def main(argv=None, prog=None):
     # thread of its own, so that the scheduler hands the workers their next jobs meanwhile
     drawer = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="figures")
     drawn = []
-    choices, results = experiments.run_all(dist, dlpm_bin, out, realism=not a.nominal,
+    realism_name = "nominal" if a.nominal else a.realism
+    try:
+        realism, calibration = realism_of(realism_name, a.calibration, out)
+    except (OSError, ValueError, KeyError) as e:
+        print(f"reproduce: error: --calibration: {e}", file=sys.stderr)
+        return 2
+    print(f"realism: {realism_name}" + (f" ({calibration})" if calibration else "") + f"; drive: {a.drive}")
+    choices, results = experiments.run_all(dist, dlpm_bin, out, realism=realism, identify=a.drive == "identified",
                                            settle_s=a.settle, capture_s=a.capture, workers=a.workers,
                                            kinds=kinds, learn_trials=a.learn_trials, traces=not a.no_traces,
                                            offset_reading=not a.no_offset_reading, resettle_s=a.resettle,
@@ -73,7 +107,7 @@ def main(argv=None, prog=None):
         f.result()
     drawer.shutdown()
     t = experiments.tables(choices, results)
-    t["settings"] = {"realism": not a.nominal, "capture_s": a.capture, "settle_s": a.settle, "resettle_s": a.resettle,
+    t["settings"] = {"realism": realism_name, "calibration": calibration, "drive": a.drive, "capture_s": a.capture, "settle_s": a.settle, "resettle_s": a.resettle,
                      "learn_trials": a.learn_trials, "trace_csv_formatter": csvfast.BACKEND,
                      "beyond": a.beyond, "traces": not a.no_traces, "offset_reading": not a.no_offset_reading}
     t["learning"] = {k: r.get("report") for k, r in results.items() if k.startswith("learn_")}

@@ -284,12 +284,15 @@ pub(super) fn assemble(spec: &PlateSpec, rb: &RigidBody) -> Discrete {
     let mut abd = vec![vec![0.0; 6]; 6];
     let (mut i0, mut i1, mut i2) = (0.0, 0.0, 0.0);
     let mut z0 = -com[2];
-    for l in &spec.layers {
+    for (index, l) in spec.layers.iter().enumerate() {
         let z1 = z0 + l.thickness_m;
-        let q = q_matrix(
+        let mut q = q_matrix(
             l.youngs_modulus_pa * l.stiffness_fraction * ef,
             l.poisson_ratio,
         );
+        if index == 0 {
+            q[2][2] *= spec.magnet_shear_factor;
+        }
         let (h1, h2, h3) = (
             z1 - z0,
             (z1 * z1 - z0 * z0) / 2.0,

@@ -85,6 +85,12 @@ pub struct PlateSpec {
     /// Factor on every Young's modulus (§3.7 "modulus 3 % off" = 0.97 or 1.03); not seen by
     /// the updating, which is computed with 1.
     pub modulus_factor: f64,
+    /// Factor on the in-plane shear stiffness Q₆₆ of the bottom layer (the magnet array of the
+    /// reference stack), dimensionless, in (0, 1]; 1 = the model's. The array is separate blocks
+    /// bonded by glue joints, which carry shear (the twisting curvature's membrane strain) worse
+    /// than the smeared isotropic layer assumes: the twist mode (mode 1) softens most and its
+    /// shape changes (§3.7 "plate shear"). Like `modulus_factor`, not seen by the updating.
+    pub magnet_shear_factor: f64,
     pub updating: Updating,
     /// Modal damping ratio ζ_k of every flexible mode (paper's Z in (3)).
     pub damping_ratio: f64,
@@ -291,6 +297,7 @@ impl PlateSpec {
             // reference plate's symmetry line) so that it can rotate near-degenerate pairs.
             corner_mass_position_g_m: [-0.150, -0.130, stack_top],
             modulus_factor: 1.0,
+            magnet_shear_factor: 1.0,
             updating: Updating::default(),
             damping_ratio: DEFAULT_DAMPING_RATIO,
             damping_ratio_per_mode: Vec::new(),
@@ -355,6 +362,7 @@ impl PlateSpec {
             corner_mass_kg: 0.0,
             corner_mass_position_g_m: [0.0; 3],
             modulus_factor: 1.0,
+            magnet_shear_factor: 1.0,
             updating: Updating {
                 enabled: false,
                 ..Updating::default()
@@ -472,6 +480,12 @@ impl PlateSpec {
             self.modulus_factor,
         )?;
         check(
+            "magnet_shear_factor",
+            self.magnet_shear_factor > 0.0 && self.magnet_shear_factor <= 1.0,
+            "in (0, 1]",
+            self.magnet_shear_factor,
+        )?;
+        check(
             "damping_ratio",
             self.damping_ratio >= 0.0 && self.damping_ratio.is_finite(),
             ">= 0",
@@ -538,6 +552,7 @@ impl PlateSpec {
         PlateSpec {
             corner_mass_kg: 0.0,
             modulus_factor: 1.0,
+            magnet_shear_factor: 1.0,
             ..self.clone()
         }
     }

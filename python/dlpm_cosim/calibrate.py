@@ -1,0 +1,198 @@
+"""Calibrates the plant's uncertain magnitudes on the paper's Table II (standstill) only.
+
+`dlpm-cosim calibrate [options]`, `cargo xtask calibrate [options]` or `python -m
+dlpm_cosim.calibrate`. The same experiments as `reproduce` (Exp. 1-3 of modes 1 and 2 at
+standstill, the disturbance at the controller model's frequency, docs/design.md section 6) run
+through the FMUs for each trial of a few scalars (`PARAMETERS`, each inside the physical range
+stated beside it); a bounded least-squares fit (scipy's trust-region reflective) on
+log(e_l2 / paper) of the six Table II entries sets them. It writes `calibration.json`: the
+values, their ranges and evidence, the targets used (Table II only: Table III stays a
+prediction), the residuals, every trial, and the plant `config` that `reproduce --realism
+calibrated` and the plant FMU's `config` parameter read.
+"""
+import argparse
+import json
+import math
+import pathlib
+import sys
+import time
+
+import numpy as np
+
+from . import artefacts, experiments
+
+# The calibration the package ships (what `reproduce --realism calibrated` reads by default).
+SHIPPED = pathlib.Path(__file__).with_name("calibration.json")
+
+
+class Parameter:
+    """One fitted scalar: its plant `config` key (dotted), its physical range and why."""
+
+    def __init__(self, name, key, low, high, start, unit, evidence):
+        self.name, self.key, self.low, self.high, self.start = name, key, low, high, start
+        self.unit, self.evidence = unit, evidence
+
+    # the fit works on log(value) (every range is of one sign and spans a factor): the
+    # finite-difference steps are then relative, as the physics' sensitivities are
+    def to_x(self, v):
+        return math.log(v)
+
+    def from_x(self, x):
+        return min(max(math.exp(x), self.low), self.high)
+
+
+PARAMETERS = (
+    Parameter("modulus_factor", "realism.modulus_factor", 0.70, 1.05, 0.85, "1",
+              "the FE model's stiffness error: Table I is the ANSYS model's, and the paper identifies no "
+              "frequency on the rig; a bonded magnet array's FE stiffness is uncertain by 10-30 % "
+              "(docs/plate.md: the model's own twist mode is 1.7x Table I's)"),
+    Parameter("magnet_shear_factor", "realism.magnet_shear_factor", 0.05, 1.0, 0.3, "1",
+              "the glue joints between the 281 blocks carry in-plane shear worse than the smeared layer: "
+              "lowers the twist mode (mode 1) most and changes its shape (Table I's f2/f1 = 2.41 against "
+              "1.46 for the isotropic laminate)"),
+    Parameter("noise_rms_m", "sensors.noise_rms_m", 0.03e-9, 0.5e-9, 0.15e-9, "m",
+              "white noise per interferometer sample; Exp. 1 of Table II (0.07 nm after the band-pass) "
+              "bounds it (0.3 nm gives 0.14 nm)"),
+)
+
+# Table II of the paper: the fit's only targets (mode, experiment) -> e_l2 [nm].
+TARGETS = {(m, f"exp{k}"): experiments.PAPER["standstill"][f"mode{m}"][k - 1] for m in (1, 2) for k in (1, 2, 3)}
+
+
+def _set(d, dotted, value):
+    *path, last = dotted.split(".")
+    for p in path:
+        d = d.setdefault(p, {})
+    d[last] = value
+
+
+def plant_config(values, base=None):
+    """The plant `config` (dict) of the fitted `values` (name -> value) over `base`'s keys."""
+    cfg = json.loads(json.dumps(base or {}))
+    for p in PARAMETERS:
+        if p.name in values:
+            _set(cfg, p.key, float(values[p.name]))
+    return cfg
+
+
+def table2(values, dist_dir, dlpm_bin, work_dir, workers=2, settle_s=2.5, capture_s=6.0, base=None,
+           progress=None):
+    """Exp. 1-3 of modes 1 and 2 at standstill (`experiments.run_all`, the model's frequency) with
+    the plant `config` of `values`: {(mode, exp): e_l2 nm}; RuntimeError naming a failed run."""
+    work_dir = pathlib.Path(work_dir)
+    work_dir.mkdir(parents=True, exist_ok=True)
+    cfg_path = work_dir / "plant_config.json"
+    cfg_path.write_text(json.dumps(plant_config(values, base), indent=2))
+    _, results = experiments.run_all(dist_dir, dlpm_bin, work_dir, realism=str(cfg_path), settle_s=settle_s,
+                                     capture_s=capture_s, workers=workers, kinds=("standstill",), modes=(1, 2),
+                                     exps=("exp1", "exp2", "exp3"), learn_trials=0, traces=False, identify=False,
+                                     progress=progress or (lambda line: None))
+    out = {}
+    for (m, e) in TARGETS:
+        r = results[f"standstill_mode{m}_{e}"]
+        if r["error"]:
+            raise RuntimeError(f"standstill mode {m} {e}: {r['error']}")
+        out[(m, e)] = r["e_l2_nm"]
+    return out
+
+
+def reduction(e1, e2, e3):
+    """Relative reduction (15), %."""
+    return abs((e2 - e3) / (e2 - e1)) * 100.0
+
+
+def parser(prog="python -m dlpm_cosim.calibrate"):
+    ap = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", default="out/calibration", help="work folder and calibration.json (default %(default)s)")
+    ap.add_argument("--max-trials", type=int, default=40,
+                    help="at most this many evaluations of Table II (default %(default)s; each ~20-40 s on 2 cores)")
+    ap.add_argument("--workers", type=int, default=2, help="worker processes of each evaluation (default %(default)s)")
+    ap.add_argument("--capture", type=float, default=6.0, help="recorded seconds per run (default %(default)g, the paper's)")
+    ap.add_argument("--settle", type=float, default=2.5, help="seconds before recording (default %(default)g)")
+    ap.add_argument("--start", nargs="*", default=[], metavar="NAME=VALUE",
+                    help=f"start values (default: {', '.join(f'{p.name}={p.start:g}' for p in PARAMETERS)})")
+    ap.add_argument("--eval", action="store_true", help="evaluate the start values once, no fit")
+    ap.add_argument("--dist", default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--dlpm", default=None, help=argparse.SUPPRESS)
+    return ap
+
+
+def _format(values):
+    return ", ".join(f"{p.name} {values[p.name]:.4g}" for p in PARAMETERS)
+
+
+def _row(e):
+    return "  ".join(f"mode {m}: {e[(m, 'exp1')]:.3f} / {e[(m, 'exp2')]:.2f} / {e[(m, 'exp3')]:.2f} nm, "
+                     f"{reduction(e[(m, 'exp1')], e[(m, 'exp2')], e[(m, 'exp3')]):.1f} %" for m in (1, 2))
+
+
+def main(argv=None, prog=None):
+    from scipy.optimize import least_squares
+
+    a = (parser(prog) if prog else parser()).parse_args(argv)
+    try:
+        dist = a.dist or artefacts.dist_dir()
+        dlpm_bin = artefacts.dlpm_tool(a.dlpm)
+    except FileNotFoundError as e:
+        print(f"calibrate: error: {e}", file=sys.stderr)
+        return 2
+    start = {p.name: p.start for p in PARAMETERS}
+    for kv in a.start:
+        k, _, v = kv.partition("=")
+        if k not in start:
+            print(f"calibrate: error: --start {kv}: expected one of {list(start)}", file=sys.stderr)
+            return 2
+        start[k] = float(v)
+    out = pathlib.Path(a.out)
+    print(f"targets (Table II only, e_l2 nm): {', '.join(f'mode {m} {e} {v}' for (m, e), v in TARGETS.items())}")
+    print("fitted: " + "; ".join(f"{p.name} in [{p.low:g}, {p.high:g}] {p.unit}" for p in PARAMETERS))
+    trials = []
+    t0 = time.perf_counter()
+
+    def evaluate(x):
+        values = {p.name: p.from_x(xi) for p, xi in zip(PARAMETERS, x)}
+        t1 = time.perf_counter()
+        e = table2(values, dist, dlpm_bin, out / "work", a.workers, a.settle, a.capture)
+        res = np.array([math.log(e[k] / v) for k, v in TARGETS.items()])
+        trials.append({"values": values, "e_l2_nm": {f"mode{m}_{x}": v for (m, x), v in e.items()},
+                       "cost": float(0.5 * res @ res)})
+        print(f"trial {len(trials)}: {_format(values)} -> {_row(e)}; cost {trials[-1]['cost']:.4f} "
+              f"({time.perf_counter() - t1:.0f} s, at {time.perf_counter() - t0:.0f} s)", flush=True)
+        return res
+
+    x0 = np.array([p.to_x(start[p.name]) for p in PARAMETERS])
+    if a.eval:
+        evaluate(x0)
+        return 0
+    lo = np.array([p.to_x(p.low) for p in PARAMETERS])
+    hi = np.array([p.to_x(p.high) for p in PARAMETERS])
+    fit = least_squares(evaluate, np.clip(x0, lo, hi), bounds=(lo, hi), diff_step=0.03, x_scale=1.0,
+                        max_nfev=a.max_trials, method="trf")
+    values = {p.name: p.from_x(xi) for p, xi in zip(PARAMETERS, fit.x)}
+    best = min(trials, key=lambda t: t["cost"])
+    report = {
+        "fitted": values,
+        "parameters": {p.name: {"config_key": p.key, "range": [p.low, p.high], "unit": p.unit,
+                                "start": start[p.name], "evidence": p.evidence} for p in PARAMETERS},
+        "targets": {"source": "Table II of the paper (standstill) only; Table III is predicted, never fitted",
+                    "e_l2_nm": {f"mode{m}_{e}": v for (m, e), v in TARGETS.items()}},
+        "objective": "least squares on log(e_l2 model / e_l2 paper), scipy.optimize.least_squares (trf, bounds)",
+        "residuals_log": dict(zip([f"mode{m}_{e}" for (m, e) in TARGETS], fit.fun.tolist())),
+        "cost": float(fit.cost),
+        "best_trial_cost": best["cost"],
+        "optimizer": {"status": int(fit.status), "message": fit.message, "evaluations": len(trials)},
+        "settings": {"settle_s": a.settle, "capture_s": a.capture, "drive": "model", "seed": 1},
+        "trials": trials,
+        "plant_config": plant_config(values),
+    }
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "calibration.json"
+    path.write_text(json.dumps(report, indent=2))
+    print(f"fitted: {_format(values)} (cost {fit.cost:.4f}, {len(trials)} trials, {fit.message})")
+    print(f"wrote {path}; `reproduce --realism calibrated --calibration {path}` uses it "
+          f"(the package's own: {SHIPPED})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
