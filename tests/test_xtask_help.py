@@ -39,3 +39,15 @@ def test_sweep_help_of_xtask_lists_exactly_the_modules_options():
     module = subprocess.run([sys.executable, "-m", "dlpm_cosim.sweep", "--help"],
                             capture_output=True, text=True, check=True).stdout
     assert options(mine) == options(module) - {"--help"}
+
+
+def test_calibrate_help_of_xtask_lists_exactly_the_modules_options():
+    """Likewise `cargo xtask calibrate` and `python -m dlpm_cosim.calibrate` (less the hidden --dist
+    and --dlpm)."""
+    xtask = os.environ.get("DLPM_XTASK")
+    if not xtask:
+        pytest.fail("DLPM_XTASK not set: run through `cargo xtask test`")
+    mine = subprocess.run([xtask, "calibrate", "--help"], capture_output=True, text=True, check=True).stdout
+    module = subprocess.run([sys.executable, "-m", "dlpm_cosim.calibrate", "--help"],
+                            capture_output=True, text=True, check=True).stdout
+    assert options(mine) == options(module) - {"--help"}

@@ -42,17 +42,19 @@ class Parameter:
 
 
 PARAMETERS = (
-    Parameter("modulus_factor", "realism.modulus_factor", 0.70, 1.05, 0.85, "1",
+    Parameter("modulus_factor", "realism.modulus_factor", 0.70, 1.05, 0.84, "1",
               "the FE model's stiffness error: Table I is the ANSYS model's, and the paper identifies no "
               "frequency on the rig; a bonded magnet array's FE stiffness is uncertain by 10-30 % "
-              "(docs/plate.md: the model's own twist mode is 1.7x Table I's)"),
-    Parameter("magnet_shear_factor", "realism.magnet_shear_factor", 0.05, 1.0, 0.3, "1",
+              "(docs/plate.md: the updating had to bring the model's twist mode from 367.5 to 226.5 Hz)"),
+    Parameter("magnet_shear_factor", "realism.magnet_shear_factor", 0.05, 1.0, 0.2, "1",
               "the glue joints between the 281 blocks carry in-plane shear worse than the smeared layer: "
               "lowers the twist mode (mode 1) most and changes its shape (Table I's f2/f1 = 2.41 against "
               "1.46 for the isotropic laminate)"),
-    Parameter("noise_rms_m", "sensors.noise_rms_m", 0.03e-9, 0.5e-9, 0.15e-9, "m",
-              "white noise per interferometer sample; Exp. 1 of Table II (0.07 nm after the band-pass) "
-              "bounds it (0.3 nm gives 0.14 nm)"),
+    Parameter("noise_rms_m", "sensors.noise_rms_m", 0.03e-9, 2.0e-9, 0.5e-9, "m",
+              "white noise per interferometer sample. The two Exp. 1 floors of Table II (0.07 and 0.82 nm, "
+              "runs of identical settings but for the position) bound it from both sides: the model's floor "
+              "is 0.47x the noise per sample (0.15 nm gives 0.071 nm), so 0.15-1.7 nm; heterodyne "
+              "interferometers in air resolve 0.1-1 nm at 10 kHz"),
 )
 
 # Table II of the paper: the fit's only targets (mode, experiment) -> e_l2 [nm].
@@ -109,8 +111,8 @@ def parser(prog="python -m dlpm_cosim.calibrate"):
     ap.add_argument("--workers", type=int, default=2, help="worker processes of each evaluation (default %(default)s)")
     ap.add_argument("--capture", type=float, default=6.0, help="recorded seconds per run (default %(default)g, the paper's)")
     ap.add_argument("--settle", type=float, default=2.5, help="seconds before recording (default %(default)g)")
-    ap.add_argument("--start", nargs="*", default=[], metavar="NAME=VALUE",
-                    help=f"start values (default: {', '.join(f'{p.name}={p.start:g}' for p in PARAMETERS)})")
+    ap.add_argument("--start", action="append", default=[], metavar="NAME=VALUE",
+                    help=f"a start value, repeatable (default: {', '.join(f'{p.name}={p.start:g}' for p in PARAMETERS)})")
     ap.add_argument("--eval", action="store_true", help="evaluate the start values once, no fit")
     ap.add_argument("--dist", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--dlpm", default=None, help=argparse.SUPPRESS)
@@ -158,6 +160,8 @@ def main(argv=None, prog=None):
                        "cost": float(0.5 * res @ res)})
         print(f"trial {len(trials)}: {_format(values)} -> {_row(e)}; cost {trials[-1]['cost']:.4f} "
               f"({time.perf_counter() - t1:.0f} s, at {time.perf_counter() - t0:.0f} s)", flush=True)
+        # every trial on disk at once: a fit stopped early keeps what it learned
+        (out / "trials.json").write_text(json.dumps(trials, indent=2))
         return res
 
     x0 = np.array([p.to_x(start[p.name]) for p in PARAMETERS])

@@ -132,9 +132,9 @@ def scenario(kind, choice, exp, realism, settle_s, capture_s, seed=1, motion_sta
     return plant, ctrl
 
 
-# The stepped sine that finds each mode's resonance in the plant before the experiments, as the
-# experimenter does on the rig (the realism lowers the modes 1.5-2 %, about 1.5 half-bandwidths
-# at ζ = 0.01, so driving at the model's frequency would be off resonance): the Exp. 2 setup at
+# The stepped sine that finds each mode's resonance in the plant before the experiments, for
+# `reproduce --drive identified` (the paper drives at the model's frequency, the default; a
+# realism moves the plant's modes off it, the typical one by 1.5-2 %): the Exp. 2 setup at
 # the mode's position, the disturbance amplifier driven at each frequency in turn, the response
 # read on the 25 auxiliary beams. The frequencies relative to the model's, and per point the
 # settling (the mode's transient decays as exp(-ζ ω t): 70 ms at 226.5 Hz, so 0.5 s from rest
@@ -700,6 +700,37 @@ def format_tables(t):
                          f";  static (not band-passed): {f(r.get('static_rigid_body_nm'))} vs "
                          f"{f(r.get('static_overactuated_exp1_nm'))}")
     return "\n".join(lines)
+
+
+def _sig(v, digits=3):
+    """`v` with `digits` significant digits, fixed-point (what the tables print)."""
+    if v is None:
+        return "–"
+    if v == 0:
+        return "0"
+    decimals = max(0, digits - 1 - int(math.floor(math.log10(abs(v)))))
+    return f"{v:.{decimals}f}"
+
+
+def markdown_table(t):
+    """The tables of `t` (as `tables`, with its `settings`) beside the paper's, as one Markdown
+    table: e_l2 ours / paper with the ratio, reduction ours / paper with the difference in points.
+    The README's and docs/results.md's tables are this text (tests/test_tables.py)."""
+    rows = ["| e_ℓ2 [nm], ours / paper (ratio) | Exp. 1 | Exp. 2 | Exp. 3 | reduction [%] (Δ points) |",
+            "|---|---|---|---|---|"]
+    for kind, name in (("standstill", "Table II, standstill"), ("motion", "Table III, motion")):
+        for mode_key, r in t[kind].items():
+            p = PAPER[kind].get(mode_key)
+            if p is None:
+                continue
+            cells = []
+            for k in (1, 2, 3):
+                v = r[f"exp{k}_nm"]
+                cells.append(f"{_sig(v)} / {p[k - 1]:g} ({v / p[k - 1]:.2g}×)" if v is not None else "–")
+            red = r["reduction_pct"]
+            cells.append(f"{red:.1f} / {p[3]:.2f} ({red - p[3]:+.1f})" if red is not None else "–")
+            rows.append(f"| {name}, mode {mode_key.removeprefix('mode')} | " + " | ".join(cells) + " |")
+    return "\n".join(rows)
 
 
 def format_tracking(t):

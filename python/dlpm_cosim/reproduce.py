@@ -122,6 +122,8 @@ def main(argv=None, prog=None):
                      for k, r in results.items() if not k.startswith(("learn_", "ident_", "settle_"))}
     t["identification"] = {k: r for k, r in results.items() if k.startswith("ident_")}
     (out / "tables.json").write_text(json.dumps(t, indent=2))
+    # the Markdown beside the paper's that the README and docs/results.md show
+    (out / "tables.md").write_text(experiments.markdown_table(t) + "\n")
     print()
     print(experiments.format_tables(t))
     print()
@@ -132,7 +134,7 @@ def main(argv=None, prog=None):
             print(f"  {k}: {e}")
     figs = [out / {"standstill": "fig6_standstill.png", "motion": "fig7_motion.png"}[k] for k in kinds]
     traces = "" if a.no_traces else f", {out / 'traces'}/"
-    print(f"\nwrote {out / 'tables.json'}, {', '.join(map(str, figs))}{traces}")
+    print(f"\nwrote {out / 'tables.json'}, {out / 'tables.md'}, {', '.join(map(str, figs))}{traces}")
     print(f"wall time of the experiments: {time.perf_counter() - t0:.1f} s")
     return 1 if t["errors"] else 0
 

@@ -505,17 +505,28 @@ fn sweep(extra: &[String]) -> Result<(), String> {
 /// in the caller's working directory (a relative `--out` is the user's; the default is the
 /// repository's `out/`). The arguments, checked against [`REPRODUCE_OPTS`], go to the module.
 fn reproduce(extra: &[String]) -> Result<(), String> {
+    experiments("reproduce", "out", extra)
+}
+
+/// As [`reproduce`], the fit of `python -m dlpm_cosim.calibrate` (arguments checked against
+/// [`CALIBRATE_OPTS`]; the default `--out` is the repository's `out/calibration`).
+fn calibrate(extra: &[String]) -> Result<(), String> {
+    experiments("calibrate", "out/calibration", extra)
+}
+
+/// Release FMUs, the pinned .venv, then `python -m dlpm_cosim.MODULE` with the fresh build.
+fn experiments(module: &str, default_out: &str, extra: &[String]) -> Result<(), String> {
     let dist_dir = root().join("dist");
     dist(true, &dist_dir, false, true)?;
     let py = venv()?;
     let t0 = std::time::Instant::now();
     let mut c = Command::new(&py);
-    c.args(["-m", "dlpm_cosim.reproduce", "--dist"])
+    c.args(["-m", &format!("dlpm_cosim.{module}"), "--dist"])
         .arg(&dist_dir)
         .arg("--dlpm")
         .arg(target_dir().join("release/dlpm"));
     if !extra.iter().any(|a| a == "--out") {
-        c.arg("--out").arg(root().join("out"));
+        c.arg("--out").arg(root().join(default_out));
     }
     let st = c
         .args(extra)
@@ -528,13 +539,13 @@ fn reproduce(extra: &[String]) -> Result<(), String> {
             target_dir().join("release").join(MASTER_LOOP_LIB),
         )
         .status()
-        .map_err(|e| format!("cannot run python -m dlpm_cosim.reproduce: {e}"))?;
+        .map_err(|e| format!("cannot run python -m dlpm_cosim.{module}: {e}"))?;
     eprintln!(
-        "xtask: reproduce: experiments took {:.1} s after the build",
+        "xtask: {module}: experiments took {:.1} s after the build",
         t0.elapsed().as_secs_f64()
     );
     if !st.success() {
-        return Err(format!("python -m dlpm_cosim.reproduce failed ({st})"));
+        return Err(format!("python -m dlpm_cosim.{module} failed ({st})"));
     }
     Ok(())
 }
@@ -866,9 +877,24 @@ const REPRODUCE_OPTS: &[Opt] = &[
     SETTLE,
     CAPTURE,
     RESETTLE,
+    valued(
+        "--realism",
+        "calibrated|typical|nominal",
+        "the plant's model errors (default calibrated: the typical ones with the magnitudes fitted on Table II)",
+    ),
+    valued(
+        "--calibration",
+        "FILE",
+        "calibration.json of `calibrate` for --realism calibrated (default the package's own)",
+    ),
     flag(
         "--nominal",
-        "realism off: the plant is exactly the controller's model",
+        "realism off: the plant is exactly the controller's model (--realism nominal)",
+    ),
+    valued(
+        "--drive",
+        "model|identified",
+        "where Exp. 2-4 drive: model (default, the paper's: Table I's frequency) or the plant's identified resonance",
     ),
     valued(
         "--only",
@@ -957,6 +983,35 @@ const SWEEP_OPTS: &[Opt] = &[
     ),
 ];
 
+/// What a user passes to `calibrate` (`python -m dlpm_cosim.calibrate`, also `dlpm-cosim
+/// calibrate`; xtask adds `--dist`, `--dlpm` and the default `--out`).
+/// `tests/test_xtask_help.py` checks that the module takes exactly these.
+const CALIBRATE_OPTS: &[Opt] = &[
+    valued(
+        "--max-trials",
+        "N",
+        "at most this many evaluations of Table II (default 40)",
+    ),
+    valued(
+        "--workers",
+        "N",
+        "processes running each evaluation's experiments (default 2)",
+    ),
+    SETTLE,
+    CAPTURE,
+    valued(
+        "--start",
+        "NAME=VALUE",
+        "a start value of a fitted magnitude, repeatable (default the module's)",
+    ),
+    flag("--eval", "evaluate the start values once, no fit"),
+    valued(
+        "--out",
+        "DIR",
+        "work folder and calibration.json (default the repository's out/calibration)",
+    ),
+];
+
 const COMMANDS: &[Cmd] = &[
     Cmd {
         name: "test",
@@ -967,6 +1022,11 @@ const COMMANDS: &[Cmd] = &[
         name: "reproduce",
         about: "the paper's experiments (Tables II and III) through fmpy: prints the tables; writes out/ (tables.json, figures, traces)",
         opts: REPRODUCE_OPTS,
+    },
+    Cmd {
+        name: "calibrate",
+        about: "fit the plant's uncertain magnitudes (at most four) to the paper's Table II through fmpy: out/calibration/calibration.json (tens of minutes)",
+        opts: CALIBRATE_OPTS,
     },
     Cmd {
         name: "sweep",
@@ -1141,6 +1201,7 @@ fn main() -> ExitCode {
             "wheel" => wheel(),
             "test" => test(),
             "reproduce" => reproduce(rest),
+            "calibrate" => calibrate(rest),
             "sweep" => sweep(rest),
             "fuzz" => fuzz(rest),
             "reference-results" => reference_results(),

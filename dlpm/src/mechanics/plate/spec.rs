@@ -110,7 +110,7 @@ pub struct PlateSpec {
 }
 
 /// Fill fraction of the reference magnet array (85 main magnets 0.7τ_n × 0.7τ_n and 196 Halbach
-/// magnets 0.3τ_n × 0.7τ_n, τ_n = √2·25 mm) over the 325 mm × 325 mm planform, from the
+/// magnets 0.3τ_n × 0.7τ_n, τ_n = √2·25 mm) over the 325 mm × 350 mm planform (0.91), from the
 /// reference geometry (`PlateSpec::from_magnet_plate`).
 pub fn reference_magnet_fill_fraction() -> f64 {
     PlateSpec::default().layers[0].mass_fraction

@@ -577,6 +577,42 @@ fn corner_mass_and_modulus_error_survive_the_update() {
 }
 
 #[test]
+fn magnet_shear_softens_the_twist_mode_changes_its_shape_and_leaves_mode_2() {
+    let nominal = updated_model();
+    let spec = PlateSpec {
+        magnet_shear_factor: 0.3,
+        ..PlateSpec::default()
+    };
+    let soft = PlateModel::new(&spec).unwrap();
+    let (f0, f) = (nominal.frequencies_hz(), soft.frequencies_hz());
+    println!("magnet shear 0.3: Hz {:?} (nominal {:?})", &f[..5], &f0[..5]);
+    // The twist (mode 1) loads the magnet layer in in-plane shear; the bending mode 2 hardly.
+    assert!(f[0] < 0.85 * f0[0], "mode 1 {} Hz", f[0]);
+    assert!(rel(f[1], f0[1]) < 0.005, "mode 2 {} Hz", f[1]);
+    assert!(f[3] < 0.95 * f0[3], "mode 4 {} Hz", f[3]);
+    let mac = |k: usize| {
+        let (_, _, a) = nominal.top_surface_grid(k, 21, 21);
+        let (_, _, b) = soft.top_surface_grid(k, 21, 21);
+        let ab: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+        let aa: f64 = a.iter().map(|x| x * x).sum();
+        let bb: f64 = b.iter().map(|x| x * x).sum();
+        ab * ab / (aa * bb)
+    };
+    println!("MAC(nominal, shear 0.3) modes 1-2: {:.5} {:.5}", mac(0), mac(1));
+    // Not a uniform scale: the shape moves too (a modulus factor alone keeps MAC 1).
+    assert!(mac(0) < 0.9999, "{}", mac(0));
+    for bad in [0.0, -0.1, 1.2, f64::NAN] {
+        let e = PlateModel::new(&PlateSpec {
+            magnet_shear_factor: bad,
+            ..PlateSpec::default()
+        })
+        .err()
+        .unwrap_or_else(|| panic!("magnet_shear_factor {bad} accepted"));
+        assert!(e.contains("magnet_shear_factor"), "{e}");
+    }
+}
+
+#[test]
 fn lowest_point_is_the_tilted_corner_and_the_gap_is_1_mm_when_level() {
     let m = updated_model();
     let (_, zbot) = m.top_and_bottom_z_t_m();
