@@ -47,9 +47,11 @@ PARAMETERS = (
               "frequency on the rig; a bonded magnet array's FE stiffness is uncertain by 10-30 % "
               "(docs/plate.md: the updating had to bring the model's twist mode from 367.5 to 226.5 Hz)"),
     Parameter("magnet_shear_factor", "realism.magnet_shear_factor", 0.05, 1.0, 0.2, "1",
-              "the glue joints between the 281 blocks carry in-plane shear worse than the smeared layer: "
-              "lowers the twist mode (mode 1) most and changes its shape (Table I's f2/f1 = 2.41 against "
-              "1.46 for the isotropic laminate)"),
+              "the 281 blocks are glued to each other and to the carrier; the joints carry in-plane shear "
+              "(the twisting curvature's membrane strain) worse than the smeared layer: it lowers the twist "
+              "mode (mode 1) most and changes its shape (Table I's f2/f1 = 2.41 against the model's 1.43). "
+              "1 is the model's layer (25 % of solid NdFeB, G = 16 GPa); the lower bound 0.05 (0.8 GPa) is "
+              "an epoxy joint's own shear modulus (about 1 GPa): the glue alone carrying the shear"),
     Parameter("noise_rms_m", "sensors.noise_rms_m", 0.03e-9, 2.0e-9, 0.5e-9, "m",
               "white noise per interferometer sample. The two Exp. 1 floors of Table II (0.07 and 0.82 nm, "
               "runs of identical settings but for the position) bound it from both sides: the model's floor "
@@ -114,6 +116,8 @@ def parser(prog="python -m dlpm_cosim.calibrate"):
     ap.add_argument("--start", action="append", default=[], metavar="NAME=VALUE",
                     help=f"a start value, repeatable (default: {', '.join(f'{p.name}={p.start:g}' for p in PARAMETERS)})")
     ap.add_argument("--eval", action="store_true", help="evaluate the start values once, no fit")
+    ap.add_argument("--finish", action="store_true",
+                    help="write calibration.json from the trials of a fit stopped early (OUT/trials.json), no runs")
     ap.add_argument("--dist", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--dlpm", default=None, help=argparse.SUPPRESS)
     return ap
@@ -168,12 +172,29 @@ def main(argv=None, prog=None):
     if a.eval:
         evaluate(x0)
         return 0
-    lo = np.array([p.to_x(p.low) for p in PARAMETERS])
-    hi = np.array([p.to_x(p.high) for p in PARAMETERS])
-    fit = least_squares(evaluate, np.clip(x0, lo, hi), bounds=(lo, hi), diff_step=0.03, x_scale=1.0,
-                        max_nfev=a.max_trials, method="trf")
-    values = {p.name: p.from_x(xi) for p, xi in zip(PARAMETERS, fit.x)}
+    settings = {"settle_s": a.settle, "capture_s": a.capture, "drive": "model", "seed": 1}
+    if a.finish:
+        trials = json.loads((out / "trials.json").read_text())
+        optimizer = {"message": f"stopped after {len(trials)} trials; the best of them (`--finish`)"}
+    else:
+        lo = np.array([p.to_x(p.low) for p in PARAMETERS])
+        hi = np.array([p.to_x(p.high) for p in PARAMETERS])
+        # ftol 1e-3: a relative change of the cost below 0.1 % is not worth another minute of runs
+        fit = least_squares(evaluate, np.clip(x0, lo, hi), bounds=(lo, hi), diff_step=0.03, x_scale=1.0,
+                            max_nfev=a.max_trials, method="trf", ftol=1e-3, xtol=1e-3)
+        optimizer = {"status": int(fit.status), "message": fit.message}
+    path = write_report(out, trials, start, settings, optimizer)
     best = min(trials, key=lambda t: t["cost"])
+    print(f"fitted: {_format(best['values'])} (cost {best['cost']:.4f}, {len(trials)} trials, {optimizer['message']})")
+    print(f"wrote {path}; `reproduce --realism calibrated --calibration {path}` uses it "
+          f"(the package's own: {SHIPPED})")
+    return 0
+
+
+def write_report(out, trials, start, settings, optimizer):
+    """OUT/calibration.json of a fit's `trials`: the best trial's values are the fitted ones."""
+    best = min(trials, key=lambda t: t["cost"])
+    values = best["values"]
     report = {
         "fitted": values,
         "parameters": {p.name: {"config_key": p.key, "range": [p.low, p.high], "unit": p.unit,
@@ -181,22 +202,18 @@ def main(argv=None, prog=None):
         "targets": {"source": "Table II of the paper (standstill) only; Table III is predicted, never fitted",
                     "e_l2_nm": {f"mode{m}_{e}": v for (m, e), v in TARGETS.items()}},
         "objective": "least squares on log(e_l2 model / e_l2 paper), scipy.optimize.least_squares (trf, bounds)",
-        "residuals_log": dict(zip([f"mode{m}_{e}" for (m, e) in TARGETS], fit.fun.tolist())),
-        "cost": float(fit.cost),
-        "best_trial_cost": best["cost"],
-        "optimizer": {"status": int(fit.status), "message": fit.message, "evaluations": len(trials)},
-        "settings": {"settle_s": a.settle, "capture_s": a.capture, "drive": "model", "seed": 1},
+        "e_l2_nm": best["e_l2_nm"],
+        "residuals_log": {f"mode{m}_{e}": math.log(best["e_l2_nm"][f"mode{m}_{e}"] / v) for (m, e), v in TARGETS.items()},
+        "cost": best["cost"],
+        "optimizer": dict(optimizer, evaluations=len(trials)),
+        "settings": settings,
         "trials": trials,
         "plant_config": plant_config(values),
     }
     out.mkdir(parents=True, exist_ok=True)
     path = out / "calibration.json"
     path.write_text(json.dumps(report, indent=2))
-    print(f"fitted: {_format(values)} (cost {fit.cost:.4f}, {len(trials)} trials, {fit.message})")
-    print(f"wrote {path}; `reproduce --realism calibrated --calibration {path}` uses it "
-          f"(the package's own: {SHIPPED})")
-    return 0
-
+    return path
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -712,6 +712,11 @@ def _sig(v, digits=3):
     return f"{v:.{decimals}f}"
 
 
+def _ratio(r):
+    """A ratio to two significant digits, trailing zeros kept (2.0, 0.85, 46)."""
+    return f"{r:.0f}" if r >= 10 else f"{r:.1f}" if r >= 1 else f"{r:.2f}" if r >= 0.1 else f"{r:.3f}"
+
+
 def markdown_table(t):
     """The tables of `t` (as `tables`, with its `settings`) beside the paper's, as one Markdown
     table: e_l2 ours / paper with the ratio, reduction ours / paper with the difference in points.
@@ -726,7 +731,7 @@ def markdown_table(t):
             cells = []
             for k in (1, 2, 3):
                 v = r[f"exp{k}_nm"]
-                cells.append(f"{_sig(v)} / {p[k - 1]:g} ({v / p[k - 1]:.2g}×)" if v is not None else "–")
+                cells.append(f"{_sig(v)} / {p[k - 1]} ({_ratio(v / p[k - 1])}×)" if v is not None else "–")
             red = r["reduction_pct"]
             cells.append(f"{red:.1f} / {p[3]:.2f} ({red - p[3]:+.1f})" if red is not None else "–")
             rows.append(f"| {name}, mode {mode_key.removeprefix('mode')} | " + " | ".join(cells) + " |")
