@@ -1005,6 +1005,10 @@ const CALIBRATE_OPTS: &[Opt] = &[
         "a start value of a fitted magnitude, repeatable (default the module's)",
     ),
     flag("--eval", "evaluate the start values once, no fit"),
+    flag(
+        "--finish",
+        "write calibration.json from the trials of a fit stopped early (OUT/trials.json), no runs",
+    ),
     valued(
         "--out",
         "DIR",

@@ -585,7 +585,11 @@ fn magnet_shear_softens_the_twist_mode_changes_its_shape_and_leaves_mode_2() {
     };
     let soft = PlateModel::new(&spec).unwrap();
     let (f0, f) = (nominal.frequencies_hz(), soft.frequencies_hz());
-    println!("magnet shear 0.3: Hz {:?} (nominal {:?})", &f[..5], &f0[..5]);
+    println!(
+        "magnet shear 0.3: Hz {:?} (nominal {:?})",
+        &f[..5],
+        &f0[..5]
+    );
     // The twist (mode 1) loads the magnet layer in in-plane shear; the bending mode 2 hardly.
     assert!(f[0] < 0.85 * f0[0], "mode 1 {} Hz", f[0]);
     assert!(rel(f[1], f0[1]) < 0.005, "mode 2 {} Hz", f[1]);
@@ -598,7 +602,11 @@ fn magnet_shear_softens_the_twist_mode_changes_its_shape_and_leaves_mode_2() {
         let bb: f64 = b.iter().map(|x| x * x).sum();
         ab * ab / (aa * bb)
     };
-    println!("MAC(nominal, shear 0.3) modes 1-2: {:.5} {:.5}", mac(0), mac(1));
+    println!(
+        "MAC(nominal, shear 0.3) modes 1-2: {:.5} {:.5}",
+        mac(0),
+        mac(1)
+    );
     // Not a uniform scale: the shape moves too (a modulus factor alone keeps MAC 1).
     assert!(mac(0) < 0.9999, "{}", mac(0));
     for bad in [0.0, -0.1, 1.2, f64::NAN] {
