@@ -132,7 +132,8 @@ def test_the_stepped_sine_forks_from_the_levitated_plate(dist_dir, dlpm_json):
     forked = experiments.identify_resonance(dist_dir, choice, True, steps=steps, start=settled.snapshot)
     rest = experiments.identify_resonance(dist_dir, choice, True, steps=steps)
     # 7 time constants of mode 2 (546.5 Hz in the model): 0.20 s per point instead of 0.5 s
-    assert experiments.ident_settle_s(choice["frequency_hz"]) == pytest.approx(0.204, abs=1e-3)
+    assert experiments.plate_zeta(dist_dir) == 0.01
+    assert experiments.ident_settle_s(choice["frequency_hz"], 0.01) == pytest.approx(0.204, abs=1e-3)
     assert len(forked["points"]) == len(rest["points"]) >= 4
     assert (forked["start_s"], rest["start_s"]) == (pytest.approx(0.5), 0.0)
     assert (forked["settle_s"], rest["settle_s"]) == (pytest.approx(0.204, abs=1e-3), experiments.IDENT_SETTLE_S)

@@ -144,14 +144,21 @@ IDENT_STEPS = (-0.03, -0.02, -0.01, 0.0, 0.01)
 IDENT_SETTLE_S = 0.5
 IDENT_SETTLE_TAUS = 7.0
 IDENT_CAPTURE_S = 0.3
-# The plate's modal damping ratio (docs/design.md §3.4): the time constant 1/(ζ ω) of a mode's
-# transient, which the stepped sine waits out.
-PLATE_ZETA = 0.01
 
 
-def ident_settle_s(f_hz):
-    """IDENT_SETTLE_TAUS time constants of a mode at `f_hz` (s): 0.50 s at 222 Hz, 0.11 s at 1 kHz."""
-    return IDENT_SETTLE_TAUS / (2.0 * math.pi * PLATE_ZETA * f_hz)
+def plate_zeta(dist_dir):
+    """The plant's modal damping ratio (its `zeta` parameter's start, docs/design.md §3.4): the
+    time constant 1/(ζ ω) of a mode's transient, which the stepped sine waits out."""
+    from fmpy import read_model_description
+
+    md = read_model_description(str(pathlib.Path(dist_dir, "DLPMPlant.fmu")))
+    return float(next(v.start for v in md.modelVariables if v.name == "zeta"))
+
+
+def ident_settle_s(f_hz, zeta):
+    """IDENT_SETTLE_TAUS time constants of a mode at `f_hz` with damping ratio `zeta` (s): at
+    ζ = 0.01, 0.50 s at 222 Hz, 0.11 s at 1 kHz."""
+    return IDENT_SETTLE_TAUS / (2.0 * math.pi * zeta * f_hz)
 
 
 def identify_resonance(dist_dir, choice, realism, seed=1, steps=IDENT_STEPS, settle_s=None,
@@ -170,7 +177,7 @@ def identify_resonance(dist_dir, choice, realism, seed=1, steps=IDENT_STEPS, set
     amp = choice["amplifier"]
     freqs, resp = [], []
     if settle_s is None:
-        settle_s = IDENT_SETTLE_S if start is None else ident_settle_s(f0)
+        settle_s = IDENT_SETTLE_S if start is None else ident_settle_s(f0, plate_zeta(dist_dir))
     t0 = 0.0 if start is None else start.t
 
     def measure(f):
