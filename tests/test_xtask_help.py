@@ -17,37 +17,15 @@ def options(text):
     return set(re.findall(r"(?m)^\s+(--[a-z][a-z-]*)", text))
 
 
-def test_reproduce_help_of_xtask_lists_exactly_the_modules_options():
+@pytest.mark.parametrize("command", ["reproduce", "sweep", "calibrate"])
+def test_help_of_xtask_lists_exactly_the_modules_options(command):
+    """`cargo xtask COMMAND --help` and `python -m dlpm_cosim.COMMAND --help` name the same options
+    (less the module's hidden --dist and --dlpm, which xtask gives itself)."""
     xtask = os.environ.get("DLPM_XTASK")
     if not xtask:
         pytest.fail("DLPM_XTASK not set: run through `cargo xtask test`")
-    mine = subprocess.run([xtask, "reproduce", "--help"], capture_output=True, text=True, check=True).stdout
-    script = subprocess.run([sys.executable, "-m", "dlpm_cosim.reproduce", "--help"],
+    mine = subprocess.run([xtask, command, "--help"], capture_output=True, text=True, check=True).stdout
+    module = subprocess.run([sys.executable, "-m", f"dlpm_cosim.{command}", "--help"],
                             capture_output=True, text=True, check=True).stdout
-    theirs = options(script) - {"--help"}
-    print(sorted(options(mine)), sorted(theirs))
-    assert options(mine) == theirs
-
-
-def test_sweep_help_of_xtask_lists_exactly_the_modules_options():
-    """Likewise `cargo xtask sweep` and `python -m dlpm_cosim.sweep` (less --dist and --dlpm,
-    which xtask gives itself and the module's --help does not show)."""
-    xtask = os.environ.get("DLPM_XTASK")
-    if not xtask:
-        pytest.fail("DLPM_XTASK not set: run through `cargo xtask test`")
-    mine = subprocess.run([xtask, "sweep", "--help"], capture_output=True, text=True, check=True).stdout
-    module = subprocess.run([sys.executable, "-m", "dlpm_cosim.sweep", "--help"],
-                            capture_output=True, text=True, check=True).stdout
-    assert options(mine) == options(module) - {"--help"}
-
-
-def test_calibrate_help_of_xtask_lists_exactly_the_modules_options():
-    """Likewise `cargo xtask calibrate` and `python -m dlpm_cosim.calibrate` (less the hidden --dist
-    and --dlpm)."""
-    xtask = os.environ.get("DLPM_XTASK")
-    if not xtask:
-        pytest.fail("DLPM_XTASK not set: run through `cargo xtask test`")
-    mine = subprocess.run([xtask, "calibrate", "--help"], capture_output=True, text=True, check=True).stdout
-    module = subprocess.run([sys.executable, "-m", "dlpm_cosim.calibrate", "--help"],
-                            capture_output=True, text=True, check=True).stdout
+    print(sorted(options(mine)), sorted(options(module)))
     assert options(mine) == options(module) - {"--help"}

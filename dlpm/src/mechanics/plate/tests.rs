@@ -265,6 +265,16 @@ fn a_geometry_that_is_not_a_layered_stack_is_rejected_naming_the_field() {
     assert!(e.contains("plate.side_mirrors[1]"), "{e}");
 }
 
+/// Modal assurance criterion of mode `k` of two plate models on the top surface (21 × 21 grid).
+fn top_surface_mac(a: &PlateModel, b: &PlateModel, k: usize) -> f64 {
+    let (_, _, a) = a.top_surface_grid(k, 21, 21);
+    let (_, _, b) = b.top_surface_grid(k, 21, 21);
+    let ab: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+    let aa: f64 = a.iter().map(|x| x * x).sum();
+    let bb: f64 = b.iter().map(|x| x * x).sum();
+    ab * ab / (aa * bb)
+}
+
 fn updated_model() -> PlateModel {
     PlateModel::new(&PlateSpec::default()).unwrap()
 }
@@ -553,14 +563,7 @@ fn corner_mass_and_modulus_error_survive_the_update() {
     // controller's (nominal) modes: isolated modes barely change, while the 20 g mass off
     // the symmetry line rotates the near pair 4/5.
     let nominal = updated_model();
-    let mac = |k: usize| {
-        let (_, _, a) = nominal.top_surface_grid(k, 21, 21);
-        let (_, _, b) = true_plate.top_surface_grid(k, 21, 21);
-        let ab: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
-        let aa: f64 = a.iter().map(|x| x * x).sum();
-        let bb: f64 = b.iter().map(|x| x * x).sum();
-        ab * ab / (aa * bb)
-    };
+    let mac = |k: usize| top_surface_mac(&nominal, &true_plate, k);
     let macs: Vec<f64> = (0..6).map(mac).collect();
     println!("MAC(nominal, perturbed) modes 1-6: {macs:.4?}");
     assert!(macs[..3].iter().all(|m| *m > 0.999));
@@ -594,14 +597,7 @@ fn magnet_shear_softens_the_twist_mode_changes_its_shape_and_leaves_mode_2() {
     assert!(f[0] < 0.85 * f0[0], "mode 1 {} Hz", f[0]);
     assert!(rel(f[1], f0[1]) < 0.005, "mode 2 {} Hz", f[1]);
     assert!(f[3] < 0.95 * f0[3], "mode 4 {} Hz", f[3]);
-    let mac = |k: usize| {
-        let (_, _, a) = nominal.top_surface_grid(k, 21, 21);
-        let (_, _, b) = soft.top_surface_grid(k, 21, 21);
-        let ab: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
-        let aa: f64 = a.iter().map(|x| x * x).sum();
-        let bb: f64 = b.iter().map(|x| x * x).sum();
-        ab * ab / (aa * bb)
-    };
+    let mac = |k: usize| top_surface_mac(&nominal, &soft, k);
     println!(
         "MAC(nominal, shear 0.3) modes 1-2: {:.5} {:.5}",
         mac(0),
