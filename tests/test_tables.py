@@ -93,3 +93,23 @@ def test_realism_names_give_the_plant_parameters(name, tmp_path):
         assert params["realism"] is True and pathlib.Path(calibration) == calibrate.SHIPPED
         assert json.loads(pathlib.Path(params["config"]).read_text()) == \
             json.loads(calibrate.SHIPPED.read_text())["plant_config"]
+
+
+def test_table_iii_of_this_build_is_the_committed_calibrated_one(dist_dir, dlpm_bin, tmp_path):
+    """Table III is predicted, not fitted: the motion runs (with the learned feedforward, as
+    `reproduce`) of this build with the shipped calibration give the committed figures."""
+    from dlpm_cosim import reproduce
+    realism, _ = reproduce.realism_of("calibrated", out=tmp_path)
+    s = committed("calibrated")["settings"]
+    _, results = experiments.run_all(dist_dir, dlpm_bin, tmp_path, realism=realism, settle_s=s["settle_s"],
+                                     capture_s=s["capture_s"], workers=2, kinds=("motion",), modes=(1, 2),
+                                     exps=("exp1", "exp2", "exp3"), learn_trials=s["learn_trials"], traces=False,
+                                     identify=False, progress=lambda line: None)
+    t = committed("calibrated")["motion"]
+    for m in (1, 2):
+        for k in ("exp1", "exp2", "exp3"):
+            r = results[f"motion_mode{m}_{k}"]
+            assert r["error"] is None, r["error"]
+            ref = t[f"mode{m}"][f"{k}_nm"]
+            print(f"motion mode {m} {k}: {r['e_l2_nm']:.6g} nm (committed {ref:.6g})")
+            assert math.isclose(r["e_l2_nm"], ref, rel_tol=1e-9), (m, k, r["e_l2_nm"], ref)
