@@ -2,10 +2,11 @@
 Python package: what an FMI 3.0 master does with these FMUs. Each array (`y`, `i`, `sel`) is
 one variable and moves in one call.
 
-From the repository root, after `cargo xtask dist` (or `cargo xtask test`, with
-`--dist target/fmu-test`):
+From anywhere: by default the FMI 3.0 FMUs of the installed dlpm-cosim package
+(`dlpm_cosim.fmu_path(..., fmi=3)`, its one use of the package), else those of `--dist DIR`
+(`DIR/fmi3/`, e.g. a checkout's `dist` after `cargo xtask dist`):
 
-    .venv/bin/python examples/closed_loop_fmi3.py [--dist dist] [--y -0.02] [--time 0.3]
+    python closed_loop_fmi3.py [--dist DIR] [--y -0.02] [--time 0.3]
 
 The order is the project master's (Jacobi: both FMUs' outputs at t_k, then the exchange, then
 both steps; one sample of delay, as a real controller's), so the outputs are, bit for bit, those
@@ -42,12 +43,18 @@ class Fmu:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--dist", default="dist", help="folder with fmi3/DLPMPlant.fmu and fmi3/DLPMController.fmu")
+    ap.add_argument("--dist", help="folder with fmi3/DLPMPlant.fmu and fmi3/DLPMController.fmu (default the "
+                                   "installed package's FMI 3.0 FMUs)")
     ap.add_argument("--y", type=float, default=-0.02, help="y of the plate and of the reference, m")
     ap.add_argument("--time", type=float, default=0.3, help="simulated time, s")
     a = ap.parse_args()
-    d = pathlib.Path(a.dist) / "fmi3"
-    plant, ctrl = Fmu(d / "DLPMPlant.fmu", "plant"), Fmu(d / "DLPMController.fmu", "controller")
+    if a.dist:
+        paths = [pathlib.Path(a.dist) / "fmi3" / f"DLPM{n}.fmu" for n in ("Plant", "Controller")]
+    else:
+        from dlpm_cosim import fmu_path
+
+        paths = [fmu_path(k, fmi=3) for k in ("plant", "controller")]
+    plant, ctrl = Fmu(paths[0], "plant"), Fmu(paths[1], "controller")
     h = 1e-4
     try:
         plant.fmu.setFloat64([plant.vr["y0"]], [a.y])

@@ -14,9 +14,10 @@ the paper's eq. (14) (`dlpm_cosim.analysis`):
 - Exp. 2: 0.3 A at the plant's mode 1 on amplifier 11, no feedforward;
 - Exp. 3: the same with the overactuation feedforward (13).
 
-From the repository root, after `cargo xtask dist` (or `cargo xtask test`):
+From anywhere, with the dlpm-cosim package installed (its FMUs by default: the wheel's, or a
+checkout's dist/ after `cargo xtask dist`):
 
-    .venv/bin/python examples/fork_experiments.py [--dist dist] [--settle 1.5] [--resettle 0.5] [--record 0.5]
+    python fork_experiments.py [--dist DIR] [--settle 1.5] [--resettle 0.5] [--record 0.5]
 
 It prints e_l2 of each and the reduction of eq. (15); with the defaults Exp. 2 is thousands of
 nm, Exp. 3 tens, as in Table II (whose runs are 6 s long: `cargo xtask reproduce`). The
@@ -33,10 +34,9 @@ import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from dlpm_cosim import analysis, experiments
+from dlpm_cosim import analysis, artefacts, experiments
 
 H = 1e-4  # s, the communication step: the controller's sample time
-REPO = pathlib.Path(__file__).resolve().parent.parent
 
 
 def names(base, n):
@@ -121,11 +121,13 @@ class Loop:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--dist", type=pathlib.Path, default=REPO / "dist", help="folder of the FMUs (default dist/)")
+    ap.add_argument("--dist", type=pathlib.Path, help="folder of the FMUs (default the package's, "
+                                                     "dlpm_cosim.artefacts.dist_dir())")
     ap.add_argument("--settle", type=float, default=1.5, help="the common settling, s (default 1.5)")
     ap.add_argument("--resettle", type=float, default=0.5, help="each experiment's own settling, s (default 0.5)")
     ap.add_argument("--record", type=float, default=0.5, help="recorded per experiment, s (default 0.5)")
     a = ap.parse_args(argv)
+    a.dist = a.dist or artefacts.dist_dir()
     for f in ("DLPMPlant.fmu", "DLPMController.fmu"):
         if not (a.dist / f).is_file():
             print(f"fork_experiments: no {a.dist / f} (`cargo xtask dist` writes it)", file=sys.stderr)

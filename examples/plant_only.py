@@ -3,21 +3,24 @@ levitation currents (eq. (6)) with the nearest-copy switching, and the readings 
 with their units. It is the open-loop start of a controller of your own: what such a
 controller reads and writes is in docs/cosim.md, "Your own controller".
 
-From the repository root, after `cargo xtask dist` (or `cargo xtask test`):
+From anywhere, with the dlpm-cosim package installed (the wheel, or a checkout's .venv after
+`cargo xtask dist`); the plant is the package's (`dlpm_cosim.fmu_path("plant")`) unless given:
 
-    .venv/bin/python examples/plant_only.py [--plant dist/DLPMPlant.fmu] [--x 0.02] [--y -0.01] [--time 0.05]
+    python plant_only.py [--plant DLPMPlant.fmu] [--x 0.02] [--y -0.01] [--time 0.05] [--realism]
 
 Steps: 1. the plant at (x, y) at the nominal 1 mm air gap, its `sel[1..40]` from
-`dlpm_cosim.switching.nearest_copy` (the coil array's rule, asked of the `dlpm` tool that
-`cargo xtask dist` builds); 2. the wrench per ampere of each amplifier, measured
-through the FMU (one step with 1 A, read the output `W`, restore the saved FMU state); 3. the
-plate's mass from one step with and one without a known force; 4. the currents that carry the
-weight with the least ‖i‖₂; 5. `--time` seconds holding them, then the readings. Without
-feedback the plate drifts (the force per ampere changes as it moves): at the defaults by
-0.03 nm in 0.05 s.
+`dlpm_cosim.switching.nearest_copy` (the coil array's rule, asked of the package's `dlpm`
+tool); 2. the wrench per ampere of each amplifier, measured through the FMU (1 A held for
+HOLD_STEPS steps, read the output `W`, restore the saved FMU state): with `--realism` the
+plant's amplifiers follow their set-point through a 5 kHz first-order lag (32 µs), and `W` is
+the wrench averaged over the step, so a one-step trial would read 0.70 of the force per ampere;
+3. the plate's mass from the same held trial with and without a known force, each step weighted
+by the force it applied; 4. the currents that carry the weight with the least ‖i‖₂; 5.
+`--time` seconds holding them, then the readings. Without feedback the plate drifts (the force
+per ampere changes as it moves, and with `--realism` the scattered magnets and the corner mass
+tilt it).
 """
 import argparse
-import pathlib
 import shutil
 import tempfile
 
@@ -25,11 +28,12 @@ import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
+from dlpm_cosim import fmu_path
 from dlpm_cosim.switching import nearest_copy
 
 G = 9.80665  # m/s², as the plant
 H = 1e-4  # s, the communication step (the plant takes any)
-REPO = pathlib.Path(__file__).resolve().parent.parent
+HOLD_STEPS = 10  # steps each calibration trial holds its current: 1 ms, 31 time constants of the amplifiers
 
 
 def names(base, n):
@@ -39,7 +43,7 @@ def names(base, n):
 class Plant:
     """The FMU through fmpy's FMU2Slave, with the handful of calls this example needs."""
 
-    def __init__(self, path, x, y):
+    def __init__(self, path, x, y, realism=False):
         self.md = read_model_description(str(path))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.dir = tempfile.mkdtemp(prefix="plant-")
@@ -49,6 +53,7 @@ class Plant:
         self.fmu.instantiate()
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.setReal([self.vr["x0"], self.vr["y0"]], [x, y])
+        self.fmu.setBoolean([self.vr["realism"]], [realism])
         self.fmu.enterInitializationMode()
         self.fmu.exitInitializationMode()
         self.t = 0.0
@@ -63,14 +68,17 @@ class Plant:
         self.t += H
 
     def trial(self, currents, sel, *vars_):
-        """`vars_` after one step with `currents`, then back to the state before it."""
+        """`vars_` after each of HOLD_STEPS steps holding `currents` (HOLD_STEPS x len(vars_)),
+        then back to the state before it."""
         state, t = self.fmu.getFMUstate(), self.t
-        self.step(currents, sel)
-        out = self.get(*vars_)
+        out = []
+        for _ in range(HOLD_STEPS):
+            self.step(currents, sel)
+            out.append(self.get(*vars_))
         self.fmu.setFMUstate(state)
         self.fmu.freeFMUstate(state)
         self.t = t
-        return out
+        return np.array(out)
 
     def close(self):
         self.fmu.terminate()
@@ -80,23 +88,28 @@ class Plant:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--plant", default=str(REPO / "dist" / "DLPMPlant.fmu"), help="the plant FMU")
+    ap.add_argument("--plant", help="the plant FMU (default the package's, dlpm_cosim.fmu_path('plant'))")
     ap.add_argument("--x", type=float, default=0.0, help="initial x of the plate's centre of mass, m")
     ap.add_argument("--y", type=float, default=0.0, help="initial y, m")
     ap.add_argument("--time", type=float, default=0.05, help="seconds of hovering")
+    ap.add_argument("--realism", action="store_true", help="the plant's model errors on (docs/design.md §3.7)")
     a = ap.parse_args()
+    a.plant = a.plant or fmu_path("plant")
 
-    p = Plant(a.plant, a.x, a.y)
+    p = Plant(a.plant, a.x, a.y, a.realism)
     try:
         sel = nearest_copy(a.x, a.y)
         wrench = names("W", 6)
         # 2. M^r (6 x 40): the wrench [N, N·m] per ampere of each amplifier at this pose
-        mr = np.column_stack([p.trial(np.eye(40)[k], sel, *wrench) for k in range(40)])
-        # 3. the mass: a 1 N lift changes one step's fall by h²/(2m)
+        # (the last step's wrench: the amplifiers have settled by then)
+        mr = np.column_stack([p.trial(np.eye(40)[k], sel, *wrench)[-1] for k in range(40)])
+        # 3. the mass: a lift F_j over step j raises the plate at the end, T = HOLD_STEPS h, by
+        # Σ_j F_j h (T − (j − ½) h) / m more than the free fall
         unit_lift = np.linalg.pinv(mr) @ np.array([0, 0, 1.0, 0, 0, 0])
-        z_free = p.trial(np.zeros(40), sel, "q[3]")[0]
-        z_lift = p.trial(unit_lift, sel, "q[3]")[0]
-        mass = H**2 / 2 / (z_lift - z_free)
+        z_free = p.trial(np.zeros(40), sel, "q[3]")[-1, 0]
+        lift = p.trial(unit_lift, sel, "W[3]", "q[3]")
+        lever = H * H * (HOLD_STEPS - np.arange(1, HOLD_STEPS + 1) + 0.5)
+        mass = (lift[:, 0] @ lever) / (lift[-1, 1] - z_free)
         # 4. the minimum-norm currents for the weight alone: eq. (6)
         i_lev = np.linalg.pinv(mr) @ np.array([0, 0, mass * G, 0, 0, 0])
         q0 = p.get(*names("q", 6))
@@ -112,7 +125,9 @@ def main():
         w = p.get(*wrench)
         gap = p.get("gap")[0]
 
-        print(f"plant {a.plant} at x = {a.x} m, y = {a.y} m; sel[1..40] = {' '.join(map(str, sel))}")
+        print(f"plant {a.plant} at x = {a.x} m, y = {a.y} m, realism {'on' if a.realism else 'off'}; "
+              f"sel[1..40] = {' '.join(map(str, sel))}")
+        print(f"largest force per ampere {np.abs(mr[:3]).max():.3f} N/A")
         print(f"measured mass {mass:.4f} kg; levitation currents peak {np.abs(i_lev).max():.3f} A, "
               f"‖i‖₂ {np.linalg.norm(i_lev):.3f} A")
         print(f"after {n * H:.3f} s holding them:")

@@ -1,7 +1,8 @@
 """`cargo xtask wheel` (after the release build), and the wheel test: the platform wheel of the
 dlpm-cosim package with the built artefacts inside.
 
-Copies the package (python/dlpm_cosim, pyproject.toml, README.md) into a build tree, puts the
+Copies the package (python/dlpm_cosim, pyproject.toml, README.md; the repository's docs/ and
+examples/ into dlpm_cosim/docs/ and dlpm_cosim/examples/) into a build tree, puts the
 two FMUs, the `dlpm` tool, `libtrace_csv.so` and `libmaster_loop.so` into its dlpm_cosim/data/, builds the wheel with
 the pinned setuptools (pip, no build isolation: nothing unpinned is fetched), then tags it:
 setuptools calls a package without extension modules pure (`py3-none-any`), but this one holds
@@ -59,6 +60,12 @@ def build(fmus, dlpm, trace_csv, out, master_loop=None):
                         ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "data"))
         for f in ("pyproject.toml", "README.md"):
             shutil.copy2(HERE / f, tree / f)
+        # what a user of the wheel reads and runs: the repository's docs (with its README) and
+        # examples, found by `dlpm-cosim docs` (artefacts.docs_dir, examples_dir)
+        shutil.copytree(HERE.parent / "docs", tree / "dlpm_cosim" / "docs")
+        shutil.copy2(HERE.parent / "README.md", tree / "dlpm_cosim" / "docs" / "README.md")
+        shutil.copytree(HERE.parent / "examples", tree / "dlpm_cosim" / "examples",
+                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.ssp", "*.fmu"))
         data = tree / "dlpm_cosim" / "data"
         data.mkdir()
         for name in FMUS:

@@ -1,5 +1,5 @@
 """Whether two builds of the FMU pair give the same closed loop, bit for bit: the check that a
-speed change left the numbers alone (docs/performance.md).
+speed change left the numbers alone (docs/engineering/performance.md).
 
 Usage: python python/compare_dists.py DIST_A DIST_B [--duration S]
 

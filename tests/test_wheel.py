@@ -127,3 +127,94 @@ def test_the_fmi3_fmus_are_assembled_into_the_cache_and_validate(installed):
     with pytest.raises(AssertionError):
         run("dlpm-cosim", "fmu", "system", "--fmi", "3")
     assert _files(installed["site"]) == installed["files"]
+
+
+def _levitated(out):
+    m = re.search(r"t = ([\d.]+) s: air gap ([\d.]+) mm; pose x (\S+) mm, y (\S+) mm, z (\S+) mm", out)
+    assert m, out
+    return tuple(map(float, m.groups()))
+
+
+@pytest.fixture(scope="module")
+def template(installed):
+    """The template controller, copied out of the installed package's examples (where `dlpm-cosim
+    docs` says they are) and built by `dlpm-cosim build-controller` in the working folder."""
+    run, work = installed["run"], installed["tmp"] / "work"
+    text = run("dlpm-cosim", "docs").stdout
+    examples = pathlib.Path(re.search(r"^examples:\s+(\S+)", text, re.M).group(1))
+    docs = pathlib.Path(re.search(r"^user docs:\s+(\S+)", text, re.M).group(1))
+    assert installed["site"] in examples.parents and installed["site"] in docs.parents
+    assert (docs / "README.md").is_file() and (docs / "guide.md").is_file()
+    script = work / "my_pd.py"
+    script.write_text((examples / "my_controller" / "my_pd.py").read_text())
+    fmu = pathlib.Path(run("dlpm-cosim", "build-controller", "my_pd.py").stdout.strip().splitlines()[-1])
+    assert fmu == work / "MyPD.fmu" and fmu.is_file()
+    return fmu
+
+
+def test_the_template_controller_levitates_the_plate_under_the_realism_through_simulate(installed, template):
+    out = installed["run"]("dlpm-cosim", "simulate", "--controller", str(template), "--realism").stdout
+    print(out)
+    t, gap_mm, x_mm, y_mm, z_mm = _levitated(out)
+    # held in the metrology frame, 0.1 mm (x, y) and 20 um (z) from the stator frame of the true pose
+    assert t == pytest.approx(0.3) and gap_mm == pytest.approx(1.0, abs=0.03)
+    assert x_mm == pytest.approx(-0.1, abs=0.02) and y_mm == pytest.approx(-20.1, abs=0.02)
+    assert "does not declare" in out  # ours only: our controller's parameters it lacks are named, not set
+
+
+def test_the_template_controller_runs_in_master_run_from_the_wheel(installed, template):
+    code = ("from dlpm_cosim import master\n"
+            f"r = master.run(None, 0.2, plant_params={{'x0': 0.0, 'y0': -0.02, 'realism': True}},\n"
+            f"               controller={str(template)!r}, controller_params={{'x_ref': 0.0, 'y_ref': -0.02}})\n"
+            "print(r.error, r.skipped, float(r['gap'][-1][0]), [float(v) for v in r['qhat'][-1][:3]])\n")
+    out = installed["run"]("python", "-c", code).stdout
+    print(out)
+    error, rest = out.split(" ", 1)
+    assert error == "None"
+    gap = float(re.search(r"\] (\S+) \[", rest).group(1))
+    assert gap == pytest.approx(1e-3, abs=3e-5)
+    qhat = [float(v) for v in re.search(r"\[([^\]]*)\]\s*$", rest).group(1).split(",")]
+    # the estimate is where the template holds the plate: the reference, to well under a micrometre
+    assert qhat[0] == pytest.approx(0.0, abs=1e-6) and qhat[1] == pytest.approx(-0.02, abs=1e-6)
+
+
+def test_a_sweep_runs_the_template_and_refuses_what_it_lacks_in_one_message(installed, template):
+    run, tmp = installed["run"], installed["tmp"]
+    common = ["dlpm-cosim", "sweep", "--controller", str(template), "--seeds", "1", "--modes", "1",
+              "--settle", "0.4", "--capture", "0.2", "--resettle", "0", "--workers", "1"]
+    refused = run(*common, "--out", str(tmp / "sweep-refused"), check=False)
+    print(refused.stdout, refused.stderr)
+    assert refused.returncode == 2 and "Traceback" not in refused.stderr
+    lines = [ln for ln in refused.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "lacks what this run needs: ff_oa=True" in lines[0], refused.stderr
+    refused = run(*common, "--kinds", "motion", "--out", str(tmp / "sweep-refused"), check=False)
+    assert refused.returncode == 2 and "ff_oa=True" in refused.stderr and "traj_dx=0.1" in refused.stderr
+    ok = run(*common, "--exps", "1,2", "--out", str(tmp / "sweep"))
+    print(ok.stdout)
+    rows = (tmp / "sweep" / "results.csv").read_text().splitlines()
+    assert len(rows) == 2
+    row = dict(zip(rows[0].split(","), rows[1].split(",")))
+    # Exp. 2: the master's 0.3 A disturbance at the mode's resonance drives the plate well above Exp. 1
+    assert row["status"] == "ok" and float(row["exp2_nm"]) > 10 * float(row["exp1_nm"]) > 0, row
+
+
+def test_plant_only_runs_from_a_copy_outside_the_repository(installed):
+    run, work = installed["run"], installed["tmp"] / "work"
+    examples = pathlib.Path(re.search(r"^examples:\s+(\S+)", run("dlpm-cosim", "docs").stdout, re.M).group(1))
+    (work / "plant_only.py").write_text((examples / "plant_only.py").read_text())
+    out = run("python", "plant_only.py", "--realism", "--time", "0.01").stdout
+    print(out)
+    # held trials: the amplifiers' lag has settled (a one-step trial read 0.313 N/A)
+    gain = float(re.search(r"largest force per ampere (\S+) N/A", out).group(1))
+    assert gain == pytest.approx(0.450, abs=0.01)
+    mass = float(re.search(r"measured mass (\S+) kg", out).group(1))
+    assert mass == pytest.approx(9.08, abs=0.05)  # 9.0622 kg and the realism's 20 g corner mass
+
+
+def test_fmpy_validate_passes_on_the_three_fmi2_fmus(installed):
+    run = installed["run"]
+    for kind in ("plant", "controller", "system"):
+        path = run("dlpm-cosim", "fmu", kind).stdout.strip()
+        out = run("fmpy", "validate", path, check=False)
+        print(kind, out.stdout, out.stderr)
+        assert out.returncode == 0 and "problem" not in out.stdout.lower(), (kind, out.stdout, out.stderr)

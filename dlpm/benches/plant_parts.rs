@@ -1,4 +1,4 @@
-//! Where a plant step's time goes (docs/performance.md): the parts of
+//! Where a plant step's time goes (docs/engineering/performance.md): the parts of
 //! `dlpm::plant::Plant::step` timed one by one on the plant of `benches/plant.rs` (nominal
 //! plate, full default tables, hovering on its levitation currents), plus the set-up
 //! (`Plant::new` with realism on, the FMU's instantiate path) cold and with the process-wide

@@ -10,8 +10,9 @@ Where the FMUs and the `dlpm` tool are (the installed package's, or a checkout's
     import dlpm_cosim
     dlpm_cosim.fmu_path("plant")      # DLPMPlant.fmu; also "controller", "system", "ssp"
     dlpm_cosim.dlpm_tool()            # the `dlpm` command-line tool
+    dlpm_cosim.docs_dir(), dlpm_cosim.examples_dir()   # the user docs and the examples
 """
-from .artefacts import dlpm_tool, fmu_path
+from .artefacts import dlpm_tool, docs_dir, examples_dir, fmu_path
 from .parameters import ssp_parameters
 
-__all__ = ["dlpm_tool", "fmu_path", "ssp_parameters"]
+__all__ = ["dlpm_tool", "docs_dir", "examples_dir", "fmu_path", "ssp_parameters"]

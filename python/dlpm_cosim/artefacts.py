@@ -63,7 +63,7 @@ def dist_dir():
 
 
 def fmu_path(kind="plant", fmi=2):
-    """Path of an FMU or of the assembled system: `kind` is "plant" (DLPMPlant.fmu), "controller"
+    """The path (a `str`, what fmpy, libcosimpy and subprocess all take) of an FMU or of the assembled system: `kind` is "plant" (DLPMPlant.fmu), "controller"
     (DLPMController.fmu), "system" (DLPMSystem.fmu, the container FMU of the pair that
     `fmpy simulate` runs) or "ssp" (dlpm.ssp, SSP 1.0). The system and the SSP file are taken
     beside the FMUs when they are there (a checkout's dist/), else assembled from the FMUs into
@@ -79,11 +79,32 @@ def fmu_path(kind="plant", fmi=2):
     src = dist_dir()
     if fmi == 3:
         path = src / "fmi3" / FMU_FILES[kind]
-        return path if path.is_file() else _fmi3(src, kind)
+        return str(path if path.is_file() else _fmi3(src, kind))
     path = src / FMU_FILES[kind]
     if kind in ("plant", "controller") or path.is_file():
-        return path
-    return _assembled(src, kind)
+        return str(path)
+    return str(_assembled(src, kind))
+
+
+def _shipped(name):
+    """The package's copy of the repository's folder `name` (docs, examples: put in by the wheel's
+    build), else the checkout's; None when neither is there."""
+    for d in (pathlib.Path(__file__).resolve().parent / name, CHECKOUT and CHECKOUT / name):
+        if d and d.is_dir():
+            return d
+    return None
+
+
+def docs_dir():
+    """The folder of the user docs (README.md, the user guide, the design reference): the
+    installed package's copy, else the checkout's docs/. None when neither is there."""
+    return _shipped("docs")
+
+
+def examples_dir():
+    """The folder of the examples (plant_only.py, my_controller/, ...): the installed package's
+    copy, else the checkout's examples/. None when neither is there."""
+    return _shipped("examples")
 
 
 def _cached(group, name, sources, write):

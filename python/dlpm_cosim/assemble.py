@@ -121,7 +121,7 @@ def make_container(dist_dir, out_path, exposed=None, parameters=None, step=1e-4)
     the name `component.variable` (set them when simulating the container)."""
     from fmpy.container_fmu import Configuration
     from fmpy.container_fmu.config import Component, Connection
-    from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable
+    from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable, Unknown
 
     dist_dir, out_path = pathlib.Path(dist_dir), pathlib.Path(out_path)
     files = {"controller": dist_dir / "DLPMController.fmu", "plant": dist_dir / "DLPMPlant.fmu"}
@@ -181,6 +181,13 @@ def make_container(dist_dir, out_path, exposed=None, parameters=None, step=1e-4)
             v.start = None
         md.modelVariables.append(v)
         mappings[v] = [(comps[comp], src)]
+    # ModelStructure, which fmpy's container writer leaves empty: every output, and as initial
+    # unknowns the outputs computed at initialisation (dependencies not given: on every input,
+    # as FMI 2.0 reads the absence), so that `fmpy validate` accepts the container
+    md.outputs = [Unknown(variable=v) for v in md.modelVariables if v.causality == "output"]
+    md.initialUnknowns = [Unknown(variable=v) for v in md.modelVariables
+                          if (v.causality == "output" and v.initial in ("approx", "calculated"))
+                          or v.causality == "calculatedParameter"]
     config = Configuration(parallelDoStep=False, modelDescription=md,
                            components=[comps["controller"], comps["plant"]],
                            connections=conns, variableMappings=mappings)

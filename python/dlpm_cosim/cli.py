@@ -5,6 +5,8 @@ own `dlpm` tool, the physics from the command line).
     dlpm-cosim reproduce [options]    the paper's experiments (as `cargo xtask reproduce`)
     dlpm-cosim sweep [options]        a robustness sweep on Dask (as `cargo xtask sweep`)
     dlpm-cosim fmu plant|controller|system|ssp [--fmi 3]    the path of an FMU (assembled on first use)
+    dlpm-cosim build-controller SCRIPT.py [--dest DIR]       a controller of your own (pythonfmu) into an FMU
+    dlpm-cosim docs                   where the user docs and the examples are
 
 Each subcommand has `--help`. The FMUs and the tool are the installed package's, or a
 checkout's build (`artefacts`).
@@ -38,6 +40,16 @@ def _parser():
     s.add_argument("--csv", metavar="PATH", help="write the trace (gzip CSV when PATH ends in .gz)")
     s.add_argument("--plant", metavar="FMU", help="a plant FMU (default the package's DLPMPlant.fmu)")
     s.add_argument("--controller", metavar="FMU", help="a controller FMU that keeps the interface (default ours)")
+    b = sub.add_parser("build-controller", help="build a controller of your own written in Python (pythonfmu) into an FMU",
+                       description="Builds the pythonfmu script SCRIPT (a class deriving from pythonfmu.Fmi2Slave, e.g. "
+                                   "the template examples/my_controller/my_pd.py, `dlpm-cosim docs` says where it is) "
+                                   "into an FMI 2.0 Co-Simulation FMU named after the class, and checks it keeps the "
+                                   "controller's interface contract; prints its path.")
+    b.add_argument("script", metavar="SCRIPT", help="the Python file of the controller")
+    b.add_argument("--dest", default=".", help="folder for the FMU (default the current one)")
+    sub.add_parser("docs", help="print where the user docs and the examples are",
+                   description="Prints the folders of the user docs (README, user guide, design reference) and of "
+                               "the examples that came with this installation.")
     for name, text in _DELEGATED.items():
         sub.add_parser(name, help=text, add_help=False)
     f = sub.add_parser("fmu", help="print the path of an FMU: plant, controller, system (container FMU) or ssp",
@@ -56,6 +68,8 @@ def _simulate(a):
     r = master.run(None, a.stop_time, plant_params={"x0": a.x, "y0": a.y, "realism": a.realism},
                    controller_params={"x_ref": a.x, "y_ref": a.y}, csv_path=a.csv,
                    plant=a.plant, controller=a.controller, keep=False)
+    if r.skipped:
+        print(f"note: the controller does not declare {', '.join(r.skipped)}: not set (ours only)")
     gap_mm = float(r["gap"][-1][0]) * 1e3
     q = [float(v) for v in r["q"][-1]]
     print(f"t = {float(r.t[-1]):.4f} s: air gap {gap_mm:.5f} mm; pose x {q[0] * 1e3:.6f} mm, y {q[1] * 1e3:.6f} mm, "
@@ -66,6 +80,33 @@ def _simulate(a):
     if r.error is not None:
         print(f"simulate: the run stopped: {r.error}", file=sys.stderr)
         return 1
+    return 0
+
+
+def _build_controller(a):
+    import pathlib
+
+    from pythonfmu.builder import FmuBuilder
+
+    from . import master
+
+    fmu = FmuBuilder.build_FMU(a.script, dest=a.dest)
+    variables = {v.name: v for v in master.model_description(fmu).modelVariables}
+    master.check_contract("controller", variables, fmu)
+    print(pathlib.Path(fmu).resolve())
+    return 0
+
+
+def _docs():
+    docs, examples = artefacts.docs_dir(), artefacts.examples_dir()
+    if docs is None and examples is None:
+        print("dlpm-cosim docs: neither the docs nor the examples are here (an incomplete installation?)",
+              file=sys.stderr)
+        return 2
+    if docs is not None:
+        print(f"user docs:   {docs}  (README.md; guide.md: the user guide; design.md: the design reference)")
+    if examples is not None:
+        print(f"examples:    {examples}  (plant_only.py; my_controller/my_pd.py: a controller of your own)")
     return 0
 
 
@@ -84,8 +125,15 @@ def main(argv=None):
     try:
         if a.command == "simulate":
             return _simulate(a)
+        if a.command == "build-controller":
+            return _build_controller(a)
+        if a.command == "docs":
+            return _docs()
         print(artefacts.fmu_path(a.kind, fmi=a.fmi))
         return 0
+    except KeyError as e:
+        print(f"dlpm-cosim {a.command}: error: {e.args[0]}", file=sys.stderr)
+        return 2
     except (FileNotFoundError, ValueError) as e:
         print(f"dlpm-cosim {a.command}: error: {e}", file=sys.stderr)
         return 2

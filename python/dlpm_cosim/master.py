@@ -312,6 +312,86 @@ def check_contract(which, variables, path=""):
         raise ValueError(f"{which} {path}: not the DLPM {which} interface (docs/cosim.md, \"Your own controller\"): {shown}")
 
 
+# The parameters of our controller (DLPMController.fmu), name -> start value. A controller of
+# your own need not have any of them: `run` sets each only when the controller declares it
+# (`adapt_controller_params`); what an experiment needs of them is supplied by the master (the
+# disturbance) or refused (NEEDED). tests/test_own_controller.py keeps this list and
+# modelDescription/DLPMController.xml the same.
+OWN_CONTROLLER_PARAMETERS = {
+    "commutation": 2, "nf_ctrl": 4, "ff_oa": False, "dist_amp": 0.0, "dist_freq": 0.0, "dist_coil": 0,
+    "bandwidth": 9.5, "x_ref": 0.0, "y_ref": 0.0, "z_ref": 0.007958543220431205, "traj_dx": 0.0,
+    "v_max": 0.05, "a_max": 1.0, "j_max": 40.0, "s_max": 4000.0, "t_move": 0.5, "config": "",
+    "switch_hysteresis": 0.0005, "nf_est": 2, "modal_damping": 0.0, "offset_filter": 10.0, "comm_delay": 1,
+    "amplifier_bandwidth": 0.0,
+}
+# Of those, what changes the experiment itself when given a value other than its start value:
+# a controller that lacks one cannot run that experiment, and the master cannot stand in for it.
+NEEDED = {
+    "ff_oa": "the overactuation feedforward of the disturbance (eq. (13), Exp. 3)",
+    "commutation": "the choice of commutation (commutation=1: the rigid-body baseline)",
+    "modal_damping": "modal damping by feedback of the estimated modes (Exp. 4)",
+    "traj_dx": "the move along x (the motion experiments)",
+    "config": "a config file (e.g. the learned feedforward of the motion runs)",
+}
+# The disturbance generator (i_d = dist_amp sin(2 pi dist_freq t) on amplifier dist_coil, Exp. 2
+# and 3): when the controller lacks it, the master adds i_d to the current the plant receives.
+DISTURBANCE = ("dist_amp", "dist_freq", "dist_coil")
+
+
+class Adapted:
+    """What `run` makes of `controller_params` for a given controller (`adapt_controller_params`):
+    `params` the ones it declares (set), `skipped` our controller's parameters it lacks (not set),
+    `disturbance` (amplitude A, frequency Hz, amplifier 1..40) when the master supplies the
+    disturbance generator, else None; `refused` {name: what it is} of NEEDED it lacks."""
+
+    def __init__(self, params, skipped, disturbance, refused):
+        self.params, self.skipped, self.disturbance, self.refused = params, skipped, disturbance, refused
+
+
+def adapt_controller_params(variables, params):
+    """Splits `params` (name -> value) for a controller with `variables` (name -> fmpy
+    ModelVariable): an `Adapted`. Names that are neither the controller's nor ours stay in
+    `params` (`run` reports them as unknown)."""
+    kept, skipped, refused = {}, [], {}
+    for name, value in params.items():
+        if name in variables or name not in OWN_CONTROLLER_PARAMETERS:
+            kept[name] = value
+        elif name in NEEDED and value != OWN_CONTROLLER_PARAMETERS[name]:
+            refused[name] = f"{name}={value!r}: {NEEDED[name]}"
+        else:
+            skipped.append(name)
+    disturbance = None
+    amp = float(params.get("dist_amp", 0.0))
+    if amp != 0.0 and "dist_amp" not in variables:
+        coil = int(params.get("dist_coil", 0))
+        if not 1 <= coil <= 40:
+            refused["dist_coil"] = f"dist_coil={coil!r}: the disturbance amplifier, expected 1..40 with dist_amp != 0"
+        else:
+            disturbance = (amp, float(params.get("dist_freq", 0.0)), coil)
+    return Adapted(kept, skipped, disturbance, refused)
+
+
+def refusal(controller, refused):
+    """The one message naming everything `controller` (a path) lacks of `refused` ({name: what})."""
+    return (f"controller {controller} lacks what this run needs: " + "; ".join(refused.values())
+            + ". A controller of your own declares these parameters to take part (the user guide, "
+            "`dlpm-cosim docs`: \"Your own controller\"); the disturbance generator (dist_amp, dist_freq, "
+            "dist_coil) the master supplies on the plant side when the controller lacks it")
+
+
+def check_controller(controller, param_sets):
+    """Raises ValueError naming, in one message, every parameter of NEEDED that the controller
+    FMU at `controller` lacks but one of `param_sets` (dicts of controller parameters, e.g. all
+    the runs of an experiment) asks for. Returns the controller's variables."""
+    variables = {v.name: v for v in model_description(controller).modelVariables}
+    refused = {}
+    for params in param_sets:
+        refused.update(adapt_controller_params(variables, params).refused)
+    if refused:
+        raise ValueError(refusal(controller, dict(sorted(refused.items()))))
+    return variables
+
+
 def layout(plant_vars, ctrl_vars):
     """The RECORDED entries this pair has: those of the contract, and the others whose variables
     are all Real outputs of their FMU."""
@@ -459,6 +539,10 @@ def _tuned(name, variables, base, wanted):
 
 
 class Result:
+    """A run's recorded arrays (`r["q"]`), `t`, `error`, `wall_s`, `messages`, `snapshot`; and
+    for a controller of your own `skipped` (our controller's parameters it lacks, not set) and
+    `disturbance` ((A, Hz, amplifier) the master added to the plant's current, or None)."""
+
     def __init__(self, data, t, error, wall_s, messages, snapshot=None):
         self.data = data
         self.t = t
@@ -527,7 +611,13 @@ def run(
     The FMUs: `plant` and `controller` (paths of any FMI 2.0 Co-Simulation FMUs that keep the
     contract, CONTRACT), each by default `DLPMPlant.fmu` / `DLPMController.fmu` of `dist_dir`
     (default `artefacts.dist_dir()`: the installed package's, else the checkout's dist/). `plant_params`, `controller_params`: parameter name ->
-    value (Booleans as True/False; `config` a file path); an unknown name is a KeyError.
+    value (Booleans as True/False; `config` a file path); an unknown name is a KeyError. Of our
+    controller's parameters (OWN_CONTROLLER_PARAMETERS) a controller of your own gets only
+    those it declares (the others are listed in `Result.skipped`); when it lacks the
+    disturbance generator and `dist_amp` is not 0, the master adds dist_amp sin(2 pi dist_freq
+    t_k) to the current of amplifier `dist_coil` the plant receives over [t_k, t_k + h] (in the
+    Python loop); a parameter of NEEDED it lacks but is asked for is a ValueError naming all
+    of them at once (`check_controller` checks a whole experiment before it starts).
 
     Returns a Result with the recorded arrays, `r["y"]` etc. (RECORDED; rows at t = 0, h, 2h, ...
     up to the last valid point; SI units, m and rad) and `error` (None, or the FmuError that
@@ -577,11 +667,20 @@ def run(
             raise ValueError(f"run(start=...): the snapshot is at {start.t} s, after stop_time {stop_time} s")
         plant_params = start.plant_params if plant_params is None else plant_params
         controller_params = start.controller_params if controller_params is None else controller_params
-        tune = {w: _tuned(w, vars_[w], base, wanted) for w, base, wanted in (
-            ("plant", start.plant_params, plant_params), ("controller", start.controller_params, controller_params))}
-        build = {"plant": start.plant_params, "controller": start.controller_params}
+        base = adapt_controller_params(vars_["controller"], start.controller_params)
+        adapted = adapt_controller_params(vars_["controller"], controller_params)
+        tune = {"plant": _tuned("plant", vars_["plant"], start.plant_params, plant_params),
+                "controller": _tuned("controller", vars_["controller"], base.params, adapted.params)}
+        build = {"plant": start.plant_params, "controller": base.params}
     else:
-        build = {"plant": plant_params or {}, "controller": controller_params or {}}
+        adapted = adapt_controller_params(vars_["controller"], controller_params or {})
+        build = {"plant": plant_params or {}, "controller": adapted.params}
+    if adapted.refused:
+        raise ValueError(refusal(paths["controller"], adapted.refused))
+    disturbance = adapted.disturbance
+    if disturbance is not None and compiled:
+        raise ValueError("master.run(compiled=True): the master's disturbance (a controller without dist_amp) "
+                         "is added in the Python loop only")
     plant = Unit(paths["plant"], "plant", echo, mds["plant"])
     ctrl = Unit(paths["controller"], "controller", echo, mds["controller"])
     widths = {key: len(names) for key, _, names in recorded}
@@ -671,7 +770,9 @@ def run(
         # (numpy, scipy, fmpy: 2-3 % of a run's CPU in `perf`).
         gc_was_on = gc.isenabled()
         gc.disable()
-        steps_fn = _compiled_steps() if compiled in (None, True) else None
+        steps_fn = _compiled_steps() if compiled in (None, True) and disturbance is None else None
+        if disturbance is not None:
+            d_amp, d_w, d_col = disturbance[0], 2.0 * np.pi * disturbance[1], offsets["i"] + disturbance[2] - 1
         if compiled and steps_fn is None:
             raise FileNotFoundError("master.run(compiled=True): no libmaster_loop.so (`cargo build -p master-loop`)")
         if steps_fn is not None:
@@ -730,6 +831,8 @@ def run(
             # exchange (Jacobi: everything read above, at t_k), then both steps
             s1 = geti_c(cc, a_vr_csel, 40, a_sel)
             s2 = setr_c(cc, a_vr_cy, 9, a_y + off)
+            if disturbance is not None:  # added to what the plant receives (and records)
+                table[k, d_col] += d_amp * np.sin(d_w * t)
             s3 = setr_p(pc, a_vr_pi, 40, a_i + off)
             s4 = seti_p(pc, a_vr_psel, 40, a_sel)
             if connect_offset:
@@ -774,4 +877,6 @@ def run(
     data = {}
     for key, _, _ in recorded:
         data[key] = table[k0:done, offsets[key] : offsets[key] + widths[key]]
-    return Result(data, times[k0:done], error, time.perf_counter() - t0, messages, snapshot)
+    res = Result(data, times[k0:done], error, time.perf_counter() - t0, messages, snapshot)
+    res.skipped, res.disturbance = adapted.skipped, disturbance
+    return res

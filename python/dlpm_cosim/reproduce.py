@@ -36,8 +36,8 @@ def realism_of(name, calibration=None, out=None):
 def parser(prog="python -m dlpm_cosim.reproduce"):
     ap = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default="out", help="output folder (default out)")
-    ap.add_argument("--capture", type=float, default=6.0, help="recorded seconds per run (paper: 6)")
-    ap.add_argument("--settle", type=float, default=2.5, help="seconds before recording")
+    ap.add_argument("--capture", type=float, default=6.0, help="recorded seconds per run (default 6, the paper's)")
+    ap.add_argument("--settle", type=float, default=2.5, help="seconds each run settles before recording (default 2.5)")
     ap.add_argument("--realism", choices=REALISMS, default="calibrated",
                     help="the plant's model errors (docs/design.md section 3.7): calibrated (default; the typical "
                          "ones with the magnitudes `calibrate` fitted on Table II, read from --calibration), "
@@ -49,12 +49,14 @@ def parser(prog="python -m dlpm_cosim.reproduce"):
     ap.add_argument("--drive", choices=("model", "identified"), default="model",
                     help="where Exp. 2-4 drive: model (default, the paper's: the controller model's frequency, "
                          "Table I) or identified (the plant's resonance, found by a stepped sine first)")
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--workers", type=int, default=2,
+                    help="worker processes that run the experiments side by side (default 2; one per core)")
     ap.add_argument("--only", choices=["standstill", "motion"], help="one kind of experiment")
     ap.add_argument("--beyond", action="store_true",
                     help="also Exp. 4 (beyond the paper): the disturbance damped by modal feedback, no feedforward")
     ap.add_argument("--learn-trials", type=int, default=1,
-                    help="trials of the learned feedforward (ILC) for the motion runs; 0: the paper's controller")
+                    help="trials of the learned feedforward (ILC) for the motion runs (default 1); 0: the paper's "
+                         "controller")
     ap.add_argument("--no-traces", action="store_true", help="write no out/traces/ (24 runs, 365 MB)")
     ap.add_argument("--no-offset-reading", action="store_true",
                     help="leave the plant's offset reading unconnected: the controller commutates at its estimate "
@@ -63,12 +65,39 @@ def parser(prog="python -m dlpm_cosim.reproduce"):
                     help="the runs at one position share their first SETTLE - RESETTLE s (Exp. 1's settings, one FMU "
                          "state), then each settles RESETTLE s with its own (default %(default)g); 0: every run "
                          "settles from rest")
+    ap.add_argument("--controller", metavar="FMU",
+                    help="a controller FMU of your own instead of ours; refused, with everything it lacks named at "
+                         "once, unless it declares what the experiments set (ff_oa, commutation, traj_dx, config, ...)")
     ap.add_argument("--shared-scale", action="store_true",
                     help="Exp. 3's maps on Exp. 2's colour scale (default: each its own)")
     # given by `cargo xtask reproduce`: its fresh build
     ap.add_argument("--dist", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--dlpm", default=None, help=argparse.SUPPRESS)
     return ap
+
+
+def _with_controller(dist, a, kinds):
+    """A folder holding the plant of `dist` and the controller `a.controller` (links, under the
+    names the experiments take), after checking that the controller declares every parameter the
+    experiments of `kinds` set (`master.check_controller`: one message naming all it lacks)."""
+    import os
+    import tempfile
+
+    from . import master
+
+    ctrl = pathlib.Path(a.controller).resolve()
+    if not ctrl.is_file():
+        raise FileNotFoundError(f"--controller: no FMU at {ctrl}")
+    exps = experiments.PAPER_EXPS + (("exp4",) if a.beyond else ())
+    choice = {"x_m": 0.0, "y_m": 0.0, "amplifier": 1, "frequency_hz": 1.0}
+    params = [experiments.scenario(k, choice, e, not a.nominal, a.settle, a.capture)[1] for k in kinds for e in exps]
+    if "motion" in kinds and a.learn_trials > 0:
+        params.append({"config": "<the feedforward learned on our controller; --learn-trials 0: none>"})
+    master.check_controller(ctrl, params)
+    folder = pathlib.Path(tempfile.mkdtemp(prefix="dlpm-reproduce-"))
+    os.symlink(pathlib.Path(dist, "DLPMPlant.fmu").resolve(), folder / "DLPMPlant.fmu")
+    os.symlink(ctrl, folder / "DLPMController.fmu")
+    return folder
 
 
 def main(argv=None, prog=None):
@@ -79,6 +108,12 @@ def main(argv=None, prog=None):
     except FileNotFoundError as e:
         print(f"reproduce: error: {e}", file=sys.stderr)
         return 2
+    if a.controller:
+        try:
+            dist = _with_controller(dist, a, (a.only,) if a.only else ("standstill", "motion"))
+        except (ValueError, FileNotFoundError) as e:
+            print(f"reproduce: error: {e}", file=sys.stderr)
+            return 2
     t0 = time.perf_counter()
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -74,9 +74,15 @@ def task_key(scale, seed, kind, mode):
     return (repr(float(scale)), str(int(seed)), str(kind), str(int(mode)))
 
 
+EXPS = ("exp1", "exp2", "exp3")
+# a modal choice for checking which controller parameters the experiments set (not their values)
+_ANY_CHOICE = {"x_m": 0.0, "y_m": 0.0, "amplifier": 1, "frequency_hz": 1.0}
+
+
 def run_task(plant_fmu, controller_fmu, kind, mode, choice, seed, scale, settle_s, capture_s,
-             resettle_s=experiments.RESETTLE_S):
-    """One task, in a worker: Exp. 1-3 of (kind, mode) at `seed` and realism scale `scale`.
+             resettle_s=experiments.RESETTLE_S, exps=EXPS):
+    """One task, in a worker: the experiments `exps` (default Exp. 1-3; the reduction needs all
+    three) of (kind, mode) at `seed` and realism scale `scale`.
     Returns its row (a dict of COLUMNS). A pure function of its arguments. As in `reproduce`, the
     three share the first `settle_s - resettle_s` of their settling (Exp. 1's settings, one FMU
     state) and settle `resettle_s` with their own, when the controller's `dist_amp` and `ff_oa`
@@ -100,7 +106,7 @@ def run_task(plant_fmu, controller_fmu, kind, mode, choice, seed, scale, settle_
             if r.error is not None:
                 raise r.error
             start = r.snapshot
-        for exp in ("exp1", "exp2", "exp3"):
+        for exp in exps:
             plant, ctrl = setup(exp)
             r = master.run(None, settle_s + capture_s, plant_params=plant, controller_params=ctrl,
                            plant=plant_fmu, controller=controller_fmu, start=start)
@@ -301,12 +307,16 @@ def _hms(s):
 
 def run_sweep(out_dir, dlpm_bin, dist_dir=None, controller=None, plant=None, seeds=16, first_seed=1,
               scales=(1.0,), kinds=("standstill",), modes=(1, 2), scheduler=None, workers=None,
-              settle_s=2.5, capture_s=6.0, client=None, progress=None, resettle_s=experiments.RESETTLE_S):
+              settle_s=2.5, capture_s=6.0, client=None, progress=None, resettle_s=experiments.RESETTLE_S,
+              exps=EXPS):
     """Runs the tasks of the sweep that DIR/results.csv does not hold yet and writes the
     summary and the figure (of every row of the file). `scheduler`: a Dask scheduler's address;
     else `client` (a distributed.Client), else a LocalCluster of `workers` processes (default
     one per core). Returns (the rows of the tasks asked for, as strings of results.csv; the
-    number of tasks lost to dead workers)."""
+    number of tasks lost to dead workers). `exps`: which of Exp. 1-3 each task runs (a controller
+    of your own without the overactuation feedforward: exp1, exp2). Before anything runs, a
+    controller that lacks what these experiments need is refused with one ValueError naming all
+    of it (`master.check_controller`)."""
     from distributed import Client, LocalCluster, as_completed
     from dask.base import tokenize
 
@@ -323,11 +333,18 @@ def run_sweep(out_dir, dlpm_bin, dist_dir=None, controller=None, plant=None, see
         bad = [m for m in modes if m not in experiments.MODES[kind]]
         if bad:
             raise ValueError(f"{kind}: no mode {bad}; the modes are {experiments.MODES[kind]}")
+    bad = [e for e in exps if e not in EXPS]
+    if bad or not exps:
+        raise ValueError(f"--exps: expected some of 1, 2, 3, got {list(exps)}")
+    master.check_controller(ctrl_fmu, [experiments.scenario(kind, _ANY_CHOICE, e, True, settle_s, capture_s)[1]
+                                      for kind in kinds for e in exps])
     if any(not (math.isfinite(s) and s >= 0) for s in scales):
         raise ValueError(f"--scales: expected finite values >= 0, got {list(scales)}")
     # the settings a row depends on besides its key: a resume must not mix two of them
     settings = {"settle_s": settle_s, "capture_s": capture_s, "resettle_s": resettle_s, "plant": plant_fmu,
                 "controller": ctrl_fmu}
+    if tuple(exps) != EXPS:
+        settings["exps"] = list(exps)
     # and the modal choice (position and disturbance amplifier per mode; 20 s of CPU in `dlpm`),
     # kept with them: a resume uses the same, whatever `dlpm` has become
     sf = out / "sweep.json"
@@ -371,7 +388,8 @@ def run_sweep(out_dir, dlpm_bin, dist_dir=None, controller=None, plant=None, see
             futures = {}
             for t in todo:
                 scale, seed, kind, m = t
-                args = (plant_fmu, ctrl_fmu, kind, m, choices[m], seed, scale, settle_s, capture_s, resettle_s)
+                args = (plant_fmu, ctrl_fmu, kind, m, choices[m], seed, scale, settle_s, capture_s, resettle_s,
+                        tuple(exps))
                 key = f"sweep-{kind}-mode{m}-scale{scale:g}-seed{seed}-{tokenize(*args)}"
                 futures[client.submit(run_task, *args, key=key, retries=RETRIES, pure=True)] = t
             t0 = time.perf_counter()
@@ -393,8 +411,9 @@ def run_sweep(out_dir, dlpm_bin, dist_dir=None, controller=None, plant=None, see
                 el = time.perf_counter() - t0
                 left = el / n_done * (len(todo) - n_done - lost)
                 bar = "#" * int(30 * (n_done + lost) / len(todo))
-                what = (f"reduction {row['reduction_pct']:.2f} %" if row["status"] == "ok"
-                        else f"ERROR {row['error'][:160]}")
+                what = (f"ERROR {row['error'][:160]}" if row["status"] != "ok" else
+                        f"reduction {row['reduction_pct']:.2f} %" if row["reduction_pct"] is not None else
+                        ", ".join(f"{e} {row[e + '_nm']:.2f} nm" for e in exps))
                 say(f"[{bar:<30}] {n_done}/{len(todo)} done, {failed} failed, {lost} lost, elapsed {_hms(el)}, "
                     f"left ~{_hms(left)} | scale {t[0]:g} seed {t[1]} {t[2]} mode {t[3]}: {what} "
                     f"({row['wall_s']:.1f} s on {row['worker']})")
@@ -425,7 +444,11 @@ def parser(prog="python -m dlpm_cosim.sweep"):
     ap.add_argument("--scales", default="1", help="model-error scales, comma-separated (default 1)")
     ap.add_argument("--kinds", default="standstill", help="standstill and/or motion, comma-separated")
     ap.add_argument("--modes", default="1,2", help="flexible modes, comma-separated (default 1,2)")
-    ap.add_argument("--controller", help="a controller FMU that keeps the interface (default: ours)")
+    ap.add_argument("--controller", help="a controller FMU that keeps the interface (default: ours); it is refused, "
+                                         "with everything it lacks named, when it lacks what --exps needs")
+    ap.add_argument("--exps", default="1,2,3",
+                    help="which of Exp. 1-3 each task runs, comma-separated (default 1,2,3; the reduction needs all "
+                         "three; a controller without the overactuation feedforward ff_oa: 1,2)")
     ap.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://HOST:8786")
     ap.add_argument("--workers", type=int, help="LocalCluster worker processes (default one per core)")
     ap.add_argument("--out", default="out/sweep", help="output folder (default out/sweep)")
@@ -465,7 +488,8 @@ def main(argv=None, prog=None):
         rows, lost = run_sweep(a.out, dlpm_bin, dist_dir=a.dist, controller=a.controller, seeds=a.seeds,
                                first_seed=a.first_seed, scales=words(a.scales, "scales", float), kinds=kinds,
                                modes=words(a.modes, "modes", int), scheduler=a.scheduler, workers=a.workers,
-                               settle_s=a.settle, capture_s=a.capture, resettle_s=a.resettle)
+                               settle_s=a.settle, capture_s=a.capture, resettle_s=a.resettle,
+                               exps=tuple(f"exp{e}" for e in words(a.exps, "exps", int)))
     except (ValueError, FileNotFoundError) as e:
         print(f"sweep: error: {e}", file=sys.stderr)
         return 2

@@ -11,7 +11,7 @@
 //! from a tie.
 //!
 //! Speed: 1.7 µs per trace row of 63 values (27 ns a value) on a 2-core AMD EPYC VM, against
-//! about 150 ns a value for the numpy formatter (docs/performance.md). The digits go out two at
+//! about 150 ns a value for the numpy formatter (docs/engineering/performance.md). The digits go out two at
 //! a time and rows are walked as rows: a division per value to find the row's end cost a
 //! quarter of the time.
 

@@ -923,6 +923,11 @@ const REPRODUCE_OPTS: &[Opt] = &[
         "processes running the experiments (default 2)",
     ),
     valued(
+        "--controller",
+        "PATH.fmu",
+        "a controller FMU of your own instead of ours; refused, naming all it lacks, unless it declares what the experiments set",
+    ),
+    valued(
         "--out",
         "DIR",
         "output folder: tables.json, figures, traces/ (default the repository's out/)",
@@ -957,6 +962,11 @@ const SWEEP_OPTS: &[Opt] = &[
         "--controller",
         "PATH.fmu",
         "a controller FMU that keeps the interface (default dist/DLPMController.fmu)",
+    ),
+    valued(
+        "--exps",
+        "LIST",
+        "which of Exp. 1-3 each task runs, comma-separated (default 1,2,3; a controller without ff_oa: 1,2)",
     ),
     valued(
         "--scheduler",

@@ -400,7 +400,7 @@ impl CouplingTables {
     /// [`Self::eval_many`] without the prefetch, for positions at or next to those of the
     /// previous call (a time-stepping simulation: the plate moves a few µm per 10 kHz step,
     /// a 2.08 mm cell in hundreds of steps), whose lines are still in the cache: there the 64
-    /// prefetches per lookup cost more than they save (docs/performance.md: 40 lookups 14.1
+    /// prefetches per lookup cost more than they save (docs/engineering/performance.md: 40 lookups 14.1
     /// against 21.6 µs, and 0.25 s of CPU in 30 000 closed-loop samples). Same numbers.
     ///
     /// One lookup after the other, each fused (window, accumulation, conversion) and, for
