@@ -100,3 +100,52 @@ def test_dlpm_cosim_imports_from_anywhere_without_pythonpath(tmp_path):
                          cwd=tmp_path, env=env, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert pathlib.Path(json.loads(out.stdout)).parent == REPO / "python" / "dlpm_cosim"
+
+
+def _parameters_of(xml):
+    """name -> start value (as the Python type of `master.OWN_CONTROLLER_PARAMETERS`) of the
+    parameters of a model description."""
+    import xml.etree.ElementTree as ET
+
+    out = {}
+    for v in ET.parse(xml).getroot().iter("ScalarVariable"):
+        if v.get("causality") == "parameter":
+            (t,) = list(v)
+            start = t.get("start", "")
+            out[v.get("name")] = {"Real": float, "Integer": int, "String": str,
+                                  "Boolean": lambda s: s == "true"}[t.tag](start)
+    return out
+
+
+def test_our_controllers_parameters_are_those_the_master_skips_for_a_controller_of_your_own():
+    assert master.OWN_CONTROLLER_PARAMETERS == _parameters_of(REPO / "modelDescription" / "DLPMController.xml")
+    assert set(master.NEEDED) | set(master.DISTURBANCE) <= set(master.OWN_CONTROLLER_PARAMETERS)
+
+
+def _foreign(*extra):
+    """The variables of a controller with the contract and the parameters `extra` only."""
+    ctrl = {n: _Var("input", "Real") for n in master.indexed("y", 9)}
+    ctrl.update({n: _Var("output", "Real") for n in master.indexed("i", 40)})
+    ctrl.update({n: _Var("output", "Integer") for n in master.indexed("sel", 40)})
+    ctrl.update({n: _Var("parameter", "Real") for n in extra})
+    return ctrl
+
+
+def test_a_controller_of_your_own_gets_what_it_declares_the_disturbance_from_the_master_and_one_refusal():
+    params = {"x_ref": 0.01, "y_ref": -0.02, "commutation": 2, "nf_ctrl": 4, "dist_amp": 0.3, "dist_freq": 215.0,
+              "dist_coil": 11, "amplifier_bandwidth": 5000.0}
+    a = master.adapt_controller_params(_foreign("x_ref", "y_ref"), params)
+    assert a.params == {"x_ref": 0.01, "y_ref": -0.02} and not a.refused
+    assert sorted(a.skipped) == ["amplifier_bandwidth", "commutation", "dist_amp", "dist_coil", "dist_freq", "nf_ctrl"]
+    assert a.disturbance == (0.3, 215.0, 11)
+    # a controller with its own generator gets the parameters, the master adds nothing
+    own = master.adapt_controller_params(_foreign("dist_amp", "dist_freq", "dist_coil"), params)
+    assert own.disturbance is None and own.params["dist_amp"] == 0.3
+    # unknown names stay for `run` to report; what an experiment needs and the master cannot supply is refused
+    many = master.adapt_controller_params(_foreign(), dict(params, ff_oa=True, commutation=1, traj_dx=0.1, gain=2))
+    assert many.params == {"gain": 2}
+    assert sorted(many.refused) == ["commutation", "ff_oa", "traj_dx"]
+    text = master.refusal("My.fmu", many.refused)
+    assert text.count("\n") == 0 and all(f"{n}=" in text for n in ("ff_oa", "commutation", "traj_dx"))
+    # the start values of NEEDED are the experiments without them: not refused
+    assert not master.adapt_controller_params(_foreign(), {"ff_oa": False, "commutation": 2}).refused

@@ -63,6 +63,9 @@ def test_the_wheel_is_a_platform_wheel_with_the_fmus_and_the_tool(installed):
     for f in ("data/DLPMPlant.fmu", "data/DLPMController.fmu", "data/dlpm", "data/fmi3/DLPMPlant.xml", "cli.py", "master.py"):
         assert f in installed["files"], f
     assert os.access(installed["site"] / "data" / "dlpm", os.X_OK)
+    # the calibrated realism `reproduce` runs by default travels with the package when the checkout has it
+    if (REPO / "python" / "dlpm_cosim" / "calibration.json").is_file():
+        assert "calibration.json" in installed["files"]
     # the package imported is the installed one, not the checkout's
     assert REPO not in installed["site"].parents
     out = installed["run"]("python", "-c", "from dlpm_cosim import artefacts; print(artefacts.CHECKOUT)")
@@ -71,9 +74,9 @@ def test_the_wheel_is_a_platform_wheel_with_the_fmus_and_the_tool(installed):
 
 def test_dlpm_cosim_help_lists_the_subcommands(installed):
     text = installed["run"]("dlpm-cosim", "--help").stdout
-    for sub in ("simulate", "reproduce", "sweep", "fmu"):
+    for sub in ("simulate", "reproduce", "sweep", "calibrate", "fmu", "build-controller", "docs"):
         assert re.search(rf"^\s+{sub}\b", text, re.M), text
-    for sub in ("reproduce", "sweep", "simulate"):
+    for sub in ("reproduce", "sweep", "calibrate", "simulate", "build-controller"):
         assert installed["run"]("dlpm-cosim", sub, "--help").stdout.startswith(f"usage: dlpm-cosim {sub}")
     assert "Usage: dlpm" in installed["run"]("dlpm", "--help").stdout
 

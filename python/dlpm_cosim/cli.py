@@ -4,6 +4,7 @@ own `dlpm` tool, the physics from the command line).
     dlpm-cosim simulate [--stop-time 0.3] [--x 0] [--y -0.02] [--realism] [--csv PATH]
     dlpm-cosim reproduce [options]    the paper's experiments (as `cargo xtask reproduce`)
     dlpm-cosim sweep [options]        a robustness sweep on Dask (as `cargo xtask sweep`)
+    dlpm-cosim calibrate [options]    fit the realism's uncertain magnitudes on Table II (calibration.json)
     dlpm-cosim fmu plant|controller|system|ssp [--fmi 3]    the path of an FMU (assembled on first use)
     dlpm-cosim build-controller SCRIPT.py [--dest DIR]       a controller of your own (pythonfmu) into an FMU
     dlpm-cosim docs                   where the user docs and the examples are
@@ -22,6 +23,7 @@ from . import artefacts
 _DELEGATED = {
     "reproduce": "the paper's experiments through fmpy: Tables II and III, figures, traces",
     "sweep": "a Monte-Carlo robustness sweep of experiments 1-3 on Dask (a LocalCluster by default)",
+    "calibrate": "fit the realism's uncertain magnitudes on the paper's Table II (writes calibration.json)",
 }
 
 
@@ -113,14 +115,10 @@ def _docs():
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] in _DELEGATED:
-        prog = f"dlpm-cosim {argv[0]}"
-        if argv[0] == "reproduce":
-            from . import reproduce
+        import importlib
 
-            return reproduce.main(argv[1:], prog=prog)
-        from . import sweep
-
-        return sweep.main(argv[1:], prog=prog)
+        # reproduce, sweep, calibrate: each module's own main and parser
+        return importlib.import_module(f".{argv[0]}", __package__).main(argv[1:], prog=f"dlpm-cosim {argv[0]}")
     a = _parser().parse_args(argv)
     try:
         if a.command == "simulate":

@@ -76,27 +76,29 @@ def parser(prog="python -m dlpm_cosim.reproduce"):
     return ap
 
 
-def _with_controller(dist, a, kinds):
-    """A folder holding the plant of `dist` and the controller `a.controller` (links, under the
+def _with_controller(dist, a, kinds, realism, out):
+    """OUT/fmus/, holding the plant of `dist` and the controller `a.controller` (links, under the
     names the experiments take), after checking that the controller declares every parameter the
-    experiments of `kinds` set (`master.check_controller`: one message naming all it lacks)."""
+    experiments of `kinds` set under `realism` (the runs' own, `experiments.plant_realism`;
+    `master.check_controller`: one message naming all it lacks)."""
     import os
-    import tempfile
 
-    from . import master
+    from . import master, sweep
 
     ctrl = pathlib.Path(a.controller).resolve()
     if not ctrl.is_file():
         raise FileNotFoundError(f"--controller: no FMU at {ctrl}")
     exps = experiments.PAPER_EXPS + (("exp4",) if a.beyond else ())
-    choice = {"x_m": 0.0, "y_m": 0.0, "amplifier": 1, "frequency_hz": 1.0}
-    params = [experiments.scenario(k, choice, e, not a.nominal, a.settle, a.capture)[1] for k in kinds for e in exps]
+    params = [experiments.scenario(k, sweep.ANY_CHOICE, e, realism, a.settle, a.capture)[1] for k in kinds for e in exps]
     if "motion" in kinds and a.learn_trials > 0:
         params.append({"config": "<the feedforward learned on our controller; --learn-trials 0: none>"})
     master.check_controller(ctrl, params)
-    folder = pathlib.Path(tempfile.mkdtemp(prefix="dlpm-reproduce-"))
-    os.symlink(pathlib.Path(dist, "DLPMPlant.fmu").resolve(), folder / "DLPMPlant.fmu")
-    os.symlink(ctrl, folder / "DLPMController.fmu")
+    folder = pathlib.Path(out) / "fmus"
+    folder.mkdir(exist_ok=True)
+    for name, target in (("DLPMPlant.fmu", pathlib.Path(dist, "DLPMPlant.fmu").resolve()),
+                         ("DLPMController.fmu", ctrl)):
+        (folder / name).unlink(missing_ok=True)
+        os.symlink(target, folder / name)
     return folder
 
 
@@ -108,27 +110,27 @@ def main(argv=None, prog=None):
     except FileNotFoundError as e:
         print(f"reproduce: error: {e}", file=sys.stderr)
         return 2
-    if a.controller:
-        try:
-            dist = _with_controller(dist, a, (a.only,) if a.only else ("standstill", "motion"))
-        except (ValueError, FileNotFoundError) as e:
-            print(f"reproduce: error: {e}", file=sys.stderr)
-            return 2
     t0 = time.perf_counter()
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     kinds = (a.only,) if a.only else ("standstill", "motion")
-    print(f"trace CSV formatter: {csvfast.BACKEND}")
-    # a figure is drawn as soon as the runs of its kind are done, while the pool goes on: on a
-    # thread of its own, so that the scheduler hands the workers their next jobs meanwhile
-    drawer = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="figures")
-    drawn = []
     realism_name = "nominal" if a.nominal else a.realism
     try:
         realism, calibration = realism_of(realism_name, a.calibration, out)
     except (OSError, ValueError, KeyError) as e:
         print(f"reproduce: error: --calibration: {e}", file=sys.stderr)
         return 2
+    if a.controller:
+        try:
+            dist = _with_controller(dist, a, kinds, realism, out)
+        except (ValueError, FileNotFoundError) as e:
+            print(f"reproduce: error: {e}", file=sys.stderr)
+            return 2
+    print(f"trace CSV formatter: {csvfast.BACKEND}")
+    # a figure is drawn as soon as the runs of its kind are done, while the pool goes on: on a
+    # thread of its own, so that the scheduler hands the workers their next jobs meanwhile
+    drawer = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="figures")
+    drawn = []
     print(f"realism: {realism_name}" + (f" ({calibration})" if calibration else "") + f"; drive: {a.drive}")
     choices, results = experiments.run_all(dist, dlpm_bin, out, realism=realism, identify=a.drive == "identified",
                                            settle_s=a.settle, capture_s=a.capture, workers=a.workers,

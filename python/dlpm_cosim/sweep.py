@@ -76,7 +76,7 @@ def task_key(scale, seed, kind, mode):
 
 EXPS = ("exp1", "exp2", "exp3")
 # a modal choice for checking which controller parameters the experiments set (not their values)
-_ANY_CHOICE = {"x_m": 0.0, "y_m": 0.0, "amplifier": 1, "frequency_hz": 1.0}
+ANY_CHOICE = {"x_m": 0.0, "y_m": 0.0, "amplifier": 1, "frequency_hz": 1.0}
 
 
 def run_task(plant_fmu, controller_fmu, kind, mode, choice, seed, scale, settle_s, capture_s,
@@ -336,7 +336,7 @@ def run_sweep(out_dir, dlpm_bin, dist_dir=None, controller=None, plant=None, see
     bad = [e for e in exps if e not in EXPS]
     if bad or not exps:
         raise ValueError(f"--exps: expected some of 1, 2, 3, got {list(exps)}")
-    master.check_controller(ctrl_fmu, [experiments.scenario(kind, _ANY_CHOICE, e, True, settle_s, capture_s)[1]
+    master.check_controller(ctrl_fmu, [experiments.scenario(kind, ANY_CHOICE, e, True, settle_s, capture_s)[1]
                                       for kind in kinds for e in exps])
     if any(not (math.isfinite(s) and s >= 0) for s in scales):
         raise ValueError(f"--scales: expected finite values >= 0, got {list(scales)}")
