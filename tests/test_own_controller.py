@@ -1,4 +1,4 @@
-"""Driving the plant with a controller that is not ours (docs/cosim.md, "Your own controller"):
+"""Driving the plant with a controller that is not ours (docs/guide.md, "Your own controller"):
 the nearest-copy switching helper against the coil array's own rule, the plant-only example,
 `master.run` with FMUs given by path, and the interface check that names what a pair lacks."""
 import json

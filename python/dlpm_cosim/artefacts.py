@@ -58,7 +58,7 @@ def dist_dir():
         looked.append(str(d))
     raise FileNotFoundError(
         f"the DLPM FMUs: {FMU_FILES['plant']} and {FMU_FILES['controller']} are not in "
-        f"{' nor '.join(looked) or 'any folder'}; install the wheel (`pip install dlpm-cosim`), "
+        f"{' nor '.join(looked) or 'any folder'}; install the wheel (`pip install dlpm_cosim-*.whl`, built by `cargo xtask wheel`), "
         "or in a checkout run `cargo xtask dist`, or set DLPM_DIST to a folder with both")
 
 

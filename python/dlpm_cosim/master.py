@@ -8,7 +8,7 @@ Connections (docs/design.md section 5): plant y[1..9] -> controller y[1..9]; con
 plant i[1..40]; controller sel[1..40] -> plant sel[1..40]; and, when both FMUs have it and
 `offset_reading` is on (the default), plant offset_meas[1..6] -> controller offset_meas[1..6]
 (the eddy-current reading of the metrology offset, which the controller commutates with). Any pair of FMUs with these
-variables runs (`run(plant=..., controller=...)`, e.g. a controller of your own: docs/cosim.md,
+variables runs (`run(plant=..., controller=...)`, e.g. a controller of your own: docs/guide.md,
 "Your own controller"); of the other recorded variables (RECORDED) a run keeps those the FMUs
 have.
 
@@ -309,7 +309,7 @@ def check_contract(which, variables, path=""):
                 wrong.append(f"{name} is {v.causality} {v.type}, expected {causality} {typ}")
     if wrong:
         shown = "; ".join(wrong[:6]) + (f"; and {len(wrong) - 6} more" if len(wrong) > 6 else "")
-        raise ValueError(f"{which} {path}: not the DLPM {which} interface (docs/cosim.md, \"Your own controller\"): {shown}")
+        raise ValueError(f"{which} {path}: not the DLPM {which} interface (the user guide, `dlpm-cosim docs`: \"The interface contract\"): {shown}")
 
 
 # The parameters of our controller (DLPMController.fmu), name -> start value. A controller of

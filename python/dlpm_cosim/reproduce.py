@@ -39,7 +39,7 @@ def parser(prog="python -m dlpm_cosim.reproduce"):
     ap.add_argument("--capture", type=float, default=6.0, help="recorded seconds per run (default 6, the paper's)")
     ap.add_argument("--settle", type=float, default=2.5, help="seconds each run settles before recording (default 2.5)")
     ap.add_argument("--realism", choices=REALISMS, default="calibrated",
-                    help="the plant's model errors (docs/design.md section 3.7): calibrated (default; the typical "
+                    help="the plant's model errors (design.md section 3.7, `dlpm-cosim docs`): calibrated (default; the typical "
                          "ones with the magnitudes `calibrate` fitted on Table II, read from --calibration), "
                          "typical (the physically typical magnitudes, uncalibrated) or nominal (plant = "
                          "controller model)")
