@@ -1,7 +1,7 @@
 """DLPMPlant.fmu alone in fmpy, without our controller: the plate hovers on the minimum-norm
 levitation currents (eq. (6)) with the nearest-copy switching, and the readings are printed
 with their units. It is the open-loop start of a controller of your own: what such a
-controller reads and writes is in docs/cosim.md, "Your own controller".
+controller reads and writes is in the user guide (`dlpm-cosim docs`), "The interface contract".
 
 From anywhere, with the dlpm-cosim package installed (the wheel, or a checkout's .venv after
 `cargo xtask dist`); the plant is the package's (`dlpm_cosim.fmu_path("plant")`) unless given:
@@ -10,15 +10,16 @@ From anywhere, with the dlpm-cosim package installed (the wheel, or a checkout's
 
 Steps: 1. the plant at (x, y) at the nominal 1 mm air gap, its `sel[1..40]` from
 `dlpm_cosim.switching.nearest_copy` (the coil array's rule, asked of the package's `dlpm`
-tool); 2. the wrench per ampere of each amplifier, measured through the FMU (1 A held for
-HOLD_STEPS steps, read the output `W`, restore the saved FMU state): with `--realism` the
-plant's amplifiers follow their set-point through a 5 kHz first-order lag (32 µs), and `W` is
-the wrench averaged over the step, so a one-step trial would read 0.70 of the force per ampere;
-3. the plate's mass from the same held trial with and without a known force, each step weighted
-by the force it applied; 4. the currents that carry the weight with the least ‖i‖₂; 5.
-`--time` seconds holding them, then the readings. Without feedback the plate drifts (the force
-per ampere changes as it moves, and with `--realism` the scattered magnets and the corner mass
-tilt it).
+tool); 2. the wrench per ampere of each amplifier, measured through the FMU: 1 A held until
+the output `W` stops changing (`Plant.settled`), then the saved FMU state restored. The nominal
+plant's amplifiers are ideal, and its first step's W is the settled one; with `--realism` they
+follow their set-point through a 5 kHz first-order lag (32 µs), and since `W` is the wrench
+averaged over the step, the first step reads 0.70 of the force per ampere and the fourth the
+settled value; 3. the plate's mass from a held trial with and without a known force, each step
+weighted by the force it applied; 4. the currents that carry the weight with the least ‖i‖₂;
+5. `--time` seconds holding them, then the readings. Without feedback the plate drifts: the
+force per ampere changes as the currents bend the plate, and with `--realism` the amplifiers'
+lag at the start, the scattered magnets and the corner mass move it more.
 """
 import argparse
 import shutil
@@ -33,7 +34,8 @@ from dlpm_cosim.switching import nearest_copy
 
 G = 9.80665  # m/s², as the plant
 H = 1e-4  # s, the communication step (the plant takes any)
-HOLD_STEPS = 10  # steps each calibration trial holds its current: 1 ms, 31 time constants of the amplifiers
+HOLD_STEPS = 10  # steps a calibration trial holds its current at most: 1 ms, 31 time constants of the amplifiers
+SETTLED = 1e-4  # relative change of the wrench from one step to the next below which it has settled
 
 
 def names(base, n):
@@ -67,18 +69,58 @@ class Plant:
         self.fmu.doStep(currentCommunicationPoint=self.t, communicationStepSize=H)
         self.t += H
 
+    def save(self):
+        return self.fmu.getFMUstate(), self.t
+
+    def restore(self, saved, free=True):
+        self.fmu.setFMUstate(saved[0])
+        if free:
+            self.fmu.freeFMUstate(saved[0])
+        self.t = saved[1]
+
     def trial(self, currents, sel, *vars_):
         """`vars_` after each of HOLD_STEPS steps holding `currents` (HOLD_STEPS x len(vars_)),
         then back to the state before it."""
-        state, t = self.fmu.getFMUstate(), self.t
-        out = []
+        saved, out = self.save(), []
         for _ in range(HOLD_STEPS):
             self.step(currents, sel)
             out.append(self.get(*vars_))
-        self.fmu.setFMUstate(state)
-        self.fmu.freeFMUstate(state)
-        self.t = t
+        self.restore(saved)
         return np.array(out)
+
+    def settled(self, currents, sel):
+        """The wrench W once the amplifiers have settled on `currents`: the first of two steps
+        in a row whose W differ by less than SETTLED (relative), then back to the state before.
+        The nominal plant's amplifiers are ideal: its first step's W already is the settled one,
+        at the very pose of the start. With `--realism` they lag (5 kHz, first order) and the
+        first step's W is 0.70 of the settled one; the fourth is within 3e-5 of it."""
+        saved = self.save()
+        self.step(currents, sel)
+        w = self.get(*names("W", 6))
+        for _ in range(HOLD_STEPS):
+            self.step(currents, sel)
+            nxt = self.get(*names("W", 6))
+            if np.abs(nxt - w).max() <= SETTLED * np.abs(w).max():
+                break
+            w = nxt
+        else:
+            raise RuntimeError(f"the wrench of {currents} did not settle in {HOLD_STEPS} steps")
+        self.restore(saved)
+        return w
+
+    def gains(self, sel):
+        """M^r (6 x 40): the settled wrench [N, N·m] of 1 A on each amplifier in turn."""
+        return np.column_stack([self.settled(np.eye(40)[k], sel) for k in range(40)])
+
+    def mass(self, mr, sel):
+        """The plate's mass from the currents of a 1 N lift held HOLD_STEPS steps against none:
+        a lift F_j over step j raises the plate at the end, T = HOLD_STEPS h, by
+        Σ_j F_j h (T − (j − ½) h) / m more than the free fall."""
+        unit_lift = np.linalg.pinv(mr) @ np.array([0, 0, 1.0, 0, 0, 0])
+        ref = self.trial(np.zeros(40), sel, "W[3]", "q[3]")
+        lift = self.trial(unit_lift, sel, "W[3]", "q[3]")
+        lever = H * H * (HOLD_STEPS - np.arange(1, HOLD_STEPS + 1) + 0.5)
+        return ((lift[:, 0] - ref[:, 0]) @ lever) / (lift[-1, 1] - ref[-1, 1])
 
     def close(self):
         self.fmu.terminate()
@@ -100,18 +142,14 @@ def main():
     try:
         sel = nearest_copy(a.x, a.y)
         wrench = names("W", 6)
-        # 2. M^r (6 x 40): the wrench [N, N·m] per ampere of each amplifier at this pose
-        # (the last step's wrench: the amplifiers have settled by then)
-        mr = np.column_stack([p.trial(np.eye(40)[k], sel, *wrench)[-1] for k in range(40)])
-        # 3. the mass: a lift F_j over step j raises the plate at the end, T = HOLD_STEPS h, by
-        # Σ_j F_j h (T − (j − ½) h) / m more than the free fall
-        unit_lift = np.linalg.pinv(mr) @ np.array([0, 0, 1.0, 0, 0, 0])
-        z_free = p.trial(np.zeros(40), sel, "q[3]")[-1, 0]
-        lift = p.trial(unit_lift, sel, "W[3]", "q[3]")
-        lever = H * H * (HOLD_STEPS - np.arange(1, HOLD_STEPS + 1) + 0.5)
-        mass = (lift[:, 0] @ lever) / (lift[-1, 1] - z_free)
+        # 2. M^r: the wrench per ampere of each amplifier at this pose, once its amplifier has settled
+        mr = p.gains(sel)
+        # 3. the mass, from the rise a 1 N lift gives over HOLD_STEPS steps (each step weighted by
+        # the force it applied: with --realism the amplifiers' lag is in it)
+        mass = p.mass(mr, sel)
+        weight = np.array([0, 0, mass * G, 0, 0, 0])
         # 4. the minimum-norm currents for the weight alone: eq. (6)
-        i_lev = np.linalg.pinv(mr) @ np.array([0, 0, mass * G, 0, 0, 0])
+        i_lev = np.linalg.pinv(mr) @ weight
         q0 = p.get(*names("q", 6))
         # 5. hover. The selection stays that of the start: the currents were solved for those
         # coils. (A controller recomputes both every step from its estimate of the pose; ours

@@ -159,9 +159,10 @@ def test_the_template_controller_levitates_the_plate_under_the_realism_through_s
     out = installed["run"]("dlpm-cosim", "simulate", "--controller", str(template), "--realism").stdout
     print(out)
     t, gap_mm, x_mm, y_mm, z_mm = _levitated(out)
-    # held in the metrology frame, 0.1 mm (x, y) and 20 um (z) from the stator frame of the true pose
+    # held in the metrology frame, which the realism shifts by 0.1 mm in x and y and 20 um in z
+    # against the stator frame of the true pose q (as our controller holds it)
     assert t == pytest.approx(0.3) and gap_mm == pytest.approx(1.0, abs=0.03)
-    assert x_mm == pytest.approx(-0.1, abs=0.02) and y_mm == pytest.approx(-20.1, abs=0.02)
+    assert x_mm == pytest.approx(0.1, abs=0.02) and y_mm == pytest.approx(-19.9, abs=0.02)
     assert "does not declare" in out  # ours only: our controller's parameters it lacks are named, not set
 
 
@@ -192,6 +193,13 @@ def test_a_sweep_runs_the_template_and_refuses_what_it_lacks_in_one_message(inst
     assert len(lines) == 1 and "lacks what this run needs: ff_oa=True" in lines[0], refused.stderr
     refused = run(*common, "--kinds", "motion", "--out", str(tmp / "sweep-refused"), check=False)
     assert refused.returncode == 2 and "ff_oa=True" in refused.stderr and "traj_dx=0.1" in refused.stderr
+    # reproduce: the rigid-body baseline, Exp. 3's feedforward, the move and its learned feedforward
+    refused = run("dlpm-cosim", "reproduce", "--controller", str(template), "--realism", "typical", "--out",
+                  str(tmp / "reproduce-refused"), check=False)
+    lines = [ln for ln in refused.stderr.splitlines() if ln.strip()]
+    assert refused.returncode == 2 and len(lines) == 1 and "Traceback" not in refused.stderr, refused.stderr
+    for lacking in ("commutation=1", "ff_oa=True", "traj_dx=0.1", "config="):
+        assert lacking in lines[0], (lacking, lines[0])
     ok = run(*common, "--exps", "1,2", "--out", str(tmp / "sweep"))
     print(ok.stdout)
     rows = (tmp / "sweep" / "results.csv").read_text().splitlines()
@@ -205,13 +213,19 @@ def test_plant_only_runs_from_a_copy_outside_the_repository(installed):
     run, work = installed["run"], installed["tmp"] / "work"
     examples = pathlib.Path(re.search(r"^examples:\s+(\S+)", run("dlpm-cosim", "docs").stdout, re.M).group(1))
     (work / "plant_only.py").write_text((examples / "plant_only.py").read_text())
-    out = run("python", "plant_only.py", "--realism", "--time", "0.01").stdout
-    print(out)
-    # held trials: the amplifiers' lag has settled (a one-step trial read 0.313 N/A)
-    gain = float(re.search(r"largest force per ampere (\S+) N/A", out).group(1))
-    assert gain == pytest.approx(0.450, abs=0.01)
-    mass = float(re.search(r"measured mass (\S+) kg", out).group(1))
-    assert mass == pytest.approx(9.08, abs=0.05)  # 9.0622 kg and the realism's 20 g corner mass
+    out = {realism: run("python", "plant_only.py", "--time", "0.01", *(["--realism"] if realism else [])).stdout
+           for realism in (False, True)}
+    print(out[False], out[True])
+    gain = {k: float(re.search(r"largest force per ampere (\S+) N/A", v).group(1)) for k, v in out.items()}
+    mass = {k: float(re.search(r"measured mass (\S+) kg", v).group(1)) for k, v in out.items()}
+    # the trials wait for the realism's amplifiers to settle: the force per ampere is the nominal
+    # plant's but for the scattered magnets (a first step alone would read 0.70 of it)
+    assert gain[True] == pytest.approx(gain[False], rel=0.01)
+    assert mass[False] == pytest.approx(9.0622, abs=1e-4)
+    assert mass[True] == pytest.approx(9.0822, abs=1e-3)  # and the realism's 20 g corner mass
+    # the nominal plant hovers on the currents measured: under a nanometre in 10 ms
+    drift = re.search(r"drift of the true pose q: x y z (\S+) (\S+) (\S+) nm", out[False])
+    assert max(abs(float(v)) for v in drift.groups()) < 1.0
 
 
 def test_fmpy_validate_passes_on_the_three_fmi2_fmus(installed):
