@@ -163,7 +163,8 @@ def test_the_template_controller_levitates_the_plate_under_the_realism_through_s
     # against the stator frame of the true pose q (as our controller holds it)
     assert t == pytest.approx(0.3) and gap_mm == pytest.approx(1.0, abs=0.03)
     assert x_mm == pytest.approx(0.1, abs=0.02) and y_mm == pytest.approx(-19.9, abs=0.02)
-    assert "does not declare" in out  # ours only: our controller's parameters it lacks are named, not set
+    # simulate sets x_ref and y_ref, which the template declares: nothing of ours is left out
+    assert "does not declare" not in out
 
 
 def test_the_template_controller_runs_in_master_run_from_the_wheel(installed, template):
@@ -234,4 +235,4 @@ def test_fmpy_validate_passes_on_the_three_fmi2_fmus(installed):
         path = run("dlpm-cosim", "fmu", kind).stdout.strip()
         out = run("fmpy", "validate", path, check=False)
         print(kind, out.stdout, out.stderr)
-        assert out.returncode == 0 and "problem" not in out.stdout.lower(), (kind, out.stdout, out.stderr)
+        assert out.returncode == 0 and out.stdout.strip() == "No problems found.", (kind, out.stdout, out.stderr)
