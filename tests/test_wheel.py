@@ -70,6 +70,9 @@ def test_the_wheel_is_a_platform_wheel_with_the_fmus_and_the_tool(installed):
     assert REPO not in installed["site"].parents
     out = installed["run"]("python", "-c", "from dlpm_cosim import artefacts; print(artefacts.CHECKOUT)")
     assert out.stdout.strip() == "None"
+    # a str, which every tool takes (libcosimpy refuses a PosixPath)
+    out = installed["run"]("python", "-c", "import dlpm_cosim; print(type(dlpm_cosim.fmu_path('plant')).__name__)")
+    assert out.stdout.strip() == "str"
 
 
 def test_dlpm_cosim_help_lists_the_subcommands(installed):
