@@ -26,8 +26,11 @@ when the FMU initialises, on an instance of the plant FMU of its own at the refe
 installed package's, `dlpm_cosim.fmu_path("plant")`, or `$DLPM_DIST`), with the plant's realism
 on: each trial holds its current for CALIBRATION_STEPS steps, so that the plant's 5 kHz
 amplifiers (a first-order lag of 32 µs) have settled before the wrench is read; a one-step trial
-reads their average over the first 100 µs, 0.70 of the final value (0.313 instead of 0.450 N/A
-for the largest force). B comes from the same held trials, weighted by the wrench each step
+reads their average over the first 100 µs, 0.70 of the final value, and a controller built on
+it drives 1.43 times the currents it means to. (Over the 1 ms the currents bend the plate a
+little and the plate falls 4.9 µm, which moves M by some 0.05 %: nothing to a loop with
+integral action; `examples/plant_only.py`, open loop, reads each trial as soon as it has
+settled instead.) B comes from the same held trials, weighted by the wrench each step
 actually applied. The selection `sel` is the coil array's nearest-copy rule at the reference
 (`dlpm_cosim.switching.nearest_copy`), fixed: the template holds one position.
 
