@@ -63,7 +63,9 @@ def build(fmus, dlpm, trace_csv, out, master_loop=None):
         # what a user of the wheel reads and runs: the repository's docs (with its README) and
         # examples, found by `dlpm-cosim docs` (artefacts.docs_dir, examples_dir)
         shutil.copytree(HERE.parent / "docs", tree / "dlpm_cosim" / "docs")
-        shutil.copy2(HERE.parent / "README.md", tree / "dlpm_cosim" / "docs" / "README.md")
+        # beside the docs it links to: docs/x.md is x.md there
+        readme = (HERE.parent / "README.md").read_text().replace("](docs/", "](")
+        (tree / "dlpm_cosim" / "docs" / "README.md").write_text(readme)
         shutil.copytree(HERE.parent / "examples", tree / "dlpm_cosim" / "examples",
                         ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.ssp", "*.fmu"))
         data = tree / "dlpm_cosim" / "data"

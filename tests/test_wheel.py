@@ -151,6 +151,8 @@ def template(installed):
     docs = pathlib.Path(re.search(r"^user docs:\s+(\S+)", text, re.M).group(1))
     assert installed["site"] in examples.parents and installed["site"] in docs.parents
     assert (docs / "README.md").is_file() and (docs / "guide.md").is_file()
+    # the README's links lead to the docs beside it
+    assert "](docs/" not in (docs / "README.md").read_text() and "](guide.md" in (docs / "README.md").read_text()
     script = work / "my_pd.py"
     script.write_text((examples / "my_controller" / "my_pd.py").read_text())
     fmu = pathlib.Path(run("dlpm-cosim", "build-controller", "my_pd.py").stdout.strip().splitlines()[-1])
