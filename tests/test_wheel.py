@@ -200,8 +200,9 @@ def test_a_sweep_runs_the_template_and_refuses_what_it_lacks_in_one_message(inst
     refused = run(*common, "--kinds", "motion", "--out", str(tmp / "sweep-refused"), check=False)
     assert refused.returncode == 2 and "ff_oa=True" in refused.stderr and "traj_dx=0.1" in refused.stderr
     # reproduce: the rigid-body baseline, Exp. 3's feedforward, the move and its learned feedforward
-    refused = run("dlpm-cosim", "reproduce", "--controller", str(template), "--realism", "typical", "--out",
-                  str(tmp / "reproduce-refused"), check=False)
+    # (under the default realism, the calibrated one the package ships)
+    refused = run("dlpm-cosim", "reproduce", "--controller", str(template), "--out", str(tmp / "reproduce-refused"),
+                  check=False)
     lines = [ln for ln in refused.stderr.splitlines() if ln.strip()]
     assert refused.returncode == 2 and len(lines) == 1 and "Traceback" not in refused.stderr, refused.stderr
     for lacking in ("commutation=1", "ff_oa=True", "traj_dx=0.1", "config="):
