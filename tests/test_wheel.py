@@ -242,3 +242,21 @@ def test_fmpy_validate_passes_on_the_three_fmi2_fmus(installed):
         out = run("fmpy", "validate", path, check=False)
         print(kind, out.stdout, out.stderr)
         assert out.returncode == 0 and out.stdout.strip() == "No problems found.", (kind, out.stdout, out.stderr)
+
+
+def test_build_controller_refuses_a_script_that_does_not_keep_the_contract_in_one_line(installed, template):
+    run, work = installed["run"], installed["tmp"] / "work"
+    (work / "not_a_controller.py").write_text(
+        "from pythonfmu import Fmi2Causality, Fmi2Slave, Real\n\n\n"
+        "class NotAController(Fmi2Slave):\n"
+        "    def __init__(self, **kwargs):\n"
+        "        super().__init__(**kwargs)\n"
+        "        self.a = 0.0\n"
+        "        self.register_variable(Real('a', causality=Fmi2Causality.output))\n\n"
+        "    def do_step(self, current_time, step_size):\n"
+        "        return True\n")
+    for script, says in (("not_a_controller.py", "not the DLPM controller interface"),
+                         ("my_pd.py.missing", "No such file")):
+        out = run("dlpm-cosim", "build-controller", script, check=False)
+        lines = [ln for ln in out.stderr.splitlines() if ln.strip()]
+        assert out.returncode == 2 and len(lines) == 1 and says in lines[0], out.stderr
