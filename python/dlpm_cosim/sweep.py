@@ -80,9 +80,10 @@ ANY_CHOICE = {"x_m": 0.0, "y_m": 0.0, "amplifier": 1, "frequency_hz": 1.0}
 
 
 def run_task(plant_fmu, controller_fmu, kind, mode, choice, seed, scale, settle_s, capture_s,
-             resettle_s=experiments.RESETTLE_S, exps=EXPS):
+             resettle_s=experiments.RESETTLE_S, exps=EXPS, realism=True):
     """One task, in a worker: the experiments `exps` (default Exp. 1-3; the reduction needs all
-    three) of (kind, mode) at `seed` and realism scale `scale`.
+    three) of (kind, mode) at `seed` and realism scale `scale`; `realism` as
+    `experiments.plant_realism` (True: the typical one; a plant config file: e.g. the calibrated one).
     Returns its row (a dict of COLUMNS). A pure function of its arguments. As in `reproduce`, the
     three share the first `settle_s - resettle_s` of their settling (Exp. 1's settings, one FMU
     state) and settle `resettle_s` with their own, when the controller's `dist_amp` and `ff_oa`
@@ -93,7 +94,7 @@ def run_task(plant_fmu, controller_fmu, kind, mode, choice, seed, scale, settle_
     row = dict(seed=int(seed), scale=float(scale), kind=kind, mode=int(mode), status="ok", error=None)
     e, rms, peak = {}, [], []
     def setup(exp):
-        plant, ctrl = experiments.scenario(kind, choice, exp, True, settle_s, capture_s, seed=int(seed))
+        plant, ctrl = experiments.scenario(kind, choice, exp, realism, settle_s, capture_s, seed=int(seed))
         plant["realism_scale"] = float(scale)
         return plant, ctrl
 
@@ -308,13 +309,14 @@ def _hms(s):
 def run_sweep(out_dir, dlpm_bin, dist_dir=None, controller=None, plant=None, seeds=16, first_seed=1,
               scales=(1.0,), kinds=("standstill",), modes=(1, 2), scheduler=None, workers=None,
               settle_s=2.5, capture_s=6.0, client=None, progress=None, resettle_s=experiments.RESETTLE_S,
-              exps=EXPS):
+              exps=EXPS, realism=True):
     """Runs the tasks of the sweep that DIR/results.csv does not hold yet and writes the
     summary and the figure (of every row of the file). `scheduler`: a Dask scheduler's address;
     else `client` (a distributed.Client), else a LocalCluster of `workers` processes (default
     one per core). Returns (the rows of the tasks asked for, as strings of results.csv; the
     number of tasks lost to dead workers). `exps`: which of Exp. 1-3 each task runs (a controller
-    of your own without the overactuation feedforward: exp1, exp2). Before anything runs, a
+    of your own without the overactuation feedforward: exp1, exp2). `realism`: the plant's, as
+    `run_task`'s (scaled by each task's scale). Before anything runs, a
     controller that lacks what these experiments need is refused with one ValueError naming all
     of it (`master.check_controller`)."""
     from distributed import Client, LocalCluster, as_completed
@@ -345,6 +347,10 @@ def run_sweep(out_dir, dlpm_bin, dist_dir=None, controller=None, plant=None, see
                 "controller": ctrl_fmu}
     if tuple(exps) != EXPS:
         settings["exps"] = list(exps)
+    if realism is not True:
+        # the realism's magnitudes, not the file's path: a resume must not mix two realisms
+        settings["realism"] = (json.loads(pathlib.Path(realism).read_text())
+                               if isinstance(realism, (str, os.PathLike)) else realism)
     # and the modal choice (position and disturbance amplifier per mode; 20 s of CPU in `dlpm`),
     # kept with them: a resume uses the same, whatever `dlpm` has become
     sf = out / "sweep.json"
@@ -389,7 +395,7 @@ def run_sweep(out_dir, dlpm_bin, dist_dir=None, controller=None, plant=None, see
             for t in todo:
                 scale, seed, kind, m = t
                 args = (plant_fmu, ctrl_fmu, kind, m, choices[m], seed, scale, settle_s, capture_s, resettle_s,
-                        tuple(exps))
+                        tuple(exps), realism)
                 key = f"sweep-{kind}-mode{m}-scale{scale:g}-seed{seed}-{tokenize(*args)}"
                 futures[client.submit(run_task, *args, key=key, retries=RETRIES, pure=True)] = t
             t0 = time.perf_counter()
@@ -449,6 +455,12 @@ def parser(prog="python -m dlpm_cosim.sweep"):
     ap.add_argument("--exps", default="1,2,3",
                     help="which of Exp. 1-3 each task runs, comma-separated (default 1,2,3; the reduction needs all "
                          "three; a controller without the overactuation feedforward ff_oa: 1,2)")
+    ap.add_argument("--realism", choices=("calibrated", "typical"), default="calibrated",
+                    help="the plant's model errors that the scales multiply (docs/design.md section 3.7): "
+                         "calibrated (default, as reproduce; scales above 1.05 take the shear factor past 0 and are "
+                         "refused) or typical")
+    ap.add_argument("--calibration", default=None,
+                    help="calibration.json of `calibrate` for --realism calibrated (default: the package's own)")
     ap.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://HOST:8786")
     ap.add_argument("--workers", type=int, help="LocalCluster worker processes (default one per core)")
     ap.add_argument("--out", default="out/sweep", help="output folder (default out/sweep)")
@@ -482,6 +494,14 @@ def main(argv=None, prog=None):
         requirements = [parse_require(r) for r in a.require]
     except ValueError as e:
         raise SystemExit(str(e))
+    from . import reproduce
+    try:
+        pathlib.Path(a.out).mkdir(parents=True, exist_ok=True)
+        realism, calibration = reproduce.realism_of(a.realism, a.calibration, a.out)
+    except (OSError, ValueError, KeyError) as e:
+        print(f"sweep: error: --calibration: {e}", file=sys.stderr)
+        return 2
+    print(f"sweep: realism {a.realism}" + (f" ({calibration})" if calibration else ""))
     t0 = time.perf_counter()
     try:
         dlpm_bin = str(artefacts.dlpm_tool(a.dlpm))
@@ -489,7 +509,7 @@ def main(argv=None, prog=None):
                                first_seed=a.first_seed, scales=words(a.scales, "scales", float), kinds=kinds,
                                modes=words(a.modes, "modes", int), scheduler=a.scheduler, workers=a.workers,
                                settle_s=a.settle, capture_s=a.capture, resettle_s=a.resettle,
-                               exps=tuple(f"exp{e}" for e in words(a.exps, "exps", int)))
+                               exps=tuple(f"exp{e}" for e in words(a.exps, "exps", int)), realism=realism)
     except (ValueError, FileNotFoundError) as e:
         print(f"sweep: error: {e}", file=sys.stderr)
         return 2

@@ -969,6 +969,16 @@ const SWEEP_OPTS: &[Opt] = &[
         "which of Exp. 1-3 each task runs, comma-separated (default 1,2,3; a controller without ff_oa: 1,2)",
     ),
     valued(
+        "--realism",
+        "calibrated|typical",
+        "the plant's model errors the scales multiply (default calibrated, as reproduce; scales above 1.05 refused there)",
+    ),
+    valued(
+        "--calibration",
+        "FILE",
+        "calibration.json of `calibrate` for --realism calibrated (default the package's own)",
+    ),
+    valued(
         "--scheduler",
         "tcp://HOST:PORT",
         "a running Dask scheduler (default: a LocalCluster, one worker per core)",

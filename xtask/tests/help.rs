@@ -21,6 +21,7 @@ fn help_lists_the_commands_and_exits_0_without_building() {
         for c in [
             "test",
             "reproduce",
+            "calibrate",
             "dist",
             "model-descriptions",
             "reference-results",
@@ -47,8 +48,12 @@ fn reproduce_help_lists_the_users_options_only_and_exits_0_without_building() {
         .lines()
         .filter_map(|l| l.trim_start().strip_prefix("--"))
         .collect();
-    assert_eq!(options.len(), 12, "{out}");
+    assert_eq!(options.len(), 16, "{out}");
     for name in [
+        "realism calibrated|typical|nominal",
+        "calibration FILE",
+        "drive model|identified",
+        "controller PATH.fmu",
         "learn-trials N",
         "settle S",
         "capture S",
