@@ -17,7 +17,8 @@ import pytest
 from dlpm_cosim import sweep
 
 TINY = dict(seeds=2, first_seed=1, scales=(1.0,), kinds=("standstill",), modes=(1, 2), settle_s=0.3, capture_s=0.2)
-CLI = ["--seeds", "2", "--scales", "1", "--kinds", "standstill", "--modes", "1,2", "--settle", "0.3", "--capture", "0.2"]
+CLI = ["--seeds", "2", "--scales", "1", "--kinds", "standstill", "--modes", "1,2", "--settle", "0.3", "--capture", "0.2",
+       "--realism", "typical"]
 
 
 @pytest.fixture(scope="module")
@@ -178,3 +179,26 @@ def test_an_fmu_error_is_a_row_and_the_sweep_goes_on(reference, client, tmp_path
     assert r["reduction_pct"] == "" and r["exp1_nm"] == ""
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s[0]["errors"] == 1 and s[0]["count"] == 0 and "modulus_factor" in s[0]["error_messages"][0]
+
+
+def test_the_calibrated_realism_is_the_default_recorded_and_scaled(reference, client, tmp_path, dlpm_bin, dist_dir):
+    """Without --realism the tasks run the calibrated realism (the shipped calibration's plant
+    config, recorded in sweep.json so that a resume cannot mix realisms); a scale that would take
+    its shear factor past zero is a row with the plant's error naming it, not a crash."""
+    from dlpm_cosim import calibrate
+
+    cfg = json.loads(calibrate.SHIPPED.read_text())["plant_config"]
+    settings = json.loads((reference / "sweep.json").read_text())
+    (tmp_path / "sweep.json").write_text(json.dumps(dict(settings, realism=cfg)))
+    cmd = [a for a in sweep_cmd(tmp_path, dlpm_bin, dist_dir, client, "--scales", "1,2", "--modes", "2",
+                                "--seeds", "1")]
+    cmd = cmd[:cmd.index("--realism")] + cmd[cmd.index("--realism") + 2:]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    print(out.stdout[-2000:], out.stderr[-2000:])
+    assert out.returncode == 0 and "sweep: realism calibrated" in out.stdout
+    with open(tmp_path / "results.csv", newline="") as f:
+        rows = {r["scale"]: r for r in csv.DictReader(f)}
+    assert rows["1.0"]["status"] == "ok"
+    ref = {r["scale"]: r for r in rows_of(reference / "results.csv") if r["mode"] == "2" and r["seed"] == "1"}
+    assert rows["1.0"]["exp2_nm"] != ref["1.0"]["exp2_nm"]  # not the typical realism's
+    assert rows["2.0"]["status"] != "ok" and "magnet_shear_factor" in rows["2.0"]["error"]
