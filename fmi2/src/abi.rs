@@ -144,12 +144,17 @@ pub unsafe fn instantiate<S: Slave>(
             *functions
         };
         let name = c_str(instance_name).unwrap_or("");
-        let resource_dir = c_str(resource_location).and_then(uri_to_path);
-        let inst = Box::new(Instance::<S>::new(
+        let resource_uri = c_str(resource_location).filter(|u| !u.is_empty());
+        let resource_dir =
+            resource_uri.map(|u| crate::uri::file_uri_to_path(u, crate::uri::PathStyle::HOST));
+        let mut inst = Box::new(Instance::<S>::new(
             if name.is_empty() { "?" } else { name },
             callbacks,
             logging_on != fmi2False,
-            resource_dir,
+            resource_dir
+                .clone()
+                .and_then(Result::ok)
+                .map(std::path::PathBuf::from),
         ));
         let refuse = |msg: String| -> fmi2Component {
             inst.fail(Func::Instantiate, msg);
@@ -176,39 +181,18 @@ pub unsafe fn instantiate<S: Slave>(
         }
         inst.ctx
             .call(|| format!("fmi2Instantiate(instanceName=\"{name}\", loggingOn={logging_on})"));
+        if let Some(Err(why)) = &resource_dir {
+            // Not fatal: the model then goes without its resources (tables from the cache).
+            inst.ctx.warn(&format!(
+                "fmuResourceLocation not used, the FMU's resources folder is not read: {why}"
+            ));
+            inst.ctx.take_warned();
+        }
         let p = Box::into_raw(inst);
         LIVE.register::<S>(p as usize);
         p as fmi2Component
     }));
     r.unwrap_or(std::ptr::null_mut())
-}
-
-/// A `file:` URI (as masters pass for `fmuResourceLocation`) to a path; other schemes give None.
-fn uri_to_path(uri: &str) -> Option<std::path::PathBuf> {
-    let rest = uri
-        .strip_prefix("file://")
-        .or_else(|| uri.strip_prefix("file:"))?;
-    // file:///abs, file://localhost/abs and file:/abs all name /abs.
-    let rest = rest.strip_prefix("localhost").unwrap_or(rest);
-    let mut bytes = Vec::with_capacity(rest.len());
-    let b = rest.as_bytes();
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'%' && i + 2 < b.len() {
-            let hex = std::str::from_utf8(&b[i + 1..i + 3]).ok()?;
-            bytes.push(u8::from_str_radix(hex, 16).ok()?);
-            i += 3;
-        } else {
-            bytes.push(b[i]);
-            i += 1;
-        }
-    }
-    let s = String::from_utf8(bytes).ok()?;
-    Some(std::path::PathBuf::from(if s.starts_with('/') {
-        s
-    } else {
-        format!("/{s}")
-    }))
 }
 
 pub unsafe fn free_instance<S: Slave>(c: fmi2Component) {

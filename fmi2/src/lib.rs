@@ -7,6 +7,7 @@
 //! - [`state_machine`]: the allowed-call table of FMI 2.0 §4.2.4, as data;
 //! - [`instance`]: one FMU instance (values, state, logging, FMU states, serialisation);
 //! - [`abi`]: the generic bodies of the `fmi2*` functions (no panic crosses them);
+//! - [`uri`]: `file:` URIs of `fmuResourceLocation` to paths (drive letters, UNC, escapes);
 //! - [`export_fmu!`]: emits the `#[no_mangle] extern "C"` symbols for a model;
 //! - [`cdecl`]: C prototypes derived from the Rust signatures, to check them against the
 //!   official headers.
@@ -18,6 +19,7 @@ pub mod instance;
 pub mod state_machine;
 pub mod types;
 pub mod units;
+pub mod uri;
 pub mod variables;
 
 pub use instance::Context;

@@ -30,18 +30,29 @@ use std::sync::Arc;
 /// shipped; unset, every part (FMUs, `dlpm`, `cargo xtask`) uses the same default, [`cache_dir`].
 pub const CACHE_DIR_ENV: &str = "DLPM_CACHE_DIR";
 
-/// Where tables that are not shipped are built and kept: `$DLPM_CACHE_DIR`, else
-/// `$XDG_CACHE_HOME/dlpm`, else `$HOME/.cache/dlpm`, else the system temporary directory.
+/// Where tables that are not shipped are built and kept: `$DLPM_CACHE_DIR`, else on Windows
+/// `%LOCALAPPDATA%\dlpm\cache`, elsewhere `$XDG_CACHE_HOME/dlpm`, else `$HOME/.cache/dlpm`;
+/// else the system temporary directory (`dlpm-cache` in it). See [`cache_dir_from`].
 pub fn cache_dir() -> PathBuf {
-    let var = |k: &str| {
-        std::env::var_os(k)
-            .filter(|v| !v.is_empty())
-            .map(PathBuf::from)
-    };
-    var(CACHE_DIR_ENV)
-        .or_else(|| var("XDG_CACHE_HOME").map(|d| d.join("dlpm")))
-        .or_else(|| var("HOME").map(|d| d.join(".cache").join("dlpm")))
+    cache_dir_from(|k| std::env::var_os(k), cfg!(windows))
         .unwrap_or_else(|| std::env::temp_dir().join("dlpm-cache"))
+}
+
+/// The rule of [`cache_dir`] as a pure function of the environment (`var`) and the platform
+/// (`windows`), so both platforms' choice is tested everywhere; None: no variable applies.
+/// Empty variables count as unset.
+pub fn cache_dir_from(
+    var: impl Fn(&str) -> Option<std::ffi::OsString>,
+    windows: bool,
+) -> Option<PathBuf> {
+    let var = |k: &str| var(k).filter(|v| !v.is_empty()).map(PathBuf::from);
+    let own = var(CACHE_DIR_ENV);
+    if windows {
+        own.or_else(|| var("LOCALAPPDATA").map(|d| d.join("dlpm").join("cache")))
+    } else {
+        own.or_else(|| var("XDG_CACHE_HOME").map(|d| d.join("dlpm")))
+            .or_else(|| var("HOME").map(|d| d.join(".cache").join("dlpm")))
+    }
 }
 
 /// The tables of this configuration: shared with any live instance in this process that
@@ -544,6 +555,60 @@ mod tests {
     use crate::em::force::{DirectModel, Quadrature};
     use crate::geometry::Geometry;
     use crate::mechanics::plate::{PlateModel, PlateSpec};
+
+    /// The environment as a list, for [`cache_dir_from`].
+    fn env<'a>(kv: &'a [(&'a str, &'a str)]) -> impl Fn(&str) -> Option<std::ffi::OsString> + 'a {
+        move |k| kv.iter().find(|(n, _)| *n == k).map(|(_, v)| v.into())
+    }
+
+    #[test]
+    fn windows_cache_is_under_localappdata_unless_dlpm_cache_dir_is_set() {
+        let local = [
+            ("LOCALAPPDATA", r"C:\Users\a b\AppData\Local"),
+            ("HOME", "/h"),
+        ];
+        assert_eq!(
+            cache_dir_from(env(&local), true),
+            Some(
+                PathBuf::from(r"C:\Users\a b\AppData\Local")
+                    .join("dlpm")
+                    .join("cache")
+            )
+        );
+        let own = [(CACHE_DIR_ENV, r"D:\c"), ("LOCALAPPDATA", r"C:\L")];
+        assert_eq!(
+            cache_dir_from(env(&own), true),
+            Some(PathBuf::from(r"D:\c"))
+        );
+        // HOME and XDG_CACHE_HOME (set by MSYS shells) are not Windows' convention.
+        let unix_only = [
+            ("HOME", "/h"),
+            ("XDG_CACHE_HOME", "/x"),
+            ("LOCALAPPDATA", ""),
+        ];
+        assert_eq!(cache_dir_from(env(&unix_only), true), None);
+    }
+
+    #[test]
+    fn unix_cache_is_xdg_then_home_unless_dlpm_cache_dir_is_set() {
+        let both = [
+            ("XDG_CACHE_HOME", "/x"),
+            ("HOME", "/h"),
+            ("LOCALAPPDATA", "/l"),
+        ];
+        assert_eq!(
+            cache_dir_from(env(&both), false),
+            Some(PathBuf::from("/x/dlpm"))
+        );
+        let home = [("XDG_CACHE_HOME", ""), ("HOME", "/h")];
+        assert_eq!(
+            cache_dir_from(env(&home), false),
+            Some(PathBuf::from("/h/.cache/dlpm"))
+        );
+        let own = [(CACHE_DIR_ENV, "/c"), ("HOME", "/h")];
+        assert_eq!(cache_dir_from(env(&own), false), Some(PathBuf::from("/c")));
+        assert_eq!(cache_dir_from(env(&[]), false), None);
+    }
 
     /// Tables over a small Δ range (fast to build): only coils within 12.5 mm of the plate's
     /// centre are inside, so the test places the plate over one coil of each layer.
