@@ -27,6 +27,8 @@
 //! `$DLPM_CACHE_DIR`, else `$XDG_CACHE_HOME/dlpm`, else `~/.cache/dlpm`); xtask does not choose
 //! it, the `dlpm` CLI does, so the FMUs run by hand later find what xtask built.
 
+mod cross;
+
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -120,13 +122,31 @@ static NOT_INCREMENTAL: std::sync::atomic::AtomicBool = std::sync::atomic::Atomi
 /// a fresh CI run here).
 const DEV_SELECTION: &[&str] = &["--workspace", "--lib", "--bins", "--tests", "--examples"];
 
-/// Build the cdylibs and zip the FMUs into `out_dir`. Returns the FMU paths.
-fn dist(
-    release: bool,
-    out_dir: &Path,
+/// What [`dist`] writes besides the host's FMUs.
+struct DistOpts<'a> {
     with_test_model: bool,
+    /// The default coupling tables in the product FMUs' resources.
     ship_tables: bool,
-) -> Result<Vec<PathBuf>, String> {
+    /// `dlpm.ssp` and `DLPMSystem.fmu` beside the FMUs (needs the .venv, and the tables).
+    assemble: bool,
+    /// The platforms of the binaries ([`cross::TARGETS`]); the host's first. The test model
+    /// is built for the host only.
+    targets: &'a [&'static cross::Target],
+}
+
+impl DistOpts<'_> {
+    /// The FMUs as the commands other than `dist` use them: host binaries, tables, system.
+    const HOST: DistOpts<'static> = DistOpts {
+        with_test_model: false,
+        ship_tables: true,
+        assemble: true,
+        targets: &[&cross::TARGETS[0]],
+    };
+}
+
+/// Build the cdylibs and zip the FMUs into `out_dir`. Returns the FMU paths.
+fn dist(release: bool, out_dir: &Path, o: &DistOpts) -> Result<Vec<PathBuf>, String> {
+    let (with_test_model, ship_tables) = (o.with_test_model, o.ship_tables);
     let mut build = cargo();
     build.arg("build");
     if release {
@@ -153,6 +173,14 @@ fn dist(
     } else {
         vec![]
     };
+    // The cross builds: one cargo invocation per target for every product cdylib.
+    let products: Vec<&Fmu> = FMUS.iter().filter(|f| f.product).collect();
+    let packages: Vec<&str> = products.iter().map(|f| f.package).collect();
+    let mut cross_libs: Vec<(&cross::Target, Vec<PathBuf>)> = vec![];
+    for t in o.targets.iter().filter(|t| t.linker.is_some()) {
+        let libs = cross::build(&root(), &target_dir(), cargo(), t, release, &packages)?;
+        cross_libs.push((t, libs));
+    }
     let mut written = vec![];
     for f in FMUS.iter().filter(|f| f.product || with_test_model) {
         let so = lib_dir.join(format!("lib{}.so", f.package.replace('-', "_")));
@@ -163,8 +191,24 @@ fn dist(
             std::fs::create_dir_all(&dir)
                 .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
             let path = dir.join(format!("{}.fmu", f.id));
+            // The description from the host build: the same code, the same XML everywhere.
             let (xml, header) = generated_texts(&so, v)?;
-            write_fmu(&path, f, v, &so, &xml, &extra)?;
+            let host = cross::host();
+            let mut binaries = vec![(v.platform(host), host.ext, so.clone())];
+            if let Some(k) = products.iter().position(|p| p.id == f.id) {
+                for (t, libs) in &cross_libs {
+                    if let Some(platform) = v.platform(t) {
+                        binaries.push((Some(platform), t.ext, libs[k].clone()));
+                    }
+                }
+            }
+            let binaries: Vec<(String, PathBuf)> = binaries
+                .into_iter()
+                .filter_map(|(p, ext, lib)| {
+                    p.map(|p| (format!("binaries/{p}/{}.{ext}", f.id), lib))
+                })
+                .collect();
+            write_fmu(&path, f, &binaries, &xml, &extra)?;
             std::fs::write(
                 abi_dir.join(format!("{}{}.h", f.id, v.header_suffix)),
                 header,
@@ -174,7 +218,7 @@ fn dist(
             written.push(path);
         }
     }
-    if ship_tables {
+    if o.assemble {
         // The assembled system: dlpm.ssp and the container FMU DLPMSystem.fmu next
         // to the FMUs, built by fmpy in the pinned .venv (about 2 s of CPU); for dist/ also
         // examples/dlpm.ssp (a hard link).
@@ -194,6 +238,28 @@ fn dist(
         written.push(out_dir.join("DLPMSystem.fmu"));
     }
     Ok(written)
+}
+
+/// `dist [--dev] [--with-test-model] [--targets LIST]`.
+fn dist_command(rest: &[String]) -> Result<(), String> {
+    let targets = match rest.iter().position(|a| a == "--targets") {
+        Some(i) => cross::parse(rest.get(i + 1).map_or("", String::as_str))?,
+        None => cross::available(),
+    };
+    let o = DistOpts {
+        with_test_model: rest.iter().any(|a| a == "--with-test-model"),
+        targets: &targets,
+        ..DistOpts::HOST
+    };
+    let written = dist(!rest.iter().any(|a| a == "--dev"), &root().join("dist"), &o)?;
+    for p in written
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "fmu"))
+    {
+        let mb = std::fs::metadata(p).map_or(0.0, |m| m.len() as f64 / 1e6);
+        eprintln!("xtask: {} {mb:.1} MB", p.display());
+    }
+    Ok(())
 }
 
 /// The default (nominal) coupling tables, built once by the `dlpm` CLI of this build into the
@@ -223,9 +289,8 @@ fn default_tables(bin_dir: &Path) -> Result<PathBuf, String> {
 struct FmiVersion {
     /// Folder of the FMU under the output directory (FMI 2.0 stays at the top, as before).
     subdir: &'static str,
-    /// The standard's platform folder under `binaries/` (FMI 2.0: `linux64`; FMI 3.0 the
-    /// platform tuple `x86_64-linux`).
-    platform: &'static str,
+    /// FMI 3.0: its folders under `binaries/` are the platform tuples, FMI 2.0 its own names.
+    fmi3: bool,
     /// The library's functions that return the description and the ABI header.
     description_symbol: &'static [u8],
     header_symbol: &'static [u8],
@@ -238,7 +303,7 @@ struct FmiVersion {
 const FMI_VERSIONS: &[FmiVersion] = &[
     FmiVersion {
         subdir: "",
-        platform: "linux64",
+        fmi3: false,
         description_symbol: b"fmi2_layer_model_description",
         header_symbol: b"fmi2_layer_abi_header",
         header_suffix: "",
@@ -246,13 +311,24 @@ const FMI_VERSIONS: &[FmiVersion] = &[
     },
     FmiVersion {
         subdir: "fmi3",
-        platform: "x86_64-linux",
+        fmi3: true,
         description_symbol: b"fmi3_layer_model_description",
         header_symbol: b"fmi3_layer_abi_header",
         header_suffix: ".fmi3",
         committed: "modelDescription/fmi3",
     },
 ];
+
+impl FmiVersion {
+    /// The folder under `binaries/` for a target, None where this version names none.
+    fn platform(&self, t: &cross::Target) -> Option<&'static str> {
+        if self.fmi3 {
+            Some(t.fmi3)
+        } else {
+            t.fmi2
+        }
+    }
+}
 
 /// The model description and ABI header of one FMI version, asked from the built library.
 fn generated_texts(so: &Path, v: &FmiVersion) -> Result<(String, String), String> {
@@ -271,18 +347,16 @@ fn generated_texts(so: &Path, v: &FmiVersion) -> Result<(String, String), String
     }
 }
 
-/// Writes the FMU: description, binary, the files of the crate's `resources/` folder and the
-/// generated `extra` files (resources too).
+/// Writes the FMU: description, the binaries (path in the FMU, file), the files of the
+/// crate's `resources/` folder and the generated `extra` files (resources too).
 fn write_fmu(
     path: &Path,
     f: &Fmu,
-    v: &FmiVersion,
-    so: &Path,
+    binaries: &[(String, PathBuf)],
     xml: &str,
     extra: &[PathBuf],
 ) -> Result<(), String> {
     use zip::write::SimpleFileOptions;
-    let binary = std::fs::read(so).map_err(|e| format!("cannot read {}: {e}", so.display()))?;
     let file = std::fs::File::create(path)
         .map_err(|e| format!("cannot create {}: {e}", path.display()))?;
     let mut zip = zip::ZipWriter::new(file);
@@ -298,9 +372,12 @@ fn write_fmu(
     zip.start_file("modelDescription.xml", opts)
         .map_err(|e| err(&e))?;
     zip.write_all(xml.as_bytes()).map_err(|e| err(&e))?;
-    zip.start_file(format!("binaries/{}/{}.so", v.platform, f.id), opts)
-        .map_err(|e| err(&e))?;
-    zip.write_all(&binary).map_err(|e| err(&e))?;
+    for (name, lib) in binaries {
+        let binary =
+            std::fs::read(lib).map_err(|e| format!("cannot read {}: {e}", lib.display()))?;
+        zip.start_file(name, opts).map_err(|e| err(&e))?;
+        zip.write_all(&binary).map_err(|e| err(&e))?;
+    }
     zip.add_directory("resources/", opts).map_err(|e| err(&e))?;
     let res = root().join(f.resources);
     let mut entries: Vec<PathBuf> = vec![];
@@ -332,7 +409,12 @@ fn write_fmu(
 
 fn model_descriptions() -> Result<(), String> {
     let fmu_dir = root().join("target/fmu-test");
-    dist(false, &fmu_dir, false, false)?;
+    let o = DistOpts {
+        ship_tables: false,
+        assemble: false,
+        ..DistOpts::HOST
+    };
+    dist(false, &fmu_dir, &o)?;
     let lib_dir = target_dir().join("debug");
     for v in FMI_VERSIONS {
         let dir = root().join(v.committed);
@@ -434,7 +516,26 @@ fn test() -> Result<(), String> {
     // The optimised dev profile: the same code as a release, without a second full build. This
     // also builds the `dlpm` CLI the Python tests call.
     let fmu_dir = root().join("target/fmu-test");
-    dist(false, &fmu_dir, true, true)?;
+    let o = DistOpts {
+        with_test_model: true,
+        ..DistOpts::HOST
+    };
+    dist(false, &fmu_dir, &o)?;
+    // The same FMUs with the win64 and aarch64-linux binaries (dev profile too), which
+    // tests/test_cross_platform.py runs under wine and qemu-user.
+    let cross_dir = root().join("target/fmu-cross");
+    let every: Vec<&cross::Target> = cross::TARGETS.iter().collect();
+    let t0 = std::time::Instant::now();
+    let o = DistOpts {
+        assemble: false,
+        targets: &every,
+        ..DistOpts::HOST
+    };
+    dist(false, &cross_dir, &o)?;
+    eprintln!(
+        "xtask: the cross-platform FMUs took {:.0} s",
+        t0.elapsed().as_secs_f64()
+    );
     let py = venv_job
         .join()
         .map_err(|_| "the .venv set-up thread panicked".to_string())??;
@@ -443,6 +544,8 @@ fn test() -> Result<(), String> {
         .current_dir(root())
         .env("DLPM_BIN", target_dir().join("debug/dlpm"))
         .env("DLPM_DIST", &fmu_dir)
+        .env("DLPM_CROSS_DIST", &cross_dir)
+        .env("DLPM_CROSS_SCRIPTS", root().join("xtask/cross"))
         .env("DLPM_ABI_DIR", target_dir().join("fmi2-abi"))
         .env(
             TRACE_CSV_ENV,
@@ -478,7 +581,7 @@ fn pytest_workers() -> String {
 /// repository's `out/sweep`.
 fn sweep(extra: &[String]) -> Result<(), String> {
     let dist_dir = root().join("dist");
-    dist(true, &dist_dir, false, true)?;
+    dist(true, &dist_dir, &DistOpts::HOST)?;
     let py = venv()?;
     let mut c = Command::new(&py);
     c.args(["-m", "dlpm_cosim.sweep", "--dist"])
@@ -517,7 +620,7 @@ fn calibrate(extra: &[String]) -> Result<(), String> {
 /// Release FMUs, the pinned .venv, then `python -m dlpm_cosim.MODULE` with the fresh build.
 fn experiments(module: &str, default_out: &str, extra: &[String]) -> Result<(), String> {
     let dist_dir = root().join("dist");
-    dist(true, &dist_dir, false, true)?;
+    dist(true, &dist_dir, &DistOpts::HOST)?;
     let py = venv()?;
     let t0 = std::time::Instant::now();
     let mut c = Command::new(&py);
@@ -559,7 +662,7 @@ const WHEEL_MAX_BYTES: u64 = 100_000_000;
 /// first use). Fails when the wheel exceeds [`WHEEL_MAX_BYTES`].
 fn wheel() -> Result<(), String> {
     let dist_dir = root().join("dist");
-    dist(true, &dist_dir, false, true)?;
+    dist(true, &dist_dir, &DistOpts::HOST)?;
     let py = venv()?;
     let release = target_dir().join("release");
     let out = Command::new(&py)
@@ -614,7 +717,7 @@ fn wheel() -> Result<(), String> {
 /// `cargo xtask test` checks its dev-profile FMUs against these files.
 fn reference_results() -> Result<(), String> {
     let dist_dir = root().join("dist");
-    dist(true, &dist_dir, false, true)?;
+    dist(true, &dist_dir, &DistOpts::HOST)?;
     let py = venv()?;
     run(Command::new(&py)
         .args(["-m", "dlpm_cosim.reference"])
@@ -1065,6 +1168,11 @@ const COMMANDS: &[Cmd] = &[
                 "--dev",
                 "the optimised dev profile instead of release (the build `test` already made)",
             ),
+            valued(
+                "--targets",
+                "LIST",
+                "platforms, comma-separated, of linux64 (always), win64, aarch64-linux; default: every one whose cross linker is installed (xtask/cross/toolchain.sh sets one up)",
+            ),
             flag(
                 "--with-test-model",
                 "also dist/Dahlquist.fmu, the layer's test model (the anchor of python/bench_dostep.py)",
@@ -1214,13 +1322,7 @@ fn main() -> ExitCode {
             return ExitCode::SUCCESS;
         }
         Ok(Request::Run(c, rest)) => match c.name {
-            "dist" => dist(
-                !rest.iter().any(|a| a == "--dev"),
-                &root().join("dist"),
-                rest.iter().any(|a| a == "--with-test-model"),
-                true,
-            )
-            .map(|_| ()),
+            "dist" => dist_command(rest),
             "model-descriptions" => model_descriptions(),
             "wheel" => wheel(),
             "test" => test(),
