@@ -8,14 +8,16 @@
  * FMI 2.0, a path for 3.0), "start N" then N lines "TYPE VR VALUE", "inputs N" / "outputs N"
  * then N lines "TYPE VR COUNT" (COUNT elements from VR: an FMI 3.0 array or FMI 2.0 scalars
  * with consecutive references), "steps N H" then N+1 lines of input values, "state_at K",
- * and optionally "fail N" then N start values of a second instance whose first step must fail.
+ * and optionally "fail N H" then N start values of a second instance whose first step, of size
+ * H, must fail.
  * TYPE is r (real/Float64), i (integer/Int32) or b (boolean); reals travel as the 16 hex digits
  * of their IEEE-754 bits, so that no printf or strtod of any C library rounds them.
  *
  * Output: "version V", "row K v..." (the outputs at t_K = K*H, before the inputs of row K are
  * set, as python/dlpm_cosim/reference.py replays), "restore K equal|differ N" (the run from an
- * FMU state saved at t_K against the first run), "fail S1 S2" (status of the failing step and
- * of a step after it), "lastlog ..." and "done". Any unexpected status: "error ..." and exit 1. */
+ * FMU state saved at t_K against the first run), "faillog ..." (the message of the failing step),
+ * "fail S1 S2" (status of the failing step and of a step after it), "lastlog ..." (the message
+ * refusing the second) and "done". Any unexpected status: "error ..." and exit 1. */
 #define __USE_MINGW_ANSI_STDIO 1
 #include <inttypes.h>
 #include <stdarg.h>
@@ -39,11 +41,11 @@ typedef struct { char type; uint32_t vr; uint32_t count; } Entry;
 typedef struct { char type; uint32_t vr; char value[40]; } Start;
 
 static int fmi;
-static char token[256], resource[4096], lastlog[2048];
+static char token[256], resource[65536], lastlog[2048];
 static Start starts[64], fails[64];
 static int nstart, nfail = -1, nin, nout, nsteps, state_at = -1;
 static Entry ins[MAXV], outs[MAXV];
-static double h;
+static double h, fail_h;
 static char **rows; /* nsteps+1 lines of input values */
 static void *lib;
 
@@ -200,6 +202,11 @@ static void read_plan(const char *path) {
         else if (!strcmp(key, "start") || !strcmp(key, "fail")) {
             Start *s = key[0] == 's' ? starts : fails;
             if (fscanf(f, "%d", &n) != 1 || n > 64) die("start count");
+            if (key[0] == 'f') {
+                char hx[40];
+                if (fscanf(f, "%39s", hx) != 1) die("fail step size");
+                fail_h = from_hex(hx);
+            }
             for (int k = 0; k < n; k++)
                 if (fscanf(f, " %c %" SCNu32 " %39s", &s[k].type, &s[k].vr, s[k].value) != 3) die("start value");
             if (key[0] == 's') nstart = n; else nfail = n;
@@ -270,9 +277,9 @@ int main(int argc, char **argv) {
         if (init(d, fails, nfail, stop) || set_row(d, 0) ||
             ((One)sym(fmi == 2 ? "fmi2ExitInitializationMode" : "fmi3ExitInitializationMode"))(d))
             die("initialise the failing instance");
-        int s1 = step(d, 0.0, h);
+        int s1 = step(d, 0.0, fail_h);
         printf("faillog %s\n", lastlog);
-        int s2 = step(d, 0.0, h);
+        int s2 = step(d, 0.0, fail_h);
         printf("fail %d %d\n", s1, s2);
         printf("lastlog %s\n", lastlog);
         ((Free)sym(fmi == 2 ? "fmi2FreeInstance" : "fmi3FreeInstance"))(d);

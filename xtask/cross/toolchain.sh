@@ -11,6 +11,9 @@
 # The sysroot goes to $DLPM_TOOLCHAIN_DIR (default ~/.cache/dlpm-toolchain), one folder per
 # rustc-web version, made in a temporary folder and renamed, so concurrent runs do not see
 # half a sysroot.
+#
+# Exit status 3: this machine cannot install what is missing (not root, no apt, the archive
+# unreachable); `cargo xtask test` then skips the cross-platform check outside CI.
 set -euo pipefail
 
 RUSTC_WEB_VERSION=1.96.0+dfsg1-1~deb12u2
@@ -24,12 +27,26 @@ apt_install() {
     done
     [ ${#missing[@]} -eq 0 ] && return 0
     echo "toolchain.sh: apt-get install ${missing[*]}" >&2
-    if [ "$(id -u)" != 0 ]; then
-        echo "toolchain.sh: not root: install them by hand: apt-get install --no-install-recommends ${missing[*]}" >&2
-        exit 1
+    if [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null; then
+        echo "toolchain.sh: not root or no apt-get: install them by hand: apt-get install --no-install-recommends ${missing[*]}" >&2
+        exit 3
     fi
-    apt-get update -qq
+    apt-get update -qq || { echo "toolchain.sh: apt-get update failed: the archive is unreachable" >&2; exit 3; }
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2
+}
+
+# apt-get download of the rustc-web packages into the current folder (no root needed).
+download() {
+    local pkgs=("rustc-web=$RUSTC_WEB_VERSION" "$STD_PKG=$RUSTC_WEB_VERSION"
+        "libstd-rust-web-dev=$RUSTC_WEB_VERSION" "rust-web-src=$RUSTC_WEB_VERSION")
+    command -v apt-get >/dev/null || { echo "toolchain.sh: no apt-get" >&2; exit 3; }
+    apt-get download -qq "${pkgs[@]}" >&2 && return 0
+    # a stale package list: refresh it (as root) and try again
+    if [ "$(id -u)" = 0 ] && apt-get update -qq && apt-get download -qq "${pkgs[@]}" >&2; then
+        return 0
+    fi
+    echo "toolchain.sh: cannot download ${pkgs[*]} (bookworm-security)" >&2
+    exit 3
 }
 
 case "${1:-}" in
@@ -57,11 +74,7 @@ rustc)
         trap 'rm -rf "$tmp"' EXIT
         (
             cd "$tmp"
-            apt-get download -qq "rustc-web=$RUSTC_WEB_VERSION" "$STD_PKG=$RUSTC_WEB_VERSION" \
-                "libstd-rust-web-dev=$RUSTC_WEB_VERSION" "rust-web-src=$RUSTC_WEB_VERSION" >&2 ||
-                { apt-get update -qq && apt-get download -qq "rustc-web=$RUSTC_WEB_VERSION" \
-                    "$STD_PKG=$RUSTC_WEB_VERSION" "libstd-rust-web-dev=$RUSTC_WEB_VERSION" \
-                    "rust-web-src=$RUSTC_WEB_VERSION" >&2; }
+            download
             mkdir root
             for d in ./*.deb; do dpkg-deb -x "$d" root; done
             rm -f ./*.deb
@@ -85,7 +98,7 @@ WRAP
     echo "$dir/rustc"
     ;;
 *)
-    sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'
     exit 2
     ;;
 esac

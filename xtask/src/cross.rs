@@ -28,6 +28,8 @@ pub struct Target {
     pub strip: Option<&'static str>,
     /// What `toolchain.sh apt <name>` installs, for messages.
     pub apt: &'static str,
+    /// The program the tests run its binaries under, and the target's sysroot it needs.
+    pub runner: Option<(&'static str, Option<&'static str>)>,
 }
 
 pub const TARGETS: &[Target] = &[
@@ -41,6 +43,7 @@ pub const TARGETS: &[Target] = &[
         linker: None,
         strip: None,
         apt: "",
+        runner: None,
     },
     Target {
         name: "win64",
@@ -52,6 +55,8 @@ pub const TARGETS: &[Target] = &[
         linker: Some("x86_64-w64-mingw32-gcc"),
         strip: Some("x86_64-w64-mingw32-strip"),
         apt: "gcc-mingw-w64-x86-64 wine64",
+        // Debian's wine64 package keeps it off PATH
+        runner: Some(("/usr/lib/wine/wine64", None)),
     },
     Target {
         name: "aarch64-linux",
@@ -63,6 +68,7 @@ pub const TARGETS: &[Target] = &[
         linker: Some("aarch64-linux-gnu-gcc"),
         strip: Some("aarch64-linux-gnu-strip"),
         apt: "gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user",
+        runner: Some(("qemu-aarch64", Some("/usr/aarch64-linux-gnu/lib"))),
     },
 ];
 
@@ -115,6 +121,84 @@ fn script(root: &Path) -> PathBuf {
     root.join("xtask/cross/toolchain.sh")
 }
 
+/// Why a cross toolchain is not there.
+#[derive(Debug)]
+pub enum Missing {
+    /// This machine cannot install it: not root, no apt, or the archive unreachable
+    /// (`toolchain.sh` exits with [`CANNOT_INSTALL`]).
+    CannotInstall(String),
+    /// Anything else: a broken set-up, an error.
+    Failed(String),
+}
+
+impl Missing {
+    pub fn message(self) -> String {
+        match self {
+            Missing::CannotInstall(m) | Missing::Failed(m) => m,
+        }
+    }
+}
+
+/// `toolchain.sh`'s exit status for "cannot install here".
+const CANNOT_INSTALL: i32 = 3;
+
+/// Runs `toolchain.sh ARGS`, its messages on stderr; returns its stdout.
+fn toolchain(root: &Path, args: &[&str]) -> Result<String, Missing> {
+    let mut c = Command::new("bash");
+    c.arg(script(root)).args(args);
+    eprintln!("xtask: running {c:?}");
+    let out = c
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .map_err(|e| Missing::Failed(format!("cannot run {}: {e}", script(root).display())))?;
+    let what = || {
+        format!(
+            "{} {} failed ({})",
+            script(root).display(),
+            args.join(" "),
+            out.status
+        )
+    };
+    match out.status.code() {
+        Some(0) => Ok(String::from_utf8_lossy(&out.stdout).trim().to_string()),
+        Some(CANNOT_INSTALL) => Err(Missing::CannotInstall(what())),
+        _ => Err(Missing::Failed(what())),
+    }
+}
+
+/// Is the program that runs this target's binaries on this machine there (wine, qemu-user
+/// with the target's libc)?
+pub fn runner_present(t: &Target) -> bool {
+    t.runner.is_none_or(|(program, sysroot)| {
+        (Path::new(program).is_file() || on_path(program))
+            && sysroot.is_none_or(|s| Path::new(s).is_dir())
+    })
+}
+
+/// What a cross build of `t` compiles with.
+pub struct Toolchain {
+    /// Debian's rustc-web (a wrapper), when rustup has no standard library for the target.
+    rustc: Option<String>,
+}
+
+/// Makes sure the cross toolchain of `t` is there, installing what is missing through
+/// `toolchain.sh` (apt as root; the rustc-web sysroot, extracted once per version); with
+/// `runner`, the program the tests run its binaries under too.
+pub fn prepare(root: &Path, t: &Target, runner: bool) -> Result<Toolchain, Missing> {
+    let Some(linker) = t.linker else {
+        return Err(Missing::Failed(format!("{} is the host build", t.name)));
+    };
+    if !on_path(linker) || (runner && !runner_present(t)) {
+        toolchain(root, &["apt", t.name])?;
+    }
+    let rustc = if rustup_has(root, t.triple) {
+        None
+    } else {
+        Some(toolchain(root, &["rustc"])?)
+    };
+    Ok(Toolchain { rustc })
+}
+
 /// Is the rustup standard library for `triple` installed for the toolchain in use?
 fn rustup_has(root: &Path, triple: &str) -> bool {
     Command::new("rustc")
@@ -130,22 +214,20 @@ fn rustup_has(root: &Path, triple: &str) -> bool {
         })
 }
 
-/// Builds the cdylibs of `packages` for `t` (a cross target) and returns, per package, the
+/// Builds the cdylibs of `packages` for `t` (a cross target, [`prepare`]d) in one cargo
+/// invocation, so that their dependencies are compiled once, and returns, per package, the
 /// stripped library. `cargo` is a cargo command of the repository (the caller's settings).
 pub fn build(
-    root: &Path,
     target_dir: &Path,
     mut cargo: Command,
     t: &Target,
+    tc: &Toolchain,
     release: bool,
     packages: &[&str],
 ) -> Result<Vec<PathBuf>, String> {
     let (Some(linker), Some(strip)) = (t.linker, t.strip) else {
         return Err(format!("{} is the host build, not a cross target", t.name));
     };
-    if !on_path(linker) {
-        super::run(Command::new("bash").arg(script(root)).args(["apt", t.name]))?;
-    }
     let env_triple = t.triple.to_uppercase().replace('-', "_");
     cargo
         .env(format!("CARGO_TARGET_{env_triple}_LINKER"), linker)
@@ -156,32 +238,18 @@ pub fn build(
     for p in packages {
         cargo.args(["-p", p]);
     }
-    let dir = if rustup_has(root, t.triple) {
-        target_dir.to_path_buf()
-    } else {
-        // Debian's rustc with the std source; its own target directory (another compiler).
-        let out = Command::new("bash")
-            .arg(script(root))
-            .arg("rustc")
-            .stderr(std::process::Stdio::inherit())
-            .output()
-            .map_err(|e| format!("cannot run {}: {e}", script(root).display()))?;
-        if !out.status.success() {
-            return Err(format!(
-                "{} rustc failed ({}): no Rust standard library for {}",
-                script(root).display(),
-                out.status,
-                t.triple
-            ));
+    let dir = match &tc.rustc {
+        None => target_dir.to_path_buf(),
+        Some(rustc) => {
+            // Debian's rustc with the std source; its own target directory (another compiler).
+            let dir = target_dir.join("cross");
+            cargo
+                .env("RUSTC", rustc)
+                .env("RUSTC_BOOTSTRAP", "1")
+                .env("CARGO_TARGET_DIR", &dir)
+                .arg("-Zbuild-std=std,panic_unwind");
+            dir
         }
-        let rustc = String::from_utf8_lossy(&out.stdout).trim().to_string();
-        let dir = target_dir.join("cross");
-        cargo
-            .env("RUSTC", rustc)
-            .env("RUSTC_BOOTSTRAP", "1")
-            .env("CARGO_TARGET_DIR", &dir)
-            .arg("-Zbuild-std=std,panic_unwind");
-        dir
     };
     let t0 = std::time::Instant::now();
     super::run(&mut cargo)?;
@@ -214,6 +282,31 @@ pub fn build(
     Ok(out)
 }
 
+/// Must `test` run the cross-platform check, or may it skip it where this machine cannot
+/// install the toolchain? `DLPM_CROSS=require` or a CI (`CI` set, as CI services do): it
+/// must; `DLPM_CROSS=skip`: it is skipped; otherwise it runs where it can.
+#[derive(Debug, PartialEq)]
+pub enum Need {
+    Require,
+    WhereInstallable,
+    Skip,
+}
+
+pub fn need_from(cross: Option<&str>, ci: Option<&str>) -> Result<Need, String> {
+    match cross.filter(|v| !v.is_empty()) {
+        Some("require") => Ok(Need::Require),
+        Some("skip") => Ok(Need::Skip),
+        Some(v) => Err(format!("DLPM_CROSS={v:?}: expected require or skip")),
+        None if ci.is_some_and(|v| !v.is_empty() && v != "false" && v != "0") => Ok(Need::Require),
+        None => Ok(Need::WhereInstallable),
+    }
+}
+
+pub fn need() -> Result<Need, String> {
+    let var = |k| std::env::var(k).ok();
+    need_from(var("DLPM_CROSS").as_deref(), var("CI").as_deref())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -240,5 +333,21 @@ mod tests {
         assert_eq!(fmi3, ["x86_64-linux", "x86_64-windows", "aarch64-linux"]);
         let fmi2: Vec<_> = TARGETS.iter().map(|t| t.fmi2).collect();
         assert_eq!(fmi2, [Some("linux64"), Some("win64"), None]);
+    }
+
+    #[test]
+    fn the_cross_check_is_required_in_ci_and_where_asked_for() {
+        assert_eq!(need_from(None, None).unwrap(), Need::WhereInstallable);
+        assert_eq!(need_from(None, Some("")).unwrap(), Need::WhereInstallable);
+        assert_eq!(
+            need_from(None, Some("false")).unwrap(),
+            Need::WhereInstallable
+        );
+        assert_eq!(need_from(None, Some("true")).unwrap(), Need::Require);
+        assert_eq!(need_from(Some("require"), None).unwrap(), Need::Require);
+        assert_eq!(need_from(Some("skip"), Some("true")).unwrap(), Need::Skip);
+        assert!(need_from(Some("yes"), None)
+            .unwrap_err()
+            .contains("require or skip"));
     }
 }

@@ -178,7 +178,8 @@ fn dist(release: bool, out_dir: &Path, o: &DistOpts) -> Result<Vec<PathBuf>, Str
     let packages: Vec<&str> = products.iter().map(|f| f.package).collect();
     let mut cross_libs: Vec<(&cross::Target, Vec<PathBuf>)> = vec![];
     for t in o.targets.iter().filter(|t| t.linker.is_some()) {
-        let libs = cross::build(&root(), &target_dir(), cargo(), t, release, &packages)?;
+        let tc = cross::prepare(&root(), t, false).map_err(cross::Missing::message)?;
+        let libs = cross::build(&target_dir(), cargo(), t, &tc, release, &packages)?;
         cross_libs.push((t, libs));
     }
     let mut written = vec![];
@@ -238,6 +239,46 @@ fn dist(release: bool, out_dir: &Path, o: &DistOpts) -> Result<Vec<PathBuf>, Str
         written.push(out_dir.join("DLPMSystem.fmu"));
     }
     Ok(written)
+}
+
+/// The FMUs of `test` with the win64 and aarch64-linux binaries too (dev profile, as the host
+/// ones), which tests/test_cross_platform.py runs under wine and qemu-user, into `dir`.
+/// Returns why they were not built when that is allowed ([`cross::need`]): where this machine
+/// cannot install the toolchain (not root, no apt, the archive unreachable) outside CI, or
+/// `DLPM_CROSS=skip`; the tests are then skipped with that reason. In CI, or with
+/// `DLPM_CROSS=require`, a missing toolchain is an error.
+fn cross_fmus(dir: &Path) -> Result<Option<String>, String> {
+    let need = cross::need()?;
+    if need == cross::Need::Skip {
+        return Ok(Some("DLPM_CROSS=skip".into()));
+    }
+    let t0 = std::time::Instant::now();
+    for t in cross::TARGETS.iter().filter(|t| t.linker.is_some()) {
+        match cross::prepare(&root(), t, true) {
+            Ok(_) => {}
+            Err(cross::Missing::CannotInstall(m)) if need == cross::Need::WhereInstallable => {
+                let why = format!("the {} toolchain cannot be installed here: {m}", t.name);
+                eprintln!(
+                    "xtask: WARNING: {why}; the cross-platform tests are SKIPPED (CI, or \
+                     DLPM_CROSS=require, makes this an error)"
+                );
+                return Ok(Some(why));
+            }
+            Err(e) => return Err(e.message()),
+        }
+    }
+    let every: Vec<&cross::Target> = cross::TARGETS.iter().collect();
+    let o = DistOpts {
+        assemble: false,
+        targets: &every,
+        ..DistOpts::HOST
+    };
+    dist(false, dir, &o)?;
+    eprintln!(
+        "xtask: the cross-platform FMUs took {:.0} s",
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(None)
 }
 
 /// `dist [--dev] [--with-test-model] [--targets LIST]`.
@@ -521,21 +562,8 @@ fn test() -> Result<(), String> {
         ..DistOpts::HOST
     };
     dist(false, &fmu_dir, &o)?;
-    // The same FMUs with the win64 and aarch64-linux binaries (dev profile too), which
-    // tests/test_cross_platform.py runs under wine and qemu-user.
     let cross_dir = root().join("target/fmu-cross");
-    let every: Vec<&cross::Target> = cross::TARGETS.iter().collect();
-    let t0 = std::time::Instant::now();
-    let o = DistOpts {
-        assemble: false,
-        targets: &every,
-        ..DistOpts::HOST
-    };
-    dist(false, &cross_dir, &o)?;
-    eprintln!(
-        "xtask: the cross-platform FMUs took {:.0} s",
-        t0.elapsed().as_secs_f64()
-    );
+    let cross_skipped = cross_fmus(&cross_dir)?;
     let py = venv_job
         .join()
         .map_err(|_| "the .venv set-up thread panicked".to_string())??;
@@ -545,6 +573,7 @@ fn test() -> Result<(), String> {
         .env("DLPM_BIN", target_dir().join("debug/dlpm"))
         .env("DLPM_DIST", &fmu_dir)
         .env("DLPM_CROSS_DIST", &cross_dir)
+        .env("DLPM_CROSS_SKIPPED", cross_skipped.unwrap_or_default())
         .env("DLPM_CROSS_SCRIPTS", root().join("xtask/cross"))
         .env("DLPM_ABI_DIR", target_dir().join("fmi2-abi"))
         .env(
