@@ -8,11 +8,11 @@ Checked for each binary: `fmi2GetVersion`/`fmi3GetVersion`; the resource URI (FM
 `Z:\\...`), found: the shipped coupling tables are loaded, none built in the cache; the outputs
 against the reference results; an FMU state saved mid-run and restored at the end gives the
 same outputs again; a failed step returns the error status with the model's reason, and the
-instance then refuses stepping. The tolerances: win64 must give the reference bit for bit (the
-same Rust code and IEEE arithmetic, the same x86_64 SIMD paths; mingw's libm is not used by
-the model); aarch64-linux takes its scalar code paths (the SIMD kernels are x86_64 only), which
-round differently in the last bits, and must stay within the reference's own tolerance
-(`reference.TOL_BY_UNIT`, 2.8 decades or more above a one-ulp change). docs/platforms.md.
+instance then refuses stepping. The tolerance is the reference's own (`reference.TOL_BY_UNIT`,
+2.8 decades or more above a one-ulp change): the same Rust code, but another libm (the DLLs
+take some math functions from msvcrt.dll) and, on aarch64, other SIMD paths round the last
+bits otherwise. The win64 plant gives the reference bit for bit, and must (`BIT_FOR_BIT`).
+docs/platforms.md.
 
 `cargo xtask test` builds the FMUs (DLPM_CROSS_DIST) and passes this folder's C sources
 (DLPM_CROSS_SCRIPTS); where it could not set up the cross toolchain it says why in
@@ -37,10 +37,19 @@ BINARIES = [("win64", 2, "win64", "dll"), ("win64", 3, "x86_64-windows", "dll"),
             ("aarch64-linux", 3, "aarch64-linux", "so")]
 # The state is saved here and restored after the last step.
 STATE_AT = 500
-# The failing instance: (start values changed, step size). The plant at y = -10 mm drives a coil
-# copy outside the coupling tables; the controller refuses a step of a million samples.
+# The failing instance: (its start values, the others and the inputs at their defaults; the
+# step size; words of the error message). The plant at y = -10 mm: the nominal switching of the
+# stator centre drives a coil copy outside the coupling tables; the controller refuses a step of
+# a million samples.
 FAIL = {"DLPMPlant": ({"y0": -0.01}, 1e-4, "coupling tables"),
         "DLPMController": ({}, 100.0, "controller samples")}
+# The binaries that give the reference bit for bit here; the others stay within its tolerance.
+# The win64 DLLs take sin, cos, exp, log, tan and atan2 from msvcrt.dll (mingw-w64's choice):
+# wine's, on Windows Microsoft's, which round some arguments otherwise than glibc. The
+# controller's disturbance and observer call them every sample (first difference at 27 ms,
+# at most 7.8e-13 N, 1.3e-15 m kg^0.5: 3 decades inside the tolerance); the plant on this
+# scenario is unaffected, and stays so here (wine 8.0 of Debian 12).
+BIT_FOR_BIT = {("win64", "DLPMPlant")}
 WINE = "/usr/lib/wine/wine64"  # Debian's wine64 package keeps it off PATH
 QEMU_SYSROOT = "/usr/aarch64-linux-gnu"  # libc6-dev-arm64-cross: the target's ld.so and libc
 RUN_TIMEOUT_S = 900
@@ -95,8 +104,9 @@ class Plan:
         self.md = read_model_description(str(fmu))
         self.sc, self.in_names, self.inputs, self.out_names, self.t_ref, self.ref = reference.load(repo, model)
         self.var = {v.name: v for v in self.md.modelVariables}
-        self.ins = self.entries(self.in_names)
-        self.outs = self.entries(self.out_names)
+        self.ins, cols = self.entries(self.in_names)
+        assert cols == list(range(len(self.in_names))), "inputs must be whole arrays, in order"
+        self.outs, self.out_cols = self.entries(self.out_names)
 
     def base(self, name):
         """(variable, element index) of a reference column: FMI 3.0 arrays by their name."""
@@ -105,18 +115,20 @@ class Plan:
             return self.var[b], int(k) - 1
         return self.var[name], 0
 
+    def size(self, v):
+        return int(v.dimensions[0].start) if getattr(v, "dimensions", None) else 1
+
     def entries(self, names):
-        """The driver's entries (type letter, reference, count) for the columns `names`, in
-        their order: an FMI 3.0 array's elements (consecutive columns) as one entry."""
-        out = []
+        """The driver's entries (type letter, reference, count: an FMI 3.0 array whole) for the
+        columns `names`, and where each column is in the values the entries read."""
+        out, at, cols = [], {}, []
         for n in names:
             v, k = self.base(n)
-            if out and out[-1][3] is v and k == out[-1][2]:
-                out[-1][2] += 1
-            else:
-                assert k == 0, n
-                out.append([self.letter(v), v.valueReference, 1, v])
-        return [tuple(e[:3]) for e in out]
+            if v.name not in at:
+                at[v.name] = sum(c for _, _, c in out)
+                out.append((self.letter(v), v.valueReference, self.size(v)))
+            cols.append(at[v.name] + k)
+        return out, cols
 
     @staticmethod
     def letter(v):
@@ -141,8 +153,7 @@ class Plan:
             lines.append(" ".join(str(int(x)) if i else hexbits(x) for x, i in zip(row, int_col)))
         lines.append(f"state_at {STATE_AT}")
         changed, h, _ = fail
-        sv = dict(self.sc["start_values"], **changed)
-        fails = [self.value(k, v) for k, v in sv.items()]
+        fails = [self.value(k, v) for k, v in changed.items()]
         lines += [f"fail {len(fails)} {hexbits(h)}"] + [" ".join(map(str, s)) for s in fails]
         return "\n".join(lines) + "\n"
 
@@ -152,7 +163,7 @@ class Plan:
         got = []
         for line in row_lines:
             vals = line.split()[2:]
-            got.append([float(int(v)) if i else unhex(v) for v, i in zip(vals, int_col)])
+            got.append([float(int(vals[c])) if i else unhex(vals[c]) for c, i in zip(self.out_cols, int_col)])
         return np.array(got)
 
 
@@ -214,7 +225,7 @@ def test_the_binary_replays_the_reference(runs, cross_dist, target, fmi, platfor
     identical = np.array_equal(got, plan.ref)
     print(f"{target} FMI {fmi} {model}: bit-identical to the reference: {identical}; "
           f"closest to the tolerance: {reference.worst(rows_cmp, 3)}")
-    if target == "win64":
+    if (target, model) in BIT_FOR_BIT:
         assert identical, f"{target} {model} is not the reference bit for bit: {reference.worst(rows_cmp)}"
     assert ok, f"{target} {model} departs from its reference: {reference.worst(rows_cmp)}"
 

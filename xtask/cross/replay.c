@@ -8,8 +8,8 @@
  * FMI 2.0, a path for 3.0), "start N" then N lines "TYPE VR VALUE", "inputs N" / "outputs N"
  * then N lines "TYPE VR COUNT" (COUNT elements from VR: an FMI 3.0 array or FMI 2.0 scalars
  * with consecutive references), "steps N H" then N+1 lines of input values, "state_at K",
- * and optionally "fail N H" then N start values of a second instance whose first step, of size
- * H, must fail.
+ * and optionally "fail N H" then N start values of a second instance (its inputs left at their
+ * start values) whose first step, of size H, must fail.
  * TYPE is r (real/Float64), i (integer/Int32) or b (boolean); reals travel as the 16 hex digits
  * of their IEEE-754 bits, so that no printf or strtod of any C library rounds them.
  *
@@ -274,7 +274,7 @@ int main(int argc, char **argv) {
     if (nfail >= 0) {
         void *d = instantiate();
         if (!d) die("instantiate the failing instance");
-        if (init(d, fails, nfail, stop) || set_row(d, 0) ||
+        if (init(d, fails, nfail, stop) ||
             ((One)sym(fmi == 2 ? "fmi2ExitInitializationMode" : "fmi3ExitInitializationMode"))(d))
             die("initialise the failing instance");
         int s1 = step(d, 0.0, fail_h);
