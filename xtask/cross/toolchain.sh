@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The cross toolchain of `cargo xtask dist --targets ...` on a Debian 12 machine without rustup
 # targets: the C linkers and runners from apt, and Debian's rustc-web (a newer rustc than the
-# pinned rustup toolchain, with the std source) extracted into a folder, not installed (its
+# rustup toolchain in use, with the std source) extracted into a folder, not installed (its
 # packages conflict with rustup's). The rustup cargo drives that rustc with -Zbuild-std, so std
 # is compiled for each target from the source shipped in rust-web-src.
 #
