@@ -167,50 +167,43 @@ class Plan:
         return np.array(got)
 
 
-@pytest.fixture(scope="module")
-def runs(cross_dist, runners, repo_root, tmp_path_factory):
-    """Each binary's run, once per module: (plan, the driver's stdout lines, its stderr, the
-    cache folder it was given)."""
-    done = {}
-
-    def run(target, fmi, platform, ext, model):
-        key = (target, fmi, model)
-        if key in done:
-            return done[key]
-        fmu = cross_dist / ("" if fmi == 2 else "fmi3") / f"{model}.fmu"
-        # a space in the path: the URI carries it as %20, as Windows importers write it
-        d = tmp_path_factory.mktemp(f"{target}-fmi{fmi}-{model}") / "unzipped FMU"
-        with zipfile.ZipFile(fmu) as z:
-            z.extractall(d)
-        cmd, path, env = runners[target]
-        lib = d / "binaries" / platform / f"{model}.{ext}"
-        res = d / "resources"
-        if fmi == 2:
-            resource = "file:///" + path(res).lstrip("/").replace("\\", "/").replace(" ", "%20")
-        else:
-            resource = path(res) + ("\\" if target == "win64" else "/")
-        plan = Plan(fmu, fmi, model, repo_root)
-        plan_file = d.parent / "plan.txt"
-        plan_file.write_text(plan.text(resource, FAIL[model]))
-        cache = d.parent / "cache"
-        env = dict(env, DLPM_CACHE_DIR=path(cache))
-        p = subprocess.run(cmd + [path(lib), path(plan_file)], capture_output=True, text=True,
-                           env=env, timeout=RUN_TIMEOUT_S)
-        out = p.stdout.splitlines()
-        assert p.returncode == 0 and out and out[-1] == "done", \
-            f"{target} FMI {fmi} {model}: exit {p.returncode}\n{p.stdout[-2000:]}\n{p.stderr[-4000:]}"
-        done[key] = (plan, out, p.stderr, cache)
-        return done[key]
-
-    return run
+def run_driver(cross_dist, runners, repo_root, tmp, target, fmi, platform, ext, model):
+    """One binary's run: (plan, the driver's stdout lines, its stderr, the cache folder it was
+    given)."""
+    fmu = cross_dist / ("" if fmi == 2 else "fmi3") / f"{model}.fmu"
+    # a space in the path: the URI carries it as %20, as Windows importers write it
+    d = tmp / "unzipped FMU"
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(d)
+    cmd, path, env = runners[target]
+    lib = d / "binaries" / platform / f"{model}.{ext}"
+    res = d / "resources"
+    if fmi == 2:
+        resource = "file:///" + path(res).lstrip("/").replace("\\", "/").replace(" ", "%20")
+    else:
+        resource = path(res) + ("\\" if target == "win64" else "/")
+    plan = Plan(fmu, fmi, model, repo_root)
+    plan_file = tmp / "plan.txt"
+    plan_file.write_text(plan.text(resource, FAIL[model]))
+    cache = tmp / "cache"
+    env = dict(env, DLPM_CACHE_DIR=path(cache))
+    p = subprocess.run(cmd + [path(lib), path(plan_file)], capture_output=True, text=True,
+                       env=env, timeout=RUN_TIMEOUT_S)
+    out = p.stdout.splitlines()
+    assert p.returncode == 0 and out and out[-1] == "done", \
+        f"{target} FMI {fmi} {model}: exit {p.returncode}\n{p.stdout[-2000:]}\n{p.stderr[-4000:]}"
+    return plan, out, p.stderr, cache
 
 
 CASES = [pytest.param(*b, m, id=f"{b[0]}-fmi{b[1]}-{m}") for b in BINARIES for m in MODELS]
 
 
+# One test per binary, since its run (up to 30 s under qemu) serves every check: pytest-xdist
+# would repeat a shared run in each worker.
 @pytest.mark.parametrize("target,fmi,platform,ext,model", CASES)
-def test_the_binary_replays_the_reference(runs, cross_dist, target, fmi, platform, ext, model):
-    plan, out, log, cache = runs(target, fmi, platform, ext, model)
+def test_the_binary_replays_the_reference_restores_its_state_and_fails_cleanly(
+        cross_dist, runners, repo_root, tmp_path, target, fmi, platform, ext, model):
+    plan, out, log, cache = run_driver(cross_dist, runners, repo_root, tmp_path, target, fmi, platform, ext, model)
     assert out[0] == f"version {fmi}.0", out[0]
     # the tables came from the FMU's resources: nothing built in the cache
     assert not cache.exists() or not any(cache.iterdir()), (list(cache.iterdir()), log[-2000:])
@@ -223,24 +216,16 @@ def test_the_binary_replays_the_reference(runs, cross_dist, target, fmi, platfor
     units_from = cross_dist / f"{model}.fmu"
     rows_cmp, ok = reference.compare(units_from, plan.out_names, got, plan.ref, plan.t_ref)
     identical = np.array_equal(got, plan.ref)
-    print(f"{target} FMI {fmi} {model}: bit-identical to the reference: {identical}; "
+    print(f"{target} FMI {fmi} {model}: bit-identical to the reference: {identical} "
+          f"({np.sum(got != plan.ref)} of {got.size} values differ); "
           f"closest to the tolerance: {reference.worst(rows_cmp, 3)}")
     if (target, model) in BIT_FOR_BIT:
         assert identical, f"{target} {model} is not the reference bit for bit: {reference.worst(rows_cmp)}"
     assert ok, f"{target} {model} departs from its reference: {reference.worst(rows_cmp)}"
-
-
-@pytest.mark.parametrize("target,fmi,platform,ext,model", CASES)
-def test_a_restored_fmu_state_gives_the_same_outputs(runs, target, fmi, platform, ext, model):
-    _, out, _, _ = runs(target, fmi, platform, ext, model)
+    # the state saved at t_500, restored after the last step: the same outputs again
     assert f"restore {STATE_AT} equal 0" in out, [line for line in out if line.startswith("restore")]
-
-
-@pytest.mark.parametrize("target,fmi,platform,ext,model", CASES)
-def test_a_failed_step_leaves_the_instance_in_the_error_state(runs, target, fmi, platform, ext, model):
-    _, out, _, _ = runs(target, fmi, platform, ext, model)
+    # the failed step: fmi2Error and fmi3Error are both 3; the step after it is refused
     faillog = next(line for line in out if line.startswith("faillog "))
-    # fmi2Error and fmi3Error are both 3: the failing step, then the step refused after it
     assert "fail 3 3" in out, [line for line in out if line.startswith("fail")]
     assert FAIL[model][2] in faillog, faillog
     lastlog = next(line for line in out if line.startswith("lastlog "))
