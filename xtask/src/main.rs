@@ -3,15 +3,20 @@
 //! (both answer before anything is built). The commands and options are the tables [`COMMANDS`],
 //! checked before any work starts, so that a typo fails at once instead of after a build.
 //!
-//! - `dist [--dev] [--with-test-model]`: build the FMU libraries (release, or the optimised dev
-//!   profile) and write `dist/DLPMPlant.fmu`, `dist/DLPMController.fmu` (and, with
+//! - `dist [--dev] [--with-test-model] [--targets LIST]`: build the FMU libraries (release, or the
+//!   optimised dev profile) and write `dist/DLPMPlant.fmu`, `dist/DLPMController.fmu` (and, with
 //!   `--with-test-model`, the layer's test model `Dahlquist.fmu`), each with its generated modelDescription.xml, the FMI 3.0 FMUs of the
 //!   same libraries under `dist/fmi3/` (same names, `binaries/x86_64-linux/`), then the assembled system
-//!   `dist/dlpm.ssp` (also `examples/dlpm.ssp`) and `dist/DLPMSystem.fmu` (fmpy container);
+//!   `dist/dlpm.ssp` (also `examples/dlpm.ssp`) and `dist/DLPMSystem.fmu` (fmpy container). The
+//!   product FMUs also carry the win64/`x86_64-windows` and `aarch64-linux` libraries of every
+//!   cross target built (`cross`, docs/platforms.md); the other commands build the host's only;
 //! - `model-descriptions`: rewrite the committed `modelDescription/*.xml` and
 //!   `modelDescription/fmi3/*.xml` from the code (a test fails while they differ);
 //! - `test`: formatting and lint checks, all Rust tests, the FMUs, a pinned Python `.venv` with
-//!   `python/` installed in it (editable), and the pytest suite under `tests/`;
+//!   `python/` installed in it (editable), and the pytest suite under `tests/`; also the FMUs
+//!   with the cross targets' libraries, which `tests/test_cross_platform.py` runs under wine and
+//!   qemu-user (skipped with a warning where the toolchain cannot be installed, outside CI:
+//!   `cross_fmus`);
 //! - `reproduce [options]`: release FMUs, `.venv`, and the paper's experiments through fmpy
 //!   (`python -m dlpm_cosim.reproduce`): tables, `out/tables.json`, figures, traces;
 //! - `sweep [options]`: release FMUs, `.venv`, and a robustness sweep of experiments 1-3 over
