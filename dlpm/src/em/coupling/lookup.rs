@@ -306,6 +306,9 @@ impl CouplingTable {
     /// Asks the cache for the lines of a window (a hint: no effect on the result).
     #[inline]
     fn prefetch(&self, w: &Window) {
+        // elsewhere no prefetch instruction is used: the hint is a no-op
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = w;
         #[cfg(target_arch = "x86_64")]
         {
             let (g, bpn) = (&self.grid, self.blocks_per_node);
