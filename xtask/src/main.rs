@@ -1176,7 +1176,7 @@ const CALIBRATE_OPTS: &[Opt] = &[
 const COMMANDS: &[Cmd] = &[
     Cmd {
         name: "test",
-        about: "all tests: fmt, clippy, the Rust tests, fuzz smoke, the FMUs, pytest through fmpy (about 20 min from a fresh clone on 2 cores)",
+        about: "all tests: fmt, clippy, the Rust tests, fuzz smoke, the FMUs for every platform, pytest through fmpy, the win64 and aarch64 FMUs under wine and qemu (a fresh clone: about 35 min on 2 idle cores, estimated in docs/platforms.md)",
         opts: &[],
     },
     Cmd {
