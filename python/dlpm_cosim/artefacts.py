@@ -21,6 +21,7 @@ import hashlib
 import os
 import pathlib
 import shutil
+import sys
 import tempfile
 import zipfile
 
@@ -180,6 +181,16 @@ def dlpm_tool(dlpm_bin=None):
     where = f", not in {CHECKOUT / 'target'}/{{release,debug}}" if CHECKOUT else ""
     raise FileNotFoundError(f"the dlpm tool: not given, not $DLPM_BIN, not in {PACKAGE_DATA}, not on the "
                             f"PATH{where}; install the wheel, or build it with `cargo xtask dist`")
+
+
+def tools(args, command):
+    """(the FMUs' folder, the `dlpm` tool) of a command's hidden `--dist` and `--dlpm` (`dist_dir`,
+    `dlpm_tool`), or None after printing `COMMAND: error: ...` (the command then exits 2)."""
+    try:
+        return args.dist or dist_dir(), dlpm_tool(args.dlpm)
+    except FileNotFoundError as e:
+        print(f"{command}: error: {e}", file=sys.stderr)
+        return None
 
 
 def _native_library(file, env):

@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from . import artefacts, experiments
+from . import analysis, artefacts, experiments
 
 # The calibration the package ships (what `reproduce --realism calibrated` reads by default).
 SHIPPED = pathlib.Path(__file__).with_name("calibration.json")
@@ -70,27 +70,26 @@ def _set(d, dotted, value):
     d[last] = value
 
 
-def plant_config(values, base=None):
-    """The plant `config` (dict) of the fitted `values` (name -> value) over `base`'s keys."""
-    cfg = json.loads(json.dumps(base or {}))
+def plant_config(values):
+    """The plant `config` (dict) of the fitted `values` (name -> value)."""
+    cfg = {}
     for p in PARAMETERS:
         if p.name in values:
             _set(cfg, p.key, float(values[p.name]))
     return cfg
 
 
-def table2(values, dist_dir, dlpm_bin, work_dir, workers=2, settle_s=2.5, capture_s=6.0, base=None,
-           progress=None):
+def table2(values, dist_dir, dlpm_bin, work_dir, workers=2, settle_s=2.5, capture_s=6.0):
     """Exp. 1-3 of modes 1 and 2 at standstill (`experiments.run_all`, the model's frequency) with
     the plant `config` of `values`: {(mode, exp): e_l2 nm}; RuntimeError naming a failed run."""
     work_dir = pathlib.Path(work_dir)
     work_dir.mkdir(parents=True, exist_ok=True)
     cfg_path = work_dir / "plant_config.json"
-    cfg_path.write_text(json.dumps(plant_config(values, base), indent=2))
+    cfg_path.write_text(json.dumps(plant_config(values), indent=2))
     _, results = experiments.run_all(dist_dir, dlpm_bin, work_dir, realism=str(cfg_path), settle_s=settle_s,
                                      capture_s=capture_s, workers=workers, kinds=("standstill",), modes=(1, 2),
                                      exps=("exp1", "exp2", "exp3"), learn_trials=0, traces=False, identify=False,
-                                     progress=progress or (lambda line: None))
+                                     progress=lambda line: None)
     out = {}
     for (m, e) in TARGETS:
         r = results[f"standstill_mode{m}_{e}"]
@@ -98,11 +97,6 @@ def table2(values, dist_dir, dlpm_bin, work_dir, workers=2, settle_s=2.5, captur
             raise RuntimeError(f"standstill mode {m} {e}: {r['error']}")
         out[(m, e)] = r["e_l2_nm"]
     return out
-
-
-def reduction(e1, e2, e3):
-    """Relative reduction (15), %."""
-    return abs((e2 - e3) / (e2 - e1)) * 100.0
 
 
 def parser(prog="python -m dlpm_cosim.calibrate"):
@@ -129,19 +123,17 @@ def _format(values):
 
 def _row(e):
     return "  ".join(f"mode {m}: {e[(m, 'exp1')]:.3f} / {e[(m, 'exp2')]:.2f} / {e[(m, 'exp3')]:.2f} nm, "
-                     f"{reduction(e[(m, 'exp1')], e[(m, 'exp2')], e[(m, 'exp3')]):.1f} %" for m in (1, 2))
+                     f"{analysis.relative_reduction_pct(e[(m, 'exp1')], e[(m, 'exp2')], e[(m, 'exp3')]):.1f} %" for m in (1, 2))
 
 
 def main(argv=None, prog=None):
     from scipy.optimize import least_squares
 
     a = (parser(prog) if prog else parser()).parse_args(argv)
-    try:
-        dist = a.dist or artefacts.dist_dir()
-        dlpm_bin = artefacts.dlpm_tool(a.dlpm)
-    except FileNotFoundError as e:
-        print(f"calibrate: error: {e}", file=sys.stderr)
+    found = artefacts.tools(a, "calibrate")
+    if found is None:
         return 2
+    dist, dlpm_bin = found
     start = {p.name: p.start for p in PARAMETERS}
     for kv in a.start:
         k, _, v = kv.partition("=")
@@ -214,6 +206,7 @@ def write_report(out, trials, start, settings, optimizer):
     path = out / "calibration.json"
     path.write_text(json.dumps(report, indent=2))
     return path
+
 
 if __name__ == "__main__":
     sys.exit(main())

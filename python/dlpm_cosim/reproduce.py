@@ -104,12 +104,10 @@ def _with_controller(dist, a, kinds, realism, out):
 
 def main(argv=None, prog=None):
     a = (parser(prog) if prog else parser()).parse_args(argv)
-    try:
-        dist = a.dist or artefacts.dist_dir()
-        dlpm_bin = artefacts.dlpm_tool(a.dlpm)
-    except FileNotFoundError as e:
-        print(f"reproduce: error: {e}", file=sys.stderr)
+    found = artefacts.tools(a, "reproduce")
+    if found is None:
         return 2
+    dist, dlpm_bin = found
     t0 = time.perf_counter()
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
