@@ -113,3 +113,15 @@ def test_table_iii_of_this_build_is_the_committed_calibrated_one(dist_dir, dlpm_
             ref = t[f"mode{m}"][f"{k}_nm"]
             print(f"motion mode {m} {k}: {r['e_l2_nm']:.6g} nm (committed {ref:.6g})")
             assert math.isclose(r["e_l2_nm"], ref, rel_tol=1e-9), (m, k, r["e_l2_nm"], ref)
+
+
+def test_the_calibrated_plates_modes_are_those_the_docs_quote(dlpm_json, tmp_path):
+    """README and results.md §2: the calibrated plate (with the realism's 20 g corner mass) has its
+    twist mode at 124 Hz and mode 2 at 489.0 Hz (`dlpm modes --config`)."""
+    c = json.loads(calibrate.SHIPPED.read_text())["fitted"]
+    cfg = tmp_path / "plate.json"
+    cfg.write_text(json.dumps({"modulus_factor": c["modulus_factor"],
+                               "magnet_shear_factor": c["magnet_shear_factor"], "corner_mass_kg": 0.02}))
+    f = [m["frequency_hz"] for m in dlpm_json("modes", "--config", str(cfg))["modes"]]
+    print(f)
+    assert (round(f[0], 1), round(f[1], 1), round(f[3]), round(f[4])) == (123.6, 489.0, 731, 796)
