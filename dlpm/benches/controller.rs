@@ -92,7 +92,7 @@ fn bench(c: &mut Criterion) {
             ];
             let mut r = Readings::default();
             sensors
-                .read(&model.plate, &q, &qf, &mut r)
+                .read(&model.plate, &q, &qf, k as f64 * 1e-4, &mut r)
                 .expect("readings");
             r.y
         })

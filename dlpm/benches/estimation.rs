@@ -32,7 +32,7 @@ fn bench(c: &mut Criterion) {
     let q = [0.09, -0.08, 0.001 - zbot, 8e-4, -9e-4, 9e-3];
     let mut r = Readings::default();
     sensors
-        .read(&model, &q, &vec![0.0; model.n_flexible()], &mut r)
+        .read(&model, &q, &vec![0.0; model.n_flexible()], 0.0, &mut r)
         .expect("readings");
     let prev = [
         q[0] - 1e-4,

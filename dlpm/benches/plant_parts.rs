@@ -75,10 +75,13 @@ fn bench(c: &mut Criterion) {
     });
     let mut sensors = Sensors::new(&plate, config.sensors.clone(), 1).expect("sensors");
     let mut r = Readings::default();
+    let mut t = 0.0;
     c.bench_function("plant part: readings_34_beams", |b| {
         b.iter(|| {
+            // a new sensor sample each call: its noise is drawn, as in a plant step
+            t += 1e-4;
             sensors
-                .read(&plate, black_box(&q0), &qf, &mut r)
+                .read(&plate, black_box(&q0), &qf, t, &mut r)
                 .expect("read");
             black_box(r.y[0])
         })

@@ -36,7 +36,7 @@ use crate::mechanics::propagation::{PlateState, Propagator};
 use crate::metrology::estimation::MetrologyOffset;
 use crate::metrology::offset_sensor::OffsetSensor;
 use crate::metrology::sensors::{Readings, SensorLayout, Sensors};
-use crate::rng::Rng;
+use crate::rng::CounterNormal;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::Arc;
@@ -288,11 +288,9 @@ pub struct PlantState {
     pub plate: PlateState,
     /// Currents the coils carry (amplifier outputs), A.
     pub coil_currents_a: Vec<f64>,
-    pub rng: Rng,
-    /// Noise of the offset reading: a stream of its own, so that the interferometers' noise is
-    /// the same with and without it.
-    pub offset_rng: Rng,
-    /// Time of `plate`, s.
+    /// Time of `plate`, s from the start of the simulation. The noise of every reading is a
+    /// function of the sensor sample this time falls in (`rng::CounterNormal`), so the state
+    /// needs no generator: restoring it restores the readings.
     pub time_s: f64,
     /// Whether the coupling was held at the tables' lowest gap (warned once).
     pub warned_low_gap: bool,
@@ -330,7 +328,8 @@ pub struct PlantOutputs {
     pub offset_meas: [f64; 6],
 }
 
-/// Mixed into the seed for the offset reading's noise (ASCII "offset!!").
+/// Stream of the offset reading's noise under the seed (ASCII "offset!!"): its own, so that
+/// the interferometers' noise is the same with and without it.
 const OFFSET_NOISE_STREAM: u64 = 0x6f66_6673_6574_2121;
 
 /// The plant: models (fixed after construction) and state.
@@ -342,6 +341,7 @@ pub struct Plant {
     actuation: Actuation,
     propagator: Propagator,
     sensors: Sensors,
+    offset_noise: CounterNormal,
     state: PlantState,
     /// Scratch (no allocation per step); `next` is the state being computed.
     gamma: Vec<f64>,
@@ -376,7 +376,7 @@ impl Plant {
         spec.damping_ratio = config.damping_ratio;
         realism.apply_to_plate(&mut spec);
         // shared: a master instantiating plant after plant solves each plate once
-        let plate = PlateModel::shared(&spec)?;
+        let plate = PlateModel::shared(&spec, shipped_tables, log)?;
         let model = DirectModel::new(&geometry, Quadrature::default())?;
         let errors = magnet_errors(geometry.plate.magnets.len(), config.seed, realism);
         let tables = load_tables(
@@ -423,12 +423,11 @@ impl Plant {
         let state = PlantState {
             plate: PlateState::at_rest(q0, nf),
             coil_currents_a: vec![0.0; N_AMPLIFIERS],
-            rng: sensors.rng().clone(),
-            offset_rng: Rng::new(config.seed ^ OFFSET_NOISE_STREAM),
             time_s: 0.0,
             warned_low_gap: false,
         };
         let n_out = actuation.n_out();
+        let offset_noise = CounterNormal::new(config.seed, OFFSET_NOISE_STREAM);
         let mut plant = Plant {
             config,
             geometry,
@@ -437,6 +436,7 @@ impl Plant {
             actuation,
             propagator,
             sensors,
+            offset_noise,
             state,
             gamma: vec![0.0; n_out * N_AMPLIFIERS],
             next: PlateState::at_rest(q0, nf),
@@ -449,8 +449,7 @@ impl Plant {
         };
         let gap = plant.check_limits(&q0, &vec![0.0; nf], 0.0)?;
         let s0 = plant.state.plate.clone();
-        plant.observe_state(&s0, gap)?;
-        plant.state.rng = plant.sensors.rng().clone();
+        plant.observe_state(&s0, gap, 0.0)?;
         Ok(plant)
     }
 
@@ -484,10 +483,9 @@ impl Plant {
         if s.plate.q_f.len() != nf || s.coil_currents_a.len() != N_AMPLIFIERS {
             return Err("plant state: dimensions differ from this configuration".into());
         }
-        self.state = s.clone();
         // The outputs of the restored instant are restored by the master's view (the FMU
-        // layer keeps them with the state); only the generator must continue where it was.
-        self.sensors.set_rng(s.rng.clone());
+        // layer keeps them with the state); the noise to come follows from the time.
+        self.state = s.clone();
         Ok(())
     }
 
@@ -573,7 +571,6 @@ impl Plant {
         self.state.warned_low_gap |= clamped;
         self.out.wrench = wrench;
         self.out.modal_force.copy_from_slice(&self.acc[N_WRENCH..]);
-        self.state.rng = self.sensors.rng().clone();
         Ok(())
     }
 
@@ -590,7 +587,7 @@ impl Plant {
         self.propagator
             .step(next, wrench, &self.acc[N_WRENCH..], h)?;
         let gap = self.check_limits(&next.q_r, &next.q_f, t0 + h)?;
-        self.observe_state(next, gap)
+        self.observe_state(next, gap, t0 + h)
     }
 
     /// Contact (§3.6) and the stroke's x–y range.
@@ -651,20 +648,21 @@ impl Plant {
         }
     }
 
-    /// Outputs of plate state `s` (readings with noise, pose, gap). The readings are written
-    /// only when every beam hits its mirror.
-    fn observe_state(&mut self, s: &PlateState, gap_m: f64) -> Result<(), String> {
+    /// Outputs of plate state `s` at time `t` (readings with the noise of t's sensor sample,
+    /// pose, gap). The readings are written only when every beam hits its mirror.
+    fn observe_state(&mut self, s: &PlateState, gap_m: f64, t: f64) -> Result<(), String> {
         let q_m = self.config.realism.metrology_offset.to_metrology(&s.q_r);
         self.sensors
-            .read(&self.plate, &q_m, &s.q_f, &mut self.out.readings)
-            .map_err(|e| format!("t = {} s: {e}", self.state.time_s))?;
+            .read(&self.plate, &q_m, &s.q_f, t, &mut self.out.readings)
+            .map_err(|e| format!("t = {t} s: {e}"))?;
         self.out.q_r = s.q_r;
         self.out.q_metrology = q_m;
         self.out.q_f.copy_from_slice(&s.q_f);
         self.out.gap_m = gap_m;
         self.out.offset_meas = self.config.offset_sensor.read(
             &self.config.realism.metrology_offset,
-            &mut self.state.offset_rng,
+            &self.offset_noise,
+            self.sensors.sample_at(t),
         );
         Ok(())
     }

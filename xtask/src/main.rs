@@ -174,7 +174,7 @@ fn dist(release: bool, out_dir: &Path, o: &DistOpts) -> Result<Vec<PathBuf>, Str
     std::fs::create_dir_all(&abi_dir)
         .map_err(|e| format!("cannot create {}: {e}", abi_dir.display()))?;
     let tables = if ship_tables {
-        vec![default_tables(&lib_dir)?]
+        default_tables(&lib_dir)?
     } else {
         vec![]
     };
@@ -309,9 +309,10 @@ fn dist_command(rest: &[String]) -> Result<(), String> {
 }
 
 /// The default (nominal) coupling tables, built once by the `dlpm` CLI of this build into the
-/// cache directory (about 90 s the first time, then loaded), to ship in both FMUs' resources.
+/// cache directory (about 90 s the first time, then loaded), and the nominal plate model
+/// beside them, to ship in both FMUs' resources (their paths, in that order).
 /// No directory is passed: the CLI's default is the FMUs' and the tests' (module docs).
-fn default_tables(bin_dir: &Path) -> Result<PathBuf, String> {
+fn default_tables(bin_dir: &Path) -> Result<Vec<PathBuf>, String> {
     let dlpm = bin_dir.join("dlpm");
     let mut cmd = Command::new(&dlpm);
     cmd.args(["coupling", "--build-tables", "--json"]);
@@ -325,10 +326,14 @@ fn default_tables(bin_dir: &Path) -> Result<PathBuf, String> {
     }
     let v: serde_json::Value = serde_json::from_slice(&out.stdout)
         .map_err(|e| format!("{cmd:?}: expected JSON on stdout: {e}"))?;
-    let path = v["path"]
-        .as_str()
-        .ok_or_else(|| format!("{cmd:?}: no \"path\" in {v}"))?;
-    Ok(PathBuf::from(path))
+    ["path", "plate_path"]
+        .iter()
+        .map(|k| {
+            v[k].as_str()
+                .map(PathBuf::from)
+                .ok_or_else(|| format!("{cmd:?}: no \"{k}\" in {v}"))
+        })
+        .collect()
 }
 
 /// The FMI versions every FMU is written for, from the same library.

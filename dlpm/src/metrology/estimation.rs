@@ -680,8 +680,9 @@ mod tests {
         let mut sum = Vector6::<f64>::zeros();
         let mut sum2 = Matrix6::<f64>::zeros();
         let mut mahal = 0.0;
-        for _ in 0..n {
-            s.read(model(), &q, &vec![0.0; nf], &mut r).unwrap();
+        for k in 0..n {
+            let t = k as f64 * s.layout().sample_period_s;
+            s.read(model(), &q, &vec![0.0; nf], t, &mut r).unwrap();
             let e = est.estimate(&r.y).unwrap();
             let d = Vector6::from_fn(|k, _| e.q_metrology[k] - q[k]);
             sum += d;

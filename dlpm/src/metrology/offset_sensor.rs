@@ -14,7 +14,7 @@
 //! low-passes the reading (`offset_filter_s`).
 
 use crate::metrology::estimation::MetrologyOffset;
-use crate::rng::Rng;
+use crate::rng::CounterNormal;
 use serde::{Deserialize, Serialize};
 
 /// Noise and resolution of the offset reading `offset_meas[1..6]`.
@@ -69,9 +69,11 @@ impl OffsetSensor {
         Ok(())
     }
 
-    /// One reading of `offset` (the true pose of M in C): [d_x d_y d_z 0 0 γ] plus noise drawn
-    /// from `rng`, each rounded to the resolution. m and rad.
-    pub fn read(&self, offset: &MetrologyOffset, rng: &mut Rng) -> [f64; 6] {
+    /// The reading of sensor sample `sample` of `offset` (the true pose of M in C):
+    /// [d_x d_y d_z 0 0 γ] plus noise (deviates 6·sample + j of `noise`), each rounded to the
+    /// resolution. m and rad.
+    pub fn read(&self, offset: &MetrologyOffset, noise: &CounterNormal, sample: u64) -> [f64; 6] {
+        let first = sample.wrapping_mul(6);
         let d = offset.translation_m;
         let exact = [d[0], d[1], d[2], 0.0, 0.0, offset.rotation_z_rad];
         std::array::from_fn(|k| {
@@ -82,7 +84,7 @@ impl OffsetSensor {
             };
             let v = exact[k]
                 + if sigma > 0.0 {
-                    sigma * rng.normal()
+                    sigma * noise.normal(first.wrapping_add(k as u64))
                 } else {
                     0.0
                 };
@@ -117,7 +119,7 @@ mod tests {
 
     #[test]
     fn exact_sensor_reads_the_offset_and_round_trips() {
-        let r = OffsetSensor::exact().read(&offset(), &mut Rng::new(1));
+        let r = OffsetSensor::exact().read(&offset(), &CounterNormal::new(1, 0), 0);
         assert_eq!(r, [100e-6, 100e-6, 20e-6, 0.0, 0.0, 50e-6]);
         assert_eq!(offset_of_reading(&r), offset());
     }
@@ -125,11 +127,11 @@ mod tests {
     #[test]
     fn readings_are_quantised_with_the_stated_noise() {
         let s = OffsetSensor::default();
-        let mut rng = Rng::new(3);
+        let noise = CounterNormal::new(3, 0);
         let n = 20_000;
         let (mut sum, mut sq) = ([0.0; 6], [0.0; 6]);
-        for _ in 0..n {
-            let r = s.read(&offset(), &mut rng);
+        for sample in 0..n {
+            let r = s.read(&offset(), &noise, sample);
             for k in 0..6 {
                 let lsb = if k < 3 {
                     s.resolution_m

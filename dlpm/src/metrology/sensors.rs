@@ -10,13 +10,15 @@
 //! intersection with the exact rotation R = R_z(ζ)R_y(ψ)R_x(χ) (`rigid_body::rotation`); the
 //! flexible part adds the mirror's normal deflection Σ_k q_k·φ_k(p_hit) at the hit point p_hit
 //! (body frame), divided by the cosine between beam and mirror normal. White Gaussian noise of
-//! `noise_rms_m` (default 0.3 nm) from the seeded `crate::rng::Rng`.
+//! `noise_rms_m` (default 0.3 nm), one deviate per reading and sensor sample (period
+//! `sample_period_s`, held between samples), from the counter-based `crate::rng::CounterNormal`:
+//! the noise of a reading is a function of (seed, sample index, beam) alone.
 //!
 //! Units: m, rad. Pose q_r = [x y z χ ψ ζ] of frame T (centre of mass) in the metrology frame.
 
 use crate::mechanics::plate::{MirrorFace, PlateModel, SurfaceTables};
 use crate::mechanics::rigid_body::rotation;
-use crate::rng::Rng;
+use crate::rng::{sample_index, CounterNormal};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -24,6 +26,9 @@ use std::sync::Arc;
 /// Number of main interferometers (3 x, 3 y, 3 z) and of auxiliary z beams.
 pub const N_LIFM: usize = 9;
 pub const N_AUX: usize = 25;
+
+/// Stream of the interferometers' noise under the plant's seed ("lifm").
+const INTERFEROMETER_NOISE_STREAM: u64 = 0x6c69_666d;
 
 /// Where the beams are, in the metrology frame (m).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -39,8 +44,13 @@ pub struct SensorLayout {
     pub aux_x_m: [f64; 5],
     /// y of the auxiliary grid's rows.
     pub aux_y_m: [f64; 5],
-    /// White measurement noise, m RMS, per reading.
+    /// White measurement noise, m RMS, per reading and sample.
     pub noise_rms_m: f64,
+    /// Sample period of the interferometer electronics, s (10 kHz, the controller's T_s): the
+    /// noise is drawn per sample k on the grid k·T from the start of the simulation and held
+    /// between samples, so that a master stepping finer or coarser reads the same noise at the
+    /// same instant.
+    pub sample_period_s: f64,
     /// 0: every beam evaluates the polynomial modes exactly. > 0 (default 5 mm): beams use
     /// tables with this node spacing instead, bicubic over the top surface and cubic along the side mirrors
     /// (5 mm: ~1e-6 of the deflection, several times faster; `plate::TopSurfaceTable`,
@@ -63,6 +73,7 @@ impl Default for SensorLayout {
             aux_x_m: [-0.10, -0.05, 0.0, 0.05, 0.10],
             aux_y_m: [-0.10, -0.05, 0.0, 0.05, 0.10],
             noise_rms_m: 0.3e-9,
+            sample_period_s: 1e-4,
             top_table_spacing_m: 0.005,
         }
     }
@@ -94,7 +105,7 @@ pub struct Sensors {
     x_mirror: Mirror,
     y_mirror: Mirror,
     top: Mirror,
-    rng: Rng,
+    noise: CounterNormal,
     /// The 34 beams in reading order, each with the index of its mirror (0 = +x, 1 = +y,
     /// 2 = top).
     beams: Vec<(Beam, usize)>,
@@ -129,6 +140,12 @@ impl Sensors {
             return Err(format!(
                 "sensor layout key noise_rms_m: expected >= 0, got {}",
                 layout.noise_rms_m
+            ));
+        }
+        if !(layout.sample_period_s > 0.0 && layout.sample_period_s.is_finite()) {
+            return Err(format!(
+                "sensor layout key sample_period_s: expected a finite period > 0 s, got {}",
+                layout.sample_period_s
             ));
         }
         let spec = &model.spec;
@@ -225,7 +242,7 @@ impl Sensors {
                 name: "top",
             },
             layout,
-            rng: Rng::new(seed),
+            noise: CounterNormal::new(seed, INTERFEROMETER_NOISE_STREAM),
             buf: vec![0.0; model.n_flexible()],
         })
     }
@@ -387,29 +404,27 @@ impl Sensors {
         ]
     }
 
-    /// The noise generator (part of the plant's serialisable state).
-    pub fn rng(&self) -> &Rng {
-        &self.rng
+    /// The sensor sample a reading at `t_s` (s from the start) carries.
+    pub fn sample_at(&self, t_s: f64) -> u64 {
+        sample_index(t_s, self.layout.sample_period_s)
     }
 
-    /// Restores the noise generator (FMU set-state).
-    pub fn set_rng(&mut self, rng: Rng) {
-        self.rng = rng;
-    }
-
-    /// Readings with the seeded white noise added.
+    /// Readings at time `t_s` (s from the start of the simulation) with the seeded white noise
+    /// of its sensor sample added: reading j of sample k gets deviate 34·k + j of the stream.
     pub fn read(
         &mut self,
         model: &PlateModel,
         q_r: &[f64; 6],
         q_f: &[f64],
+        t_s: f64,
         out: &mut Readings,
     ) -> Result<(), String> {
         self.read_exact(model, q_r, q_f, out)?;
         let s = self.layout.noise_rms_m;
         if s > 0.0 {
-            for v in out.y.iter_mut().chain(out.zaux.iter_mut()) {
-                *v += s * self.rng.normal();
+            let first = self.sample_at(t_s).wrapping_mul((N_LIFM + N_AUX) as u64);
+            for (j, v) in out.y.iter_mut().chain(out.zaux.iter_mut()).enumerate() {
+                *v += s * self.noise.normal(first.wrapping_add(j as u64));
             }
         }
         Ok(())
@@ -702,6 +717,32 @@ mod tests {
         }
     }
 
+    fn layout_period() -> f64 {
+        SensorLayout::default().sample_period_s
+    }
+
+    #[test]
+    fn the_noise_is_held_over_a_sample_and_new_at_the_next() {
+        let mut s = Sensors::new(model(), SensorLayout::default(), 3).unwrap();
+        let q0 = nominal();
+        let ts = layout_period();
+        let mut at = |t: f64| {
+            let mut r = Readings::default();
+            s.read(model(), &q0, &[0.0; 9], t, &mut r).unwrap();
+            r
+        };
+        let (r0, r_mid, r1) = (at(2.0 * ts), at(2.7 * ts), at(3.0 * ts));
+        assert_eq!(r0, r_mid);
+        assert!(r0.y.iter().zip(&r1.y).all(|(a, b)| a != b));
+        // the same sample read again, after others, is the same reading
+        assert_eq!(at(2.0 * ts), r0);
+        // and the seed changes it
+        let mut other = Sensors::new(model(), SensorLayout::default(), 4).unwrap();
+        let mut r = Readings::default();
+        other.read(model(), &q0, &[0.0; 9], 2.0 * ts, &mut r).unwrap();
+        assert_ne!(r, r0);
+    }
+
     #[test]
     fn noise_is_seeded_and_has_the_requested_rms() {
         let layout = SensorLayout::default();
@@ -711,9 +752,11 @@ mod tests {
         let (mut ra, mut rb) = (Readings::default(), Readings::default());
         let mut sum2 = 0.0;
         let n = 400;
-        for _ in 0..n {
-            a.read(model(), &q0, &[0.0; 9], &mut ra).unwrap();
-            b.read(model(), &q0, &[0.0; 9], &mut rb).unwrap();
+        let ts = layout_period();
+        for k in 0..n {
+            let t = k as f64 * ts;
+            a.read(model(), &q0, &[0.0; 9], t, &mut ra).unwrap();
+            b.read(model(), &q0, &[0.0; 9], t, &mut rb).unwrap();
             assert_eq!(ra, rb);
             sum2 +=
                 ra.y.iter()

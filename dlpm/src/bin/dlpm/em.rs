@@ -291,13 +291,18 @@ pub fn rank_map(args: &EmArgs, n_xy: usize, as_json: bool) -> Result<String, Str
 
 /// `dlpm coupling --build-tables DIR`: loads or builds (progress on stderr) the coupling tables
 /// of the geometry (default: the reference), the default plate model and the default table
-/// spec into DIR, file name `CouplingTables::cache_path`. Fast when the file is already there.
+/// spec into DIR, file name `CouplingTables::cache_path`, and writes that plate model beside
+/// them (`PlateModel::file_name`). Fast when the tables are already there.
 pub fn build_tables(args: &EmArgs, dir: &std::path::Path, as_json: bool) -> Result<String, String> {
     use dlpm::em::coupling::{CouplingTables, TableSpec};
     use dlpm::mechanics::plate::{PlateModel, PlateSpec};
     let g = args.geometry()?;
     let model = DirectModel::new(&g, Quadrature::with_order(args.order))?;
-    let plate = PlateModel::new(&PlateSpec::default())?;
+    let spec = PlateSpec::default();
+    let plate = PlateModel::new(&spec)?;
+    // the plate model beside the tables: an FMU shipping both starts without solving it
+    let plate_path = dir.join(PlateModel::file_name(&spec)?);
+    dlpm::shared::save_atomic(dir, &plate_path, &plate.to_bytes()?, "plate model")?;
     let t0 = std::time::Instant::now();
     let built = std::cell::Cell::new(true);
     let tables = CouplingTables::load_or_build(
@@ -322,8 +327,9 @@ pub fn build_tables(args: &EmArgs, dir: &std::path::Path, as_json: bool) -> Resu
     let how = if built.get() { "built" } else { "loaded" };
     if as_json {
         Ok(
-            json!({"path": path, "key": key, "bytes": bytes, "build_s": build_s, "status": how})
-                .to_string(),
+            json!({"path": path, "key": key, "bytes": bytes, "build_s": build_s, "status": how,
+                   "plate_path": plate_path})
+            .to_string(),
         )
     } else {
         Ok(format!(

@@ -20,16 +20,17 @@ pub struct NominalModel {
 }
 
 impl NominalModel {
-    /// The reference geometry, the default (nominal) plate and default table grid; tables from
-    /// `shipped` (an FMU's resources) if there, else the cache directory (built on a miss:
-    /// ~90 s on 2 threads, progress through `log`).
+    /// The reference geometry, the default (nominal) plate and default table grid; plate model
+    /// and tables from `shipped` (an FMU's resources) if there, else the cache directory (built
+    /// on a miss: the tables ~90 s on 2 threads, progress through `log`).
     pub fn reference(
         shipped: Option<&Path>,
         threads: usize,
         log: &dyn Fn(&str),
     ) -> Result<Self, String> {
         let geometry = Geometry::reference();
-        let plate = PlateModel::new(&PlateSpec::default())?;
+        // shipped beside the tables, else solved once per machine into the cache directory
+        let plate = PlateModel::shared(&PlateSpec::default(), shipped, log)?;
         let model = DirectModel::new(&geometry, Quadrature::default())?;
         let tables = load_tables(
             shipped,

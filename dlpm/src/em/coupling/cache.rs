@@ -7,16 +7,15 @@ use crate::em::force::{DirectModel, Quadrature};
 use crate::geometry::Geometry;
 use crate::mechanics::plate::{PlateModel, PlateSpec};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Cache file format version: bump when the table layout or the build changes.
-const FORMAT_VERSION: u64 = 2;
-const MAGIC: &[u8; 8] = b"DLPMCPL2";
+const FORMAT_VERSION: u64 = 3;
+const MAGIC: &[u8; 8] = b"DLPMCPL3";
 /// Pair-lattice (stage 1) file format version and magic.
-const PAIR_FORMAT_VERSION: u64 = 1;
-const PAIR_MAGIC: &[u8; 8] = b"DLPMPAR1";
+const PAIR_FORMAT_VERSION: u64 = 2;
+const PAIR_MAGIC: &[u8; 8] = b"DLPMPAR2";
 
-/// The cache key and the payload checksum (FNV-1a, 64 bit).
+/// The hash of the cache keys (FNV-1a, 64 bit).
 pub use crate::shared::fnv1a64;
 
 /// Hash of everything the pair lattices (stage 1) depend on: the geometry (magnet types,
@@ -93,80 +92,6 @@ pub fn default_tables_file_name() -> Result<String, String> {
     Ok(format!("coupling-{:016x}.bin", default_tables_key()?))
 }
 
-/// Cache framing: magic, key, payload length, payload, FNV-1a checksum of the payload.
-fn frame(magic: &[u8; 8], key: u64, payload: &[u8]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(payload.len() + 32);
-    out.extend_from_slice(magic);
-    out.extend_from_slice(&key.to_le_bytes());
-    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-    out.extend_from_slice(payload);
-    out.extend_from_slice(&fnv1a64(payload).to_le_bytes());
-    out
-}
-
-/// The payload of a framed file; Err (with the reason) on a wrong magic, key, length or
-/// checksum.
-fn unframe<'a>(bytes: &'a [u8], magic: &[u8; 8], expected_key: u64) -> Result<&'a [u8], String> {
-    let u64_at = |o: usize| -> Result<u64, String> {
-        bytes
-            .get(o..o + 8)
-            .and_then(|s| s.try_into().ok())
-            .map(u64::from_le_bytes)
-            .ok_or_else(|| format!("coupling cache: truncated at byte {o} of {}", bytes.len()))
-    };
-    if bytes.get(..8) != Some(magic.as_slice()) {
-        return Err("coupling cache: bad magic".into());
-    }
-    let key = u64_at(8)?;
-    if key != expected_key {
-        return Err(format!(
-            "coupling cache key: expected {expected_key:016x}, got {key:016x}"
-        ));
-    }
-    let len = u64_at(16)? as usize;
-    if bytes.len() != 24 + len + 8 {
-        return Err(format!(
-            "coupling cache length: expected {} bytes, got {}",
-            24usize.saturating_add(len).saturating_add(8),
-            bytes.len()
-        ));
-    }
-    let payload = &bytes[24..24 + len];
-    if u64_at(24 + len)? != fnv1a64(payload) {
-        return Err("coupling cache: checksum mismatch".into());
-    }
-    Ok(payload)
-}
-
-/// Writes atomically: a unique temporary file in `dir`, synced, then renamed over `path`
-/// (a reader sees the old file, the new one, or none, never a partial file).
-fn save_atomic(dir: &Path, path: &Path, key: u64, bytes: &[u8]) -> Result<(), String> {
-    use std::io::Write;
-    std::fs::create_dir_all(dir).map_err(|e| format!("coupling cache dir {dir:?}: {e}"))?;
-    static COUNTER: AtomicUsize = AtomicUsize::new(0);
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_nanos())
-        .unwrap_or(0);
-    let tmp = dir.join(format!(
-        ".coupling-{key:016x}.{}.{}.{}.tmp",
-        std::process::id(),
-        nanos,
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(format!("coupling cache write {path:?}: {e}"));
-    }
-    Ok(())
-}
-
 impl PairLattices {
     /// Cache path of a pair key in `dir`.
     pub fn cache_path(dir: &Path, key: u64) -> PathBuf {
@@ -175,11 +100,11 @@ impl PairLattices {
 
     pub fn to_bytes(&self) -> Result<Vec<u8>, String> {
         let payload = postcard::to_stdvec(self).map_err(|e| format!("coupling pairs: {e}"))?;
-        Ok(frame(PAIR_MAGIC, self.key, &payload))
+        Ok(crate::shared::frame(PAIR_MAGIC, self.key, &payload))
     }
 
     pub fn from_bytes(bytes: &[u8], expected_key: u64) -> Result<Self, String> {
-        let payload = unframe(bytes, PAIR_MAGIC, expected_key)?;
+        let payload = crate::shared::unframe(bytes, PAIR_MAGIC, expected_key, "coupling cache")?;
         let t: PairLattices =
             postcard::from_bytes(payload).map_err(|e| format!("coupling pairs payload: {e}"))?;
         if t.key != expected_key {
@@ -219,7 +144,7 @@ impl PairLattices {
         }
         std::fs::create_dir_all(dir).map_err(|e| format!("coupling cache dir {dir:?}: {e}"))?;
         let t = Self::build(model, spec, threads, log)?;
-        save_atomic(dir, &path, key, &t.to_bytes()?)?;
+        crate::shared::save_atomic(dir, &path, &t.to_bytes()?, "coupling cache")?;
         log(&format!("coupling pair lattices saved to {path:?}"));
         Ok(t)
     }
@@ -228,12 +153,12 @@ impl CouplingTables {
     /// Cache file framing: magic, key, payload length, payload, checksum of the payload.
     pub fn to_bytes(&self) -> Result<Vec<u8>, String> {
         let payload = postcard::to_stdvec(self).map_err(|e| format!("coupling cache: {e}"))?;
-        Ok(frame(MAGIC, self.key, &payload))
+        Ok(crate::shared::frame(MAGIC, self.key, &payload))
     }
 
     /// Parses a cache file; Err (with the reason) on a wrong magic, key, length or checksum.
     pub fn from_bytes(bytes: &[u8], expected_key: u64) -> Result<Self, String> {
-        let payload = unframe(bytes, MAGIC, expected_key)?;
+        let payload = crate::shared::unframe(bytes, MAGIC, expected_key, "coupling cache")?;
         let t: CouplingTables =
             postcard::from_bytes(payload).map_err(|e| format!("coupling cache payload: {e}"))?;
         if t.key != expected_key {
@@ -259,7 +184,7 @@ impl CouplingTables {
     /// Writes atomically (temporary file, sync, rename) to `cache_path(dir, key)`.
     pub fn save(&self, dir: &Path) -> Result<PathBuf, String> {
         let path = Self::cache_path(dir, self.key);
-        save_atomic(dir, &path, self.key, &self.to_bytes()?)?;
+        crate::shared::save_atomic(dir, &path, &self.to_bytes()?, "coupling cache")?;
         Ok(path)
     }
 

@@ -45,9 +45,58 @@ pub struct CouplingTable {
     pub grid: Grid3,
     pub n_out: usize,
     pub blocks_per_node: usize,
+    #[serde(with = "node_bytes")]
     pub values: Vec<NodeBlock>,
     /// max |output| over the nodes (N/A, N·m/A), the "peak" of each output.
     pub peak: Vec<f64>,
+}
+
+/// The nodes on disk: their f32 as one byte string, little-endian, 64 bytes a block. postcard
+/// writes it as a length and the bytes, so reading a table is one pass over its 34 MB instead
+/// of 8.5 M visits of a deserialiser, one per f32.
+mod node_bytes {
+    use super::{NodeBlock, BLOCK};
+    use serde::de::{Error, Visitor};
+    use serde::{Deserializer, Serializer};
+
+    const BYTES: usize = 4 * BLOCK;
+    const _: () = assert!(std::mem::size_of::<NodeBlock>() == BYTES);
+
+    pub fn serialize<S: Serializer>(v: &[NodeBlock], s: S) -> Result<S::Ok, S::Error> {
+        let mut bytes = Vec::with_capacity(v.len() * BYTES);
+        for b in v {
+            for x in b.0 {
+                bytes.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+        s.serialize_bytes(&bytes)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<NodeBlock>, D::Error> {
+        struct Nodes;
+        impl Visitor<'_> for Nodes {
+            type Value = Vec<NodeBlock>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                write!(f, "table nodes as bytes, a multiple of {BYTES}")
+            }
+            fn visit_bytes<E: Error>(self, b: &[u8]) -> Result<Self::Value, E> {
+                if b.len() % BYTES != 0 {
+                    return Err(E::invalid_length(b.len(), &self));
+                }
+                let mut v = vec![NodeBlock([0.0; BLOCK]); b.len() / BYTES];
+                for (blk, c) in v.iter_mut().zip(b.chunks_exact(BYTES)) {
+                    for (x, w) in blk.0.iter_mut().zip(c.chunks_exact(4)) {
+                        *x = f32::from_le_bytes([w[0], w[1], w[2], w[3]]);
+                    }
+                }
+                Ok(v)
+            }
+            fn visit_byte_buf<E: Error>(self, b: Vec<u8>) -> Result<Self::Value, E> {
+                self.visit_bytes(&b)
+            }
+        }
+        d.deserialize_bytes(Nodes)
+    }
 }
 
 /// Hermite weights on the 4-node window starting at `start` for coordinate u (in cells).

@@ -18,7 +18,7 @@
 //! (one-sided second-order differences at the ends), tensor product in x, y, z: C¹ across cells,
 //! error O(h³).
 //!
-//! Cache: postcard payload framed by magic, key, length and an FNV-1a checksum, written to a
+//! Cache: postcard payload framed by magic, key, length and a checksum (`shared::frame`), written to a
 //! temporary file and renamed, so that a concurrent writer or a truncated file is never read as
 //! valid; a bad file is rebuilt.
 

@@ -3,10 +3,12 @@
 
 use super::*;
 use crate::mechanics::rigid_body::RigidBody;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 /// The flexible plate's modal model.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlateModel {
     pub spec: PlateSpec,
     /// Rigid-body properties: `RigidBody::from_spec`, i.e. the discrete magnet plate's
@@ -27,9 +29,15 @@ pub struct PlateModel {
     pub update: Option<UpdateReport>,
     /// The contact candidates of [`Self::lowest_point_z_m`] (frame T) with every mode's z
     /// deflection there, n_f values each: fixed body points, so evaluated once here instead
-    /// of in every plant step (the same numbers: same function, same point).
+    /// of in every plant step (the same numbers: same function, same point). Not saved:
+    /// recomputed from the rest on load (microseconds).
+    #[serde(skip)]
     pub(super) contact: Vec<([f64; 3], [f64; MAX_MODES])>,
 }
+
+/// Magic of a saved plate model ([`PlateModel::to_bytes`]); bump the digit when its fields
+/// change meaning.
+const PLATE_MAGIC: &[u8; 8] = b"DLPMPLT1";
 
 impl PlateModel {
     /// Builds the model (assembly, eigenproblem, updating). About 0.1–1 s for p = 12.
@@ -101,24 +109,116 @@ impl PlateModel {
             update,
             contact: Vec::new(),
         };
-        model.contact = model
+        model.set_contact();
+        Ok(model)
+    }
+
+    fn set_contact(&mut self) {
+        self.contact = self
             .contact_points()
             .into_iter()
             .map(|p| {
                 let mut w = [0.0; MAX_MODES];
-                model.mode_component(p, 2, &mut w);
+                self.mode_component(p, 2, &mut w);
                 (p, w)
             })
             .collect();
-        Ok(model)
+    }
+
+    /// Key of the model of `spec` on disk: the spec (everything [`Self::new`] reads), the
+    /// file format and the source of the code that solves it (`DLPM_SOURCE_HASH`, a hash of
+    /// this crate's source files made by its build script), so a file another build wrote is
+    /// never taken for this one's result.
+    pub fn key_of(spec: &PlateSpec) -> Result<u64, String> {
+        let s = serde_json::to_string(spec).map_err(|e| format!("plate spec: {e}"))?;
+        let text = format!(
+            "{}|{}|{s}",
+            String::from_utf8_lossy(PLATE_MAGIC),
+            env!("DLPM_SOURCE_HASH")
+        );
+        Ok(crate::shared::fnv1a64(text.as_bytes()))
+    }
+
+    /// File name of the model of `spec` (in an FMU's resources or the cache directory).
+    pub fn file_name(spec: &PlateSpec) -> Result<String, String> {
+        Ok(format!("plate-{:016x}.bin", Self::key_of(spec)?))
+    }
+
+    /// The framed, checksummed file of this model (`shared::frame`, postcard payload).
+    pub fn to_bytes(&self) -> Result<Vec<u8>, String> {
+        let payload = postcard::to_stdvec(self).map_err(|e| format!("plate model: {e}"))?;
+        Ok(crate::shared::frame(
+            PLATE_MAGIC,
+            Self::key_of(&self.spec)?,
+            &payload,
+        ))
+    }
+
+    /// The model of `spec` from a file of [`Self::to_bytes`]; Err (with the reason) when the
+    /// file is of another spec, format or build, corrupt, or inconsistent.
+    pub fn from_bytes(bytes: &[u8], spec: &PlateSpec) -> Result<Self, String> {
+        let payload =
+            crate::shared::unframe(bytes, PLATE_MAGIC, Self::key_of(spec)?, "plate model")?;
+        let mut m: PlateModel =
+            postcard::from_bytes(payload).map_err(|e| format!("plate model payload: {e}"))?;
+        let nf = spec.n_flexible;
+        if m.spec != *spec
+            || m.omega_rad_s.len() != nf
+            || m.model_omega_rad_s.len() != nf
+            || m.zeta.len() != nf
+            || m.coeffs.len() != m.grid.n_dof() * nf
+            || m.grid.nb != spec.basis_degree + 1
+        {
+            return Err("plate model: inconsistent with its spec".into());
+        }
+        m.set_contact();
+        Ok(m)
+    }
+
+    /// The model of `spec`: read from `shipped` (an FMU's resources) or the cache directory
+    /// (`em::actuation::cache_dir`) when a valid file is there, else solved (0.1–0.3 s) and
+    /// saved to the cache directory for the next process. The file holds exactly what
+    /// [`Self::new`] returns (tested bit for bit); a file that fails its checks is solved
+    /// again and replaced, and one that cannot be written only costs the next process the
+    /// solve (logged).
+    pub fn load_or_solve(
+        spec: &PlateSpec,
+        shipped: Option<&Path>,
+        log: &dyn Fn(&str),
+    ) -> Result<Self, String> {
+        let name = Self::file_name(spec)?;
+        let cache = crate::em::actuation::cache_dir();
+        let read = |dir: &Path| -> Option<Self> {
+            let path = dir.join(&name);
+            let bytes = std::fs::read(&path).ok()?;
+            Self::from_bytes(&bytes, spec)
+                .map_err(|e| log(&format!("{e}: {path:?} not used")))
+                .ok()
+        };
+        if let Some(m) = shipped.and_then(read).or_else(|| read(&cache)) {
+            return Ok(m);
+        }
+        let m = PlateModel::new(spec)?;
+        let path: PathBuf = cache.join(&name);
+        if let Err(e) = m
+            .to_bytes()
+            .and_then(|b| crate::shared::save_atomic(&cache, &path, &b, "plate model"))
+        {
+            log(&format!("{e} (the next process solves the plate again)"));
+        }
+        Ok(m)
     }
 
     /// The same model as [`Self::new`] of an equal spec built earlier in this process, else
-    /// `new` (and remembered). A co-simulation master that instantiates one plant after
-    /// another (`cargo xtask reproduce` runs 8 per worker process) then solves each distinct
-    /// plate once: the solve is deterministic, so the clone is what `new` would return. Keeps
-    /// the last few specs (a model is ≈ 40 kB).
-    pub fn shared(spec: &PlateSpec) -> Result<Self, String> {
+    /// [`Self::load_or_solve`] (and remembered). A co-simulation master that instantiates one
+    /// plant after another (`cargo xtask reproduce` runs 8 per worker process) then solves
+    /// each distinct plate once, and a second process not at all: the solve is deterministic,
+    /// so the clone is what `new` would return. Keeps the last few specs (a model is ≈ 40 kB).
+    pub fn shared(
+        spec: &PlateSpec,
+        shipped: Option<&Path>,
+        log: &dyn Fn(&str),
+    ) -> Result<Self, String> {
         static CACHE: Mutex<Vec<PlateModel>> = Mutex::new(Vec::new());
         const KEEP: usize = 4;
         let found = {
@@ -128,7 +228,7 @@ impl PlateModel {
         if let Some(m) = found {
             return Ok(m);
         }
-        let m = PlateModel::new(spec)?;
+        let m = PlateModel::load_or_solve(spec, shipped, log)?;
         let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
         if !cache.iter().any(|c| c.spec == *spec) {
             if cache.len() >= KEEP {

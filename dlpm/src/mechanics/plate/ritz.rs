@@ -109,7 +109,7 @@ pub(super) const V: usize = 1;
 pub(super) const W: usize = 2;
 
 /// The planform and reference plane of the Ritz basis, in frame T.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(super) struct Grid {
     pub(super) p: usize,
     pub(super) nb: usize,

@@ -680,7 +680,7 @@ fn shared_model_is_the_model_new_builds_and_is_keyed_by_the_whole_spec() {
     };
     let fresh = PlateModel::new(&spec).unwrap();
     for _ in 0..2 {
-        let s = PlateModel::shared(&spec).unwrap();
+        let s = PlateModel::shared(&spec, None, &|_| ()).unwrap();
         assert_eq!(s.omega_rad_s, fresh.omega_rad_s);
         assert_eq!(s.coeffs, fresh.coeffs);
         assert_eq!(s.contact, fresh.contact);
@@ -689,7 +689,7 @@ fn shared_model_is_the_model_new_builds_and_is_keyed_by_the_whole_spec() {
         corner_mass_kg: 0.02,
         ..spec.clone()
     };
-    let s = PlateModel::shared(&other).unwrap();
+    let s = PlateModel::shared(&other, None, &|_| ()).unwrap();
     assert_eq!(s.spec, other);
     assert_eq!(s.omega_rad_s, PlateModel::new(&other).unwrap().omega_rad_s);
     assert_ne!(s.omega_rad_s, fresh.omega_rad_s);
@@ -756,4 +756,52 @@ fn realism_keeps_modes_1_to_5_themselves_and_modes_4_and_5_apart() {
             row[k]
         );
     }
+}
+
+/// The saved model (what an FMU ships or a process leaves in the cache directory) is the
+/// solved one bit for bit, contact points included; a file of another spec, a truncated or a
+/// flipped one is refused with the reason, and `load_or_solve` then solves and replaces it.
+#[test]
+fn a_saved_plate_model_loads_bit_for_bit_and_a_bad_file_is_refused_and_replaced() {
+    let spec = PlateSpec::default();
+    let m = PlateModel::new(&spec).unwrap();
+    let bytes = m.to_bytes().unwrap();
+    let back = PlateModel::from_bytes(&bytes, &spec).unwrap();
+    assert_eq!(back, m);
+    assert_eq!(
+        format!("{:?}", back.contact),
+        format!("{:?}", m.contact),
+        "contact points"
+    );
+    let other = PlateSpec {
+        modulus_factor: 0.9,
+        ..spec.clone()
+    };
+    let e = PlateModel::from_bytes(&bytes, &other).unwrap_err();
+    assert!(e.contains("plate model key"), "{e}");
+    let e = PlateModel::from_bytes(&bytes[..bytes.len() - 3], &spec).unwrap_err();
+    assert!(e.contains("length"), "{e}");
+    let mut flipped = bytes.clone();
+    flipped[100] ^= 1;
+    let e = PlateModel::from_bytes(&flipped, &spec).unwrap_err();
+    assert!(e.contains("checksum"), "{e}");
+
+    // in a directory of our own as the shipped folder: a corrupt file there is logged and not
+    // used; the cache directory's then serves (or the solve)
+    let dir = std::env::temp_dir().join(format!("dlpm-plate-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(PlateModel::file_name(&spec).unwrap());
+    std::fs::write(&path, &flipped).unwrap();
+    let logged = std::cell::RefCell::new(Vec::new());
+    let got = PlateModel::load_or_solve(&spec, Some(&dir), &|s| logged.borrow_mut().push(s.to_string()))
+        .unwrap();
+    assert_eq!(got, m);
+    assert!(
+        logged.borrow().iter().any(|s| s.contains("checksum") && s.contains("not used")),
+        "{:?}",
+        logged.borrow()
+    );
+    std::fs::write(&path, &bytes).unwrap();
+    assert_eq!(PlateModel::load_or_solve(&spec, Some(&dir), &|_| ()).unwrap(), m);
+    let _ = std::fs::remove_dir_all(&dir);
 }
