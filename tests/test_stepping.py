@@ -1,15 +1,19 @@
 """Readings by time, not by step: the plant's outputs at an instant do not depend on how the
 master divided time to get there (docs/design.md §3.5, `dlpm::rng::CounterNormal`).
 
-The plant alone (realism on, noise on) is driven through fmpy's FMU2Slave on four step grids —
-1e-4, 3e-4 and 1e-3 s and a random grid — with the same inputs: the reference input file's
-currents held over 3 ms, so that every grid meets each change of the inputs. At their common
-times every output must agree: the noise exactly (it is a function of the seed, the sensor
-sample and the beam), the plate's motion to rounding, because the propagation is exact for
-held inputs and only the coupling's midpoint pose depends on the step (measured ≤ 1e-17 m).
-The tolerance, 1e-14 m, is 1/30 000 of the 0.3 nm noise: a reading with another deviate
-fails it. A state saved mid-run and restored, then stepped on another grid, must give the
-same outputs again.
+The plant alone is driven through fmpy's FMU2Slave on four step grids — 1e-4, 3e-4 and 1e-3 s
+and a random grid — with the same inputs: the reference input file's currents held over 3 ms,
+so that every grid meets each change of the inputs. At the grids' common times:
+- the noise is the same deviates, exactly: the readings with noise minus those of the same run
+  without it agree to 1e-15 m (rounding of 8 mm values is 2e-18 m; another deviate differs by
+  about 0.4 nm), and the quantised offset reading is equal, with the realism on;
+- every output agrees to the plant's own discretisation, with the realism off (ideal
+  amplifiers, so only the coupling's midpoint pose depends on the step: measured ≤ 1.4e-12 m
+  and 3.5e-11 rad over these 30 ms; the bound 1e-10 is a quarter of the difference another
+  deviate would make). With the realism's 5 kHz amplifiers the motion itself depends on the
+  step (the wrench of a step is its average current's, held: O(h²·Δi), 30 nm after these 3 ms
+  jumps of several amperes at h = 3e-4 s), which is the model's time discretisation, not noise.
+A state saved mid-run and restored, then stepped on another grid, gives the same again.
 """
 import numpy as np
 import pytest
@@ -20,7 +24,6 @@ from fmu_util import Slave
 T_HOLD = 3e-3  # the inputs change only at multiples of this (the grids' common multiple)
 T_END = 0.03
 TS = 1e-4  # the sensors' sample period (the grid of the noise)
-TOL_M = 1e-14
 OUTPUTS = [f"y[{k}]" for k in range(1, 10)] + [f"zaux[{k}]" for k in range(1, 26)] + \
     [f"offset_meas[{k}]" for k in range(1, 7)] + [f"q[{k}]" for k in range(1, 7)] + ["gap"]
 
@@ -32,8 +35,8 @@ def inputs(repo_root):
 
 
 def _grid(kind):
-    """The communication points as (sample index or None, time): times on the sensors' grid
-    are the exact doubles k·1e-4 a master computes, so that common instants compare by index."""
+    """The communication points as (sample index or None, time); common instants compare by
+    the sample index."""
     if kind == "random":
         rng = np.random.default_rng(5)
         on = set(rng.choice(int(T_END / TS), size=60, replace=False).tolist())
@@ -41,16 +44,25 @@ def _grid(kind):
         pts = [(k, k * TS) for k in sorted(on)]
         off = [(None, t) for t in rng.uniform(0.0, T_END, size=60)]
         return sorted(pts + off, key=lambda p: p[1])
-    h = {"1e-4": 1, "3e-4": 3, "1e-3": 10}[kind]
+    if kind == "3e-4":
+        # a master that adds its step to its time (t += h), as many do: 3 × 1e-4 accumulated
+        # is not 3e-4, and 53 of these 100 points fall just below their sample time
+        pts, t = [(0, 0.0)], 0.0
+        for k in range(3, int(round(T_END / TS)) + 1, 3):
+            t += 3e-4
+            pts.append((k, t))
+        return pts
+    h = {"1e-4": 1, "1e-3": 10}[kind]
     return [(k, k * TS) for k in range(0, int(round(T_END / TS)) + 1, h)]
 
 
 class Run:
     """One plant instance stepped over a grid; `out[k]` is the outputs at sample time k·TS."""
 
-    def __init__(self, dist_dir, inputs):
+    def __init__(self, dist_dir, inputs, realism, noise=None):
         self.s = Slave(dist_dir / "DLPMPlant.fmu")
-        self.s.init(x0=0.0, y0=-0.02, realism=True, seed=3)
+        extra = {} if noise is None else {"noise_lifm": noise}
+        self.s.init(x0=0.0, y0=-0.02, realism=realism, seed=3, **extra)
         names, self.u = inputs
         self.vr_in = [self.s.vr[n] for n in names]
         self.n_real = sum(1 for n in names if n.startswith("i["))
@@ -63,7 +75,7 @@ class Run:
         for k, t in points:
             if t <= self.t:
                 continue
-            row = self.u[int(round(np.floor(self.t / T_HOLD + 1e-9) * T_HOLD / TS))]
+            row = self.u[int(np.floor(self.t / T_HOLD + 1e-6)) * int(round(T_HOLD / TS))]
             fmu.setReal(self.vr_in[: self.n_real], list(row[: self.n_real]))
             fmu.setInteger(self.vr_in[self.n_real:], [int(v) for v in row[self.n_real:]])
             fmu.doStep(self.t, t - self.t)
@@ -73,26 +85,46 @@ class Run:
         return self
 
 
-def _assert_same(a, b, what):
-    common = sorted(set(a.out) & set(b.out))
-    assert len(common) >= 10, what
-    worst = max(np.max(np.abs(a.out[k] - b.out[k])) for k in common)
-    assert worst <= TOL_M, f"{what}: outputs differ by {worst:.3e} at common times"
-    return len(common)
+READINGS = slice(0, 34)
+OFFSET = slice(34, 40)
 
 
-def test_outputs_at_an_instant_do_not_depend_on_the_masters_steps(dist_dir, inputs):
-    ref = Run(dist_dir, inputs).step_through(_grid("1e-4"))
-    # the noise is there: without it the comparison would prove nothing
-    y = np.array([ref.out[k][:9] for k in sorted(ref.out)])
-    assert np.std(np.diff(y[:, 6])) > 1e-10
+def _worst(a, b, part=slice(None)):
+    common = sorted(set(a) & set(b))
+    assert len(common) >= 10
+    return max(np.max(np.abs(a[k][part] - b[k][part])) for k in common)
+
+
+def _noise(dist_dir, inputs, grid):
+    """The noise of the readings on `grid` (with minus without, same run otherwise), and the
+    outputs with noise."""
+    noisy = Run(dist_dir, inputs, True).step_through(grid)
+    clean = Run(dist_dir, inputs, True, noise=0.0).step_through(grid)
+    return {k: noisy.out[k][READINGS] - clean.out[k][READINGS] for k in noisy.out}, noisy.out
+
+
+def test_the_noise_at_an_instant_does_not_depend_on_the_masters_steps(dist_dir, inputs):
+    ref, ref_out = _noise(dist_dir, inputs, _grid("1e-4"))
+    # there is noise to compare: 0.3 nm RMS per reading
+    assert 0.2e-9 < np.std(np.concatenate(list(ref.values()))) < 0.4e-9
+    assert np.any(np.abs(np.concatenate([o[OFFSET] for o in ref_out.values()])) > 0)
     for kind in ("3e-4", "1e-3", "random"):
-        _assert_same(ref, Run(dist_dir, inputs).step_through(_grid(kind)), f"grid {kind}")
+        noise, out = _noise(dist_dir, inputs, _grid(kind))
+        assert _worst(ref, noise) <= 1e-15, f"grid {kind}: another noise at common times"
+        assert _worst(ref_out, out, OFFSET) == 0.0, f"grid {kind}: another offset reading"
+
+
+def test_every_output_at_an_instant_agrees_to_the_plants_discretisation(dist_dir, inputs):
+    ref = Run(dist_dir, inputs, False).step_through(_grid("1e-4"))
+    for kind in ("3e-4", "1e-3", "random"):
+        other = Run(dist_dir, inputs, False).step_through(_grid(kind))
+        worst = _worst(ref.out, other.out)
+        assert worst <= 1e-10, f"grid {kind}: outputs differ by {worst:.3e} at common times"
 
 
 def test_a_restored_state_gives_the_same_outputs_on_another_grid(dist_dir, inputs):
-    ref = Run(dist_dir, inputs).step_through(_grid("1e-4"))
-    r = Run(dist_dir, inputs)
+    ref = Run(dist_dir, inputs, False).step_through(_grid("1e-4"))
+    r = Run(dist_dir, inputs, False)
     k_save = 120  # 12 ms, inside an input hold
     r.step_through([p for p in _grid("1e-4") if p[0] <= k_save])
     state = r.s.fmu.getFMUstate()
@@ -100,5 +132,6 @@ def test_a_restored_state_gives_the_same_outputs_on_another_grid(dist_dir, input
     r.s.fmu.setFMUstate(state)
     r.t, r.out = k_save * TS, {}
     r.step_through([p for p in _grid("1e-3") if p[0] > k_save] + [(300, 300 * TS)])
-    n = _assert_same(ref, r, "restored at 12 ms, stepped at 1e-3")
-    assert n >= 18
+    assert len(r.out) >= 18
+    worst = _worst(ref.out, r.out)
+    assert worst <= 1e-10, f"restored at 12 ms, stepped at 1e-3: outputs differ by {worst:.3e}"
