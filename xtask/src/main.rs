@@ -1280,7 +1280,12 @@ fn command_help(c: &Cmd) -> String {
                 Some(v) => format!("{} {v}", opt.name),
                 None => opt.name.to_string(),
             };
-            o += &format!("  {left:<30}{}\n", opt.help);
+            // a name longer than the column starts its help on the next line
+            if left.chars().count() >= 30 {
+                o += &format!("  {left}\n  {:30}{}\n", "", opt.help);
+            } else {
+                o += &format!("  {left:<30}{}\n", opt.help);
+            }
         }
     }
     o
