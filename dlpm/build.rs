@@ -29,7 +29,12 @@ fn main() {
         // the path relative to the crate (the same on every machine) and the bytes
         let name = p.to_string_lossy().replace('\\', "/");
         let bytes = std::fs::read(p).unwrap_or_default();
-        for b in name.as_bytes().iter().chain([0u8].iter()).chain(bytes.iter()) {
+        for b in name
+            .as_bytes()
+            .iter()
+            .chain([0u8].iter())
+            .chain(bytes.iter())
+        {
             h ^= *b as u64;
             h = h.wrapping_mul(0x0000_0100_0000_01b3);
         }

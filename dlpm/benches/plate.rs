@@ -29,7 +29,10 @@ fn bench(c: &mut Criterion) {
     let mut r = Readings::default();
     let mut tab = Sensors::new(&model, SensorLayout::default(), 1).expect("sensors");
     c.bench_function("read 9 + 25 beams, 5 mm tables", |b| {
-        b.iter(|| tab.read(&model, black_box(&q), &qf, 0.0, &mut r).expect("read"))
+        b.iter(|| {
+            tab.read(&model, black_box(&q), &qf, 0.0, &mut r)
+                .expect("read")
+        })
     });
     let exact = SensorLayout {
         top_table_spacing_m: 0.0,
@@ -37,7 +40,10 @@ fn bench(c: &mut Criterion) {
     };
     let mut ex = Sensors::new(&model, exact, 1).expect("sensors");
     c.bench_function("read 9 + 25 beams, exact polynomials", |b| {
-        b.iter(|| ex.read(&model, black_box(&q), &qf, 0.0, &mut r).expect("read"))
+        b.iter(|| {
+            ex.read(&model, black_box(&q), &qf, 0.0, &mut r)
+                .expect("read")
+        })
     });
 }
 

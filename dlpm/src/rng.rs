@@ -99,7 +99,10 @@ impl CounterNormal {
 
     /// Uniform in [0, 1) with 53 bits: SplitMix64's output number m of this key.
     fn uniform(&self, m: u64) -> f64 {
-        let bits = mix64(self.key.wrapping_add(m.wrapping_add(1).wrapping_mul(GOLDEN_GAMMA)));
+        let bits = mix64(
+            self.key
+                .wrapping_add(m.wrapping_add(1).wrapping_mul(GOLDEN_GAMMA)),
+        );
         (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
@@ -146,8 +149,12 @@ mod tests {
         let backward: Vec<f64> = (0..1000).rev().map(|n| a.normal(n)).collect();
         assert!(forward.iter().eq(backward.iter().rev()));
         assert_eq!(CounterNormal::new(7, 1).normal(999), forward[999]);
-        let other_stream: Vec<f64> = (0..1000).map(|n| CounterNormal::new(7, 2).normal(n)).collect();
-        let other_seed: Vec<f64> = (0..1000).map(|n| CounterNormal::new(8, 1).normal(n)).collect();
+        let other_stream: Vec<f64> = (0..1000)
+            .map(|n| CounterNormal::new(7, 2).normal(n))
+            .collect();
+        let other_seed: Vec<f64> = (0..1000)
+            .map(|n| CounterNormal::new(8, 1).normal(n))
+            .collect();
         assert_ne!(forward, other_stream);
         assert_ne!(forward, other_seed);
     }
@@ -161,7 +168,11 @@ mod tests {
         let mean = xs.iter().sum::<f64>() / nf;
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / nf;
         // lag-1 correlation: independent deviates give N(0, 1/n), |r| < 0.01 is 4.5 sigma
-        let r1 = xs.windows(2).map(|w| (w[0] - mean) * (w[1] - mean)).sum::<f64>() / (nf * var);
+        let r1 = xs
+            .windows(2)
+            .map(|w| (w[0] - mean) * (w[1] - mean))
+            .sum::<f64>()
+            / (nf * var);
         // the tail: P(|x| > 3) = 0.27 %
         let tail = xs.iter().filter(|x| x.abs() > 3.0).count() as f64 / nf;
         assert!(mean.abs() < 0.01, "mean {mean}");

@@ -182,7 +182,9 @@ mod tests {
 
     #[test]
     fn the_checksum_sees_every_flipped_bit_and_every_length() {
-        let data: Vec<u8> = (0..1000u32).map(|k| (k.wrapping_mul(2_654_435_761) >> 24) as u8).collect();
+        let data: Vec<u8> = (0..1000u32)
+            .map(|k| (k.wrapping_mul(2_654_435_761) >> 24) as u8)
+            .collect();
         let c = checksum64(&data);
         for i in 0..data.len() {
             for bit in 0..8 {

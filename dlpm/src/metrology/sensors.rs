@@ -739,7 +739,9 @@ mod tests {
         // and the seed changes it
         let mut other = Sensors::new(model(), SensorLayout::default(), 4).unwrap();
         let mut r = Readings::default();
-        other.read(model(), &q0, &[0.0; 9], 2.0 * ts, &mut r).unwrap();
+        other
+            .read(model(), &q0, &[0.0; 9], 2.0 * ts, &mut r)
+            .unwrap();
         assert_ne!(r, r0);
     }
 

@@ -80,7 +80,7 @@ mod node_bytes {
                 write!(f, "table nodes as bytes, a multiple of {BYTES}")
             }
             fn visit_bytes<E: Error>(self, b: &[u8]) -> Result<Self::Value, E> {
-                if b.len() % BYTES != 0 {
+                if !b.len().is_multiple_of(BYTES) {
                     return Err(E::invalid_length(b.len(), &self));
                 }
                 let mut v = vec![NodeBlock([0.0; BLOCK]); b.len() / BYTES];

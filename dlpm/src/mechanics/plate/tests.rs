@@ -793,15 +793,23 @@ fn a_saved_plate_model_loads_bit_for_bit_and_a_bad_file_is_refused_and_replaced(
     let path = dir.join(PlateModel::file_name(&spec).unwrap());
     std::fs::write(&path, &flipped).unwrap();
     let logged = std::cell::RefCell::new(Vec::new());
-    let got = PlateModel::load_or_solve(&spec, Some(&dir), &|s| logged.borrow_mut().push(s.to_string()))
-        .unwrap();
+    let got = PlateModel::load_or_solve(&spec, Some(&dir), &|s| {
+        logged.borrow_mut().push(s.to_string())
+    })
+    .unwrap();
     assert_eq!(got, m);
     assert!(
-        logged.borrow().iter().any(|s| s.contains("checksum") && s.contains("not used")),
+        logged
+            .borrow()
+            .iter()
+            .any(|s| s.contains("checksum") && s.contains("not used")),
         "{:?}",
         logged.borrow()
     );
     std::fs::write(&path, &bytes).unwrap();
-    assert_eq!(PlateModel::load_or_solve(&spec, Some(&dir), &|_| ()).unwrap(), m);
+    assert_eq!(
+        PlateModel::load_or_solve(&spec, Some(&dir), &|_| ()).unwrap(),
+        m
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
