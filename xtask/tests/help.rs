@@ -69,11 +69,18 @@ fn reproduce_help_lists_the_users_options_only_and_exits_0_without_building() {
     ] {
         assert!(options.iter().any(|l| l.starts_with(name)), "{name}: {out}");
     }
-    // each with its line of help; the folders and the dlpm binary xtask passes are not options
-    assert!(
-        options.iter().all(|l| l.split_whitespace().count() > 3),
-        "{out}"
-    );
+    // each with its help, on its line or (a long option) on the next; the folders and the dlpm
+    // binary xtask passes are not options
+    let lines: Vec<&str> = out.lines().collect();
+    for (k, l) in lines.iter().enumerate() {
+        if l.trim_start().starts_with("--") && l.split_whitespace().count() <= 3 {
+            let next = lines.get(k + 1).map_or("", |n| n.trim_start());
+            assert!(
+                !next.is_empty() && !next.starts_with("--"),
+                "{l}: no help\n{out}"
+            );
+        }
+    }
     assert!(!out.contains("dlpm_bin") && !out.contains("DIST"), "{out}");
 }
 
