@@ -1,11 +1,12 @@
-//! Generic bodies of the FMI 2.0 Co-Simulation functions. [`crate::export_fmu!`] emits the C
-//! symbols that call these.
+//! The FMI 2.0 Co-Simulation functions: thin adapters over the FMU [`core`](crate::core),
+//! which both ABIs share. [`crate::export_fmu!`] emits the C symbols that call these.
 //!
-//! Every function: catches any panic (it becomes `fmi2Fatal` with a log message, never an
-//! unwind across the C ABI), looks the component up among the live instances of this library
-//! (a null, freed or foreign pointer is refused, never dereferenced), checks the state machine
-//! before any model code runs, and checks its arguments. A refused call leaves the instance as
-//! it was; it returns `fmi2Error` and logs the function, the state and what was wrong.
+//! What is FMI 2.0's own stays here: [`Fmi2`], the version as the core sees it (its state
+//! machine, its registry of live components, one scalar per value reference and the words of
+//! its messages); `fmi2Instantiate` with its callbacks and resource URI; `fmi2SetupExperiment`;
+//! the status functions. Every other body is the core's: a refused call leaves the instance as
+//! it was, returns `fmi2Error` and logs the function, the state and what was wrong; no panic
+//! crosses the ABI.
 //!
 //! # Safety
 //! Each function is the body of the FMI function of the same name and has its contract: every
@@ -13,64 +14,48 @@
 //! standard gives it (`nvr` elements, `size` bytes, a NUL-terminated string).
 #![allow(clippy::missing_safety_doc)]
 
-use crate::instance::{c_str, panic_message, Instance, Registry, StateNames};
+use crate::core::{self, Abi, Span};
+use crate::instance::{c_str, Instance, StateNames};
 use crate::state_machine::{Func, State};
 use crate::types::*;
-use crate::variables::{Number, SetPhase, Table, Value, VarType, View};
+use crate::variables::{Table, VarType};
 use crate::Slave;
-use std::ffi::CString;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-/// The live instances of this ABI (the other ABI of the same library keeps its own).
-static LIVE: Registry = Registry::new();
+/// FMI 2.0 as the core sees it.
+pub struct Fmi2;
 
-/// # Safety
-/// `c` is checked against the live set before it is dereferenced.
-unsafe fn instance<'a, S: Slave>(c: fmi2Component) -> Option<&'a mut Instance<S>> {
-    LIVE.get::<S, Instance<S>>(c)
+impl Abi for Fmi2 {
+    type Mode = State;
+    type Func = Func;
+    const NAMES: StateNames = StateNames {
+        handle: "FMUstate",
+        size_function: "fmi2SerializedFMUstateSize",
+    };
+
+    /// One scalar per value reference: an array's elements are addressed one by one.
+    fn span(table: &Table, vtype: VarType, r: u32, k: usize) -> Result<Span, String> {
+        match table.checks.get(r as usize) {
+            Some(c) if c.vtype == vtype => Ok(Span::Vars {
+                first: r as usize,
+                len: 1,
+            }),
+            _ => Err(unknown_or_other_type(table, r, k, vtype)),
+        }
+    }
+
+    fn null_arrays(nvr: usize, _n_values: usize) -> String {
+        format!("vr or value is NULL with nvr = {nvr}")
+    }
 }
 
-/// Run `f` on the instance behind `c` if it exists and `func` is allowed in its state.
+/// Run `f` on the component behind `c` if it exists and `func` is allowed in its state.
 unsafe fn call<S: Slave>(
     c: fmi2Component,
     func: Func,
     f: impl FnOnce(&mut Instance<S>) -> fmi2Status,
 ) -> fmi2Status {
-    let r = catch_unwind(AssertUnwindSafe(|| {
-        let Some(inst) = instance::<S>(c) else {
-            // Nobody to log through: the component is not one of ours.
-            return fmi2Status::fmi2Error;
-        };
-        if !func.is_allowed_in(inst.state) {
-            return inst.fail(func, format!("not allowed in state {}", inst.state.name()));
-        }
-        let status = f(inst);
-        if status <= fmi2Status::fmi2Warning && inst.ctx.take_warned() {
-            fmi2Status::fmi2Warning
-        } else {
-            status
-        }
-    }));
-    match r {
-        Ok(s) => s,
-        Err(p) => {
-            if let Some(inst) = instance::<S>(c) {
-                inst.state = State::Fatal;
-                inst.ctx_fatal(&format!(
-                    "{}: internal error (panic: {})",
-                    func.name(),
-                    panic_message(&*p)
-                ));
-            }
-            fmi2Status::fmi2Fatal
-        }
-    }
-}
-
-impl<S: Slave> Instance<S> {
-    fn ctx_fatal(&self, m: &str) {
-        self.ctx.fatal(m);
-    }
+    core::call::<Fmi2, S>(c, func, f)
 }
 
 // ---- common functions ----------------------------------------------------------------------
@@ -89,36 +74,13 @@ pub unsafe fn set_debug_logging<S: Slave>(
     n: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
-    call::<S>(c, Func::SetDebugLogging, |inst| {
-        if n > 0 && categories.is_null() {
-            return inst.fail(
-                Func::SetDebugLogging,
-                format!("categories is NULL but nCategories = {n}"),
-            );
-        }
-        let mut names = Vec::with_capacity(n);
-        for k in 0..n {
-            match c_str(*categories.add(k)) {
-                Some(s) => names.push(s.to_string()),
-                None => {
-                    return inst.fail(
-                        Func::SetDebugLogging,
-                        format!("category {k} is NULL or not UTF-8"),
-                    )
-                }
-            }
-        }
-        let unknown = inst.ctx.set_logging(logging_on != fmi2False, &names);
-        if unknown.is_empty() {
-            fmi2Status::fmi2OK
-        } else {
-            let known = inst.ctx.categories().join(", ");
-            inst.fail(
-                Func::SetDebugLogging,
-                format!("unknown log categories {unknown:?} (known: {known}); the others were set"),
-            )
-        }
-    })
+    core::set_debug_logging::<Fmi2, S>(
+        c,
+        Func::SetDebugLogging,
+        logging_on != fmi2False,
+        n,
+        categories,
+    )
 }
 
 /// `fmi2Instantiate`. On any failure: NULL, and a message through the given logger if there is one.
@@ -160,21 +122,13 @@ pub unsafe fn instantiate<S: Slave>(
             inst.fail(Func::Instantiate, msg);
             std::ptr::null_mut()
         };
-        if instance_name.is_null() || name.is_empty() {
-            return refuse("instanceName is NULL or empty".into());
-        }
         if fmu_type != fmi2Type::CO_SIMULATION {
             return refuse(format!("fmuType {} requested, this FMU implements Co-Simulation only (fmi2CoSimulation = 1)", fmu_type.0));
         }
-        match c_str(fmu_guid) {
-            Some(g) if g == inst.guid => {}
-            Some(g) => {
-                return refuse(format!(
-                "GUID {g} does not match this FMU's {} (modelDescription.xml from another build?)",
-                inst.guid
-            ))
-            }
-            None => return refuse("fmuGUID is NULL".into()),
+        if let Err(e) =
+            core::check_identity::<Fmi2, S>(&inst, instance_name, fmu_guid, ("GUID", "fmuGUID"))
+        {
+            return refuse(e);
         }
         if functions.is_null() {
             return refuse("functions (fmi2CallbackFunctions) is NULL".into());
@@ -188,28 +142,13 @@ pub unsafe fn instantiate<S: Slave>(
             ));
             inst.ctx.take_warned();
         }
-        let p = Box::into_raw(inst);
-        LIVE.register::<S>(p as usize);
-        p as fmi2Component
+        core::register::<Fmi2, S>(inst)
     }));
     r.unwrap_or(std::ptr::null_mut())
 }
 
 pub unsafe fn free_instance<S: Slave>(c: fmi2Component) {
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        let Some(inst) = instance::<S>(c) else { return };
-        if !Func::FreeInstance.is_allowed_in(inst.state) {
-            inst.fail(
-                Func::FreeInstance,
-                format!("not allowed in state {}", inst.state.name()),
-            );
-            return;
-        }
-        inst.ctx.call(|| "fmi2FreeInstance()".into());
-        if LIVE.unregister(c as usize) {
-            Instance::<S>::free(c);
-        }
-    }));
+    core::free_instance::<Fmi2, S>(c, Func::FreeInstance)
 }
 
 pub unsafe fn setup_experiment<S: Slave>(
@@ -220,98 +159,26 @@ pub unsafe fn setup_experiment<S: Slave>(
     _stop_defined: fmi2Boolean,
     _stop: fmi2Real,
 ) -> fmi2Status {
-    call::<S>(c, Func::SetupExperiment, |inst| {
-        inst.ctx
-            .call(|| format!("fmi2SetupExperiment(startTime={start})"));
-        if !start.is_finite() {
-            return inst.fail(
-                Func::SetupExperiment,
-                format!("startTime must be finite, got {start}"),
-            );
-        }
-        inst.time = start;
-        fmi2Status::fmi2OK
-    })
+    core::setup_experiment::<Fmi2, S>(c, Func::SetupExperiment, start)
 }
 
 pub unsafe fn enter_initialization_mode<S: Slave>(c: fmi2Component) -> fmi2Status {
-    call::<S>(c, Func::EnterInitializationMode, |inst| {
-        inst.ctx.call(|| "fmi2EnterInitializationMode()".into());
-        inst.state = State::InitializationMode;
-        inst.stale = true;
-        fmi2Status::fmi2OK
-    })
+    core::enter_initialization_mode::<Fmi2, S>(c, Func::EnterInitializationMode, None)
 }
 
 pub unsafe fn exit_initialization_mode<S: Slave>(c: fmi2Component) -> fmi2Status {
-    call::<S>(c, Func::ExitInitializationMode, |inst| {
-        inst.ctx.call(|| "fmi2ExitInitializationMode()".into());
-        match inst.ensure_initialized(Func::ExitInitializationMode) {
-            Ok(()) => {
-                inst.state = State::StepComplete;
-                fmi2Status::fmi2OK
-            }
-            Err(s) => s,
-        }
-    })
+    core::exit_initialization_mode::<Fmi2, S>(c, Func::ExitInitializationMode)
 }
 
 pub unsafe fn terminate<S: Slave>(c: fmi2Component) -> fmi2Status {
-    call::<S>(c, Func::Terminate, |inst| {
-        inst.ctx.call(|| "fmi2Terminate()".into());
-        inst.state = State::Terminated;
-        fmi2Status::fmi2OK
-    })
+    core::terminate::<Fmi2, S>(c, Func::Terminate)
 }
 
 pub unsafe fn reset<S: Slave>(c: fmi2Component) -> fmi2Status {
-    call::<S>(c, Func::Reset, |inst| {
-        inst.ctx.call(|| "fmi2Reset()".into());
-        inst.store = inst.table.start_store();
-        inst.slave = None;
-        inst.stale = true;
-        inst.time = 0.0;
-        inst.last_step_status = fmi2Status::fmi2OK;
-        inst.state = State::Instantiated;
-        fmi2Status::fmi2OK
-    })
+    core::reset::<Fmi2, S>(c, Func::Reset)
 }
 
-// ---- getting and setting values ------------------------------------------------------------
-
-/// Shared checks of `fmi2Get*`: arrays, state, and that outputs are up to date in
-/// initialisation mode.
-unsafe fn get_values<S: Slave, T>(
-    c: fmi2Component,
-    func: Func,
-    vtype: VarType,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut T,
-    mut read: impl FnMut(&mut Instance<S>, usize) -> T,
-) -> fmi2Status {
-    call::<S>(c, func, |inst| {
-        if nvr == 0 {
-            return fmi2Status::fmi2OK;
-        }
-        if vr.is_null() || value.is_null() {
-            return inst.fail(func, format!("vr or value is NULL with nvr = {nvr}"));
-        }
-        if inst.state == State::InitializationMode {
-            if let Err(s) = inst.ensure_initialized(func) {
-                return s;
-            }
-        }
-        for k in 0..nvr {
-            let r = *vr.add(k);
-            match inst.table.checks.get(r as usize).copied() {
-                Some(c) if c.vtype == vtype => *value.add(k) = read(inst, c.slot as usize),
-                _ => return inst.fail(func, unknown_or_other_type(&inst.table, r, k, vtype)),
-            }
-        }
-        fmi2Status::fmi2OK
-    })
-}
+// ---- getting and setting values (one value per reference: nValues = nvr) -----------------
 
 /// Why value reference `r` (at position `k` of the call) is not a `vtype` of this table.
 fn unknown_or_other_type(table: &Table, r: fmi2ValueReference, k: usize, vtype: VarType) -> String {
@@ -335,9 +202,7 @@ pub unsafe fn get_real<S: Slave>(
     nvr: usize,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    get_values::<S, f64>(c, Func::GetReal, VarType::Real, vr, nvr, value, |i, s| {
-        i.store.reals[s]
-    })
+    core::get_reals::<Fmi2, S>(c, Func::GetReal, vr, nvr, value, nvr)
 }
 
 pub unsafe fn get_integer<S: Slave>(
@@ -346,15 +211,7 @@ pub unsafe fn get_integer<S: Slave>(
     nvr: usize,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
-    get_values::<S, i32>(
-        c,
-        Func::GetInteger,
-        VarType::Integer,
-        vr,
-        nvr,
-        value,
-        |i, s| i.store.integers[s],
-    )
+    core::get_integers::<Fmi2, S>(c, Func::GetInteger, vr, nvr, value, nvr)
 }
 
 pub unsafe fn get_boolean<S: Slave>(
@@ -363,15 +220,7 @@ pub unsafe fn get_boolean<S: Slave>(
     nvr: usize,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    get_values::<S, i32>(
-        c,
-        Func::GetBoolean,
-        VarType::Boolean,
-        vr,
-        nvr,
-        value,
-        |i, s| i.store.booleans[s] as i32,
-    )
+    core::get_booleans::<Fmi2, S, fmi2Boolean>(c, Func::GetBoolean, vr, nvr, value, nvr)
 }
 
 pub unsafe fn get_string<S: Slave>(
@@ -380,127 +229,7 @@ pub unsafe fn get_string<S: Slave>(
     nvr: usize,
     value: *mut fmi2String,
 ) -> fmi2Status {
-    if let Some(inst) = instance::<S>(c) {
-        inst.string_buf.clear();
-    }
-    get_values::<S, fmi2String>(
-        c,
-        Func::GetString,
-        VarType::String,
-        vr,
-        nvr,
-        value,
-        |i, s| {
-            let cs = CString::new(i.store.strings[s].replace('\0', "?")).unwrap_or_default();
-            let p = cs.as_ptr();
-            // The CString's heap buffer does not move when the CString is moved into the Vec.
-            i.string_buf.push(cs);
-            p
-        },
-    )
-}
-
-/// Shared checks of `fmi2Set*`: arrays, phase, causality/variability, finiteness and range;
-/// all values are checked before any is written, so a refused call changes nothing.
-unsafe fn set_values<S: Slave, T: Copy>(
-    c: fmi2Component,
-    func: Func,
-    vtype: VarType,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const T,
-    convert: impl Fn(T) -> Result<Value, String>,
-) -> fmi2Status {
-    call::<S>(c, func, |inst| {
-        let phase = match set_start(inst, func, nvr, vr.is_null() || value.is_null()) {
-            Ok(phase) => phase,
-            Err(status) => return status,
-        };
-        // Two passes over the arguments (no buffer: a step's sets allocate nothing), the first
-        // checking all, in the order a refusal names the first bad one.
-        for k in 0..nvr {
-            let r = *vr.add(k);
-            match inst.table.checks.get(r as usize) {
-                Some(c) if c.vtype == vtype => {}
-                _ => return inst.fail(func, unknown_or_other_type(&inst.table, r, k, vtype)),
-            }
-            let r = r as usize;
-            if let Err(e) = inst.table.check_settable(r, phase, inst.state.name()) {
-                return inst.fail(func, e);
-            }
-            let x = match convert(*value.add(k)) {
-                Ok(x) => x,
-                Err(e) => return inst.fail(func, format!("`{}`: {e}", inst.table.vars[r].name)),
-            };
-            if let Err(e) = inst.table.check_range(r, &x) {
-                return inst.fail(func, e);
-            }
-        }
-        let initializing = inst.state == State::InitializationMode;
-        for k in 0..nvr {
-            let c = inst.table.checks[*vr.add(k) as usize];
-            if let Ok(x) = convert(*value.add(k)) {
-                inst.write_value(c.slot as usize, c.causality, x, initializing);
-            }
-        }
-        fmi2Status::fmi2OK
-    })
-}
-
-/// The start of every `fmi2Set*`: the phase the values are set in, or the status of a call
-/// with nothing to set (OK) or NULL arrays (refused).
-fn set_start<S: Slave>(
-    inst: &Instance<S>,
-    func: Func,
-    nvr: usize,
-    null: bool,
-) -> Result<SetPhase, fmi2Status> {
-    if nvr == 0 {
-        return Err(fmi2Status::fmi2OK);
-    }
-    if null {
-        return Err(inst.fail(func, format!("vr or value is NULL with nvr = {nvr}")));
-    }
-    Ok(match inst.state {
-        State::Instantiated => SetPhase::Instantiated,
-        State::InitializationMode => SetPhase::Initialization,
-        _ => SetPhase::Stepping,
-    })
-}
-
-/// [`set_values`] for numbers ([`Number`]): the same checks in the same order (a refusal names
-/// the first bad element with the same words), then the same writes.
-unsafe fn set_numbers<S: Slave, T: Number>(
-    c: fmi2Component,
-    func: Func,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const T,
-) -> fmi2Status {
-    call::<S>(c, func, |inst| {
-        let phase = match set_start(inst, func, nvr, vr.is_null() || value.is_null()) {
-            Ok(phase) => phase,
-            Err(status) => return status,
-        };
-        for k in 0..nvr {
-            let (r, x) = (*vr.add(k), *value.add(k));
-            match inst.table.checks.get(r as usize) {
-                Some(c) if c.vtype == T::VTYPE => {}
-                _ => return inst.fail(func, unknown_or_other_type(&inst.table, r, k, T::VTYPE)),
-            }
-            if let Err(e) = inst
-                .table
-                .check_number(r as usize, phase, inst.state.name(), x)
-            {
-                return inst.fail(func, e);
-            }
-        }
-        let initializing = inst.state == State::InitializationMode;
-        for k in 0..nvr {
-            inst.write_number(*vr.add(k) as usize, *value.add(k), initializing);
-        }
-        fmi2Status::fmi2OK
-    })
+    core::get_strings::<Fmi2, S>(c, Func::GetString, vr, nvr, value, nvr)
 }
 
 pub unsafe fn set_real<S: Slave>(
@@ -509,7 +238,7 @@ pub unsafe fn set_real<S: Slave>(
     nvr: usize,
     value: *const fmi2Real,
 ) -> fmi2Status {
-    set_numbers::<S, f64>(c, Func::SetReal, vr, nvr, value)
+    core::set_numbers::<Fmi2, S, f64>(c, Func::SetReal, vr, nvr, value, nvr)
 }
 
 pub unsafe fn set_integer<S: Slave>(
@@ -518,7 +247,7 @@ pub unsafe fn set_integer<S: Slave>(
     nvr: usize,
     value: *const fmi2Integer,
 ) -> fmi2Status {
-    set_numbers::<S, i32>(c, Func::SetInteger, vr, nvr, value)
+    core::set_numbers::<Fmi2, S, i32>(c, Func::SetInteger, vr, nvr, value, nvr)
 }
 
 pub unsafe fn set_boolean<S: Slave>(
@@ -527,9 +256,7 @@ pub unsafe fn set_boolean<S: Slave>(
     nvr: usize,
     value: *const fmi2Boolean,
 ) -> fmi2Status {
-    set_values::<S, i32>(c, Func::SetBoolean, VarType::Boolean, vr, nvr, value, |x| {
-        Ok(Value::Boolean(x != fmi2False))
-    })
+    core::set_booleans::<Fmi2, S, fmi2Boolean>(c, Func::SetBoolean, vr, nvr, value, nvr)
 }
 
 pub unsafe fn set_string<S: Slave>(
@@ -538,51 +265,21 @@ pub unsafe fn set_string<S: Slave>(
     nvr: usize,
     value: *const fmi2String,
 ) -> fmi2Status {
-    set_values::<S, fmi2String>(c, Func::SetString, VarType::String, vr, nvr, value, |p| {
-        if p.is_null() {
-            return Err("string is NULL".into());
-        }
-        match c_str(p) {
-            Some(s) => Ok(Value::String(s.to_string())),
-            None => Err("string is not valid UTF-8".into()),
-        }
-    })
+    core::set_strings::<Fmi2, S>(c, Func::SetString, vr, nvr, value, nvr)
 }
 
-// ---- FMU states (the bodies are the instance's, shared with the FMI 3.0 ABI) -------------
-
-const NAMES: StateNames = StateNames {
-    handle: "FMUstate",
-    size_function: "fmi2SerializedFMUstateSize",
-};
-
-/// The status of a shared body's result: OK, or the refusal logged.
-fn done<S: Slave>(inst: &Instance<S>, func: Func, r: Result<(), String>) -> fmi2Status {
-    match r {
-        Ok(()) => fmi2Status::fmi2OK,
-        Err(e) => inst.fail(func, e),
-    }
-}
+// ---- FMU states ----------------------------------------------------------------------------
 
 pub unsafe fn get_fmu_state<S: Slave>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    let func = Func::GetFMUstate;
-    call::<S>(c, func, |inst| {
-        let r = inst.get_state(&NAMES, state);
-        done(inst, func, r)
-    })
+    core::get_fmu_state::<Fmi2, S>(c, Func::GetFMUstate, state)
 }
 
 pub unsafe fn set_fmu_state<S: Slave>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
-    let func = Func::SetFMUstate;
-    call::<S>(c, func, |inst| inst.set_state(func, &NAMES, state))
+    core::set_fmu_state::<Fmi2, S>(c, Func::SetFMUstate, state)
 }
 
 pub unsafe fn free_fmu_state<S: Slave>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    let func = Func::FreeFMUstate;
-    call::<S>(c, func, |inst| {
-        let r = inst.free_state(&NAMES, state);
-        done(inst, func, r)
-    })
+    core::free_fmu_state::<Fmi2, S>(c, Func::FreeFMUstate, state)
 }
 
 pub unsafe fn serialized_fmu_state_size<S: Slave>(
@@ -590,10 +287,7 @@ pub unsafe fn serialized_fmu_state_size<S: Slave>(
     state: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    let func = Func::SerializedFMUstateSize;
-    call::<S>(c, func, |inst| {
-        done(inst, func, inst.state_size(&NAMES, state, size))
-    })
+    core::serialized_fmu_state_size::<Fmi2, S>(c, Func::SerializedFMUstateSize, state, size)
 }
 
 pub unsafe fn serialize_fmu_state<S: Slave>(
@@ -603,13 +297,7 @@ pub unsafe fn serialize_fmu_state<S: Slave>(
     size: usize,
 ) -> fmi2Status {
     let func = Func::SerializeFMUstate;
-    call::<S>(c, func, |inst| {
-        done(
-            inst,
-            func,
-            inst.serialize_state(&NAMES, state, bytes as *mut u8, size),
-        )
-    })
+    core::serialize_fmu_state::<Fmi2, S>(c, func, state, bytes as *mut u8, size)
 }
 
 pub unsafe fn deserialize_fmu_state<S: Slave>(
@@ -619,10 +307,7 @@ pub unsafe fn deserialize_fmu_state<S: Slave>(
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
     let func = Func::DeSerializeFMUstate;
-    call::<S>(c, func, |inst| {
-        let r = inst.deserialize_state(&NAMES, bytes as *const u8, size, state);
-        done(inst, func, r)
-    })
+    core::deserialize_fmu_state::<Fmi2, S>(c, func, bytes as *const u8, size, state)
 }
 
 // ---- what this layer does not provide ----------------------------------------------------
@@ -637,12 +322,8 @@ pub unsafe fn get_directional_derivative<S: Slave>(
     _dvk: *const fmi2Real,
     _dvu: *mut fmi2Real,
 ) -> fmi2Status {
-    call::<S>(c, Func::GetDirectionalDerivative, |inst| {
-        inst.fail(
-            Func::GetDirectionalDerivative,
-            "not provided (providesDirectionalDerivative=\"false\")",
-        )
-    })
+    let why = "providesDirectionalDerivative=\"false\"";
+    core::not_provided::<Fmi2, S>(c, Func::GetDirectionalDerivative, why)
 }
 
 pub unsafe fn set_real_input_derivatives<S: Slave>(
@@ -667,21 +348,11 @@ pub unsafe fn get_real_output_derivatives<S: Slave>(
     _order: *const fmi2Integer,
     _v: *mut fmi2Real,
 ) -> fmi2Status {
-    call::<S>(c, Func::GetRealOutputDerivatives, |inst| {
-        inst.fail(
-            Func::GetRealOutputDerivatives,
-            "not provided (maxOutputDerivativeOrder=\"0\")",
-        )
-    })
+    let why = "maxOutputDerivativeOrder=\"0\"";
+    core::not_provided::<Fmi2, S>(c, Func::GetRealOutputDerivatives, why)
 }
 
 // ---- stepping ------------------------------------------------------------------------------
-
-/// Allowed mismatch between the master's `currentCommunicationPoint` and the FMU's time: the
-/// master adds step sizes in floating point, so exact equality would be too strict.
-fn time_tolerance(t: f64, h: f64) -> f64 {
-    1e-9 * t.abs().max(h.abs()).max(1.0)
-}
 
 pub unsafe fn do_step<S: Slave>(
     c: fmi2Component,
@@ -689,45 +360,8 @@ pub unsafe fn do_step<S: Slave>(
     h: fmi2Real,
     _no_set_prior: fmi2Boolean,
 ) -> fmi2Status {
-    call::<S>(c, Func::DoStep, |inst| {
-        inst.ctx.call(|| {
-            format!("fmi2DoStep(currentCommunicationPoint={t}, communicationStepSize={h})")
-        });
-        if !h.is_finite() || h <= 0.0 {
-            return inst.fail(
-                Func::DoStep,
-                format!("communicationStepSize must be finite and > 0, got {h}"),
-            );
-        }
-        if !t.is_finite() || (t - inst.time).abs() > time_tolerance(inst.time, h) {
-            return inst.fail(
-                Func::DoStep,
-                format!(
-                    "currentCommunicationPoint {t} s does not match the FMU's time {} s",
-                    inst.time
-                ),
-            );
-        }
-        let Some(slave) = inst.slave.as_mut() else {
-            return inst.fail(Func::DoStep, "no model (internal: not initialised)");
-        };
-        let mut view = View {
-            table: &inst.table,
-            store: &mut inst.store,
-        };
-        match slave.do_step(&inst.vars, &mut view, t, h, &mut inst.ctx) {
-            Ok(()) => {
-                inst.time = t + h;
-                inst.last_step_status = fmi2Status::fmi2OK;
-                fmi2Status::fmi2OK
-            }
-            Err(e) => {
-                let s = inst.model_failed(Func::DoStep, e, true);
-                inst.last_step_status = s;
-                s
-            }
-        }
-    })
+    let func = Func::DoStep;
+    call::<S>(c, func, |inst| core::do_step::<Fmi2, S>(inst, func, t, h))
 }
 
 pub unsafe fn cancel_step<S: Slave>(c: fmi2Component) -> fmi2Status {

@@ -227,26 +227,7 @@ impl Context {
     }
 }
 
-/// The states of an ABI's state machine that the instance itself sets: where a new instance
-/// starts and where a failed model call leaves it. Saved in FMU states, so that restoring one
-/// restores the mode it was taken in.
-pub trait Mode: Copy + PartialEq + Serialize + serde::de::DeserializeOwned + 'static {
-    const INSTANTIATED: Self;
-    /// After a model error (the instance can be reset or restored).
-    const ERROR: Self;
-    /// After a fatal error (only freeing is allowed).
-    const FATAL: Self;
-    fn name(self) -> &'static str;
-}
-
-impl Mode for State {
-    const INSTANTIATED: Self = State::Instantiated;
-    const ERROR: Self = State::Error;
-    const FATAL: Self = State::Fatal;
-    fn name(self) -> &'static str {
-        State::name(self)
-    }
-}
+pub use crate::state_machine::Mode;
 
 /// How an ABI names the FMU-state handle and the size function in its messages.
 pub struct StateNames {

@@ -6,7 +6,10 @@
 //! - [`description`]: `modelDescription.xml` generated from that table (with `fmi-schema`);
 //! - [`state_machine`]: the allowed-call table of FMI 2.0 §4.2.4, as data;
 //! - [`instance`]: one FMU instance (values, state, logging, FMU states, serialisation);
-//! - [`abi`]: the generic bodies of the `fmi2*` functions (no panic crosses them);
+//! - [`core`]: the FMU core both ABIs are thin adapters over: the call wrapper (no panic
+//!   crosses it), the state checks, the bodies of getting and setting values, FMU states and
+//!   the step, generic over an [`core::Abi`] (FMI 2.0 here, FMI 3.0 in the `fmi3` crate);
+//! - [`abi`]: the FMI 2.0 adapter: the `fmi2*` functions over the core;
 //! - [`uri`]: `file:` URIs of `fmuResourceLocation` to paths (drive letters, UNC, escapes);
 //! - [`export_fmu!`]: emits the `#[no_mangle] extern "C"` symbols for a model;
 //! - [`cdecl`]: C prototypes derived from the Rust signatures, to check them against the
@@ -14,6 +17,7 @@
 
 pub mod abi;
 pub mod cdecl;
+pub mod core;
 pub mod description;
 pub mod instance;
 pub mod state_machine;

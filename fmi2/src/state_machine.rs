@@ -203,14 +203,56 @@ impl Func {
     }
 }
 
-/// A function of an ABI, named in log messages (this crate's [`Func`], the `fmi3` crate's).
-pub trait FuncName: Copy {
+/// The states of an ABI's state machine that the FMU core moves an instance to. Saved in FMU
+/// states, so that restoring one restores the mode it was taken in.
+pub trait Mode: Copy + PartialEq + Serialize + serde::de::DeserializeOwned + 'static {
+    /// Where a new instance starts, and where `Reset` returns.
+    const INSTANTIATED: Self;
+    /// What `EnterInitializationMode` enters.
+    const INITIALIZATION: Self;
+    /// After `ExitInitializationMode`: ready to step.
+    const STEPPING: Self;
+    /// After `Terminate`.
+    const TERMINATED: Self;
+    /// After a model error (the instance can be reset or restored).
+    const ERROR: Self;
+    /// After a fatal error (only freeing is allowed).
+    const FATAL: Self;
     fn name(self) -> &'static str;
 }
 
+impl Mode for State {
+    const INSTANTIATED: Self = State::Instantiated;
+    const INITIALIZATION: Self = State::InitializationMode;
+    const STEPPING: Self = State::StepComplete;
+    const TERMINATED: Self = State::Terminated;
+    const ERROR: Self = State::Error;
+    const FATAL: Self = State::Fatal;
+    fn name(self) -> &'static str {
+        State::name(self)
+    }
+}
+
+/// A function of an ABI: its name in log messages and where its state machine allows it
+/// (this crate's [`Func`], the `fmi3` crate's).
+pub trait FuncName: Copy {
+    /// The states of the same state machine.
+    type Mode: Mode;
+    fn name(self) -> &'static str;
+    fn is_allowed_in(self, state: Self::Mode) -> bool;
+    /// Why the function is refused in `state`.
+    fn refusal(self, state: Self::Mode) -> String {
+        format!("not allowed in state {}", state.name())
+    }
+}
+
 impl FuncName for Func {
+    type Mode = State;
     fn name(self) -> &'static str {
         Func::name(self)
+    }
+    fn is_allowed_in(self, state: State) -> bool {
+        Func::is_allowed_in(self, state)
     }
 }
 

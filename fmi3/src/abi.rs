@@ -1,12 +1,16 @@
-//! Generic bodies of the FMI 3.0 functions. [`crate::export_fmu!`] emits the C symbols that
-//! call these.
+//! The FMI 3.0 Co-Simulation functions: thin adapters over the FMU core of the `fmi2` crate
+//! ([`fmi2::core`]), which the FMI 2.0 functions of the same library share.
+//! [`crate::export_fmu!`] emits the C symbols that call these.
 //!
-//! As in the FMI 2.0 layer, every function catches any panic (it becomes `fmi3Fatal` with a
-//! log message), looks the instance up among the live FMI 3.0 instances of this library (a
-//! null, freed or foreign pointer, an FMI 2.0 component included, is refused, never
-//! dereferenced), checks the state machine before any model code runs, then its arguments. A
-//! refused call leaves the instance as it was; it returns `fmi3Error` and logs the function,
-//! the state and what was wrong.
+//! What is FMI 3.0's own stays here: [`Fmi3`], the version as the core sees it (its state
+//! machine, its registry of live instances, arrays addressed as a whole and `time`, the words
+//! of its messages); the three instantiation functions; the out-arguments of `fmi3DoStep`; the
+//! getters and setters of the types this FMU has no variables of, and the functions of the
+//! interfaces and capabilities it does not provide. Every other body is the core's: a null,
+//! freed or foreign handle (an FMI 2.0 component included) is refused, never dereferenced; the
+//! state machine is checked before any model code runs, then the arguments; a refused call
+//! leaves the instance as it was, returns `fmi3Error` and logs the function, the state and
+//! what was wrong; no panic crosses the ABI.
 //!
 //! Values: a value reference names a scalar or a whole array (its first element's reference,
 //! see [`crate::description`]); `nValues` must be the sum of their sizes. `fmi3DoStep`
@@ -23,78 +27,90 @@ use crate::description::type_name;
 use crate::state_machine::{Func, State};
 use crate::types::*;
 use crate::TIME_VR;
-use fmi2::instance::{c_str, panic_message, Instance, Registry, Sink, StateNames};
-use fmi2::variables::{Number, SetPhase, Value, VarType, View};
+use fmi2::core::{self, Abi, Span};
+use fmi2::instance::{c_str, Instance, Sink, StateNames};
+use fmi2::types::fmi2Status;
+use fmi2::variables::{Table, VarType};
 use fmi2::Slave;
 use std::ffi::CString;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 type Inst<S> = Instance<S, State>;
 
-/// The live instances of this ABI (the other ABI of the same library keeps its own).
-static LIVE: Registry = Registry::new();
+/// FMI 3.0 as the core sees it.
+pub struct Fmi3;
 
-/// # Safety
-/// `c` is checked against the live set before it is dereferenced.
-unsafe fn instance<'a, S: Slave>(c: fmi3Instance) -> Option<&'a mut Inst<S>> {
-    LIVE.get::<S, Inst<S>>(c)
-}
+impl Abi for Fmi3 {
+    type Mode = State;
+    type Func = Func;
+    const NAMES: StateNames = StateNames {
+        handle: "FMUState",
+        size_function: "fmi3SerializedFMUStateSize",
+    };
 
-fn fail<S: Slave>(inst: &Inst<S>, func: Func, m: impl AsRef<str>) -> fmi3Status {
-    inst.fail(func, m).into()
+    /// `time`, a scalar, or a whole array by its first element's reference.
+    fn span(table: &Table, vtype: VarType, r: u32, k: usize) -> Result<Span, String> {
+        if r == TIME_VR {
+            return if vtype == VarType::Real {
+                Ok(Span::Time)
+            } else {
+                Err(format!(
+                    "value reference {r} is Float64 `time`, not {}",
+                    type_name(vtype)
+                ))
+            };
+        }
+        let Some(v) = table.var(r) else {
+            return Err(format!(
+                "unknown value reference {r} (at position {k}); see modelDescription.xml"
+            ));
+        };
+        let (first, len, name) = match table.array_of(r as usize) {
+            Some(a) if a.first == r as usize => (a.first, a.len, a.name.as_str()),
+            Some(a) => {
+                return Err(format!(
+                    "value reference {r} (at position {k}) is element {} of the array `{}`, which FMI 3.0 addresses as a whole by value reference {}",
+                    r as usize - a.first + 1,
+                    a.name,
+                    a.first
+                ))
+            }
+            None => (r as usize, 1, v.name.as_str()),
+        };
+        if v.vtype != vtype {
+            return Err(format!(
+                "value reference {r} is {} `{name}`, not {}",
+                type_name(v.vtype),
+                type_name(vtype)
+            ));
+        }
+        Ok(Span::Vars { first, len })
+    }
+
+    fn null_arrays(nvr: usize, n_values: usize) -> String {
+        format!(
+            "valueReferences or values is NULL with nValueReferences = {nvr}, nValues = {n_values}"
+        )
+    }
 }
 
 /// Run `f` on the instance behind `c` if it exists and `func` is allowed in its state.
 unsafe fn call<S: Slave>(
     c: fmi3Instance,
     func: Func,
-    f: impl FnOnce(&mut Inst<S>) -> fmi3Status,
+    f: impl FnOnce(&mut Inst<S>) -> fmi2Status,
 ) -> fmi3Status {
-    let r = catch_unwind(AssertUnwindSafe(|| {
-        let Some(inst) = instance::<S>(c) else {
-            // Nobody to log through: the instance is not one of ours.
-            return fmi3Status::fmi3Error;
-        };
-        if !func.is_allowed_in(inst.state) {
-            let note = func
-                .interface_note()
-                .map(|n| format!(" ({n})"))
-                .unwrap_or_default();
-            return fail(
-                inst,
-                func,
-                format!("not allowed in state {}{note}", inst.state.name()),
-            );
-        }
-        let status = f(inst);
-        if status <= fmi3Status::fmi3Warning && inst.ctx.take_warned() {
-            fmi3Status::fmi3Warning
-        } else {
-            status
-        }
-    }));
-    match r {
-        Ok(s) => s,
-        Err(p) => {
-            if let Some(inst) = instance::<S>(c) {
-                inst.state = State::Fatal;
-                inst.ctx.fatal(&format!(
-                    "{}: internal error (panic: {})",
-                    func.name(),
-                    panic_message(&*p)
-                ));
-            }
-            fmi3Status::fmi3Fatal
-        }
-    }
+    core::call::<Fmi3, S>(c, func, f).into()
+}
+
+fn fail<S: Slave>(inst: &Inst<S>, func: Func, m: impl AsRef<str>) -> fmi2Status {
+    inst.fail(func, m)
 }
 
 /// A function this FMU does not provide: allowed by the state machine where the standard
 /// allows it, then refused saying which capability of the description is off.
 unsafe fn not_provided<S: Slave>(c: fmi3Instance, func: Func, why: &str) -> fmi3Status {
-    call::<S>(c, func, |inst| {
-        fail(inst, func, format!("not provided ({why})"))
-    })
+    core::not_provided::<Fmi3, S>(c, func, why).into()
 }
 
 // ---- common functions ----------------------------------------------------------------------
@@ -109,34 +125,7 @@ pub unsafe fn set_debug_logging<S: Slave>(
     n: usize,
     categories: *const fmi3String,
 ) -> fmi3Status {
-    let func = Func::SetDebugLogging;
-    call::<S>(c, func, |inst| {
-        if n > 0 && categories.is_null() {
-            return fail(
-                inst,
-                func,
-                format!("categories is NULL but nCategories = {n}"),
-            );
-        }
-        let mut names = Vec::with_capacity(n);
-        for k in 0..n {
-            match c_str(*categories.add(k)) {
-                Some(s) => names.push(s.to_string()),
-                None => return fail(inst, func, format!("category {k} is NULL or not UTF-8")),
-            }
-        }
-        let unknown = inst.ctx.set_logging(logging_on, &names);
-        if unknown.is_empty() {
-            fmi3Status::fmi3OK
-        } else {
-            let known = inst.ctx.categories().join(", ");
-            fail(
-                inst,
-                func,
-                format!("unknown log categories {unknown:?} (known: {known}); the others were set"),
-            )
-        }
-    })
+    core::set_debug_logging::<Fmi3, S>(c, Func::SetDebugLogging, logging_on, n, categories).into()
 }
 
 /// `fmi3InstantiateCoSimulation`. On any failure: NULL, and a message through the given
@@ -191,18 +180,9 @@ pub unsafe fn instantiate_co_simulation<S: Slave>(
             inst.fail(func, msg);
             std::ptr::null_mut()
         };
-        if instance_name.is_null() || name.is_empty() {
-            return refuse("instanceName is NULL or empty".into());
-        }
-        match c_str(token) {
-            Some(g) if g == inst.guid => {}
-            Some(g) => {
-                return refuse(format!(
-                    "instantiationToken {g} does not match this FMU's {} (modelDescription.xml from another build?)",
-                    inst.guid
-                ))
-            }
-            None => return refuse("instantiationToken is NULL".into()),
+        let token_names = ("instantiationToken", "instantiationToken");
+        if let Err(e) = core::check_identity::<Fmi3, S>(&inst, instance_name, token, token_names) {
+            return refuse(e);
         }
         if event_mode_used {
             return refuse(
@@ -218,9 +198,7 @@ pub unsafe fn instantiate_co_simulation<S: Slave>(
         inst.ctx.call(|| {
             format!("fmi3InstantiateCoSimulation(instanceName=\"{name}\", loggingOn={logging_on})")
         });
-        let p = Box::into_raw(inst);
-        LIVE.register::<S>(p as usize);
-        p as fmi3Instance
+        core::register::<Fmi3, S>(inst)
     }));
     r.unwrap_or(std::ptr::null_mut())
 }
@@ -286,13 +264,7 @@ unsafe fn refuse_interface(
 }
 
 pub unsafe fn free_instance<S: Slave>(c: fmi3Instance) {
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        let Some(inst) = instance::<S>(c) else { return };
-        inst.ctx.call(|| "fmi3FreeInstance()".into());
-        if LIVE.unregister(c as usize) {
-            Inst::<S>::free(c);
-        }
-    }));
+    core::free_instance::<Fmi3, S>(c, Func::FreeInstance)
 }
 
 pub unsafe fn enter_initialization_mode<S: Slave>(
@@ -304,189 +276,22 @@ pub unsafe fn enter_initialization_mode<S: Slave>(
     _stop: fmi3Float64,
 ) -> fmi3Status {
     let func = Func::EnterInitializationMode;
-    call::<S>(c, func, |inst| {
-        inst.ctx
-            .call(|| format!("fmi3EnterInitializationMode(startTime={start})"));
-        if !start.is_finite() {
-            return fail(inst, func, format!("startTime must be finite, got {start}"));
-        }
-        inst.time = start;
-        inst.state = State::InitializationMode;
-        inst.stale = true;
-        fmi3Status::fmi3OK
-    })
+    core::enter_initialization_mode::<Fmi3, S>(c, func, Some(start)).into()
 }
 
 pub unsafe fn exit_initialization_mode<S: Slave>(c: fmi3Instance) -> fmi3Status {
-    let func = Func::ExitInitializationMode;
-    call::<S>(c, func, |inst| {
-        inst.ctx.call(|| "fmi3ExitInitializationMode()".into());
-        match inst.ensure_initialized(func) {
-            // Without event mode, straight into Step Mode.
-            Ok(()) => {
-                inst.state = State::StepMode;
-                fmi3Status::fmi3OK
-            }
-            Err(s) => s.into(),
-        }
-    })
+    core::exit_initialization_mode::<Fmi3, S>(c, Func::ExitInitializationMode).into()
 }
 
 pub unsafe fn terminate<S: Slave>(c: fmi3Instance) -> fmi3Status {
-    call::<S>(c, Func::Terminate, |inst| {
-        inst.ctx.call(|| "fmi3Terminate()".into());
-        inst.state = State::Terminated;
-        fmi3Status::fmi3OK
-    })
+    core::terminate::<Fmi3, S>(c, Func::Terminate).into()
 }
 
 pub unsafe fn reset<S: Slave>(c: fmi3Instance) -> fmi3Status {
-    call::<S>(c, Func::Reset, |inst| {
-        inst.ctx.call(|| "fmi3Reset()".into());
-        inst.store = inst.table.start_store();
-        inst.slave = None;
-        inst.stale = true;
-        inst.time = 0.0;
-        inst.last_step_status = fmi2::types::fmi2Status::fmi2OK;
-        inst.state = State::Instantiated;
-        fmi3Status::fmi3OK
-    })
+    core::reset::<Fmi3, S>(c, Func::Reset).into()
 }
 
 // ---- getting and setting values ------------------------------------------------------------
-
-/// What a value reference names: the time, or `len` consecutive variables from `first`.
-enum Span {
-    Time,
-    Vars { first: usize, len: usize },
-}
-
-/// Resolve value reference `r` (at position `k` of the call) of type `tname`.
-fn span<S: Slave>(inst: &Inst<S>, vtype: VarType, r: u32, k: usize) -> Result<Span, String> {
-    if r == TIME_VR {
-        return if vtype == VarType::Real {
-            Ok(Span::Time)
-        } else {
-            Err(format!(
-                "value reference {r} is Float64 `time`, not {}",
-                type_name(vtype)
-            ))
-        };
-    }
-    let Some(v) = inst.table.var(r) else {
-        return Err(format!(
-            "unknown value reference {r} (at position {k}); see modelDescription.xml"
-        ));
-    };
-    let (first, len, name) = match inst.table.array_of(r as usize) {
-        Some(a) if a.first == r as usize => (a.first, a.len, a.name.as_str()),
-        Some(a) => {
-            return Err(format!(
-                "value reference {r} (at position {k}) is element {} of the array `{}`, which FMI 3.0 addresses as a whole by value reference {}",
-                r as usize - a.first + 1,
-                a.name,
-                a.first
-            ))
-        }
-        None => (r as usize, 1, v.name.as_str()),
-    };
-    if v.vtype != vtype {
-        return Err(format!(
-            "value reference {r} is {} `{name}`, not {}",
-            type_name(v.vtype),
-            type_name(vtype)
-        ));
-    }
-    Ok(Span::Vars { first, len })
-}
-
-/// The arrays of a get or set: `Ok(true)` when there is nothing to do, an error when an array
-/// that is needed is NULL.
-fn arrays(nvr: usize, n_values: usize, a_null: bool) -> Result<bool, String> {
-    if nvr == 0 && n_values == 0 {
-        Ok(true)
-    } else if a_null {
-        Err(format!(
-            "valueReferences or values is NULL with nValueReferences = {nvr}, nValues = {n_values}"
-        ))
-    } else {
-        Ok(false)
-    }
-}
-
-/// The number of values the value references ask for, or why they cannot be served.
-unsafe fn count_values<S: Slave>(
-    inst: &Inst<S>,
-    vtype: VarType,
-    vr: *const fmi3ValueReference,
-    nvr: usize,
-    n_values: usize,
-) -> Result<(), String> {
-    let mut total = 0usize;
-    for k in 0..nvr {
-        total += match span(inst, vtype, *vr.add(k), k)? {
-            Span::Time => 1,
-            Span::Vars { len, .. } => len,
-        };
-    }
-    if total != n_values {
-        return Err(format!(
-            "nValues = {n_values}, but the {nvr} value references have {total} values"
-        ));
-    }
-    Ok(())
-}
-
-/// Shared body of `fmi3Get*`: pointers, value references and `nValues` checked before any
-/// value is written; in initialisation mode the outputs are brought up to date first.
-unsafe fn get_values<S: Slave, T>(
-    c: fmi3Instance,
-    func: Func,
-    vtype: VarType,
-    vr: *const fmi3ValueReference,
-    nvr: usize,
-    values: *mut T,
-    n_values: usize,
-    time: impl Fn(f64) -> Option<T>,
-    mut read: impl FnMut(&mut Inst<S>, usize) -> T,
-) -> fmi3Status {
-    call::<S>(c, func, |inst| {
-        match arrays(nvr, n_values, vr.is_null() || values.is_null()) {
-            Ok(true) => return fmi3Status::fmi3OK,
-            Ok(false) => {}
-            Err(e) => return fail(inst, func, e),
-        }
-        if let Err(e) = count_values(inst, vtype, vr, nvr, n_values) {
-            return fail(inst, func, e);
-        }
-        if inst.state == State::InitializationMode {
-            if let Err(s) = inst.ensure_initialized(func) {
-                return s.into();
-            }
-        }
-        let mut at = 0;
-        for k in 0..nvr {
-            match span(inst, vtype, *vr.add(k), k) {
-                Ok(Span::Time) => {
-                    if let Some(t) = time(inst.time) {
-                        *values.add(at) = t;
-                    }
-                    at += 1;
-                }
-                Ok(Span::Vars { first, len }) => {
-                    for vrn in first..first + len {
-                        let slot = inst.table.vars[vrn].slot;
-                        *values.add(at) = read(inst, slot);
-                        at += 1;
-                    }
-                }
-                // checked above
-                Err(e) => return fail(inst, func, e),
-            }
-        }
-        fmi3Status::fmi3OK
-    })
-}
 
 pub unsafe fn get_float64<S: Slave>(
     c: fmi3Instance,
@@ -495,17 +300,7 @@ pub unsafe fn get_float64<S: Slave>(
     values: *mut fmi3Float64,
     n_values: usize,
 ) -> fmi3Status {
-    get_values::<S, f64>(
-        c,
-        Func::GetFloat64,
-        VarType::Real,
-        vr,
-        nvr,
-        values,
-        n_values,
-        Some,
-        |i, s| i.store.reals[s],
-    )
+    core::get_reals::<Fmi3, S>(c, Func::GetFloat64, vr, nvr, values, n_values).into()
 }
 
 pub unsafe fn get_int32<S: Slave>(
@@ -515,17 +310,7 @@ pub unsafe fn get_int32<S: Slave>(
     values: *mut fmi3Int32,
     n_values: usize,
 ) -> fmi3Status {
-    get_values::<S, i32>(
-        c,
-        Func::GetInt32,
-        VarType::Integer,
-        vr,
-        nvr,
-        values,
-        n_values,
-        |_| None,
-        |i, s| i.store.integers[s],
-    )
+    core::get_integers::<Fmi3, S>(c, Func::GetInt32, vr, nvr, values, n_values).into()
 }
 
 pub unsafe fn get_boolean<S: Slave>(
@@ -535,17 +320,7 @@ pub unsafe fn get_boolean<S: Slave>(
     values: *mut fmi3Boolean,
     n_values: usize,
 ) -> fmi3Status {
-    get_values::<S, bool>(
-        c,
-        Func::GetBoolean,
-        VarType::Boolean,
-        vr,
-        nvr,
-        values,
-        n_values,
-        |_| None,
-        |i, s| i.store.booleans[s],
-    )
+    core::get_booleans::<Fmi3, S, bool>(c, Func::GetBoolean, vr, nvr, values, n_values).into()
 }
 
 pub unsafe fn get_string<S: Slave>(
@@ -555,167 +330,7 @@ pub unsafe fn get_string<S: Slave>(
     values: *mut fmi3String,
     n_values: usize,
 ) -> fmi3Status {
-    if let Some(inst) = instance::<S>(c) {
-        inst.string_buf.clear();
-    }
-    get_values::<S, fmi3String>(
-        c,
-        Func::GetString,
-        VarType::String,
-        vr,
-        nvr,
-        values,
-        n_values,
-        |_| None,
-        |i, s| {
-            let cs = CString::new(i.store.strings[s].replace('\0', "?")).unwrap_or_default();
-            let p = cs.as_ptr();
-            // The CString's heap buffer does not move when the CString is moved into the Vec.
-            i.string_buf.push(cs);
-            p
-        },
-    )
-}
-
-/// The start of every `fmi3Set*`: the phase the values are set in, None when there is nothing
-/// to set, or why the arrays or `nValues` are refused.
-unsafe fn set_start<S: Slave>(
-    inst: &Inst<S>,
-    vtype: VarType,
-    vr: *const fmi3ValueReference,
-    nvr: usize,
-    values_null: bool,
-    n_values: usize,
-) -> Result<Option<SetPhase>, String> {
-    if arrays(nvr, n_values, vr.is_null() || values_null)? {
-        return Ok(None);
-    }
-    count_values(inst, vtype, vr, nvr, n_values)?;
-    Ok(Some(match inst.state {
-        State::Instantiated => SetPhase::Instantiated,
-        State::InitializationMode => SetPhase::Initialization,
-        _ => SetPhase::Stepping,
-    }))
-}
-
-/// The variables value reference `r` (position `k`) sets, first and count, or why it cannot
-/// be set (not a number of this type, `time`, an element of an array).
-fn set_span<S: Slave>(
-    inst: &Inst<S>,
-    vtype: VarType,
-    r: u32,
-    k: usize,
-) -> Result<(usize, usize), String> {
-    match span(inst, vtype, r, k)? {
-        Span::Vars { first, len } => Ok((first, len)),
-        Span::Time => Err("`time` (causality independent) cannot be set".into()),
-    }
-}
-
-/// Shared body of `fmi3Set*`: pointers, value references, `nValues`, phase,
-/// causality/variability, finiteness and range; all values are checked before any is
-/// written, so a refused call changes nothing.
-unsafe fn set_values<S: Slave, T: Copy>(
-    c: fmi3Instance,
-    func: Func,
-    vtype: VarType,
-    vr: *const fmi3ValueReference,
-    nvr: usize,
-    values: *const T,
-    n_values: usize,
-    convert: impl Fn(T) -> Result<Value, String>,
-) -> fmi3Status {
-    call::<S>(c, func, |inst| {
-        let phase = match set_start(inst, vtype, vr, nvr, values.is_null(), n_values) {
-            Ok(Some(phase)) => phase,
-            Ok(None) => return fmi3Status::fmi3OK,
-            Err(e) => return fail(inst, func, e),
-        };
-        // Two passes over the arguments, as fmi2's sets: all checked (the first bad one named),
-        // then all written, without a buffer.
-        let mut at = 0;
-        for k in 0..nvr {
-            let (first, len) = match set_span(inst, vtype, *vr.add(k), k) {
-                Ok(span) => span,
-                Err(e) => return fail(inst, func, e),
-            };
-            for vrn in first..first + len {
-                if let Err(e) = inst.table.check_settable(vrn, phase, inst.state.name()) {
-                    return fail(inst, func, e);
-                }
-                let x = match convert(*values.add(at)) {
-                    Ok(x) => x,
-                    Err(e) => {
-                        return fail(inst, func, format!("`{}`: {e}", inst.table.vars[vrn].name))
-                    }
-                };
-                if let Err(e) = inst.table.check_range(vrn, &x) {
-                    return fail(inst, func, e);
-                }
-                at += 1;
-            }
-        }
-        let initializing = inst.state == State::InitializationMode;
-        let mut at = 0;
-        for k in 0..nvr {
-            let Ok((first, len)) = set_span(inst, vtype, *vr.add(k), k) else {
-                continue; // refused above
-            };
-            for vrn in first..first + len {
-                let c = inst.table.checks[vrn];
-                if let Ok(x) = convert(*values.add(at)) {
-                    inst.write_value(c.slot as usize, c.causality, x, initializing);
-                }
-                at += 1;
-            }
-        }
-        fmi3Status::fmi3OK
-    })
-}
-
-/// [`set_values`] for numbers ([`Number`]): the same checks in the same order (the first bad
-/// value named with the same words), then the same writes, without a [`Value`] per element.
-unsafe fn set_numbers<S: Slave, T: Number>(
-    c: fmi3Instance,
-    func: Func,
-    vr: *const fmi3ValueReference,
-    nvr: usize,
-    values: *const T,
-    n_values: usize,
-) -> fmi3Status {
-    call::<S>(c, func, |inst| {
-        let phase = match set_start(inst, T::VTYPE, vr, nvr, values.is_null(), n_values) {
-            Ok(Some(phase)) => phase,
-            Ok(None) => return fmi3Status::fmi3OK,
-            Err(e) => return fail(inst, func, e),
-        };
-        let mut at = 0;
-        for k in 0..nvr {
-            let (first, len) = match set_span(inst, T::VTYPE, *vr.add(k), k) {
-                Ok(span) => span,
-                Err(e) => return fail(inst, func, e),
-            };
-            for vrn in first..first + len {
-                let x = *values.add(at);
-                if let Err(e) = inst.table.check_number(vrn, phase, inst.state.name(), x) {
-                    return fail(inst, func, e);
-                }
-                at += 1;
-            }
-        }
-        let initializing = inst.state == State::InitializationMode;
-        let mut at = 0;
-        for k in 0..nvr {
-            let Ok((first, len)) = set_span(inst, T::VTYPE, *vr.add(k), k) else {
-                continue; // refused above
-            };
-            for vrn in first..first + len {
-                inst.write_number(vrn, *values.add(at), initializing);
-                at += 1;
-            }
-        }
-        fmi3Status::fmi3OK
-    })
+    core::get_strings::<Fmi3, S>(c, Func::GetString, vr, nvr, values, n_values).into()
 }
 
 pub unsafe fn set_float64<S: Slave>(
@@ -725,7 +340,7 @@ pub unsafe fn set_float64<S: Slave>(
     values: *const fmi3Float64,
     n_values: usize,
 ) -> fmi3Status {
-    set_numbers::<S, f64>(c, Func::SetFloat64, vr, nvr, values, n_values)
+    core::set_numbers::<Fmi3, S, f64>(c, Func::SetFloat64, vr, nvr, values, n_values).into()
 }
 
 pub unsafe fn set_int32<S: Slave>(
@@ -735,7 +350,7 @@ pub unsafe fn set_int32<S: Slave>(
     values: *const fmi3Int32,
     n_values: usize,
 ) -> fmi3Status {
-    set_numbers::<S, i32>(c, Func::SetInt32, vr, nvr, values, n_values)
+    core::set_numbers::<Fmi3, S, i32>(c, Func::SetInt32, vr, nvr, values, n_values).into()
 }
 
 pub unsafe fn set_boolean<S: Slave>(
@@ -746,16 +361,8 @@ pub unsafe fn set_boolean<S: Slave>(
     n_values: usize,
 ) -> fmi3Status {
     // Read as bytes: any non-zero is true (see `fmi3Boolean`).
-    set_values::<S, u8>(
-        c,
-        Func::SetBoolean,
-        VarType::Boolean,
-        vr,
-        nvr,
-        values as *const u8,
-        n_values,
-        |x| Ok(Value::Boolean(x != 0)),
-    )
+    let bytes = values as *const u8;
+    core::set_booleans::<Fmi3, S, u8>(c, Func::SetBoolean, vr, nvr, bytes, n_values).into()
 }
 
 pub unsafe fn set_string<S: Slave>(
@@ -765,24 +372,7 @@ pub unsafe fn set_string<S: Slave>(
     values: *const fmi3String,
     n_values: usize,
 ) -> fmi3Status {
-    set_values::<S, fmi3String>(
-        c,
-        Func::SetString,
-        VarType::String,
-        vr,
-        nvr,
-        values,
-        n_values,
-        |p| {
-            if p.is_null() {
-                return Err("string is NULL".into());
-            }
-            match c_str(p) {
-                Some(s) => Ok(Value::String(s.to_string())),
-                None => Err("string is not valid UTF-8".into()),
-            }
-        },
-    )
+    core::set_strings::<Fmi3, S>(c, Func::SetString, vr, nvr, values, n_values).into()
 }
 
 /// Get or set of a type no variable of this FMU has: nothing to serve, but the arguments are
@@ -797,8 +387,8 @@ unsafe fn no_such_type<S: Slave>(
     n_values: usize,
 ) -> fmi3Status {
     call::<S>(c, func, |inst| {
-        match arrays(nvr, n_values, vr.is_null() || values_null) {
-            Ok(true) => return fmi3Status::fmi3OK,
+        match core::arrays::<Fmi3>(nvr, n_values, vr.is_null() || values_null) {
+            Ok(true) => return fmi2Status::fmi2OK,
             Ok(false) => {}
             Err(e) => return fail(inst, func, e),
         }
@@ -914,40 +504,18 @@ pub unsafe fn set_binary<S: Slave>(
     )
 }
 
-// ---- FMU states (the bodies are the instance's, shared with the FMI 2.0 ABI) -------------
-
-const NAMES: StateNames = StateNames {
-    handle: "FMUState",
-    size_function: "fmi3SerializedFMUStateSize",
-};
-
-/// The status of a shared body's result: OK, or the refusal logged.
-fn done<S: Slave>(inst: &Inst<S>, func: Func, r: Result<(), String>) -> fmi3Status {
-    match r {
-        Ok(()) => fmi3Status::fmi3OK,
-        Err(e) => fail(inst, func, e),
-    }
-}
+// ---- FMU states ----------------------------------------------------------------------------
 
 pub unsafe fn get_fmu_state<S: Slave>(c: fmi3Instance, state: *mut fmi3FMUState) -> fmi3Status {
-    let func = Func::GetFMUState;
-    call::<S>(c, func, |inst| {
-        let r = inst.get_state(&NAMES, state);
-        done(inst, func, r)
-    })
+    core::get_fmu_state::<Fmi3, S>(c, Func::GetFMUState, state).into()
 }
 
 pub unsafe fn set_fmu_state<S: Slave>(c: fmi3Instance, state: fmi3FMUState) -> fmi3Status {
-    let func = Func::SetFMUState;
-    call::<S>(c, func, |inst| inst.set_state(func, &NAMES, state).into())
+    core::set_fmu_state::<Fmi3, S>(c, Func::SetFMUState, state).into()
 }
 
 pub unsafe fn free_fmu_state<S: Slave>(c: fmi3Instance, state: *mut fmi3FMUState) -> fmi3Status {
-    let func = Func::FreeFMUState;
-    call::<S>(c, func, |inst| {
-        let r = inst.free_state(&NAMES, state);
-        done(inst, func, r)
-    })
+    core::free_fmu_state::<Fmi3, S>(c, Func::FreeFMUState, state).into()
 }
 
 pub unsafe fn serialized_fmu_state_size<S: Slave>(
@@ -955,10 +523,7 @@ pub unsafe fn serialized_fmu_state_size<S: Slave>(
     state: fmi3FMUState,
     size: *mut usize,
 ) -> fmi3Status {
-    let func = Func::SerializedFMUStateSize;
-    call::<S>(c, func, |inst| {
-        done(inst, func, inst.state_size(&NAMES, state, size))
-    })
+    core::serialized_fmu_state_size::<Fmi3, S>(c, Func::SerializedFMUStateSize, state, size).into()
 }
 
 pub unsafe fn serialize_fmu_state<S: Slave>(
@@ -967,10 +532,7 @@ pub unsafe fn serialize_fmu_state<S: Slave>(
     bytes: *mut fmi3Byte,
     size: usize,
 ) -> fmi3Status {
-    let func = Func::SerializeFMUState;
-    call::<S>(c, func, |inst| {
-        done(inst, func, inst.serialize_state(&NAMES, state, bytes, size))
-    })
+    core::serialize_fmu_state::<Fmi3, S>(c, Func::SerializeFMUState, state, bytes, size).into()
 }
 
 pub unsafe fn deserialize_fmu_state<S: Slave>(
@@ -979,22 +541,12 @@ pub unsafe fn deserialize_fmu_state<S: Slave>(
     size: usize,
     state: *mut fmi3FMUState,
 ) -> fmi3Status {
-    let func = Func::DeserializeFMUState;
-    call::<S>(c, func, |inst| {
-        let r = inst.deserialize_state(&NAMES, bytes, size, state);
-        done(inst, func, r)
-    })
+    core::deserialize_fmu_state::<Fmi3, S>(c, Func::DeserializeFMUState, bytes, size, state).into()
 }
 
 // ---- stepping ------------------------------------------------------------------------------
 
-/// Allowed mismatch between the master's `currentCommunicationPoint` and the FMU's time (as in
-/// the FMI 2.0 layer: the master adds step sizes in floating point).
-fn time_tolerance(t: f64, h: f64) -> f64 {
-    1e-9 * t.abs().max(h.abs()).max(1.0)
-}
-
-/// `fmi3DoStep`: the model's step over [t, t + h) with the inputs held. This FMU never asks
+/// `fmi3DoStep`: the core's step over [t, t + h) with the inputs held. This FMU never asks
 /// for event handling, never stops the simulation and never returns early: those outputs are
 /// false and `lastSuccessfulTime` is t + h (t after a failed step).
 pub unsafe fn do_step<S: Slave>(
@@ -1009,9 +561,6 @@ pub unsafe fn do_step<S: Slave>(
 ) -> fmi3Status {
     let func = Func::DoStep;
     call::<S>(c, func, |inst| {
-        inst.ctx.call(|| {
-            format!("fmi3DoStep(currentCommunicationPoint={t}, communicationStepSize={h})")
-        });
         if event_handling_needed.is_null()
             || terminate_simulation.is_null()
             || early_return.is_null()
@@ -1026,44 +575,9 @@ pub unsafe fn do_step<S: Slave>(
         *event_handling_needed = false;
         *terminate_simulation = false;
         *early_return = false;
+        let status = core::do_step::<Fmi3, S>(inst, func, t, h);
         *last_successful_time = inst.time;
-        if !h.is_finite() || h <= 0.0 {
-            return fail(
-                inst,
-                func,
-                format!("communicationStepSize must be finite and > 0, got {h}"),
-            );
-        }
-        if !t.is_finite() || (t - inst.time).abs() > time_tolerance(inst.time, h) {
-            return fail(
-                inst,
-                func,
-                format!(
-                    "currentCommunicationPoint {t} s does not match the FMU's time {} s",
-                    inst.time
-                ),
-            );
-        }
-        let Some(slave) = inst.slave.as_mut() else {
-            return fail(inst, func, "no model (internal: not initialised)");
-        };
-        let mut view = View {
-            table: &inst.table,
-            store: &mut inst.store,
-        };
-        match slave.do_step(&inst.vars, &mut view, t, h, &mut inst.ctx) {
-            Ok(()) => {
-                inst.time = t + h;
-                *last_successful_time = inst.time;
-                inst.last_step_status = fmi2::types::fmi2Status::fmi2OK;
-                fmi3Status::fmi3OK
-            }
-            Err(e) => {
-                let s = inst.model_failed(func, e, true);
-                inst.last_step_status = s;
-                s.into()
-            }
-        }
+        status
     })
 }
 
@@ -1291,7 +805,7 @@ macro_rules! other_interface {
         $(
             pub unsafe fn $name<S: Slave>(c: fmi3Instance, $($arg: $ty),*) -> fmi3Status {
                 $(let _ = $arg;)*
-                call::<S>(c, Func::$func, |_| fmi3Status::fmi3Error)
+                call::<S>(c, Func::$func, |_| fmi2Status::fmi2Error)
             }
         )*
     };

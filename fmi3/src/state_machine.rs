@@ -52,8 +52,12 @@ impl State {
     }
 }
 
-impl fmi2::instance::Mode for State {
+impl fmi2::state_machine::Mode for State {
     const INSTANTIATED: Self = State::Instantiated;
+    const INITIALIZATION: Self = State::InitializationMode;
+    // Without event mode, straight into Step Mode.
+    const STEPPING: Self = State::StepMode;
+    const TERMINATED: Self = State::Terminated;
     const ERROR: Self = State::Error;
     const FATAL: Self = State::Fatal;
     fn name(self) -> &'static str {
@@ -242,8 +246,20 @@ impl Func {
 }
 
 impl fmi2::state_machine::FuncName for Func {
+    type Mode = State;
     fn name(self) -> &'static str {
         Func::name(self)
+    }
+    fn is_allowed_in(self, state: State) -> bool {
+        Func::is_allowed_in(self, state)
+    }
+    /// With the interface a function of another interface belongs to.
+    fn refusal(self, state: State) -> String {
+        let note = self
+            .interface_note()
+            .map(|n| format!(" ({n})"))
+            .unwrap_or_default();
+        format!("not allowed in state {}{note}", state.name())
     }
 }
 
