@@ -15,7 +15,7 @@
 #![allow(clippy::missing_safety_doc)]
 
 use crate::core::{self, Abi, Span};
-use crate::instance::{c_str, Instance, StateNames};
+use crate::instance::{c_str, Instance, Sink, StateNames};
 use crate::state_machine::{Func, State};
 use crate::types::*;
 use crate::variables::{Table, VarType};
@@ -109,14 +109,18 @@ pub unsafe fn instantiate<S: Slave>(
         let resource_uri = c_str(resource_location).filter(|u| !u.is_empty());
         let resource_dir =
             resource_uri.map(|u| crate::uri::file_uri_to_path(u, crate::uri::PathStyle::HOST));
-        let mut inst = Box::new(Instance::<S>::new(
+        let (table, vars) = crate::description::table_of::<S>();
+        let guid = crate::description::guid::<S>(&table);
+        let mut inst = Box::new(Instance::<S>::with_sink(
             if name.is_empty() { "?" } else { name },
-            callbacks,
+            Sink::Fmi2(callbacks),
             logging_on != fmi2False,
             resource_dir
                 .clone()
                 .and_then(Result::ok)
                 .map(std::path::PathBuf::from),
+            (table, vars),
+            guid,
         ));
         let refuse = |msg: String| -> fmi2Component {
             inst.fail(Func::Instantiate, msg);

@@ -286,26 +286,6 @@ fn status_from_u8(x: u8) -> fmi2Status {
     }
 }
 
-impl<S: Slave> Instance<S> {
-    pub(crate) fn new(
-        name: &str,
-        callbacks: fmi2CallbackFunctions,
-        logging_on: bool,
-        resource_dir: Option<PathBuf>,
-    ) -> Self {
-        let (table, vars) = crate::description::table_of::<S>();
-        let guid = crate::description::guid::<S>(&table);
-        Instance::with_sink(
-            name,
-            Sink::Fmi2(callbacks),
-            logging_on,
-            resource_dir,
-            (table, vars),
-            guid,
-        )
-    }
-}
-
 impl<S: Slave, M: Mode> Instance<S, M> {
     /// A new instance in mode `M::INSTANTIATED`, logging to `sink`, serving the description
     /// whose GUID or instantiation token is `guid`.

@@ -18,6 +18,19 @@ pub use stroke::Stroke;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
+/// Rotation matrix of the small-angle pose angles θ = [χ ψ ζ] (rad): the Cardan product
+/// R = R_z(ζ)·R_y(ψ)·R_x(χ). It is used where geometry must be exact (interferometer hit
+/// points); to first order it equals I + `[θ]×`, the linearisation of the dynamics.
+pub fn rotation(chi: f64, psi: f64, zeta: f64) -> Matrix3<f64> {
+    let (sx, cx) = chi.sin_cos();
+    let (sy, cy) = psi.sin_cos();
+    let (sz, cz) = zeta.sin_cos();
+    let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, cx, -sx, 0.0, sx, cx);
+    let ry = Matrix3::new(cy, 0.0, sy, 0.0, 1.0, 0.0, -sy, 0.0, cy);
+    let rz = Matrix3::new(cz, -sz, 0.0, sz, cz, 0.0, 0.0, 0.0, 1.0);
+    rz * ry * rx
+}
+
 /// Rigid pose q_r = [x y z χ ψ ζ] of eq. (4): position of the plate's centre of mass in the
 /// stator frame (m) and rotations about x, y, z (rad).
 ///
@@ -89,9 +102,9 @@ impl Pose {
     }
 
     /// R = Rz(ζ)·Ry(ψ)·Rx(χ): maps plate-frame vectors to stator-frame vectors
-    /// ([`crate::mechanics::rigid_body::rotation`], the one implementation).
+    /// ([`rotation`], the one implementation).
     pub fn rotation(&self) -> Matrix3<f64> {
-        crate::mechanics::rigid_body::rotation(self.rx_rad, self.ry_rad, self.rz_rad)
+        rotation(self.rx_rad, self.ry_rad, self.rz_rad)
     }
 
     /// Maps a point from the plate frame T to the stator frame C (m).

@@ -210,22 +210,10 @@ impl RigidBody {
     }
 }
 
-/// Rotation matrix of the small-angle pose angles θ = [χ ψ ζ] (rad): the Cardan product
-/// R = R_z(ζ)·R_y(ψ)·R_x(χ). It is used where geometry must be exact (interferometer hit
-/// points); to first order it equals I + `[θ]×`, the linearisation of the dynamics.
-pub fn rotation(chi: f64, psi: f64, zeta: f64) -> Matrix3<f64> {
-    let (sx, cx) = chi.sin_cos();
-    let (sy, cy) = psi.sin_cos();
-    let (sz, cz) = zeta.sin_cos();
-    let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, cx, -sx, 0.0, sx, cx);
-    let ry = Matrix3::new(cy, 0.0, sy, 0.0, 1.0, 0.0, -sy, 0.0, cy);
-    let rz = Matrix3::new(cz, -sz, 0.0, sz, cz, 0.0, 0.0, 0.0, 1.0);
-    rz * ry * rx
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::rotation;
 
     #[test]
     fn reference_plate_weighs_about_9_1_kg_and_its_com_leans_to_the_mirrors() {

@@ -4,7 +4,7 @@
 //! (paper Section II-C; docs/design.md §3.5, §3.7).
 //!
 //! The forward model is the exact ray–plane intersection of `sensors` (same beams, same mirror
-//! planes, same rotation R = R_z(ζ)R_y(ψ)R_x(χ) of `rigid_body::rotation`), so for a rigid plate
+//! planes, same rotation R = R_z(ζ)R_y(ψ)R_x(χ) of `geometry::rotation`), so for a rigid plate
 //! without noise the estimate equals the true pose to rounding. Beam i along axis a, origin o
 //! (o_a = 0) in the metrology frame M, mirror plane p_T[a] = c in the plate frame T, unit
 //! normal n = R e_a, hit point p = o + s e_a:
@@ -23,7 +23,7 @@
 //! the controller does not know (§3.7); `MetrologyOffset` is the controller's *assumed* offset
 //! (default zero), applied exactly to give the pose in C. Units: m, rad.
 
-use crate::mechanics::rigid_body::rotation;
+use crate::geometry::rotation;
 use crate::metrology::sensors::{SensorLayout, Sensors, N_LIFM};
 use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3, Vector6};
 use serde::{Deserialize, Serialize};

@@ -287,7 +287,7 @@ impl PlateModel {
     /// the rigid part (~10 µm across the plate) dominates the flexible one (nm–µm), whose
     /// extremes on a free plate sit at the corners for the low modes.
     pub fn lowest_point_z_m(&self, q_r: &[f64; 6], q_f: &[f64]) -> (f64, [f64; 3]) {
-        let r = crate::mechanics::rigid_body::rotation(q_r[3], q_r[4], q_r[5]);
+        let r = crate::geometry::rotation(q_r[3], q_r[4], q_r[5]);
         let nf = self.n_flexible();
         let mut best = (f64::INFINITY, self.contact[0].0);
         for (p, w) in &self.contact {

@@ -653,7 +653,7 @@ fn contact_check_equals_the_modes_evaluated_at_the_candidates_bit_for_bit() {
         // mm and mrad: the tilt decides which candidate is lowest
         let q: [f64; 6] = std::array::from_fn(|_| 1e-3 * rng.normal());
         let qf: Vec<f64> = (0..nf).map(|_| 1e-5 * rng.normal()).collect();
-        let r = crate::mechanics::rigid_body::rotation(q[3], q[4], q[5]);
+        let r = crate::geometry::rotation(q[3], q[4], q[5]);
         let mut best = (f64::INFINITY, [0.0; 3]);
         for p in m.contact_points() {
             let mut w = [0.0; MAX_MODES];
