@@ -161,8 +161,8 @@ impl Slave for Plant {
             i: t.real_array("i", 40, Decl::continuous_input("Current of amplifier {k}, held over the step").unit("A").range(-lim, lim), |_| 0.0),
             // start: the switching of §3.2 at the default initial pose (stator centre)
             sel: t.integer_array("sel", 40, Decl::input("Quadrant (1..4) whose copy of coil {k} amplifier {k} drives (the controller's switching output); 0 = amplifier disconnected").range(0.0, 4.0), |k| sel0[k]),
-            y: t.real_array("y", 9, Decl::output("Interferometer {k} (1-3 along x, 4-6 along y, 7-9 along z), with noise").unit("m"), |_| 0.0),
-            zaux: t.real_array("zaux", 25, Decl::output("Auxiliary z interferometer {k} of the 5x5 grid over the top mirror").unit("m"), |_| 0.0),
+            y: t.real_array("y", 9, Decl::output("Interferometer {k} (1-3 along x, 4-6 along y, 7-9 along z), with white noise drawn once per 0.1 ms sample (sample floor(t / 0.1 ms)): the reading at a time is the same whatever steps, retries or restores led there").unit("m"), |_| 0.0),
+            zaux: t.real_array("zaux", 25, Decl::output("Auxiliary z interferometer {k} of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)").unit("m"), |_| 0.0),
             q: t.real_array_with("q", 6, |k| Decl::output(&format!("True pose of the plate's centre of mass in the stator frame: {}", POSE_NAMES[k])).unit(POSE_UNITS[k]), |_| 0.0),
             qf: t.real_array("qf", 9, Decl::output("Modal coordinate of flexible mode {k} (mass-normalised)").unit("m.kg0.5"), |_| 0.0),
             w: t.real_array_with("W", 6, |k| Decl::output(&format!("True wrench from the coils about the centre of mass: {}", WRENCH_NAMES[k])).unit(WRENCH_UNITS[k]), |_| 0.0),
@@ -173,13 +173,13 @@ impl Slave for Plant {
             // Nominal levitation: the magnets' bottom faces at the design air gap (1 mm).
             z0: t.real("z0", Decl::parameter("Initial z of the centre of mass").unit("m").range(0.0, 0.05), nominal_z_m()),
             seed: t.integer("seed", Decl::parameter("Seed of the measurement noise and of the manufacturing scatter"), 1),
-            noise_lifm: t.real("noise_lifm", Decl::parameter("Interferometer white noise, RMS").unit("m").range(0.0, 1e-6), 0.3e-9),
+            noise_lifm: t.real("noise_lifm", Decl::parameter("Interferometer white noise (y, zaux), RMS per 0.1 ms sample").unit("m").range(0.0, 1e-6), 0.3e-9),
             zeta: t.real("zeta", Decl::parameter("Modal damping ratio of the flexible modes").unit("1").range(0.0, 1.0), dlpm::mechanics::plate::DEFAULT_DAMPING_RATIO),
             realism: t.boolean("realism", Decl::parameter("Differences between plant and controller model on (docs/design.md §3.7: magnet scatter, metrology offset, plate modulus and corner mass, amplifier bandwidth); false = the nominal model, exactly the controller's"), false),
             config: t.string("config", Decl::parameter("JSON/TOML file overriding any default (empty: defaults)"), ""),
             // last, so that the value references of the variables before it stay what they were
             realism_scale: t.real("realism_scale", Decl::parameter("Factor on every magnitude of the realism (docs/design.md §3.7: magnet scatter sigmas, metrology offset, modulus error, corner mass, amplifier lag time constant), applied after the config file; 0 = the nominal plant, 1 = as configured").unit("1").range(0.0, 100.0), 1.0),
-            offset_meas: t.real_array_with("offset_meas", 6, |k| Decl::output(&format!("Eddy-current reading of the metrology frame's pose in the stator frame (the metrology offset; the controller's offset_meas), with noise and quantised (config key offset_sensor): {}", POSE_NAMES[k])).unit(POSE_UNITS[k]), |_| 0.0),
+            offset_meas: t.real_array_with("offset_meas", 6, |k| Decl::output(&format!("Eddy-current reading of the metrology frame's pose in the stator frame (the metrology offset; the controller's offset_meas), with noise (drawn per 0.1 ms sample) and quantised (config key offset_sensor): {}", POSE_NAMES[k])).unit(POSE_UNITS[k]), |_| 0.0),
             qm: t.real_array_with("qm", 6, |k| Decl::output(&format!("True pose of the plate's centre of mass in the metrology frame (q through the metrology offset: the frame of y, of the controller's estimate and of its reference): {}", POSE_NAMES[k])).unit(POSE_UNITS[k]), |_| 0.0),
         }
     }
