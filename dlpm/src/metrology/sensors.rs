@@ -7,7 +7,7 @@
 //! z beams over the top mirror. A beam along axis a reads the a-coordinate of the point where it
 //! meets the (rotated, translated and deformed) mirror, minus that coordinate at the zero pose,
 //! so a pure translation (dx, dy, dz) reads dx, dy, dz. The rigid part is a ray–plane
-//! intersection with the exact rotation R = R_z(ζ)R_y(ψ)R_x(χ) (`rigid_body::rotation`); the
+//! intersection with the exact rotation R = R_z(ζ)R_y(ψ)R_x(χ) (`geometry::rotation`); the
 //! flexible part adds the mirror's normal deflection Σ_k q_k·φ_k(p_hit) at the hit point p_hit
 //! (body frame), divided by the cosine between beam and mirror normal. White Gaussian noise of
 //! `noise_rms_m` (default 0.3 nm), one deviate per reading and sensor sample (period
@@ -16,8 +16,8 @@
 //!
 //! Units: m, rad. Pose q_r = [x y z χ ψ ζ] of frame T (centre of mass) in the metrology frame.
 
+use crate::geometry::rotation;
 use crate::mechanics::plate::{MirrorFace, PlateModel, SurfaceTables};
-use crate::mechanics::rigid_body::rotation;
 use crate::rng::{sample_index, CounterNormal};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
