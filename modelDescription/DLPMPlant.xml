@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DLPMPlant" guid="{93dc5ac0-d89f-dfb4-044d-c7079e6f6aa0}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. Outputs at the end of each step; inputs held over it (zero-order hold)." author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DLPMPlant" guid="{a78dabf9-c989-f900-1870-933565d495eb}" description="Double layer planar motor plant: 160 coils (40 amplifiers), 281-magnet flexible plate, 9+25 interferometers. Outputs at the end of each step; inputs held over it (zero-order hold)." author="DLPM co-simulation project" version="0.1.0" generationTool="fmi2 layer 0.1.0 (Rust)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DLPMPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="A">
@@ -319,106 +319,106 @@
     <ScalarVariable name="sel[40]" valueReference="79" description="Quadrant (1..4) whose copy of coil 40 amplifier 40 drives (the controller&apos;s switching output); 0 = amplifier disconnected" causality="input" variability="discrete">
       <Integer declaredType="Integer [0, 4]" start="3"/>
     </ScalarVariable>
-    <ScalarVariable name="y[1]" valueReference="80" description="Interferometer 1 (1-3 along x, 4-6 along y, 7-9 along z), with noise" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="y[1]" valueReference="80" description="Interferometer 1 (1-3 along x, 4-6 along y, 7-9 along z), with white noise drawn once per 0.1 ms sample (sample floor(t / 0.1 ms)): the reading at a time is the same whatever steps, retries or restores led there" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="y[2]" valueReference="81" description="Interferometer 2 (1-3 along x, 4-6 along y, 7-9 along z), with noise" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="y[2]" valueReference="81" description="Interferometer 2 (1-3 along x, 4-6 along y, 7-9 along z), with white noise drawn once per 0.1 ms sample (sample floor(t / 0.1 ms)): the reading at a time is the same whatever steps, retries or restores led there" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="y[3]" valueReference="82" description="Interferometer 3 (1-3 along x, 4-6 along y, 7-9 along z), with noise" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="y[3]" valueReference="82" description="Interferometer 3 (1-3 along x, 4-6 along y, 7-9 along z), with white noise drawn once per 0.1 ms sample (sample floor(t / 0.1 ms)): the reading at a time is the same whatever steps, retries or restores led there" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="y[4]" valueReference="83" description="Interferometer 4 (1-3 along x, 4-6 along y, 7-9 along z), with noise" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="y[4]" valueReference="83" description="Interferometer 4 (1-3 along x, 4-6 along y, 7-9 along z), with white noise drawn once per 0.1 ms sample (sample floor(t / 0.1 ms)): the reading at a time is the same whatever steps, retries or restores led there" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="y[5]" valueReference="84" description="Interferometer 5 (1-3 along x, 4-6 along y, 7-9 along z), with noise" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="y[5]" valueReference="84" description="Interferometer 5 (1-3 along x, 4-6 along y, 7-9 along z), with white noise drawn once per 0.1 ms sample (sample floor(t / 0.1 ms)): the reading at a time is the same whatever steps, retries or restores led there" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="y[6]" valueReference="85" description="Interferometer 6 (1-3 along x, 4-6 along y, 7-9 along z), with noise" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="y[6]" valueReference="85" description="Interferometer 6 (1-3 along x, 4-6 along y, 7-9 along z), with white noise drawn once per 0.1 ms sample (sample floor(t / 0.1 ms)): the reading at a time is the same whatever steps, retries or restores led there" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="y[7]" valueReference="86" description="Interferometer 7 (1-3 along x, 4-6 along y, 7-9 along z), with noise" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="y[7]" valueReference="86" description="Interferometer 7 (1-3 along x, 4-6 along y, 7-9 along z), with white noise drawn once per 0.1 ms sample (sample floor(t / 0.1 ms)): the reading at a time is the same whatever steps, retries or restores led there" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="y[8]" valueReference="87" description="Interferometer 8 (1-3 along x, 4-6 along y, 7-9 along z), with noise" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="y[8]" valueReference="87" description="Interferometer 8 (1-3 along x, 4-6 along y, 7-9 along z), with white noise drawn once per 0.1 ms sample (sample floor(t / 0.1 ms)): the reading at a time is the same whatever steps, retries or restores led there" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="y[9]" valueReference="88" description="Interferometer 9 (1-3 along x, 4-6 along y, 7-9 along z), with noise" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="y[9]" valueReference="88" description="Interferometer 9 (1-3 along x, 4-6 along y, 7-9 along z), with white noise drawn once per 0.1 ms sample (sample floor(t / 0.1 ms)): the reading at a time is the same whatever steps, retries or restores led there" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[1]" valueReference="89" description="Auxiliary z interferometer 1 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[1]" valueReference="89" description="Auxiliary z interferometer 1 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[2]" valueReference="90" description="Auxiliary z interferometer 2 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[2]" valueReference="90" description="Auxiliary z interferometer 2 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[3]" valueReference="91" description="Auxiliary z interferometer 3 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[3]" valueReference="91" description="Auxiliary z interferometer 3 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[4]" valueReference="92" description="Auxiliary z interferometer 4 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[4]" valueReference="92" description="Auxiliary z interferometer 4 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[5]" valueReference="93" description="Auxiliary z interferometer 5 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[5]" valueReference="93" description="Auxiliary z interferometer 5 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[6]" valueReference="94" description="Auxiliary z interferometer 6 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[6]" valueReference="94" description="Auxiliary z interferometer 6 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[7]" valueReference="95" description="Auxiliary z interferometer 7 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[7]" valueReference="95" description="Auxiliary z interferometer 7 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[8]" valueReference="96" description="Auxiliary z interferometer 8 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[8]" valueReference="96" description="Auxiliary z interferometer 8 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[9]" valueReference="97" description="Auxiliary z interferometer 9 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[9]" valueReference="97" description="Auxiliary z interferometer 9 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[10]" valueReference="98" description="Auxiliary z interferometer 10 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[10]" valueReference="98" description="Auxiliary z interferometer 10 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[11]" valueReference="99" description="Auxiliary z interferometer 11 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[11]" valueReference="99" description="Auxiliary z interferometer 11 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[12]" valueReference="100" description="Auxiliary z interferometer 12 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[12]" valueReference="100" description="Auxiliary z interferometer 12 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[13]" valueReference="101" description="Auxiliary z interferometer 13 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[13]" valueReference="101" description="Auxiliary z interferometer 13 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[14]" valueReference="102" description="Auxiliary z interferometer 14 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[14]" valueReference="102" description="Auxiliary z interferometer 14 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[15]" valueReference="103" description="Auxiliary z interferometer 15 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[15]" valueReference="103" description="Auxiliary z interferometer 15 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[16]" valueReference="104" description="Auxiliary z interferometer 16 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[16]" valueReference="104" description="Auxiliary z interferometer 16 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[17]" valueReference="105" description="Auxiliary z interferometer 17 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[17]" valueReference="105" description="Auxiliary z interferometer 17 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[18]" valueReference="106" description="Auxiliary z interferometer 18 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[18]" valueReference="106" description="Auxiliary z interferometer 18 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[19]" valueReference="107" description="Auxiliary z interferometer 19 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[19]" valueReference="107" description="Auxiliary z interferometer 19 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[20]" valueReference="108" description="Auxiliary z interferometer 20 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[20]" valueReference="108" description="Auxiliary z interferometer 20 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[21]" valueReference="109" description="Auxiliary z interferometer 21 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[21]" valueReference="109" description="Auxiliary z interferometer 21 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[22]" valueReference="110" description="Auxiliary z interferometer 22 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[22]" valueReference="110" description="Auxiliary z interferometer 22 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[23]" valueReference="111" description="Auxiliary z interferometer 23 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[23]" valueReference="111" description="Auxiliary z interferometer 23 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[24]" valueReference="112" description="Auxiliary z interferometer 24 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[24]" valueReference="112" description="Auxiliary z interferometer 24 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="zaux[25]" valueReference="113" description="Auxiliary z interferometer 25 of the 5x5 grid over the top mirror" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="zaux[25]" valueReference="113" description="Auxiliary z interferometer 25 of the 5x5 grid over the top mirror, with the noise of y (per 0.1 ms sample)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
     <ScalarVariable name="q[1]" valueReference="114" description="True pose of the plate&apos;s centre of mass in the stator frame: x" causality="output" variability="continuous" initial="calculated">
@@ -526,7 +526,7 @@
     <ScalarVariable name="seed" valueReference="148" description="Seed of the measurement noise and of the manufacturing scatter" causality="parameter" variability="fixed" initial="exact">
       <Integer start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="noise_lifm" valueReference="149" description="Interferometer white noise, RMS" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="noise_lifm" valueReference="149" description="Interferometer white noise (y, zaux), RMS per 0.1 ms sample" causality="parameter" variability="fixed" initial="exact">
       <Real declaredType="Length [0, 0.000001]" start="0.0000000003"/>
     </ScalarVariable>
     <ScalarVariable name="zeta" valueReference="150" description="Modal damping ratio of the flexible modes" causality="parameter" variability="fixed" initial="exact">
@@ -541,22 +541,22 @@
     <ScalarVariable name="realism_scale" valueReference="153" description="Factor on every magnitude of the realism (docs/design.md §3.7: magnet scatter sigmas, metrology offset, modulus error, corner mass, amplifier lag time constant), applied after the config file; 0 = the nominal plant, 1 = as configured" causality="parameter" variability="fixed" initial="exact">
       <Real declaredType="Dimensionless [0, 100]" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="offset_meas[1]" valueReference="154" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise and quantised (config key offset_sensor): x" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="offset_meas[1]" valueReference="154" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise (drawn per 0.1 ms sample) and quantised (config key offset_sensor): x" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="offset_meas[2]" valueReference="155" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise and quantised (config key offset_sensor): y" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="offset_meas[2]" valueReference="155" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise (drawn per 0.1 ms sample) and quantised (config key offset_sensor): y" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="offset_meas[3]" valueReference="156" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise and quantised (config key offset_sensor): z" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="offset_meas[3]" valueReference="156" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise (drawn per 0.1 ms sample) and quantised (config key offset_sensor): z" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length"/>
     </ScalarVariable>
-    <ScalarVariable name="offset_meas[4]" valueReference="157" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise and quantised (config key offset_sensor): rotation chi about x" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="offset_meas[4]" valueReference="157" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise (drawn per 0.1 ms sample) and quantised (config key offset_sensor): rotation chi about x" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle"/>
     </ScalarVariable>
-    <ScalarVariable name="offset_meas[5]" valueReference="158" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise and quantised (config key offset_sensor): rotation psi about y" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="offset_meas[5]" valueReference="158" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise (drawn per 0.1 ms sample) and quantised (config key offset_sensor): rotation psi about y" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle"/>
     </ScalarVariable>
-    <ScalarVariable name="offset_meas[6]" valueReference="159" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise and quantised (config key offset_sensor): rotation zeta about z" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="offset_meas[6]" valueReference="159" description="Eddy-current reading of the metrology frame&apos;s pose in the stator frame (the metrology offset; the controller&apos;s offset_meas), with noise (drawn per 0.1 ms sample) and quantised (config key offset_sensor): rotation zeta about z" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle"/>
     </ScalarVariable>
     <ScalarVariable name="qm[1]" valueReference="160" description="True pose of the plate&apos;s centre of mass in the metrology frame (q through the metrology offset: the frame of y, of the controller&apos;s estimate and of its reference): x" causality="output" variability="continuous" initial="calculated">
