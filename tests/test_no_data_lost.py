@@ -25,7 +25,8 @@ def test_a_run_stopped_by_an_fmu_error_keeps_every_row_and_says_when_and_why(dis
     assert r.error is not None and r.error.which == "plant"
     header, rows, last = read_trace(path)
     # Every communication point up to the error (9 significant digits in the file), none after it, the same as returned.
-    assert len(rows) == len(r.t) > 10 and rows[-1][0] == r.t[-1] == r.error.time
+    assert len(rows) == len(r.t) > 10 and r.t[-1] == r.error.time
+    assert rows[-1][0] == float(f"{r.t[-1]:.9g}"), (rows[-1][0], r.t[-1])
     assert header[0] == "t" and rows.shape[1] == len(header)
     # every recorded key the trace holds (master.CSV_DEFAULT), column by column
     written = 0
@@ -35,7 +36,7 @@ def test_a_run_stopped_by_an_fmu_error_keeps_every_row_and_says_when_and_why(dis
             np.testing.assert_allclose(rows[:, col : col + len(names)], r[key], rtol=6e-9, atol=0)
             written += len(names)
     assert written == len(header) - 1
-    assert last.startswith(f"# stopped at t = {r.error.time!r} s:"), last
+    assert last.startswith(f"# stopped at t = {r.error.time:.9g} s:"), last
     assert "`i[" in last and ("below its minimum -10 A" in last or "above its maximum 10 A" in last), last
     print(f"stopped at t = {r.error.time} s after {len(rows)} rows: {last}")
 

@@ -8,9 +8,11 @@ so that every grid meets each change of the inputs. At the grids' common times:
   without it agree to 1e-15 m (rounding of 8 mm values is 2e-18 m; another deviate differs by
   about 0.4 nm), and the quantised offset reading is equal, with the realism on;
 - every output agrees to the plant's own discretisation, with the realism off (ideal
-  amplifiers, so only the coupling's midpoint pose depends on the step: measured ≤ 1.4e-12 m
-  and 3.5e-11 rad over these 30 ms; the bound 1e-10 is a quarter of the difference another
-  deviate would make). With the realism's 5 kHz amplifiers the motion itself depends on the
+  amplifiers, so only the coupling's midpoint pose depends on the step, O(h²) in the current
+  jumps: measured at h = 1e-3 s ≤ 3.7e-11 m on the readings and 1.8e-10 rad on ψ over these
+  30 ms of the reference inputs). The bound is 1e-10 m, a quarter of the difference another
+  deviate would make, and for the angles that over the lever arm of the plate's mirrors and
+  beams (0.15 m): 6.7e-10 rad, the rotation that moves a reading by 1e-10 m. With the realism's 5 kHz amplifiers the motion itself depends on the
   step (the wrench of a step is its average current's, held: O(h²·Δi), 30 nm after these 3 ms
   jumps of several amperes at h = 3e-4 s), which is the model's time discretisation, not noise.
 A state saved mid-run and restored, then stepped on another grid, gives the same again.
@@ -87,12 +89,17 @@ class Run:
 
 READINGS = slice(0, 34)
 OFFSET = slice(34, 40)
+# the bound of the discretisation test per output: 1e-10 m, and for the angles q[4..6] the
+# rotation that moves a point 0.15 m away (the mirrors, the beams) by as much
+LEVER_M = 0.15
+BOUND = np.array([1e-10 / LEVER_M if n in ("q[4]", "q[5]", "q[6]") else 1e-10 for n in OUTPUTS])
 
 
-def _worst(a, b, part=slice(None)):
+def _worst(a, b, part=slice(None), scale=1.0):
+    """The largest difference at the common times, each output divided by `scale`."""
     common = sorted(set(a) & set(b))
     assert len(common) >= 10
-    return max(np.max(np.abs(a[k][part] - b[k][part])) for k in common)
+    return max(np.max(np.abs(a[k][part] - b[k][part]) / scale) for k in common)
 
 
 def _noise(dist_dir, inputs, grid):
@@ -118,8 +125,8 @@ def test_every_output_at_an_instant_agrees_to_the_plants_discretisation(dist_dir
     ref = Run(dist_dir, inputs, False).step_through(_grid("1e-4"))
     for kind in ("3e-4", "1e-3", "random"):
         other = Run(dist_dir, inputs, False).step_through(_grid(kind))
-        worst = _worst(ref.out, other.out)
-        assert worst <= 1e-10, f"grid {kind}: outputs differ by {worst:.3e} at common times"
+        worst = _worst(ref.out, other.out, scale=BOUND)
+        assert worst <= 1.0, f"grid {kind}: outputs differ by {worst:.3f}x the bound at common times"
 
 
 def test_a_restored_state_gives_the_same_outputs_on_another_grid(dist_dir, inputs):
@@ -133,5 +140,5 @@ def test_a_restored_state_gives_the_same_outputs_on_another_grid(dist_dir, input
     r.t, r.out = k_save * TS, {}
     r.step_through([p for p in _grid("1e-3") if p[0] > k_save] + [(300, 300 * TS)])
     assert len(r.out) >= 18
-    worst = _worst(ref.out, r.out)
-    assert worst <= 1e-10, f"restored at 12 ms, stepped at 1e-3: outputs differ by {worst:.3e}"
+    worst = _worst(ref.out, r.out, scale=BOUND)
+    assert worst <= 1.0, f"restored at 12 ms, stepped at 1e-3: outputs differ by {worst:.3f}x the bound"

@@ -459,7 +459,7 @@ fn write_fmu(
 }
 
 fn model_descriptions() -> Result<(), String> {
-    let fmu_dir = root().join("target/fmu-test");
+    let fmu_dir = target_dir().join("fmu-test");
     let o = DistOpts {
         ship_tables: false,
         assemble: false,
@@ -566,7 +566,7 @@ fn test() -> Result<(), String> {
     fuzz(&["--smoke".to_string()])?;
     // The optimised dev profile: the same code as a release, without a second full build. This
     // also builds the `dlpm` CLI the Python tests call.
-    let fmu_dir = root().join("target/fmu-test");
+    let fmu_dir = target_dir().join("fmu-test");
     let o = DistOpts {
         with_test_model: true,
         ..DistOpts::HOST

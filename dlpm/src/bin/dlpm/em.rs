@@ -296,6 +296,8 @@ pub fn rank_map(args: &EmArgs, n_xy: usize, as_json: bool) -> Result<String, Str
 pub fn build_tables(args: &EmArgs, dir: &std::path::Path, as_json: bool) -> Result<String, String> {
     use dlpm::em::coupling::{CouplingTables, TableSpec};
     use dlpm::mechanics::plate::{PlateModel, PlateSpec};
+    // the directory first: a wrong one is refused before any minute of work
+    std::fs::create_dir_all(dir).map_err(|e| format!("coupling cache dir {dir:?}: {e}"))?;
     let g = args.geometry()?;
     let model = DirectModel::new(&g, Quadrature::with_order(args.order))?;
     let spec = PlateSpec::default();
