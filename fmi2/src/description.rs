@@ -12,7 +12,7 @@
 
 use crate::instance::LAYER_CATEGORIES;
 use crate::units::{self, Unit};
-use crate::variables::{Causality, Initial, Table, TableBuilder, Value, Var, VarType, Variability};
+use crate::variables::{Causality, Initial, Table, TableBuilder, Value, Var, VarType};
 use crate::Slave;
 use fmi_schema::fmi2 as md;
 use sha2::{Digest, Sha256};
@@ -24,34 +24,62 @@ pub fn table_of<S: Slave>() -> (Table, S::Vars) {
     (b.build(), vars)
 }
 
-fn causality(c: Causality) -> md::Causality {
-    match c {
-        Causality::Parameter => md::Causality::Parameter,
-        Causality::CalculatedParameter => md::Causality::CalculatedParameter,
-        Causality::Input => md::Causality::Input,
-        Causality::Output => md::Causality::Output,
-        Causality::Local => md::Causality::Local,
-        Causality::Independent => md::Causality::Independent,
-    }
+/// `causality`, `variability`, `initial` and `base_unit`: the table's enums and a unit's SI
+/// exponents as the types of the fmi-schema
+/// module in scope as `md` (`fmi_schema::fmi2` here, `fmi3` in the FMI 3.0 layer; the variants
+/// have the same names in both).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __schema_conversions {
+    () => {
+        fn causality(c: $crate::variables::Causality) -> md::Causality {
+            use $crate::variables::Causality;
+            match c {
+                Causality::Parameter => md::Causality::Parameter,
+                Causality::CalculatedParameter => md::Causality::CalculatedParameter,
+                Causality::Input => md::Causality::Input,
+                Causality::Output => md::Causality::Output,
+                Causality::Local => md::Causality::Local,
+                Causality::Independent => md::Causality::Independent,
+            }
+        }
+
+        fn variability(v: $crate::variables::Variability) -> md::Variability {
+            use $crate::variables::Variability;
+            match v {
+                Variability::Constant => md::Variability::Constant,
+                Variability::Fixed => md::Variability::Fixed,
+                Variability::Tunable => md::Variability::Tunable,
+                Variability::Discrete => md::Variability::Discrete,
+                Variability::Continuous => md::Variability::Continuous,
+            }
+        }
+
+        /// The SI exponents of a unit (kg, m, s, A, rad), zeros left out.
+        fn base_unit(u: &$crate::units::Unit) -> Option<md::BaseUnit> {
+            let nz = |x: i32| if x != 0 { Some(x) } else { None };
+            u.base.map(|[kg, m, s, a, rad]| md::BaseUnit {
+                kg: nz(kg),
+                m: nz(m),
+                s: nz(s),
+                a: nz(a),
+                rad: nz(rad),
+                ..Default::default()
+            })
+        }
+
+        fn initial(i: $crate::variables::Initial) -> md::Initial {
+            use $crate::variables::Initial;
+            match i {
+                Initial::Exact => md::Initial::Exact,
+                Initial::Approx => md::Initial::Approx,
+                Initial::Calculated => md::Initial::Calculated,
+            }
+        }
+    };
 }
 
-fn variability(v: Variability) -> md::Variability {
-    match v {
-        Variability::Constant => md::Variability::Constant,
-        Variability::Fixed => md::Variability::Fixed,
-        Variability::Tunable => md::Variability::Tunable,
-        Variability::Discrete => md::Variability::Discrete,
-        Variability::Continuous => md::Variability::Continuous,
-    }
-}
-
-fn initial(i: Initial) -> md::Initial {
-    match i {
-        Initial::Exact => md::Initial::Exact,
-        Initial::Approx => md::Initial::Approx,
-        Initial::Calculated => md::Initial::Calculated,
-    }
-}
+crate::__schema_conversions!();
 
 pub fn used_units(table: &Table) -> Vec<&'static Unit> {
     let mut out: Vec<&'static Unit> = vec![];
@@ -115,17 +143,7 @@ fn description_with_guid<S: Slave>(
             .iter()
             .map(|u| md::Fmi2Unit {
                 name: u.name.to_string(),
-                base_unit: u.base.map(|[kg, m, s, a, rad]| {
-                    let nz = |x: i32| if x != 0 { Some(x) } else { None };
-                    md::BaseUnit {
-                        kg: nz(kg),
-                        m: nz(m),
-                        s: nz(s),
-                        a: nz(a),
-                        rad: nz(rad),
-                        ..Default::default()
-                    }
-                }),
+                base_unit: base_unit(u),
                 display_unit: vec![],
             })
             .collect(),

@@ -17,7 +17,7 @@
 use crate::TIME_VR;
 use fmi2::description::{hash_id, pretty, table_of, used_units};
 use fmi2::units;
-use fmi2::variables::{Causality, Initial, Table, Value, Var, VarType, Variability};
+use fmi2::variables::{Causality, Initial, Table, Value, Var, VarType};
 use fmi2::Slave;
 use fmi_schema::fmi3 as md;
 use fmi_schema::utils::AttrList;
@@ -40,34 +40,7 @@ pub const LAYER_CATEGORIES: &[(&str, &str)] = &[
     ),
 ];
 
-fn causality(c: Causality) -> md::Causality {
-    match c {
-        Causality::Parameter => md::Causality::Parameter,
-        Causality::CalculatedParameter => md::Causality::CalculatedParameter,
-        Causality::Input => md::Causality::Input,
-        Causality::Output => md::Causality::Output,
-        Causality::Local => md::Causality::Local,
-        Causality::Independent => md::Causality::Independent,
-    }
-}
-
-fn variability(v: Variability) -> md::Variability {
-    match v {
-        Variability::Constant => md::Variability::Constant,
-        Variability::Fixed => md::Variability::Fixed,
-        Variability::Tunable => md::Variability::Tunable,
-        Variability::Discrete => md::Variability::Discrete,
-        Variability::Continuous => md::Variability::Continuous,
-    }
-}
-
-fn initial(i: Initial) -> md::Initial {
-    match i {
-        Initial::Exact => md::Initial::Exact,
-        Initial::Approx => md::Initial::Approx,
-        Initial::Calculated => md::Initial::Calculated,
-    }
-}
+fmi2::__schema_conversions!();
 
 /// FMI 3.0 name of a table type.
 pub fn type_name(t: VarType) -> &'static str {
@@ -245,17 +218,7 @@ fn description_with_token<S: Slave>(table: &Table, token: &str) -> md::Fmi3Model
             .iter()
             .map(|u| md::Fmi3Unit {
                 name: u.name.to_string(),
-                base_unit: u.base.map(|[kg, m, s, a, rad]| {
-                    let nz = |x: i32| if x != 0 { Some(x) } else { None };
-                    md::BaseUnit {
-                        kg: nz(kg),
-                        m: nz(m),
-                        s: nz(s),
-                        a: nz(a),
-                        rad: nz(rad),
-                        ..Default::default()
-                    }
-                }),
+                base_unit: base_unit(u),
                 ..Default::default()
             })
             .collect(),
