@@ -1,19 +1,19 @@
-//! Drives an FMU's exported FMI 3.0 C functions with call sequences decoded from fuzzer bytes,
-//! as [`crate::Driver`] does the FMI 2.0 ones, with the same assumptions: every pointer passed
-//! is valid for the length it is passed with (arrays are allocated for the `nValues` passed,
-//! whatever the value references ask for), instance and FMU-state *handles* may be NULL, freed,
-//! of another instance, or an FMI 2.0 component of the same library: the layer promises to
-//! refuse those. Array sizes (`nValues`) are fuzzed against what the references ask for.
-//!
-//! Oracles: every call returns one of the five `fmi3Status` values; no panic (libfuzzer-sys
-//! turns any, even a caught one, into a crash); after the input a fresh instance runs the
-//! canonical sequence and must give, bit for bit, what it gave before any fuzzing, which is
-//! also what the FMI 2.0 ABI of the same library gives (the targets check that).
+//! The FMI 3.0 front end of the engine ([`crate::engine`]): the function table of one FMU
+//! library's exported `fmi3*` functions, its model description (array variables), and how the
+//! engine's calls map onto them: `fmi3Status` checked as the C `int` it is, `nValues` passed
+//! as the engine fuzzes it (arrays are allocated for the `nValues` passed, whatever the
+//! references ask for), booleans as bytes, the time read as the `time` variable, what an OK
+//! fmi3DoStep must return, and an FMI 2.0 component of the same library as the alien handle.
+//! Its canonical run must equal the FMI 2.0 ABI's bit for bit.
 
-use crate::{real, string, test_files, Api, Policy};
+use crate::engine::{
+    canonical_run, check_strings, ptr, real, AResult, Abi, Handle, InstantiateArgs, Kind, Model,
+    Values, Var,
+};
+use crate::fmi2::{Api, Fmi2};
 use ::fmi3::types::*;
-use libfuzzer_sys::arbitrary::{Result as AResult, Unstructured};
-use std::ffi::{c_char, c_void, CStr, CString};
+use libfuzzer_sys::arbitrary::Unstructured;
+use std::ffi::{c_char, CStr};
 
 /// The exported FMI 3.0 functions of one FMU library that the driver calls.
 #[allow(clippy::type_complexity)]
@@ -191,98 +191,6 @@ pub type Inst = fmi3Instance;
 #[doc(hidden)]
 pub type Status = fmi3Status;
 
-/// The base types of the FMI 3.0 variables of our models.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Kind3 {
-    Float64,
-    Int32,
-    Boolean,
-    String,
-}
-
-/// One variable (scalar or array) of the FMI 3.0 model description.
-#[derive(Clone, Debug)]
-pub struct Var3 {
-    pub name: String,
-    pub vr: u32,
-    pub kind: Kind3,
-    /// Number of values (1 for a scalar).
-    pub size: usize,
-    pub causality: String,
-}
-
-/// What the driver needs from the FMI 3.0 model description.
-#[derive(Clone, Debug)]
-pub struct Model3 {
-    pub token: CString,
-    pub vars: Vec<Var3>,
-}
-
-fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
-    let key = format!(" {name}=\"");
-    let start = tag.find(&key)? + key.len();
-    let end = start + tag[start..].find('"')?;
-    Some(&tag[start..end])
-}
-
-impl Model3 {
-    /// From the XML that the library itself serves (`fmi3_layer_model_description`).
-    pub fn of(api: &Api3) -> Model3 {
-        // SAFETY: the layer returns a NUL-terminated string alive for the process.
-        let xml = unsafe { CStr::from_ptr((api.model_description)()) }
-            .to_string_lossy()
-            .into_owned();
-        let token = attr(&xml, "instantiationToken").unwrap_or_default();
-        let body = xml
-            .split("<ModelVariables>")
-            .nth(1)
-            .and_then(|s| s.split("</ModelVariables>").next())
-            .unwrap_or("");
-        let mut vars: Vec<Var3> = vec![];
-        for line in body.lines().map(str::trim) {
-            let kind = [
-                ("<Float64 ", Kind3::Float64),
-                ("<Int32 ", Kind3::Int32),
-                ("<Boolean ", Kind3::Boolean),
-                ("<String ", Kind3::String),
-            ]
-            .iter()
-            .find(|(t, _)| line.starts_with(t))
-            .map(|(_, k)| *k);
-            if let Some(kind) = kind {
-                vars.push(Var3 {
-                    name: attr(line, "name").unwrap_or_default().to_string(),
-                    vr: attr(line, "valueReference")
-                        .and_then(|s| s.parse().ok())
-                        .unwrap_or(u32::MAX),
-                    kind,
-                    size: 1,
-                    causality: attr(line, "causality").unwrap_or("local").to_string(),
-                });
-            } else if line.starts_with("<Dimension ") {
-                if let (Some(v), Some(n)) = (
-                    vars.last_mut(),
-                    attr(line, "start").and_then(|s| s.parse().ok()),
-                ) {
-                    v.size = n;
-                }
-            }
-        }
-        assert!(
-            !vars.is_empty(),
-            "no variable in the FMI 3.0 model description"
-        );
-        Model3 {
-            token: CString::new(token).unwrap_or_default(),
-            vars,
-        }
-    }
-
-    pub fn var(&self, name: &str) -> Option<&Var3> {
-        self.vars.iter().find(|v| v.name == name)
-    }
-}
-
 /// Reads every string the layer logs, so that a dangling one would show under the fuzzer.
 unsafe extern "C" fn logger(
     _env: fmi3InstanceEnvironment,
@@ -301,55 +209,87 @@ unsafe extern "C" fn logger(
 pub const LOGGER: fmi3LogMessageCallback = fmi3LogMessageCallback(Some(logger));
 const NO_UPDATE: fmi3IntermediateUpdateCallback = fmi3IntermediateUpdateCallback(None);
 
-/// The status as returned, checked to be one of the five of the standard.
-pub fn check3(s: fmi3Status, what: &str) -> fmi3Status {
+/// The status as returned, checked to be one of the five of the standard; whether it is OK.
+pub fn check3(s: fmi3Status, what: &str) -> bool {
     // SAFETY: fmi3Status is repr(C) (an int); read it as the integer the C caller sees.
     let raw: i32 = unsafe { std::mem::transmute::<fmi3Status, i32>(s) };
     assert!((0..=4).contains(&raw), "{what} returned fmi3Status {raw}");
-    s
+    raw == 0
 }
 
-const OK: fmi3Status = fmi3Status::fmi3OK;
-
-struct Inst3 {
-    c: fmi3Instance,
-    states: Vec<fmi3FMUState>,
-}
-
-pub struct Driver3<'a> {
-    api: &'a Api3,
-    model: &'a Model3,
-    policy: &'a Policy,
-    insts: Vec<Inst3>,
-    freed: Vec<fmi3Instance>,
-    /// A handle that is not an FMI 3.0 instance (an FMI 2.0 component of the same library).
-    foreign: fmi3Instance,
-    blobs: Vec<Vec<u8>>,
-    strings: Vec<CString>,
-    /// The process-wide base instance, if this input uses it (not freed at the end).
-    base: Option<fmi3Instance>,
-}
-
-impl<'a> Driver3<'a> {
-    pub fn new(api: &'a Api3, model: &'a Model3, policy: &'a Policy, foreign: *mut c_void) -> Self {
-        Driver3 {
-            api,
-            model,
-            policy,
-            insts: vec![],
-            freed: vec![],
-            foreign,
-            blobs: vec![],
-            strings: vec![],
-            base: None,
+impl Api3 {
+    /// The model description that the library itself serves (`fmi3_layer_model_description`).
+    pub fn model(&self) -> Model {
+        // SAFETY: the layer returns a NUL-terminated string alive for the process.
+        let xml = unsafe { CStr::from_ptr((self.model_description)()) }
+            .to_string_lossy()
+            .into_owned();
+        let attr = crate::engine::attr;
+        let token = attr(&xml, "instantiationToken").unwrap_or_default();
+        let body = xml
+            .split("<ModelVariables>")
+            .nth(1)
+            .and_then(|s| s.split("</ModelVariables>").next())
+            .unwrap_or("");
+        let mut vars: Vec<Var> = vec![];
+        for line in body.lines().map(str::trim) {
+            let kind = [
+                ("<Float64 ", Kind::Real),
+                ("<Int32 ", Kind::Integer),
+                ("<Boolean ", Kind::Boolean),
+                ("<String ", Kind::String),
+            ]
+            .iter()
+            .find(|(t, _)| line.starts_with(t))
+            .map(|(_, k)| *k);
+            if let Some(kind) = kind {
+                vars.push(Var {
+                    name: attr(line, "name").unwrap_or_default().to_string(),
+                    vr: attr(line, "valueReference")
+                        .and_then(|s| s.parse().ok())
+                        .unwrap_or(u32::MAX),
+                    kind,
+                    size: 1,
+                });
+            } else if line.starts_with("<Dimension ") {
+                if let (Some(v), Some(n)) = (
+                    vars.last_mut(),
+                    attr(line, "start").and_then(|s| s.parse().ok()),
+                ) {
+                    v.size = n;
+                }
+            }
+        }
+        assert!(
+            !vars.is_empty(),
+            "no variable in the FMI 3.0 model description"
+        );
+        Model {
+            token: std::ffi::CString::new(token).unwrap_or_default(),
+            vars,
         }
     }
+}
 
-    unsafe fn instantiate(&mut self, token: &CStr, event_mode: bool, n_required: usize) {
+/// The FMI 3.0 ABI of one library, with its FMI 2.0 ABI (the alien handles, the instance kept
+/// alive, the canonical run to compare with).
+pub struct Fmi3 {
+    pub api: &'static Api3,
+    pub api2: &'static Api,
+}
+
+impl Fmi3 {
+    unsafe fn instantiate_with(
+        &self,
+        name: *const c_char,
+        token: *const c_char,
+        event_mode: bool,
+        n_required: usize,
+    ) -> Handle {
         let req = [0u32; 4];
-        let c = (self.api.instantiate)(
-            c"fuzz".as_ptr(),
-            token.as_ptr(),
+        (self.api.instantiate)(
+            name,
+            token,
             std::ptr::null(),
             false,
             false,
@@ -360,485 +300,198 @@ impl<'a> Driver3<'a> {
             std::ptr::null_mut(),
             LOGGER,
             NO_UPDATE,
+        )
+    }
+}
+
+impl Abi for Fmi3 {
+    const VERSION: &'static str = "fmi3";
+    const N_VALUES: bool = true;
+
+    fn model(&self) -> Model {
+        self.api.model()
+    }
+
+    fn alien(&self) -> Handle {
+        self.api2.foreign()
+    }
+
+    fn keep_alive(&self) {
+        self.api2.keep_alive();
+    }
+
+    /// The FMI 2.0 ABI's canonical run of the same library must give the same values, bit for
+    /// bit (its Reals in the description's order are the FMI 3.0 Float64 values but `time`,
+    /// arrays flattened: both follow the one variable table).
+    fn cross_check(&self, golden: &[f64], steps: usize, h: f64) {
+        let f2 = Fmi2(self.api2);
+        let golden2 = canonical_run(&f2, &f2.model(), steps, h);
+        assert_eq!(golden.len(), golden2.len());
+        for (k, (a, (name, b))) in golden.iter().zip(&golden2).enumerate() {
+            assert_eq!(
+                a.to_bits(),
+                b.to_bits(),
+                "FMI 3.0 and FMI 2.0 differ at Real {k} ({name}): {a} vs {b}"
+            );
+        }
+    }
+
+    unsafe fn instantiate(&self, name: &CStr, model: &Model) -> Handle {
+        self.instantiate_with(name.as_ptr(), model.token.as_ptr(), false, 0)
+    }
+
+    unsafe fn instantiate_fuzzed(
+        &self,
+        u: &mut Unstructured,
+        a: &InstantiateArgs,
+    ) -> AResult<Handle> {
+        let event_mode = u.int_in_range(0..=7u8)? == 0;
+        let n_required = if u.int_in_range(0..=7u8)? == 0 { 1 } else { 0 };
+        let or_null = |s: &std::ffi::CString, null: bool| {
+            if null {
+                std::ptr::null()
+            } else {
+                s.as_ptr()
+            }
+        };
+        Ok(self.instantiate_with(
+            or_null(&a.name, a.null_name),
+            or_null(&a.token, a.null_token),
+            event_mode,
+            n_required,
+        ))
+    }
+
+    unsafe fn initialise(&self, c: Handle) -> bool {
+        let e = check3(
+            (self.api.enter_init)(c, false, 0.0, 0.0, false, 0.0),
+            "fmi3EnterInitializationMode",
         );
-        if !c.is_null() {
-            self.insts.push(Inst3 { c, states: vec![] });
-        }
+        let x = check3((self.api.exit_init)(c), "fmi3ExitInitializationMode");
+        e && x
     }
 
-    /// A valid instantiation and initialisation (what most inputs start with).
-    pub fn prologue(&mut self) {
-        unsafe {
-            let token = self.model.token.clone();
-            self.instantiate(&token, false, 0);
-            if let Some(k) = self.insts.last() {
-                let c = k.c;
-                check3(
-                    (self.api.enter_init)(c, false, 0.0, 0.0, false, 0.0),
-                    "enter",
-                );
-                check3((self.api.exit_init)(c), "exit");
-            }
-        }
-    }
-
-    /// Like [`Driver3::prologue`] for models whose initialisation is expensive (as
-    /// [`crate::Driver::base_prologue`]): one base instance lives across inputs, and each input
-    /// starts from it restored (fmi3SetFMUState) to its state right after initialisation; only
-    /// when an input has freed or reset it is it built again.
-    pub fn base_prologue(&mut self) {
-        static BASE3: std::sync::Mutex<Option<(usize, usize)>> = std::sync::Mutex::new(None);
-        let api = self.api;
-        let mut g = BASE3.lock().unwrap_or_else(|e| e.into_inner());
-        unsafe {
-            if let Some((c, s0)) = *g {
-                let c = c as fmi3Instance;
-                if check3(
-                    (api.set_state)(c, s0 as fmi3FMUState),
-                    "fmi3SetFMUState (base)",
-                ) == OK
-                {
-                    self.base = Some(c);
-                    self.insts.push(Inst3 { c, states: vec![] });
-                    return;
-                }
-                (api.free_instance)(c);
-                *g = None;
-            }
-            let token = self.model.token.clone();
-            self.instantiate(&token, false, 0);
-            let Some(c) = self.insts.last().map(|k| k.c) else {
-                return;
-            };
-            assert_eq!(
-                check3((api.enter_init)(c, false, 0.0, 0.0, false, 0.0), "enter"),
-                OK
-            );
-            assert_eq!(
-                check3((api.exit_init)(c), "exit"),
-                OK,
-                "the default initialisation failed"
-            );
-            let mut s0: fmi3FMUState = std::ptr::null_mut();
-            assert_eq!(
-                check3((api.get_state)(c, &mut s0), "fmi3GetFMUState (base)"),
-                OK
-            );
-            self.base = Some(c);
-            *g = Some((c as usize, s0 as usize));
-        }
-    }
-
-    fn instance(&self, u: &mut Unstructured) -> AResult<fmi3Instance> {
-        Ok(match u.int_in_range(0..=15u8)? {
-            0 => std::ptr::null_mut(),
-            1 if !self.freed.is_empty() => self.freed[u.choose_index(self.freed.len())?],
-            2 => self.foreign,
-            _ if !self.insts.is_empty() => self.insts[u.choose_index(self.insts.len())?].c,
-            _ => std::ptr::null_mut(),
-        })
-    }
-
-    /// Value references (mostly of `kind`, else of another kind, an element inside an array,
-    /// `time`, or garbage) and the number of values they ask for.
-    fn vrs(&self, u: &mut Unstructured, kind: Kind3) -> AResult<(Vec<u32>, usize)> {
-        let n = match u.int_in_range(0..=9u8)? {
-            0 => 0,
-            1 => u.int_in_range(20..=200usize)?,
-            _ => u.int_in_range(1..=6usize)?,
-        };
-        let of_kind: Vec<&Var3> = self.model.vars.iter().filter(|v| v.kind == kind).collect();
-        let mut out = Vec::with_capacity(n);
-        let mut values = 0;
-        for _ in 0..n {
-            let v = match u.int_in_range(0..=11u8)? {
-                0 => None,
-                1 => Some(&self.model.vars[u.choose_index(self.model.vars.len())?]),
-                _ if !of_kind.is_empty() => Some(of_kind[u.choose_index(of_kind.len())?]),
-                _ => None,
-            };
-            match v {
-                Some(v) if v.size > 1 && u.int_in_range(0..=7u8)? == 0 => {
-                    out.push(v.vr + u.int_in_range(1..=(v.size as u32 - 1))?);
-                    values += 1;
-                }
-                Some(v) => {
-                    out.push(v.vr);
-                    values += v.size;
-                }
-                None => {
-                    out.push(u.arbitrary()?);
-                    values += 1;
-                }
-            }
-        }
-        // nValues: mostly what the references ask for, sometimes not
-        let n_values = match u.int_in_range(0..=7u8)? {
-            0 => u.int_in_range(0..=values + 3)?,
-            _ => values,
-        };
-        Ok((out, n_values))
-    }
-
-    fn var_at(&self, vr: u32) -> Option<&Var3> {
-        self.model.vars.iter().find(|v| v.vr == vr)
-    }
-
-    pub fn run(&mut self, u: &mut Unstructured) -> AResult<()> {
-        let mut n = 0;
-        while !u.is_empty() && n < 64 {
-            n += 1;
-            self.op(u)?;
-        }
+    unsafe fn setup_fuzzed(&self, u: &mut Unstructured, c: Handle) -> AResult<()> {
+        let s = (self.api.enter_init)(
+            c,
+            u.arbitrary()?,
+            real(u)?,
+            real(u)?,
+            u.arbitrary()?,
+            real(u)?,
+        );
+        check3(s, "fmi3EnterInitializationMode");
         Ok(())
     }
 
-    fn op(&mut self, u: &mut Unstructured) -> AResult<()> {
-        let api = self.api;
-        unsafe {
-            match u.int_in_range(0..=31u8)? {
-                0 => {
-                    let token = match u.int_in_range(0..=3u8)? {
-                        0 => string(u)?,
-                        _ => self.model.token.clone(),
-                    };
-                    let ev = u.int_in_range(0..=7u8)? == 0;
-                    let req = if u.int_in_range(0..=7u8)? == 0 { 1 } else { 0 };
-                    self.instantiate(&token, ev, req);
-                }
-                1 => {
-                    let c = self.instance(u)?;
-                    (api.free_instance)(c);
-                    if let Some(k) = self.insts.iter().position(|i| i.c == c) {
-                        self.insts.remove(k);
-                        self.freed.push(c);
-                    }
-                }
-                2 => {
-                    let c = self.instance(u)?;
-                    let s = (api.enter_init)(
-                        c,
-                        u.arbitrary()?,
-                        real(u)?,
-                        real(u)?,
-                        u.arbitrary()?,
-                        real(u)?,
-                    );
-                    check3(s, "fmi3EnterInitializationMode");
-                }
-                3 => {
-                    let c = self.instance(u)?;
-                    check3((api.exit_init)(c), "fmi3ExitInitializationMode");
-                }
-                4 => {
-                    let c = self.instance(u)?;
-                    check3((api.terminate)(c), "fmi3Terminate");
-                }
-                5 => {
-                    let c = self.instance(u)?;
-                    check3((api.reset)(c), "fmi3Reset");
-                }
-                6..=8 => self.op_get(u)?,
-                9..=13 => self.op_set(u)?,
-                14..=23 => self.op_step(u)?,
-                24 => {
-                    let c = self.instance(u)?;
-                    let mut st: fmi3FMUState = std::ptr::null_mut();
-                    if check3((api.get_state)(c, &mut st), "fmi3GetFMUState") == OK {
-                        if let Some(k) = self.insts.iter_mut().find(|i| i.c == c) {
-                            k.states.push(st);
-                        }
-                    }
-                }
-                25 => {
-                    let c = self.instance(u)?;
-                    let st = self.some_state(u, c)?;
-                    check3((api.set_state)(c, st), "fmi3SetFMUState");
-                }
-                26 => {
-                    let c = self.instance(u)?;
-                    let mut st = self.some_state(u, c)?;
-                    let s = check3((api.free_state)(c, &mut st), "fmi3FreeFMUState");
-                    if s == OK {
-                        assert!(
-                            st.is_null(),
-                            "fmi3FreeFMUState returned OK but left *FMUState set"
-                        );
-                        for k in &mut self.insts {
-                            k.states.retain(|x| !x.is_null() && *x != st);
-                        }
-                    }
-                }
-                27 => {
-                    let c = self.instance(u)?;
-                    let st = self.some_state(u, c)?;
-                    let mut size = 0usize;
-                    if check3(
-                        (api.state_size)(c, st, &mut size),
-                        "fmi3SerializedFMUStateSize",
-                    ) == OK
-                    {
-                        let asked = if u.int_in_range(0..=7u8)? == 0 {
-                            u.int_in_range(0..=size + 8)?
-                        } else {
-                            size
-                        };
-                        let mut buf = vec![0u8; asked.max(1)];
-                        let s = check3(
-                            (api.serialize)(c, st, buf.as_mut_ptr(), asked),
-                            "fmi3SerializeFMUState",
-                        );
-                        if s == OK {
-                            buf.truncate(asked);
-                            self.blobs.push(buf);
-                        }
-                    }
-                }
-                28 => {
-                    let c = self.instance(u)?;
-                    let mut blob = if self.blobs.is_empty() || u.int_in_range(0..=3u8)? == 0 {
-                        let n = u.int_in_range(0..=64usize)?;
-                        u.bytes(n)?.to_vec()
-                    } else {
-                        self.blobs[u.choose_index(self.blobs.len())?].clone()
-                    };
-                    if !blob.is_empty() && u.arbitrary()? {
-                        let i = u.choose_index(blob.len())?;
-                        blob[i] ^= u.int_in_range(1..=255u8)?;
-                    }
-                    let mut st: fmi3FMUState = std::ptr::null_mut();
-                    if check3(
-                        (api.deserialize)(c, blob.as_ptr(), blob.len(), &mut st),
-                        "fmi3DeserializeFMUState",
-                    ) == OK
-                    {
-                        if let Some(k) = self.insts.iter_mut().find(|i| i.c == c) {
-                            k.states.push(st);
-                        }
-                    }
-                }
-                29 => {
-                    let c = self.instance(u)?;
-                    let names: Vec<CString> = (0..u.int_in_range(0..=3u8)?)
-                        .map(|_| {
-                            if u.arbitrary().unwrap_or(false) {
-                                c"logStatusError".into()
-                            } else {
-                                string(u).unwrap_or_default()
-                            }
-                        })
-                        .collect();
-                    let ptrs: Vec<fmi3String> = names.iter().map(|s| s.as_ptr()).collect();
-                    let p = if ptrs.is_empty() {
-                        std::ptr::null()
-                    } else {
-                        ptrs.as_ptr()
-                    };
-                    check3(
-                        (api.set_debug_logging)(c, u.arbitrary()?, ptrs.len(), p),
-                        "fmi3SetDebugLogging",
-                    );
-                }
-                30 => {
-                    // functions of modes and interfaces this FMU does not have
-                    let c = self.instance(u)?;
-                    check3((api.enter_event_mode)(c), "fmi3EnterEventMode");
-                    check3((api.set_time)(c, real(u)?), "fmi3SetTime");
-                }
-                _ => {
-                    // a type no variable has
-                    let c = self.instance(u)?;
-                    let (vrs, n) = self.vrs(u, Kind3::Float64)?;
-                    let mut out = vec![0u64; n];
-                    check3(
-                        (api.get_uint64)(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), n),
-                        "fmi3GetUInt64",
-                    );
-                }
-            }
-        }
-        Ok(())
+    unsafe fn enter_init(&self, c: Handle) -> bool {
+        check3(
+            (self.api.enter_init)(c, false, 0.0, 0.0, false, 0.0),
+            "fmi3EnterInitializationMode",
+        )
     }
 
-    unsafe fn some_state(&self, u: &mut Unstructured, c: fmi3Instance) -> AResult<fmi3FMUState> {
-        let own: Vec<fmi3FMUState> = self
-            .insts
-            .iter()
-            .filter(|i| i.c == c)
-            .flat_map(|i| i.states.clone())
-            .collect();
-        let all: Vec<fmi3FMUState> = self.insts.iter().flat_map(|i| i.states.clone()).collect();
-        Ok(match u.int_in_range(0..=9u8)? {
-            0 => std::ptr::null_mut(),
-            1 => self.foreign,
-            2 if !all.is_empty() => all[u.choose_index(all.len())?],
-            _ if !own.is_empty() => own[u.choose_index(own.len())?],
-            _ => std::ptr::null_mut(),
-        })
+    unsafe fn exit_init(&self, c: Handle) -> bool {
+        check3((self.api.exit_init)(c), "fmi3ExitInitializationMode")
     }
 
-    unsafe fn op_get(&mut self, u: &mut Unstructured) -> AResult<()> {
-        let api = self.api;
-        let c = self.instance(u)?;
-        let kind =
-            [Kind3::Float64, Kind3::Int32, Kind3::Boolean, Kind3::String][u.choose_index(4)?];
-        let (vrs, n) = self.vrs(u, kind)?;
-        let vp = if vrs.is_empty() && u.arbitrary()? {
-            std::ptr::null()
-        } else {
-            vrs.as_ptr()
-        };
+    unsafe fn terminate(&self, c: Handle) -> bool {
+        check3((self.api.terminate)(c), "fmi3Terminate")
+    }
+
+    unsafe fn reset(&self, c: Handle) -> bool {
+        check3((self.api.reset)(c), "fmi3Reset")
+    }
+
+    unsafe fn free_instance(&self, c: Handle) {
+        (self.api.free_instance)(c)
+    }
+
+    unsafe fn set_debug_logging(&self, c: Handle, on: i32, names: &[*const c_char]) -> bool {
+        check3(
+            (self.api.set_debug_logging)(c, on != 0, names.len(), ptr(names)),
+            "fmi3SetDebugLogging",
+        )
+    }
+
+    unsafe fn get(&self, c: Handle, kind: Kind, vrs: &[u32], n: usize) -> bool {
+        let (a, p, nvr) = (self.api, ptr(vrs), vrs.len());
         match kind {
-            Kind3::Float64 => {
+            Kind::Real => {
                 let mut out = vec![0.0; n];
                 check3(
-                    (api.get_float64)(c, vp, vrs.len(), out.as_mut_ptr(), n),
+                    (a.get_float64)(c, p, nvr, out.as_mut_ptr(), n),
                     "fmi3GetFloat64",
-                );
+                )
             }
-            Kind3::Int32 => {
+            Kind::Integer => {
                 let mut out = vec![0; n];
                 check3(
-                    (api.get_int32)(c, vp, vrs.len(), out.as_mut_ptr(), n),
+                    (a.get_int32)(c, p, nvr, out.as_mut_ptr(), n),
                     "fmi3GetInt32",
-                );
+                )
             }
-            Kind3::Boolean => {
+            Kind::Boolean => {
                 let mut out = vec![false; n];
                 check3(
-                    (api.get_boolean)(c, vp, vrs.len(), out.as_mut_ptr(), n),
+                    (a.get_boolean)(c, p, nvr, out.as_mut_ptr(), n),
                     "fmi3GetBoolean",
-                );
+                )
             }
-            Kind3::String => {
+            Kind::String => {
                 let mut out = vec![std::ptr::null(); n];
-                if check3(
-                    (api.get_string)(c, vp, vrs.len(), out.as_mut_ptr(), n),
+                let ok = check3(
+                    (a.get_string)(c, p, nvr, out.as_mut_ptr(), n),
                     "fmi3GetString",
-                ) == OK
-                {
-                    for p in out {
-                        assert!(!p.is_null(), "fmi3GetString returned OK with a NULL string");
-                        std::hint::black_box(CStr::from_ptr(p).to_bytes().len());
-                    }
+                );
+                if ok {
+                    check_strings(&out, "fmi3GetString");
                 }
+                ok
             }
         }
-        Ok(())
     }
 
-    unsafe fn op_set(&mut self, u: &mut Unstructured) -> AResult<()> {
-        let api = self.api;
-        let c = self.instance(u)?;
-        let kind =
-            [Kind3::Float64, Kind3::Int32, Kind3::Boolean, Kind3::String][u.choose_index(4)?];
-        let (vrs, n) = self.vrs(u, kind)?;
-        // What the policy keeps away from the fuzzer (slow table builds, arbitrary files)
-        // applies whichever position a restricted variable is at.
-        let restricted: Vec<(usize, &[f64])> = {
-            let mut at = 0;
-            let mut out = vec![];
-            for vr in &vrs {
-                let v = self.var_at(*vr);
-                if let Some((_, safe)) = v.and_then(|v| {
-                    self.policy
-                        .restricted_reals
-                        .iter()
-                        .find(|(n, _)| *n == v.name)
-                }) {
-                    out.push((at, *safe));
-                }
-                at += v.map_or(1, |v| v.size);
-            }
-            out
-        };
-        let files = vrs.iter().any(|vr| {
-            self.var_at(*vr)
-                .is_some_and(|v| self.policy.file_params.contains(&v.name.as_str()))
-        });
-        match kind {
-            Kind3::Float64 => {
-                let mut vals = Vec::with_capacity(n);
-                for _ in 0..n {
-                    vals.push(real(u)?);
-                }
-                for (at, safe) in restricted {
-                    if let Some(x) = vals.get_mut(at) {
-                        *x = safe[u.choose_index(safe.len())?];
-                    }
-                }
+    unsafe fn set(&self, c: Handle, vrs: &[u32], values: &Values) -> bool {
+        let (a, p, nvr) = (self.api, ptr(vrs), vrs.len());
+        match values {
+            Values::Real(v) => check3(
+                (a.set_float64)(c, p, nvr, v.as_ptr(), v.len()),
+                "fmi3SetFloat64",
+            ),
+            Values::Integer(v) => check3(
+                (a.set_int32)(c, p, nvr, v.as_ptr(), v.len()),
+                "fmi3SetInt32",
+            ),
+            Values::Boolean(v) => {
+                // any byte, as a C master could pass
+                let bytes: Vec<u8> = v.iter().map(|b| *b as u8).collect();
                 check3(
-                    (api.set_float64)(c, vrs.as_ptr(), vrs.len(), vals.as_ptr(), n),
-                    "fmi3SetFloat64",
-                );
-            }
-            Kind3::Int32 => {
-                let mut vals = Vec::with_capacity(n);
-                for _ in 0..n {
-                    vals.push(if u.arbitrary()? {
-                        u.int_in_range(-1..=5)?
-                    } else {
-                        u.arbitrary()?
-                    });
-                }
-                check3(
-                    (api.set_int32)(c, vrs.as_ptr(), vrs.len(), vals.as_ptr(), n),
-                    "fmi3SetInt32",
-                );
-            }
-            Kind3::Boolean => {
-                let vals = u.bytes(n)?.to_vec();
-                check3(
-                    (api.set_boolean)(c, vrs.as_ptr(), vrs.len(), vals.as_ptr(), n),
+                    (a.set_boolean)(c, p, nvr, bytes.as_ptr(), bytes.len()),
                     "fmi3SetBoolean",
-                );
+                )
             }
-            Kind3::String => {
-                let files_list = test_files();
-                let mut ptrs = Vec::with_capacity(n);
-                for _ in 0..n {
-                    let s = if files {
-                        files_list[u.choose_index(files_list.len())?].clone()
-                    } else {
-                        string(u)?
-                    };
-                    ptrs.push(s.as_ptr());
-                    self.strings.push(s);
-                }
-                check3(
-                    (api.set_string)(c, vrs.as_ptr(), vrs.len(), ptrs.as_ptr(), n),
-                    "fmi3SetString",
-                );
-            }
+            Values::String(v) => check3(
+                (a.set_string)(c, p, nvr, v.as_ptr(), v.len()),
+                "fmi3SetString",
+            ),
         }
-        Ok(())
     }
 
-    unsafe fn op_step(&mut self, u: &mut Unstructured) -> AResult<()> {
-        let c = self.instance(u)?;
-        let mut t = 0.0;
-        {
-            let time = [::fmi3::TIME_VR];
-            let _ = (self.api.get_float64)(c, time.as_ptr(), 1, &mut t, 1);
-        }
-        let t = if u.int_in_range(0..=7u8)? == 0 {
-            real(u)?
-        } else {
-            t
-        };
-        // step sizes as the FMI 2.0 driver's: a fuzzed one rarely (it may be refused or slow)
-        let h = match u.int_in_range(0..=15u8)? {
-            0 => real(u)?,
-            1 => 1e-3,
-            2 => 0.0,
-            _ => 1e-4,
-        };
+    unsafe fn time(&self, c: Handle) -> Option<f64> {
+        let mut t = f64::NAN;
+        let time = [::fmi3::TIME_VR];
+        let s = (self.api.get_float64)(c, time.as_ptr(), 1, &mut t, 1);
+        check3(s, "fmi3GetFloat64 (time)").then_some(t)
+    }
+
+    unsafe fn do_step(&self, c: Handle, t: f64, h: f64, flag: i32) -> bool {
         let (mut a, mut b, mut e, mut last) = (true, true, true, f64::NAN);
-        let s = check3(
-            (self.api.do_step)(c, t, h, u.arbitrary()?, &mut a, &mut b, &mut e, &mut last),
+        let ok = check3(
+            (self.api.do_step)(c, t, h, flag != 0, &mut a, &mut b, &mut e, &mut last),
             "fmi3DoStep",
         );
-        if s == OK {
+        if ok {
             assert!(
                 !a && !b && !e,
                 "fmi3DoStep asked for events, termination or an early return"
@@ -850,222 +503,92 @@ impl<'a> Driver3<'a> {
                 t + h
             );
         }
+        ok
+    }
+
+    unsafe fn get_state(&self, c: Handle, st: &mut Handle) -> bool {
+        check3((self.api.get_state)(c, st), "fmi3GetFMUState")
+    }
+
+    unsafe fn set_state(&self, c: Handle, st: Handle) -> bool {
+        check3((self.api.set_state)(c, st), "fmi3SetFMUState")
+    }
+
+    unsafe fn free_state(&self, c: Handle, st: *mut Handle) -> bool {
+        check3((self.api.free_state)(c, st), "fmi3FreeFMUState")
+    }
+
+    unsafe fn state_size(&self, c: Handle, st: Handle, size: &mut usize) -> bool {
+        check3(
+            (self.api.state_size)(c, st, size),
+            "fmi3SerializedFMUStateSize",
+        )
+    }
+
+    unsafe fn serialize(&self, c: Handle, st: Handle, buf: &mut [u8]) -> bool {
+        check3(
+            (self.api.serialize)(c, st, buf.as_mut_ptr(), buf.len()),
+            "fmi3SerializeFMUState",
+        )
+    }
+
+    unsafe fn deserialize(&self, c: Handle, bytes: *const u8, len: usize, st: &mut Handle) -> bool {
+        check3(
+            (self.api.deserialize)(c, bytes, len, st),
+            "fmi3DeserializeFMUState",
+        )
+    }
+
+    unsafe fn extra(
+        &self,
+        u: &mut Unstructured,
+        which: u8,
+        c: Handle,
+        vrs: &mut dyn FnMut(&mut Unstructured, Kind) -> AResult<(Vec<u32>, usize)>,
+    ) -> AResult<()> {
+        if which % 2 == 0 {
+            // functions of modes and interfaces this FMU does not have
+            check3((self.api.enter_event_mode)(c), "fmi3EnterEventMode");
+            check3((self.api.set_time)(c, real(u)?), "fmi3SetTime");
+        } else {
+            // a type no variable has
+            let (v, n) = vrs(u, Kind::Real)?;
+            let mut out = vec![0u64; n];
+            check3(
+                (self.api.get_uint64)(c, ptr(&v), v.len(), out.as_mut_ptr(), n),
+                "fmi3GetUInt64",
+            );
+        }
         Ok(())
     }
 
-    pub fn finish(&mut self) {
-        for k in self.insts.drain(..) {
-            if Some(k.c) != self.base {
-                // SAFETY: a live instance of this driver.
-                unsafe { (self.api.free_instance)(k.c) };
-            }
-        }
-    }
-}
-
-impl Drop for Driver3<'_> {
-    fn drop(&mut self) {
-        self.finish();
-    }
-}
-
-/// Runs one fuzz input against the FMI 3.0 ABI: a valid start on most inputs, then the calls.
-/// With `base`, the valid start is [`Driver3::base_prologue`].
-pub fn fuzz_one3(
-    api: &Api3,
-    model: &Model3,
-    policy: &Policy,
-    foreign: *mut c_void,
-    base: bool,
-    data: &[u8],
-) {
-    let mut u = Unstructured::new(data);
-    let mut d = Driver3::new(api, model, policy, foreign);
-    if u.int_in_range(0..=7u8).unwrap_or(0) != 0 {
-        if base {
-            d.base_prologue();
-        } else {
-            d.prologue();
-        }
-    }
-    let _ = d.run(&mut u);
-    d.finish();
-}
-
-/// The canonical sequence on a fresh FMI 3.0 instance: defaults, `steps` steps of `h` from
-/// t = 0; every Float64 value afterwards, in the order of `names` (arrays element by element).
-pub fn canonical_run3(
-    api: &Api3,
-    model: &Model3,
-    names: &[&str],
-    steps: usize,
-    h: f64,
-) -> Vec<f64> {
-    unsafe {
-        let c = (api.instantiate)(
-            c"canonical".as_ptr(),
-            model.token.as_ptr(),
-            std::ptr::null(),
-            false,
-            false,
-            false,
-            false,
-            std::ptr::null(),
-            0,
-            std::ptr::null_mut(),
-            LOGGER,
-            NO_UPDATE,
-        );
-        assert!(!c.is_null(), "a valid fmi3InstantiateCoSimulation failed");
-        assert_eq!(
-            check3((api.enter_init)(c, false, 0.0, 0.0, false, 0.0), "enter"),
-            OK
-        );
-        assert_eq!(check3((api.exit_init)(c), "exit"), OK);
-        let (mut a, mut b, mut e, mut last) = (false, false, false, 0.0);
-        for k in 0..steps {
-            let s = (api.do_step)(c, k as f64 * h, h, true, &mut a, &mut b, &mut e, &mut last);
-            assert_eq!(check3(s, "doStep"), OK);
-        }
-        let vars: Vec<&Var3> = names
+    /// Every Float64 value but `time`, in the description's order, arrays element by element
+    /// (`q` as `q[1]` .. `q[6]`, the FMI 2.0 names).
+    unsafe fn outputs(&self, c: Handle, model: &Model) -> Vec<(String, f64)> {
+        let vars: Vec<&Var> = model
+            .vars
             .iter()
-            .map(|n| {
-                model
-                    .var(n)
-                    .unwrap_or_else(|| panic!("no FMI 3.0 variable {n}"))
-            })
+            .filter(|v| v.kind == Kind::Real && v.name != "time")
             .collect();
         let vrs: Vec<u32> = vars.iter().map(|v| v.vr).collect();
         let n: usize = vars.iter().map(|v| v.size).sum();
         let mut out = vec![0.0; n];
-        assert_eq!(
+        assert!(
             check3(
-                (api.get_float64)(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), n),
-                "get"
+                (self.api.get_float64)(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), n),
+                "fmi3GetFloat64"
             ),
-            OK
+            "fmi3GetFloat64 of every Float64"
         );
-        assert_eq!(check3((api.terminate)(c), "terminate"), OK);
-        (api.free_instance)(c);
-        out
-    }
-}
-
-/// The Float64 variables but `time`, in the description's order: their values, arrays
-/// flattened, are the FMI 2.0 description's Reals in its order (both follow the one variable
-/// table), so the canonical runs of the two ABIs compare one to one.
-pub fn float64_names(model3: &Model3) -> Vec<&str> {
-    model3
-        .vars
-        .iter()
-        .filter(|v| v.kind == Kind3::Float64 && v.name != "time")
-        .map(|v| v.name.as_str())
-        .collect()
-}
-
-/// One FMI 3.0 fuzz target (each `fuzz_targets/abi3_*.rs` is one of these): the library's two
-/// ABIs and how the inputs drive it.
-pub struct Target3 {
-    pub api: &'static Api,
-    pub api3: &'static Api3,
-    pub policy: Policy,
-    /// Inputs between two fresh-instance checks (every input with `DLPM_FUZZ_CHECK_ALL`, as when
-    /// replaying files).
-    pub check_every: usize,
-    /// Steps of `h_s` (s) of the canonical run.
-    pub steps: usize,
-    pub h_s: f64,
-    /// Keep an initialised FMI 2.0 instance for the whole process, so that what the instances of
-    /// the library share (the coupling tables) stays loaded between inputs.
-    pub keep_alive: bool,
-    /// The valid start of an input is [`Driver3::base_prologue`] (else [`Driver3::prologue`]).
-    pub base_prologue: bool,
-}
-
-struct Fixture3 {
-    model: Model3,
-    golden: Vec<f64>,
-    /// An FMI 2.0 component of the same library: a handle the FMI 3.0 ABI must refuse.
-    foreign: usize,
-}
-
-impl Target3 {
-    fn canonical(&self, model: &Model3) -> Vec<f64> {
-        canonical_run3(
-            self.api3,
-            model,
-            &float64_names(model),
-            self.steps,
-            self.h_s,
-        )
-    }
-
-    /// The model, its canonical run before any input (checked equal, bit for bit, to the FMI
-    /// 2.0 ABI's) and the foreign handle; once per process (a fuzz target is one process).
-    fn fixture(&self) -> &'static Fixture3 {
-        static F: std::sync::OnceLock<Fixture3> = std::sync::OnceLock::new();
-        F.get_or_init(|| {
-            let model2 = crate::Model::of(self.api);
-            if self.keep_alive {
-                crate::keep_alive(self.api, &model2);
-            }
-            let model = Model3::of(self.api3);
-            let golden = self.canonical(&model);
-            let golden2 = crate::canonical_run(self.api, &model2, &[], self.steps, self.h_s);
-            assert_eq!(golden.len(), golden2.len());
-            for (k, (a, b)) in golden.iter().zip(&golden2).enumerate() {
-                assert_eq!(
-                    a.to_bits(),
-                    b.to_bits(),
-                    "FMI 3.0 and FMI 2.0 differ at Real {k}: {a} vs {b}"
-                );
-            }
-            let cb = Box::leak(Box::new(crate::callbacks()));
-            // SAFETY: a valid FMI 2.0 instantiation; the component lives for the process.
-            let foreign = unsafe {
-                (self.api.instantiate)(
-                    c"foreign".as_ptr(),
-                    fmi2::types::fmi2Type::CO_SIMULATION,
-                    model2.guid.as_ptr(),
-                    std::ptr::null(),
-                    cb,
-                    0,
-                    0,
-                )
-            } as usize;
-            Fixture3 {
-                model,
-                golden,
-                foreign,
-            }
-        })
-    }
-
-    /// One fuzz input, then (every `check_every` inputs) the canonical run on a fresh instance,
-    /// which must equal the one before any input bit for bit.
-    pub fn fuzz(&self, data: &[u8]) {
-        let f = self.fixture();
-        fuzz_one3(
-            self.api3,
-            &f.model,
-            &self.policy,
-            f.foreign as *mut c_void,
-            self.base_prologue,
-            data,
-        );
-        static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-        let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        if !n.is_multiple_of(self.check_every) && std::env::var_os("DLPM_FUZZ_CHECK_ALL").is_none()
-        {
-            return;
-        }
-        let now = self.canonical(&f.model);
-        for (k, (a, b)) in f.golden.iter().zip(&now).enumerate() {
-            assert_eq!(
-                a.to_bits(),
-                b.to_bits(),
-                "a fresh FMI 3.0 instance after the fuzzed calls differs at Float64 value {k}: {b}, was {a}"
-            );
-        }
+        let names = vars.iter().flat_map(|v| {
+            (0..v.size).map(move |k| {
+                if v.size == 1 {
+                    v.name.clone()
+                } else {
+                    format!("{}[{}]", v.name, k + 1)
+                }
+            })
+        });
+        names.zip(out).collect()
     }
 }

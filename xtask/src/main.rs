@@ -885,6 +885,9 @@ fn fuzz(args: &[String]) -> Result<(), String> {
             }
         }
         let seeds = fuzz_dir.join("seeds").join(t);
+        // The committed corpus (minimised long runs, docs/fuzzing.md): read only, after the
+        // writable corpus, which is the only directory libFuzzer writes new inputs to.
+        let committed = fuzz_dir.join("corpus").join(t);
         let (ok, log) = fuzz_cmd(&mut |c| {
             // Long call sequences from the start: the default length control takes minutes
             // to let inputs grow past a few bytes (a prologue and one call).
@@ -892,8 +895,10 @@ fn fuzz(args: &[String]) -> Result<(), String> {
                 .arg("-len_control=0")
                 .arg("-max_len=1024")
                 .arg(&corpus);
-            if seeds.is_dir() {
-                c.arg(&seeds);
+            for d in [&seeds, &committed] {
+                if d.is_dir() {
+                    c.arg(d);
+                }
             }
         })?;
         let log_path = logs.join(format!("{t}.log"));
