@@ -18,6 +18,81 @@ use std::ffi::{c_char, c_void, CStr, CString};
 /// An instance (FMI 2.0 component) or FMU-state handle: both versions use `void*`.
 pub type Handle = *mut c_void;
 
+/// Function shapes both versions share (both pass instances and FMU states as `void*`),
+/// of the status type `S`.
+pub type Call<S> = unsafe extern "C" fn(Handle) -> S;
+/// Get FMU state, free FMU state: (instance, in/out state).
+pub type StateOut<S> = unsafe extern "C" fn(Handle, *mut Handle) -> S;
+/// Set FMU state.
+pub type StateIn<S> = unsafe extern "C" fn(Handle, Handle) -> S;
+/// Serialized FMU state size.
+pub type StateSize<S> = unsafe extern "C" fn(Handle, Handle, *mut usize) -> S;
+/// Serialize FMU state into bytes of type `B`.
+pub type Serialize<S, B> = unsafe extern "C" fn(Handle, Handle, *mut B, usize) -> S;
+/// Deserialize FMU state from bytes of type `B`.
+pub type Deserialize<S, B> = unsafe extern "C" fn(Handle, *const B, usize, *mut Handle) -> S;
+
+/// The FMU-state functions, which both versions have with the same arguments (status `S`,
+/// serialised bytes `B`), and their names (for messages). Built by [`state_fns!`].
+pub struct StateFns<S: 'static, B: 'static> {
+    pub get: StateOut<S>,
+    pub set: StateIn<S>,
+    pub free: StateOut<S>,
+    pub size: StateSize<S>,
+    pub serialize: Serialize<S, B>,
+    pub deserialize: Deserialize<S, B>,
+    pub names: [&'static str; 6],
+}
+
+/// The calls of an instance's life that both versions have with the same arguments (status
+/// `S`): exit initialisation, terminate, reset, free, and their names. Built by [`call_fns!`].
+pub struct CallFns<S: 'static> {
+    pub exit_init: Call<S>,
+    pub terminate: Call<S>,
+    pub reset: Call<S>,
+    pub free_instance: unsafe extern "C" fn(Handle),
+    pub names: [&'static str; 3],
+}
+
+/// The [`CallFns`] of the FMU crate `$m`: its exit initialisation, terminate, reset and free
+/// functions, in that order.
+#[macro_export]
+macro_rules! call_fns {
+    ($m:ident, $exit:ident, $term:ident, $reset:ident, $free:ident) => {
+        $crate::engine::CallFns {
+            exit_init: $m::$exit,
+            terminate: $m::$term,
+            reset: $m::$reset,
+            free_instance: $m::$free,
+            names: [stringify!($exit), stringify!($term), stringify!($reset)],
+        }
+    };
+}
+
+/// The [`StateFns`] of the FMU crate `$m`: its get, set, free, size, serialize and deserialize
+/// functions, in that order.
+#[macro_export]
+macro_rules! state_fns {
+    ($m:ident, $get:ident, $set:ident, $free:ident, $size:ident, $ser:ident, $de:ident) => {
+        $crate::engine::StateFns {
+            get: $m::$get,
+            set: $m::$set,
+            free: $m::$free,
+            size: $m::$size,
+            serialize: $m::$ser,
+            deserialize: $m::$de,
+            names: [
+                stringify!($get),
+                stringify!($set),
+                stringify!($free),
+                stringify!($size),
+                stringify!($ser),
+                stringify!($de),
+            ],
+        }
+    };
+}
+
 /// The base type of a variable, as both versions' descriptions of our models have them
 /// (FMI 2.0 Real, Integer/Enumeration, Boolean, String; FMI 3.0 Float64, Int32, Boolean, String).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -157,6 +232,55 @@ pub fn test_files() -> &'static [CString] {
     })
 }
 
+/// Whether a status, read back as the C `int` it is, is OK (0), after checking that it is one
+/// of the version's `n` statuses (`ty`), naming the function `what` otherwise.
+pub fn status_ok(raw: i32, n: i32, ty: &str, what: &str) -> bool {
+    assert!((0..n).contains(&raw), "{what} returned {ty} {raw}");
+    raw == 0
+}
+
+/// [`status_ok`] of a version's status type (a `repr(C)` enum, i.e. a C `int`).
+pub fn status<S: Copy>(s: S, n: i32, ty: &str, what: &str) -> bool {
+    assert_eq!(std::mem::size_of::<S>(), 4, "a status is a C int");
+    // SAFETY: S is a repr(C) enum of the size of an int; read it as the integer the C caller
+    // sees (so that an out-of-range value is caught, not undefined behaviour).
+    status_ok(
+        unsafe { std::mem::transmute_copy::<S, i32>(&s) },
+        n,
+        ty,
+        what,
+    )
+}
+
+/// The engine's access to a version's value references: `(references, number of values)`
+/// of a kind, as [`Driver`] chooses them.
+pub type VrsFn<'a> = dyn FnMut(&mut Unstructured, Kind) -> AResult<(Vec<u32>, usize)> + 'a;
+
+/// A logger callback's checks: a status of the version's `n`, non-NULL strings, each read
+/// (so that a dangling one would show under the fuzzer).
+///
+/// # Safety
+/// Each non-NULL pointer must be a NUL-terminated string.
+pub unsafe fn check_log(status: i32, n: i32, strings: &[*const c_char]) {
+    assert!(
+        (0..n).contains(&status),
+        "logger called with status {status}"
+    );
+    for p in strings {
+        assert!(!p.is_null(), "logger called with a NULL string");
+        std::hint::black_box(CStr::from_ptr(*p).to_bytes().len());
+    }
+}
+
+/// The model description a library serves (`fmi2_layer_model_description`,
+/// `fmi3_layer_model_description`: a NUL-terminated string alive for the process).
+pub fn served_xml(f: extern "C" fn() -> *const c_char) -> String {
+    // SAFETY: see above.
+    unsafe { CStr::from_ptr(f()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
 /// The strings a get call returned OK with: each must be non-NULL and readable.
 ///
 /// # Safety
@@ -202,6 +326,7 @@ pub enum Values {
 /// # Safety
 /// The handles passed may be anything (NULL, freed, of another instance, not a handle); every
 /// other pointer is valid for the length passed with it.
+#[allow(clippy::missing_safety_doc)] // the Safety section above is every method's
 pub trait Abi: Sync {
     /// "fmi2" or "fmi3", for messages.
     const VERSION: &'static str;
@@ -233,10 +358,6 @@ pub trait Abi: Sync {
     /// FMI 3.0 fmi3EnterInitializationMode).
     unsafe fn setup_fuzzed(&self, u: &mut Unstructured, c: Handle) -> AResult<()>;
     unsafe fn enter_init(&self, c: Handle) -> bool;
-    unsafe fn exit_init(&self, c: Handle) -> bool;
-    unsafe fn terminate(&self, c: Handle) -> bool;
-    unsafe fn reset(&self, c: Handle) -> bool;
-    unsafe fn free_instance(&self, c: Handle);
     unsafe fn set_debug_logging(&self, c: Handle, on: i32, names: &[*const c_char]) -> bool;
 
     /// A get call of `kind`; `n` values (the number of references in FMI 2.0).
@@ -247,12 +368,60 @@ pub trait Abi: Sync {
     /// A step, with the version's checks of what an OK step returns.
     unsafe fn do_step(&self, c: Handle, t: f64, h: f64, flag: i32) -> bool;
 
-    unsafe fn get_state(&self, c: Handle, st: &mut Handle) -> bool;
-    unsafe fn set_state(&self, c: Handle, st: Handle) -> bool;
-    unsafe fn free_state(&self, c: Handle, st: *mut Handle) -> bool;
-    unsafe fn state_size(&self, c: Handle, st: Handle, size: &mut usize) -> bool;
-    unsafe fn serialize(&self, c: Handle, st: Handle, buf: &mut [u8]) -> bool;
-    unsafe fn deserialize(&self, c: Handle, bytes: *const u8, len: usize, st: &mut Handle) -> bool;
+    /// The version's status type, its number of values and its name.
+    type Status: Copy + 'static;
+    const STATUSES: (i32, &'static str);
+    /// The type of a serialised state's bytes.
+    type Byte: 'static;
+    fn states(&self) -> &StateFns<Self::Status, Self::Byte>;
+    fn calls(&self) -> &CallFns<Self::Status>;
+
+    unsafe fn exit_init(&self, c: Handle) -> bool {
+        let f = self.calls();
+        self.ok((f.exit_init)(c), f.names[0])
+    }
+    unsafe fn terminate(&self, c: Handle) -> bool {
+        let f = self.calls();
+        self.ok((f.terminate)(c), f.names[1])
+    }
+    unsafe fn reset(&self, c: Handle) -> bool {
+        let f = self.calls();
+        self.ok((f.reset)(c), f.names[2])
+    }
+    unsafe fn free_instance(&self, c: Handle) {
+        (self.calls().free_instance)(c)
+    }
+
+    /// Whether `s` (of function `what`) is OK, after checking it is one of the version's.
+    fn ok(&self, s: Self::Status, what: &str) -> bool {
+        status(s, Self::STATUSES.0, Self::STATUSES.1, what)
+    }
+    unsafe fn get_state(&self, c: Handle, st: &mut Handle) -> bool {
+        let f = self.states();
+        self.ok((f.get)(c, st), f.names[0])
+    }
+    unsafe fn set_state(&self, c: Handle, st: Handle) -> bool {
+        let f = self.states();
+        self.ok((f.set)(c, st), f.names[1])
+    }
+    unsafe fn free_state(&self, c: Handle, st: *mut Handle) -> bool {
+        let f = self.states();
+        self.ok((f.free)(c, st), f.names[2])
+    }
+    unsafe fn state_size(&self, c: Handle, st: Handle, size: &mut usize) -> bool {
+        let f = self.states();
+        self.ok((f.size)(c, st, size), f.names[3])
+    }
+    unsafe fn serialize(&self, c: Handle, st: Handle, buf: &mut [u8]) -> bool {
+        let f = self.states();
+        let p = buf.as_mut_ptr() as *mut Self::Byte;
+        self.ok((f.serialize)(c, st, p, buf.len()), f.names[4])
+    }
+    unsafe fn deserialize(&self, c: Handle, bytes: *const u8, len: usize, st: &mut Handle) -> bool {
+        let f = self.states();
+        let p = bytes as *const Self::Byte;
+        self.ok((f.deserialize)(c, p, len, st), f.names[5])
+    }
 
     /// One of the version's own calls (`which` in 0..4: FMI 2.0 cancelStep, the status
     /// functions, the derivatives; FMI 3.0 event mode and setTime, a type no variable has).
@@ -261,13 +430,16 @@ pub trait Abi: Sync {
         u: &mut Unstructured,
         which: u8,
         c: Handle,
-        vrs: &mut dyn FnMut(&mut Unstructured, Kind) -> AResult<(Vec<u32>, usize)>,
+        vrs: &mut VrsFn,
     ) -> AResult<()>;
 
     /// The canonical run's outputs after its steps: (name, value) of every real the
     /// comparison covers, in the order the two versions share.
     unsafe fn outputs(&self, c: Handle, model: &Model) -> Vec<(String, f64)>;
 }
+
+/// The canonical run's outputs: (name, value) of each real it compares.
+pub type Outputs = [(String, f64)];
 
 /// An instance of this input with its FMU states.
 struct Comp {
@@ -332,7 +504,12 @@ pub struct Driver<'a, A: Abi> {
     blobs: Vec<Vec<u8>>,
     /// Keeps the strings passed to the FMU alive until the end of the input.
     strings: Vec<CString>,
+    /// Instantiate calls of this input (see [`MAX_INSTANTIATIONS`]).
+    instantiations: u8,
 }
+
+/// Fuzzed instantiate calls per input, besides the prologue's.
+pub const MAX_INSTANTIATIONS: u8 = 2;
 
 impl<'a, A: Abi> Driver<'a, A> {
     pub fn new(abi: &'a A, model: &'a Model, policy: &'a Policy) -> Self {
@@ -344,6 +521,7 @@ impl<'a, A: Abi> Driver<'a, A> {
             freed: vec![],
             blobs: vec![],
             strings: vec![],
+            instantiations: 0,
         }
     }
 
@@ -381,6 +559,9 @@ impl<'a, A: Abi> Driver<'a, A> {
             // Freed by an input (then this is a no-op) or not restorable: start again.
             unsafe { abi.free_instance(c) };
             *g = None;
+        }
+        if tracing() {
+            eprintln!("{} base instance (re)built", A::VERSION);
         }
         let c = unsafe { abi.instantiate(c"fuzz", self.model) };
         if c.is_null() {
@@ -568,9 +749,13 @@ impl<'a, A: Abi> Driver<'a, A> {
     }
 
     unsafe fn op_instantiate(&mut self, u: &mut Unstructured) -> AResult<()> {
-        if self.comps.len() >= 3 {
+        // At most 3 live instances, and 2 instantiations per input besides the prologue's:
+        // every instantiation writes and hashes the model description (the GUID), a large
+        // part of the plant's time, and a third one in the same input runs the same code.
+        if self.comps.len() >= 3 || self.instantiations >= MAX_INSTANTIATIONS {
             return Ok(());
         }
+        self.instantiations += 1;
         let name: CString = match u.int_in_range(0..=3u8)? {
             0 => CString::default(),
             1 => string(u)?,
@@ -933,7 +1118,7 @@ pub struct Target<A: Abi + 'static> {
     /// The valid start of an input is [`Driver::base_prologue`] (else [`Driver::prologue`]).
     pub base_prologue: bool,
     /// The model's own check of the canonical run's outputs (its physics).
-    pub physics: Option<fn(&[(String, f64)])>,
+    pub physics: Option<fn(&Outputs)>,
 }
 
 struct Fixture {

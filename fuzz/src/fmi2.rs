@@ -3,13 +3,23 @@
 //! map onto them (`fmi2Status` checked as the C `int` it is, setupExperiment, the status and
 //! derivative functions, lastSuccessfulTime as the FMU's time).
 
+use crate::engine::{check_log, real, served_xml, status, string, VrsFn};
 use crate::engine::{
     check_strings, ptr, AResult, Abi, Handle, InstantiateArgs, Kind, Model, Values, Var,
 };
-use crate::engine::{real, string};
+use crate::engine::{Call, CallFns, StateFns};
 use fmi2::types::*;
 use libfuzzer_sys::arbitrary::Unstructured;
 use std::ffi::{c_char, c_void, CStr, CString};
+
+/// fmi2Get<Type>: (component, value references, their number, values).
+pub type Get<T> =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut T) -> fmi2Status;
+/// fmi2Set<Type>.
+pub type Set<T> =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const T) -> fmi2Status;
+/// fmi2Get<Type>Status.
+pub type GetStatus<T> = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut T) -> fmi2Status;
 
 /// The exported functions of one FMU library.
 #[allow(clippy::type_complexity)]
@@ -24,7 +34,6 @@ pub struct Api {
         fmi2Boolean,
         fmi2Boolean,
     ) -> fmi2Component,
-    pub free_instance: unsafe extern "C" fn(fmi2Component),
     pub set_debug_logging:
         unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status,
     pub setup_experiment: unsafe extern "C" fn(
@@ -35,70 +44,17 @@ pub struct Api {
         fmi2Boolean,
         fmi2Real,
     ) -> fmi2Status,
-    pub enter_init: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    pub exit_init: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    pub terminate: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    pub reset: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    pub get_real: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *mut fmi2Real,
-    ) -> fmi2Status,
-    pub get_integer: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *mut fmi2Integer,
-    ) -> fmi2Status,
-    pub get_boolean: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *mut fmi2Boolean,
-    ) -> fmi2Status,
-    pub get_string: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *mut fmi2String,
-    ) -> fmi2Status,
-    pub set_real: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *const fmi2Real,
-    ) -> fmi2Status,
-    pub set_integer: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *const fmi2Integer,
-    ) -> fmi2Status,
-    pub set_boolean: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *const fmi2Boolean,
-    ) -> fmi2Status,
-    pub set_string: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *const fmi2String,
-    ) -> fmi2Status,
-    pub get_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
-    pub set_state: unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status,
-    pub free_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
-    pub state_size: unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status,
-    pub serialize:
-        unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status,
-    pub deserialize: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2Byte,
-        usize,
-        *mut fmi2FMUstate,
-    ) -> fmi2Status,
+    pub enter_init: Call<fmi2Status>,
+    pub get_real: Get<fmi2Real>,
+    pub get_integer: Get<fmi2Integer>,
+    pub get_boolean: Get<fmi2Boolean>,
+    pub get_string: Get<fmi2String>,
+    pub set_real: Set<fmi2Real>,
+    pub set_integer: Set<fmi2Integer>,
+    pub set_boolean: Set<fmi2Boolean>,
+    pub set_string: Set<fmi2String>,
+    pub calls: CallFns<fmi2Status>,
+    pub states: StateFns<fmi2Status, fmi2Byte>,
     pub directional_derivative: unsafe extern "C" fn(
         fmi2Component,
         *const fmi2ValueReference,
@@ -123,17 +79,12 @@ pub struct Api {
         *mut fmi2Real,
     ) -> fmi2Status,
     pub do_step: unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status,
-    pub cancel_step: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    pub get_status:
-        unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Status) -> fmi2Status,
-    pub get_real_status:
-        unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Real) -> fmi2Status,
-    pub get_integer_status:
-        unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Integer) -> fmi2Status,
-    pub get_boolean_status:
-        unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Boolean) -> fmi2Status,
-    pub get_string_status:
-        unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2String) -> fmi2Status,
+    pub cancel_step: Call<fmi2Status>,
+    pub get_status: GetStatus<fmi2Status>,
+    pub get_real_status: GetStatus<fmi2Real>,
+    pub get_integer_status: GetStatus<fmi2Integer>,
+    pub get_boolean_status: GetStatus<fmi2Boolean>,
+    pub get_string_status: GetStatus<fmi2String>,
 }
 
 /// The [`Api`] of the FMU crate `$m` (linked as an rlib).
@@ -143,13 +94,9 @@ macro_rules! api {
         $crate::fmi2::Api {
             model_description: $m::fmi2_layer_model_description,
             instantiate: $m::fmi2Instantiate,
-            free_instance: $m::fmi2FreeInstance,
             set_debug_logging: $m::fmi2SetDebugLogging,
             setup_experiment: $m::fmi2SetupExperiment,
             enter_init: $m::fmi2EnterInitializationMode,
-            exit_init: $m::fmi2ExitInitializationMode,
-            terminate: $m::fmi2Terminate,
-            reset: $m::fmi2Reset,
             get_real: $m::fmi2GetReal,
             get_integer: $m::fmi2GetInteger,
             get_boolean: $m::fmi2GetBoolean,
@@ -158,12 +105,22 @@ macro_rules! api {
             set_integer: $m::fmi2SetInteger,
             set_boolean: $m::fmi2SetBoolean,
             set_string: $m::fmi2SetString,
-            get_state: $m::fmi2GetFMUstate,
-            set_state: $m::fmi2SetFMUstate,
-            free_state: $m::fmi2FreeFMUstate,
-            state_size: $m::fmi2SerializedFMUstateSize,
-            serialize: $m::fmi2SerializeFMUstate,
-            deserialize: $m::fmi2DeSerializeFMUstate,
+            calls: $crate::call_fns!(
+                $m,
+                fmi2ExitInitializationMode,
+                fmi2Terminate,
+                fmi2Reset,
+                fmi2FreeInstance
+            ),
+            states: $crate::state_fns!(
+                $m,
+                fmi2GetFMUstate,
+                fmi2SetFMUstate,
+                fmi2FreeFMUstate,
+                fmi2SerializedFMUstateSize,
+                fmi2SerializeFMUstate,
+                fmi2DeSerializeFMUstate
+            ),
             directional_derivative: $m::fmi2GetDirectionalDerivative,
             set_input_derivatives: $m::fmi2SetRealInputDerivatives,
             get_output_derivatives: $m::fmi2GetRealOutputDerivatives,
@@ -179,8 +136,7 @@ macro_rules! api {
 }
 
 /// Logger as a master has it. C's logger is variadic; the layer passes no variadic arguments
-/// and on x86-64 System V such a call passes the fixed ones exactly like a plain call. Reads
-/// every string, so a dangling one would show under the fuzzer.
+/// and on x86-64 System V such a call passes the fixed ones exactly like a plain call.
 unsafe extern "C" fn logger(
     _env: *mut c_void,
     name: fmi2String,
@@ -188,12 +144,7 @@ unsafe extern "C" fn logger(
     category: fmi2String,
     fmt: fmi2String,
 ) {
-    let s = status as i32;
-    assert!((0..=5).contains(&s), "logger called with status {s}");
-    for p in [name, category, fmt] {
-        assert!(!p.is_null(), "logger called with a NULL string");
-        std::hint::black_box(CStr::from_ptr(p).to_bytes().len());
-    }
+    check_log(status as i32, 6, &[name, category, fmt]);
 }
 
 extern "C" {
@@ -231,25 +182,18 @@ pub struct CallbacksCell(pub fmi2CallbackFunctions);
 unsafe impl Sync for CallbacksCell {}
 unsafe impl Send for CallbacksCell {}
 
-/// The status as returned, checked to be one of the six of the standard; whether it is OK.
+/// The status as returned, checked to be one of the 6 of the standard; whether it is OK.
 pub fn check(s: fmi2Status, what: &str) -> bool {
-    // SAFETY: fmi2Status is repr(C) (an int); read it as the integer the C caller sees.
-    let raw: i32 = unsafe { std::mem::transmute::<fmi2Status, i32>(s) };
-    assert!((0..=5).contains(&raw), "{what} returned fmi2Status {raw}");
-    raw == 0
+    status(s, 6, "fmi2Status", what)
 }
 
-impl Api {
-    /// The model description that the library itself serves (`fmi2_layer_model_description`).
-    pub fn model(&self) -> Model {
-        // SAFETY: the layer returns a NUL-terminated string alive for the process.
-        let xml = unsafe { CStr::from_ptr((self.model_description)()) }
-            .to_string_lossy()
-            .into_owned();
+/// What the engine needs of an FMI 2.0 model description.
+fn parse(xml: &str) -> Model {
+    {
         let attr = crate::engine::attr;
-        let guid = attr(&xml, "guid").unwrap_or_default();
+        let guid = attr(xml, "guid").unwrap_or_default();
         let mut vars = vec![];
-        let mut rest = xml.as_str();
+        let mut rest = xml;
         while let Some(p) = rest.find("<ScalarVariable ") {
             rest = &rest[p..];
             let end = rest.find('>').unwrap_or(rest.len());
@@ -285,6 +229,13 @@ impl Api {
             token: CString::new(guid).unwrap_or_default(),
             vars,
         }
+    }
+}
+
+impl Api {
+    /// The model description the library serves (`fmi2_layer_model_description`).
+    pub fn model(&self) -> Model {
+        parse(&served_xml(self.model_description))
     }
 
     /// A valid instantiation (NULL if the library refuses it).
@@ -339,6 +290,17 @@ fn alien() -> Handle {
 impl Abi for Fmi2 {
     const VERSION: &'static str = "fmi2";
     const N_VALUES: bool = false;
+    type Status = fmi2Status;
+    const STATUSES: (i32, &'static str) = (6, "fmi2Status");
+    type Byte = fmi2Byte;
+
+    fn calls(&self) -> &CallFns<fmi2Status> {
+        &self.0.calls
+    }
+
+    fn states(&self) -> &StateFns<fmi2Status, fmi2Byte> {
+        &self.0.states
+    }
 
     fn model(&self) -> Model {
         self.0.model()
@@ -406,7 +368,7 @@ impl Abi for Fmi2 {
             "fmi2SetupExperiment",
         );
         let e = check((a.enter_init)(c), "fmi2EnterInitializationMode");
-        let x = check((a.exit_init)(c), "fmi2ExitInitializationMode");
+        let x = self.exit_init(c);
         s && e && x
     }
 
@@ -425,22 +387,6 @@ impl Abi for Fmi2 {
 
     unsafe fn enter_init(&self, c: Handle) -> bool {
         check((self.0.enter_init)(c), "fmi2EnterInitializationMode")
-    }
-
-    unsafe fn exit_init(&self, c: Handle) -> bool {
-        check((self.0.exit_init)(c), "fmi2ExitInitializationMode")
-    }
-
-    unsafe fn terminate(&self, c: Handle) -> bool {
-        check((self.0.terminate)(c), "fmi2Terminate")
-    }
-
-    unsafe fn reset(&self, c: Handle) -> bool {
-        check((self.0.reset)(c), "fmi2Reset")
-    }
-
-    unsafe fn free_instance(&self, c: Handle) {
-        (self.0.free_instance)(c)
     }
 
     unsafe fn set_debug_logging(&self, c: Handle, on: i32, names: &[*const c_char]) -> bool {
@@ -497,45 +443,12 @@ impl Abi for Fmi2 {
         check((self.0.do_step)(c, t, h, flag), "fmi2DoStep")
     }
 
-    unsafe fn get_state(&self, c: Handle, st: &mut Handle) -> bool {
-        check((self.0.get_state)(c, st), "fmi2GetFMUstate")
-    }
-
-    unsafe fn set_state(&self, c: Handle, st: Handle) -> bool {
-        check((self.0.set_state)(c, st), "fmi2SetFMUstate")
-    }
-
-    unsafe fn free_state(&self, c: Handle, st: *mut Handle) -> bool {
-        check((self.0.free_state)(c, st), "fmi2FreeFMUstate")
-    }
-
-    unsafe fn state_size(&self, c: Handle, st: Handle, size: &mut usize) -> bool {
-        check(
-            (self.0.state_size)(c, st, size),
-            "fmi2SerializedFMUstateSize",
-        )
-    }
-
-    unsafe fn serialize(&self, c: Handle, st: Handle, buf: &mut [u8]) -> bool {
-        check(
-            (self.0.serialize)(c, st, buf.as_mut_ptr() as *mut fmi2Byte, buf.len()),
-            "fmi2SerializeFMUstate",
-        )
-    }
-
-    unsafe fn deserialize(&self, c: Handle, bytes: *const u8, len: usize, st: &mut Handle) -> bool {
-        check(
-            (self.0.deserialize)(c, bytes as *const fmi2Byte, len, st),
-            "fmi2DeSerializeFMUstate",
-        )
-    }
-
     unsafe fn extra(
         &self,
         u: &mut Unstructured,
         which: u8,
         c: Handle,
-        vrs: &mut dyn FnMut(&mut Unstructured, Kind) -> AResult<(Vec<u32>, usize)>,
+        vrs: &mut VrsFn,
     ) -> AResult<()> {
         let a = self.0;
         match which {

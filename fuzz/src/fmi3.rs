@@ -7,13 +7,31 @@
 //! Its canonical run must equal the FMI 2.0 ABI's bit for bit.
 
 use crate::engine::{
-    canonical_run, check_strings, ptr, real, AResult, Abi, Handle, InstantiateArgs, Kind, Model,
-    Values, Var,
+    canonical_run, check_log, check_strings, ptr, real, served_xml, status, AResult, Abi, Handle,
+    InstantiateArgs, Kind, Model, Values, Var, VrsFn,
 };
+use crate::engine::{Call, CallFns, StateFns};
 use crate::fmi2::{Api, Fmi2};
 use ::fmi3::types::*;
 use libfuzzer_sys::arbitrary::Unstructured;
 use std::ffi::{c_char, CStr};
+
+/// fmi3Get<Type>: (instance, value references, their number, values, nValues).
+pub type Get<T> = unsafe extern "C" fn(
+    fmi3Instance,
+    *const fmi3ValueReference,
+    usize,
+    *mut T,
+    usize,
+) -> fmi3Status;
+/// fmi3Set<Type>.
+pub type Set<T> = unsafe extern "C" fn(
+    fmi3Instance,
+    *const fmi3ValueReference,
+    usize,
+    *const T,
+    usize,
+) -> fmi3Status;
 
 /// The exported FMI 3.0 functions of one FMU library that the driver calls.
 #[allow(clippy::type_complexity)]
@@ -33,7 +51,6 @@ pub struct Api3 {
         fmi3LogMessageCallback,
         fmi3IntermediateUpdateCallback,
     ) -> fmi3Instance,
-    pub free_instance: unsafe extern "C" fn(fmi3Instance),
     pub set_debug_logging:
         unsafe extern "C" fn(fmi3Instance, fmi3Boolean, usize, *const fmi3String) -> fmi3Status,
     pub enter_init: unsafe extern "C" fn(
@@ -44,82 +61,19 @@ pub struct Api3 {
         fmi3Boolean,
         fmi3Float64,
     ) -> fmi3Status,
-    pub exit_init: unsafe extern "C" fn(fmi3Instance) -> fmi3Status,
-    pub enter_event_mode: unsafe extern "C" fn(fmi3Instance) -> fmi3Status,
-    pub terminate: unsafe extern "C" fn(fmi3Instance) -> fmi3Status,
-    pub reset: unsafe extern "C" fn(fmi3Instance) -> fmi3Status,
-    pub get_float64: unsafe extern "C" fn(
-        fmi3Instance,
-        *const fmi3ValueReference,
-        usize,
-        *mut fmi3Float64,
-        usize,
-    ) -> fmi3Status,
-    pub get_int32: unsafe extern "C" fn(
-        fmi3Instance,
-        *const fmi3ValueReference,
-        usize,
-        *mut fmi3Int32,
-        usize,
-    ) -> fmi3Status,
-    pub get_boolean: unsafe extern "C" fn(
-        fmi3Instance,
-        *const fmi3ValueReference,
-        usize,
-        *mut fmi3Boolean,
-        usize,
-    ) -> fmi3Status,
-    pub get_string: unsafe extern "C" fn(
-        fmi3Instance,
-        *const fmi3ValueReference,
-        usize,
-        *mut fmi3String,
-        usize,
-    ) -> fmi3Status,
-    pub get_uint64: unsafe extern "C" fn(
-        fmi3Instance,
-        *const fmi3ValueReference,
-        usize,
-        *mut fmi3UInt64,
-        usize,
-    ) -> fmi3Status,
-    pub set_float64: unsafe extern "C" fn(
-        fmi3Instance,
-        *const fmi3ValueReference,
-        usize,
-        *const fmi3Float64,
-        usize,
-    ) -> fmi3Status,
-    pub set_int32: unsafe extern "C" fn(
-        fmi3Instance,
-        *const fmi3ValueReference,
-        usize,
-        *const fmi3Int32,
-        usize,
-    ) -> fmi3Status,
+    pub enter_event_mode: Call<fmi3Status>,
+    pub get_float64: Get<fmi3Float64>,
+    pub get_int32: Get<fmi3Int32>,
+    pub get_boolean: Get<fmi3Boolean>,
+    pub get_string: Get<fmi3String>,
+    pub get_uint64: Get<fmi3UInt64>,
+    pub set_float64: Set<fmi3Float64>,
+    pub set_int32: Set<fmi3Int32>,
     /// Declared with bytes for the values: the fuzzer passes any byte, as a C master could.
-    pub set_boolean: unsafe extern "C" fn(
-        fmi3Instance,
-        *const fmi3ValueReference,
-        usize,
-        *const u8,
-        usize,
-    ) -> fmi3Status,
-    pub set_string: unsafe extern "C" fn(
-        fmi3Instance,
-        *const fmi3ValueReference,
-        usize,
-        *const fmi3String,
-        usize,
-    ) -> fmi3Status,
-    pub get_state: unsafe extern "C" fn(fmi3Instance, *mut fmi3FMUState) -> fmi3Status,
-    pub set_state: unsafe extern "C" fn(fmi3Instance, fmi3FMUState) -> fmi3Status,
-    pub free_state: unsafe extern "C" fn(fmi3Instance, *mut fmi3FMUState) -> fmi3Status,
-    pub state_size: unsafe extern "C" fn(fmi3Instance, fmi3FMUState, *mut usize) -> fmi3Status,
-    pub serialize:
-        unsafe extern "C" fn(fmi3Instance, fmi3FMUState, *mut fmi3Byte, usize) -> fmi3Status,
-    pub deserialize:
-        unsafe extern "C" fn(fmi3Instance, *const fmi3Byte, usize, *mut fmi3FMUState) -> fmi3Status,
+    pub set_boolean: Set<u8>,
+    pub set_string: Set<fmi3String>,
+    pub calls: CallFns<fmi3Status>,
+    pub states: StateFns<fmi3Status, fmi3Byte>,
     pub do_step: unsafe extern "C" fn(
         fmi3Instance,
         fmi3Float64,
@@ -140,13 +94,9 @@ macro_rules! api3 {
         $crate::fmi3::Api3 {
             model_description: $m::fmi3_layer_model_description,
             instantiate: $m::fmi3InstantiateCoSimulation,
-            free_instance: $m::fmi3FreeInstance,
             set_debug_logging: $m::fmi3SetDebugLogging,
             enter_init: $m::fmi3EnterInitializationMode,
-            exit_init: $m::fmi3ExitInitializationMode,
             enter_event_mode: $m::fmi3EnterEventMode,
-            terminate: $m::fmi3Terminate,
-            reset: $m::fmi3Reset,
             get_float64: $m::fmi3GetFloat64,
             get_int32: $m::fmi3GetInt32,
             get_boolean: $m::fmi3GetBoolean,
@@ -174,12 +124,22 @@ macro_rules! api3 {
                 >($m::fmi3SetBoolean)
             },
             set_string: $m::fmi3SetString,
-            get_state: $m::fmi3GetFMUState,
-            set_state: $m::fmi3SetFMUState,
-            free_state: $m::fmi3FreeFMUState,
-            state_size: $m::fmi3SerializedFMUStateSize,
-            serialize: $m::fmi3SerializeFMUState,
-            deserialize: $m::fmi3DeserializeFMUState,
+            calls: $crate::call_fns!(
+                $m,
+                fmi3ExitInitializationMode,
+                fmi3Terminate,
+                fmi3Reset,
+                fmi3FreeInstance
+            ),
+            states: $crate::state_fns!(
+                $m,
+                fmi3GetFMUState,
+                fmi3SetFMUState,
+                fmi3FreeFMUState,
+                fmi3SerializedFMUStateSize,
+                fmi3SerializeFMUState,
+                fmi3DeserializeFMUState
+            ),
             do_step: $m::fmi3DoStep,
             set_time: $m::fmi3SetTime,
         }
@@ -191,41 +151,29 @@ pub type Inst = fmi3Instance;
 #[doc(hidden)]
 pub type Status = fmi3Status;
 
-/// Reads every string the layer logs, so that a dangling one would show under the fuzzer.
+/// The logger: checks the status and reads every string.
 unsafe extern "C" fn logger(
     _env: fmi3InstanceEnvironment,
     status: fmi3Status,
     category: fmi3String,
     message: fmi3String,
 ) {
-    let s = status as i32;
-    assert!((0..=4).contains(&s), "logger called with status {s}");
-    for p in [category, message] {
-        assert!(!p.is_null(), "logger called with a NULL string");
-        std::hint::black_box(CStr::from_ptr(p).to_bytes().len());
-    }
+    check_log(status as i32, 5, &[category, message]);
 }
 
 pub const LOGGER: fmi3LogMessageCallback = fmi3LogMessageCallback(Some(logger));
 const NO_UPDATE: fmi3IntermediateUpdateCallback = fmi3IntermediateUpdateCallback(None);
 
-/// The status as returned, checked to be one of the five of the standard; whether it is OK.
+/// The status as returned, checked to be one of the 5 of the standard; whether it is OK.
 pub fn check3(s: fmi3Status, what: &str) -> bool {
-    // SAFETY: fmi3Status is repr(C) (an int); read it as the integer the C caller sees.
-    let raw: i32 = unsafe { std::mem::transmute::<fmi3Status, i32>(s) };
-    assert!((0..=4).contains(&raw), "{what} returned fmi3Status {raw}");
-    raw == 0
+    status(s, 5, "fmi3Status", what)
 }
 
-impl Api3 {
-    /// The model description that the library itself serves (`fmi3_layer_model_description`).
-    pub fn model(&self) -> Model {
-        // SAFETY: the layer returns a NUL-terminated string alive for the process.
-        let xml = unsafe { CStr::from_ptr((self.model_description)()) }
-            .to_string_lossy()
-            .into_owned();
+/// What the engine needs of an FMI 3.0 model description (array variables with their size).
+fn parse(xml: &str) -> Model {
+    {
         let attr = crate::engine::attr;
-        let token = attr(&xml, "instantiationToken").unwrap_or_default();
+        let token = attr(xml, "instantiationToken").unwrap_or_default();
         let body = xml
             .split("<ModelVariables>")
             .nth(1)
@@ -271,6 +219,13 @@ impl Api3 {
     }
 }
 
+impl Api3 {
+    /// The model description the library serves (`fmi3_layer_model_description`).
+    pub fn model(&self) -> Model {
+        parse(&served_xml(self.model_description))
+    }
+}
+
 /// The FMI 3.0 ABI of one library, with its FMI 2.0 ABI (the alien handles, the instance kept
 /// alive, the canonical run to compare with).
 pub struct Fmi3 {
@@ -307,6 +262,17 @@ impl Fmi3 {
 impl Abi for Fmi3 {
     const VERSION: &'static str = "fmi3";
     const N_VALUES: bool = true;
+    type Status = fmi3Status;
+    const STATUSES: (i32, &'static str) = (5, "fmi3Status");
+    type Byte = fmi3Byte;
+
+    fn calls(&self) -> &CallFns<fmi3Status> {
+        &self.api.calls
+    }
+
+    fn states(&self) -> &StateFns<fmi3Status, fmi3Byte> {
+        &self.api.states
+    }
 
     fn model(&self) -> Model {
         self.api.model()
@@ -367,7 +333,7 @@ impl Abi for Fmi3 {
             (self.api.enter_init)(c, false, 0.0, 0.0, false, 0.0),
             "fmi3EnterInitializationMode",
         );
-        let x = check3((self.api.exit_init)(c), "fmi3ExitInitializationMode");
+        let x = self.exit_init(c);
         e && x
     }
 
@@ -389,22 +355,6 @@ impl Abi for Fmi3 {
             (self.api.enter_init)(c, false, 0.0, 0.0, false, 0.0),
             "fmi3EnterInitializationMode",
         )
-    }
-
-    unsafe fn exit_init(&self, c: Handle) -> bool {
-        check3((self.api.exit_init)(c), "fmi3ExitInitializationMode")
-    }
-
-    unsafe fn terminate(&self, c: Handle) -> bool {
-        check3((self.api.terminate)(c), "fmi3Terminate")
-    }
-
-    unsafe fn reset(&self, c: Handle) -> bool {
-        check3((self.api.reset)(c), "fmi3Reset")
-    }
-
-    unsafe fn free_instance(&self, c: Handle) {
-        (self.api.free_instance)(c)
     }
 
     unsafe fn set_debug_logging(&self, c: Handle, on: i32, names: &[*const c_char]) -> bool {
@@ -506,47 +456,14 @@ impl Abi for Fmi3 {
         ok
     }
 
-    unsafe fn get_state(&self, c: Handle, st: &mut Handle) -> bool {
-        check3((self.api.get_state)(c, st), "fmi3GetFMUState")
-    }
-
-    unsafe fn set_state(&self, c: Handle, st: Handle) -> bool {
-        check3((self.api.set_state)(c, st), "fmi3SetFMUState")
-    }
-
-    unsafe fn free_state(&self, c: Handle, st: *mut Handle) -> bool {
-        check3((self.api.free_state)(c, st), "fmi3FreeFMUState")
-    }
-
-    unsafe fn state_size(&self, c: Handle, st: Handle, size: &mut usize) -> bool {
-        check3(
-            (self.api.state_size)(c, st, size),
-            "fmi3SerializedFMUStateSize",
-        )
-    }
-
-    unsafe fn serialize(&self, c: Handle, st: Handle, buf: &mut [u8]) -> bool {
-        check3(
-            (self.api.serialize)(c, st, buf.as_mut_ptr(), buf.len()),
-            "fmi3SerializeFMUState",
-        )
-    }
-
-    unsafe fn deserialize(&self, c: Handle, bytes: *const u8, len: usize, st: &mut Handle) -> bool {
-        check3(
-            (self.api.deserialize)(c, bytes, len, st),
-            "fmi3DeserializeFMUState",
-        )
-    }
-
     unsafe fn extra(
         &self,
         u: &mut Unstructured,
         which: u8,
         c: Handle,
-        vrs: &mut dyn FnMut(&mut Unstructured, Kind) -> AResult<(Vec<u32>, usize)>,
+        vrs: &mut VrsFn,
     ) -> AResult<()> {
-        if which % 2 == 0 {
+        if which.is_multiple_of(2) {
             // functions of modes and interfaces this FMU does not have
             check3((self.api.enter_event_mode)(c), "fmi3EnterEventMode");
             check3((self.api.set_time)(c, real(u)?), "fmi3SetTime");
