@@ -2,7 +2,7 @@
 //! library: the policies (what is kept away from the fuzzer because it is slow, not wrong) and
 //! the models' own checks of the canonical run.
 
-use crate::engine::{output, Policy, StepCap};
+use crate::engine::{output, Abi, Outputs, Policy, StepCap, Target};
 
 /// Dahlquist: nothing to keep away.
 pub const DAHLQUIST_POLICY: Policy = Policy {
@@ -68,4 +68,52 @@ pub fn plant_free_fall(out: &[(String, f64)], nominal_z_m: f64) {
         (dz - expect).abs() <= 0.01 * expect.abs(),
         "z after one step of free fall moved {dz} m, expected {expect} m"
     );
+}
+
+/// The Dahlquist targets: a fresh instance every input (cheap), checked after every input
+/// against the canonical run of three steps of 0.1 s and the exact solution.
+pub const fn dahlquist<A: Abi + 'static>(abi: &'static A) -> Target<A> {
+    Target {
+        abi,
+        policy: DAHLQUIST_POLICY,
+        check_every: 1,
+        steps: 3,
+        h_s: 0.1,
+        keep_alive: false,
+        base_prologue: false,
+        physics: Some(dahlquist_exact),
+    }
+}
+
+/// The plant targets: the base instance and an instance kept alive (the tables stay loaded),
+/// the fresh-instance check every 64th input (the canonical run: defaults — nominal
+/// levitation, realism off —, zero currents, one step; then the free fall, `physics`, which
+/// needs the FMU crate's nominal z).
+pub const fn plant<A: Abi + 'static>(abi: &'static A, physics: fn(&Outputs)) -> Target<A> {
+    Target {
+        abi,
+        policy: PLANT_POLICY,
+        check_every: 64,
+        steps: 1,
+        h_s: PLANT_H_S,
+        keep_alive: true,
+        base_prologue: true,
+        physics: Some(physics),
+    }
+}
+
+/// The controller targets: the base instance and an instance kept alive, the fresh-instance
+/// check (defaults, two samples of 0.1 ms) every 16th input, the step cap of
+/// [`controller_policy`].
+pub const fn controller<A: Abi + 'static>(abi: &'static A, max_samples: f64) -> Target<A> {
+    Target {
+        abi,
+        policy: controller_policy(max_samples),
+        check_every: 16,
+        steps: 2,
+        h_s: 1e-4,
+        keep_alive: true,
+        base_prologue: true,
+        physics: None,
+    }
 }
