@@ -390,7 +390,32 @@ pub fn pretty(xml: &str) -> String {
 
 /// GUID: SHA-256 of the description written with a placeholder GUID, as 8-4-4-4-12 hex.
 pub fn guid<S: Slave>(table: &Table) -> String {
-    hash_id(&to_xml(&description_with_guid::<S>(table, "{}"), table))
+    once_per_model::<S>(2, || {
+        hash_id(&to_xml(&description_with_guid::<S>(table, "{}"), table))
+    })
+}
+
+/// `compute`'s identifier of model `S` for FMI version `version`, computed once per process.
+/// The description is a function of the model type alone (its table is what `S::declare`
+/// declares), and writing and hashing it took about a quarter of an instantiation of the plant.
+pub fn once_per_model<S: 'static>(version: u8, compute: impl FnOnce() -> String) -> String {
+    use std::collections::HashMap;
+    use std::sync::Mutex;
+    type Ids = Mutex<Option<HashMap<(std::any::TypeId, u8), String>>>;
+    static IDS: Ids = Mutex::new(None);
+    let key = (std::any::TypeId::of::<S>(), version);
+    let known = IDS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(id) = known.as_ref().and_then(|m| m.get(&key)) {
+        return id.clone();
+    }
+    // computed without the lock held; two first calls at once compute the same value
+    drop(known);
+    let id = compute();
+    IDS.lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .get_or_insert_with(HashMap::new)
+        .insert(key, id.clone());
+    id
 }
 
 /// The first 128 bits of the SHA-256 of `text` as `{8-4-4-4-12}` hex: the FMI 2.0 GUID and the

@@ -347,7 +347,9 @@ fn to_xml(d: &md::Fmi3ModelDescription) -> String {
 /// Instantiation token: the hash of the description written with a placeholder token, in the
 /// form of the FMI 2.0 GUID ([`hash_id`]).
 pub fn instantiation_token<S: Slave>(table: &Table) -> String {
-    hash_id(&to_xml(&description_with_token::<S>(table, "{}")))
+    fmi2::description::once_per_model::<S>(3, || {
+        hash_id(&to_xml(&description_with_token::<S>(table, "{}")))
+    })
 }
 
 /// The FMI 3.0 model description of a model, as written into its FMU.
