@@ -64,7 +64,7 @@ static LIVE: Registry = Registry::new();
 /// # Safety
 /// `c` is checked against the live set before it is dereferenced.
 pub unsafe fn instance<'a, A: Abi, S: Slave>(c: *mut c_void) -> Option<&'a mut Inst<A, S>> {
-    LIVE.get::<Inst<A, S>, Inst<A, S>>(c)
+    LIVE.get::<Inst<A, S>>(c)
 }
 
 /// Run `f` on the instance behind `c` if it exists and `func` is allowed in its state. A

@@ -697,10 +697,10 @@ impl<S: Slave, M: Mode> Instance<S, M> {
     }
 }
 
-/// The addresses of the live instances one ABI handed out, with their model type: only
-/// bookkeeping of which pointers are ours (instances share no model data). Each ABI keeps its
-/// own, so that an FMI 2.0 component passed to an FMI 3.0 function (or one of another model)
-/// is refused, never dereferenced.
+/// The addresses of the live instances a library handed out, each with its type (model and
+/// FMI version, `core::Inst`): only bookkeeping of which pointers are ours (instances share no
+/// model data). A handle is dereferenced only as the type it was registered with, so an FMI 2.0
+/// component passed to an FMI 3.0 function (or one of another model) is refused.
 pub struct Registry(std::sync::Mutex<Option<std::collections::HashMap<usize, std::any::TypeId>>>);
 
 impl Registry {
@@ -708,10 +708,11 @@ impl Registry {
         Registry(std::sync::Mutex::new(None))
     }
 
-    pub fn register<S: 'static>(&self, p: usize) {
+    /// Record `p` as a live `I`.
+    pub fn register<I: 'static>(&self, p: usize) {
         let mut g = self.0.lock().unwrap_or_else(|e| e.into_inner());
         g.get_or_insert_with(Default::default)
-            .insert(p, std::any::TypeId::of::<S>());
+            .insert(p, std::any::TypeId::of::<I>());
     }
 
     pub fn unregister(&self, p: usize) -> bool {
@@ -719,20 +720,19 @@ impl Registry {
         g.as_mut().is_some_and(|m| m.remove(&p).is_some())
     }
 
-    pub fn is_live<S: 'static>(&self, p: usize) -> bool {
+    pub fn is_live<I: 'static>(&self, p: usize) -> bool {
         let g = self.0.lock().unwrap_or_else(|e| e.into_inner());
         g.as_ref()
             .and_then(|m| m.get(&p))
-            .is_some_and(|t| *t == std::any::TypeId::of::<S>())
+            .is_some_and(|t| *t == std::any::TypeId::of::<I>())
     }
 
-    /// The instance behind `c`, if `c` is a live instance of model `S` from this registry.
+    /// The `I` behind `c`, if `c` was registered as a live `I`.
     ///
     /// # Safety
-    /// `c` is checked against the live set before it is dereferenced; `I` is the type the
-    /// ABI registered its instances as.
-    pub unsafe fn get<'a, S: 'static, I>(&self, c: *mut std::ffi::c_void) -> Option<&'a mut I> {
-        if c.is_null() || !self.is_live::<S>(c as usize) {
+    /// `c` is checked against the live set before it is dereferenced.
+    pub unsafe fn get<'a, I: 'static>(&self, c: *mut std::ffi::c_void) -> Option<&'a mut I> {
+        if c.is_null() || !self.is_live::<I>(c as usize) {
             None
         } else {
             Some(&mut *(c as *mut I))

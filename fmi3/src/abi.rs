@@ -103,10 +103,6 @@ unsafe fn call<S: Slave>(
     core::call::<Fmi3, S>(c, func, f).into()
 }
 
-fn fail<S: Slave>(inst: &Inst<S>, func: Func, m: impl AsRef<str>) -> fmi2Status {
-    inst.fail(func, m)
-}
-
 /// A function this FMU does not provide: allowed by the state machine where the standard
 /// allows it, then refused saying which capability of the description is off.
 unsafe fn not_provided<S: Slave>(c: fmi3Instance, func: Func, why: &str) -> fmi3Status {
@@ -390,11 +386,10 @@ unsafe fn no_such_type<S: Slave>(
         match core::arrays::<Fmi3>(nvr, n_values, vr.is_null() || values_null) {
             Ok(true) => return fmi2Status::fmi2OK,
             Ok(false) => {}
-            Err(e) => return fail(inst, func, e),
+            Err(e) => return inst.fail(func, e),
         }
         if nvr == 0 {
-            return fail(
-                inst,
+            return inst.fail(
                 func,
                 format!("nValues = {n_values}, but no value references"),
             );
@@ -410,16 +405,13 @@ unsafe fn no_such_type<S: Slave>(
                     inst.table.array_of(r as usize).map_or(v.name.as_str(), |a| a.name.as_str())
                 ),
                 None => {
-                    return fail(
-                        inst,
-                        func,
+                    return inst.fail(func,
                         format!("unknown value reference {r} (at position 0); this FMU has no {tname} variables"),
                     )
                 }
             }
         };
-        fail(
-            inst,
+        inst.fail(
             func,
             format!(
                 "value reference {r} is {what}, not {tname} (this FMU has no {tname} variables)"
@@ -566,9 +558,7 @@ pub unsafe fn do_step<S: Slave>(
             || early_return.is_null()
             || last_successful_time.is_null()
         {
-            return fail(
-                inst,
-                func,
+            return inst.fail(func,
                 "eventHandlingNeeded, terminateSimulation, earlyReturn or lastSuccessfulTime is NULL",
             );
         }
