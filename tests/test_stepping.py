@@ -9,12 +9,13 @@ so that every grid meets each change of the inputs. At the grids' common times:
   about 0.4 nm), and the quantised offset reading is equal, with the realism on;
 - every output agrees to the plant's own discretisation, with the realism off (ideal
   amplifiers, so only the coupling's midpoint pose depends on the step, O(h²) in the current
-  jumps: measured at h = 1e-3 s ≤ 3.7e-11 m on the readings and 1.8e-10 rad on ψ over these
-  30 ms of the reference inputs). The bound is 1e-10 m, a quarter of the difference another
-  deviate would make, and for the angles that over the lever arm of the plate's mirrors and
-  beams (0.15 m): 6.7e-10 rad, the rotation that moves a reading by 1e-10 m. With the realism's 5 kHz amplifiers the motion itself depends on the
-  step (the wrench of a step is its average current's, held: O(h²·Δi), 30 nm after these 3 ms
-  jumps of several amperes at h = 3e-4 s), which is the model's time discretisation, not noise.
+  jumps: measured at h = 1e-3 s ≤ 3.9e-11 m on the readings, positions and gap and
+  1.8e-10 rad on ψ over these 30 ms of the reference inputs; the test prints them). The bound
+  is 1e-10 m, a quarter of the difference another deviate would make, and for the angles that
+  over the lever arm of the plate's mirrors and beams (0.15 m): 6.7e-10 rad, the rotation that
+  moves a reading by 1e-10 m. With the realism's 5 kHz amplifiers the motion itself depends on
+  the step (the wrench of a step is its average current's, held: O(h²·Δi), 30 nm after these
+  3 ms jumps of several amperes at h = 3e-4 s), which is the model's time discretisation, not noise.
 A state saved mid-run and restored, then stepped on another grid, gives the same again.
 """
 import numpy as np
@@ -93,6 +94,8 @@ OFFSET = slice(34, 40)
 # rotation that moves a point 0.15 m away (the mirrors, the beams) by as much
 LEVER_M = 0.15
 BOUND = np.array([1e-10 / LEVER_M if n in ("q[4]", "q[5]", "q[6]") else 1e-10 for n in OUTPUTS])
+ANGLES = [OUTPUTS.index(n) for n in ("q[4]", "q[5]", "q[6]")]
+OTHERS = [k for k in range(len(OUTPUTS)) if k not in ANGLES]
 
 
 def _worst(a, b, part=slice(None), scale=1.0):
@@ -126,6 +129,8 @@ def test_every_output_at_an_instant_agrees_to_the_plants_discretisation(dist_dir
     for kind in ("3e-4", "1e-3", "random"):
         other = Run(dist_dir, inputs, False).step_through(_grid(kind))
         worst = _worst(ref.out, other.out, scale=BOUND)
+        print(f"grid {kind}: outputs in m {_worst(ref.out, other.out, OTHERS):.2e}, "
+              f"angles {_worst(ref.out, other.out, ANGLES):.2e} rad")
         assert worst <= 1.0, f"grid {kind}: outputs differ by {worst:.3f}x the bound at common times"
 
 
