@@ -28,6 +28,7 @@
 //! and the magnets' remanence and placement scatter (drawn from `seed`).
 
 use crate::em::actuation::{load_tables, Actuation};
+use crate::em::amplifiers::{Amplifiers, MultiplexerState};
 use crate::em::coupling::{CouplingTables, MagnetErrors, TableSpec, N_WRENCH};
 use crate::em::force::{DirectModel, Quadrature};
 use crate::geometry::Geometry;
@@ -36,6 +37,7 @@ use crate::mechanics::propagation::{PlateState, Propagator};
 use crate::metrology::estimation::MetrologyOffset;
 use crate::metrology::offset_sensor::OffsetSensor;
 use crate::metrology::sensors::{Readings, SensorLayout, Sensors};
+use crate::metrology::suspension::FrameSuspension;
 use crate::rng::CounterNormal;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -75,6 +77,14 @@ pub struct Realism {
     pub corner_mass_position_g_m: Option<[f64; 3]>,
     /// Bandwidth of the amplifiers' current loop (first order), Hz; 0 = ideal amplifiers.
     pub amplifier_bandwidth_hz: f64,
+    /// How long an amplifier drives no coil when the controller's selection switches it to
+    /// another (break before make, `em::amplifiers`), s; 0 = an instantaneous switch. Typical
+    /// 0.5 ms.
+    pub multiplexer_dead_time_s: f64,
+    /// The metrology frame's sway on its air mounts about `metrology_offset`
+    /// (`metrology::suspension`); still in the typical realism (`FrameSuspension::typical()`:
+    /// 1 µm and 2 µrad at 1.5–2.5 Hz, is reachable by the config file).
+    pub frame_suspension: FrameSuspension,
 }
 
 impl Realism {
@@ -100,6 +110,8 @@ impl Realism {
             corner_mass_kg: 0.0,
             corner_mass_position_g_m: None,
             amplifier_bandwidth_hz: 0.0,
+            multiplexer_dead_time_s: 0.0,
+            frame_suspension: FrameSuspension::still(),
         }
     }
 
@@ -117,6 +129,10 @@ impl Realism {
             corner_mass_kg: 0.020,
             corner_mass_position_g_m: None,
             amplifier_bandwidth_hz: 5000.0,
+            multiplexer_dead_time_s: 0.5e-3,
+            // measured, not typical: it moves the offset below the band of e_ℓ2 and, through
+            // the controller's 10 s filter of the offset reading, its tracking (§3.7)
+            frame_suspension: FrameSuspension::still(),
         }
     }
 
@@ -132,7 +148,9 @@ impl Realism {
     ///   that reaches a factor ≤ 0 is refused by the plant's validation);
     /// - corner mass × k (same position);
     /// - amplifiers: the current loop's time constant 1/(2π f_a) × k, i.e. bandwidth f_a / k
-    ///   (ideal amplifiers, f_a = 0, stay ideal; k = 0 makes them ideal).
+    ///   (ideal amplifiers, f_a = 0, stay ideal; k = 0 makes them ideal); the multiplexers'
+    ///   dead time × k;
+    /// - the metrology frame's sway: its amplitudes × k (same frequencies).
     pub fn scaled(&self, k: f64) -> Result<Self, String> {
         if !(k.is_finite() && k >= 0.0) {
             return Err(format!(
@@ -157,6 +175,8 @@ impl Realism {
             } else {
                 self.amplifier_bandwidth_hz / k
             },
+            multiplexer_dead_time_s: self.multiplexer_dead_time_s * k,
+            frame_suspension: self.frame_suspension.scaled(k),
         })
     }
 
@@ -179,6 +199,8 @@ impl Realism {
         nonneg("placement_scatter_m", self.placement_scatter_m)?;
         nonneg("corner_mass_kg", self.corner_mass_kg)?;
         nonneg("amplifier_bandwidth_hz", self.amplifier_bandwidth_hz)?;
+        nonneg("multiplexer_dead_time_s", self.multiplexer_dead_time_s)?;
+        self.frame_suspension.validate()?;
         if !(self.magnet_shear_factor > 0.0 && self.magnet_shear_factor <= 1.0) {
             return Err(format!(
                 "realism.magnet_shear_factor: expected a value in (0, 1], got {}",
@@ -288,6 +310,9 @@ pub struct PlantState {
     pub plate: PlateState,
     /// Currents the coils carry (amplifier outputs), A.
     pub coil_currents_a: Vec<f64>,
+    /// The multiplexers' last selection and pending switches.
+    #[serde(default)]
+    pub multiplexer: MultiplexerState,
     /// Time of `plate`, s from the start of the simulation. The noise of every reading is a
     /// function of the sensor sample this time falls in (`rng::CounterNormal`), so the state
     /// needs no generator: restoring it restores the readings.
@@ -423,6 +448,7 @@ impl Plant {
         let state = PlantState {
             plate: PlateState::at_rest(q0, nf),
             coil_currents_a: vec![0.0; N_AMPLIFIERS],
+            multiplexer: MultiplexerState::default(),
             time_s: 0.0,
             warned_low_gap: false,
         };
@@ -515,30 +541,25 @@ impl Plant {
         let (qd0, half) = (self.state.plate.qd_r, 0.5 * h);
         let q_mid: [f64; 6] = std::array::from_fn(|k| q0[k] + qd0[k] * half);
 
-        // 1. amplifiers: exact first-order response to the held set-point; the mechanics get
-        // the step average.
-        let bw = self.config.realism.amplifier_bandwidth_hz;
-        // i(τ) = i_c + (i_0 − i_c)·e^{−ω τ}: weights of (i_0 − i_c) at the end of the step and
-        // in its average; ideal amplifiers (bandwidth 0 = infinite) follow at once.
-        let (decay, avg) = if bw > 0.0 {
-            let a = 2.0 * std::f64::consts::PI * bw * h;
-            // (1 − e^{−a})/a without cancellation for small a
-            let avg = if a < 1e-6 {
-                1.0 - 0.5 * a
-            } else {
-                -(-a).exp_m1() / a
-            };
-            ((-a).exp(), avg)
-        } else {
-            (0.0, 0.0)
+        // 1. amplifiers and multiplexers: exact response to the held set-points; the
+        // mechanics get the step average. Into a copy, committed with the rest.
+        let r = &self.config.realism;
+        let amplifiers = Amplifiers {
+            bandwidth_hz: r.amplifier_bandwidth_hz,
+            dead_time_s: r.multiplexer_dead_time_s,
         };
-        let mut i_avg = [0.0; N_AMPLIFIERS];
+        let mut mux = self.state.multiplexer.clone();
         let mut i_end = [0.0; N_AMPLIFIERS];
-        for k in 0..N_AMPLIFIERS {
-            let (i0, ic) = (self.state.coil_currents_a[k], inputs.currents_a[k]);
-            i_avg[k] = ic + (i0 - ic) * avg;
-            i_end[k] = ic + (i0 - ic) * decay;
-        }
+        i_end.copy_from_slice(&self.state.coil_currents_a);
+        let mut i_avg = [0.0; N_AMPLIFIERS];
+        amplifiers.step(
+            &mut mux,
+            &mut i_end,
+            inputs.currents_a,
+            inputs.sel,
+            (t0, h),
+            &mut i_avg,
+        );
 
         // 2. Γ at the step's midpoint pose, held over the step; below the tables' lowest gap
         // (within 0.15 mm of contact) the coupling is held at the tables' edge.
@@ -567,6 +588,7 @@ impl Plant {
         self.next = next;
         advanced?;
         self.state.coil_currents_a.copy_from_slice(&i_end);
+        self.state.multiplexer = mux;
         self.state.time_s = t0 + h;
         self.state.warned_low_gap |= clamped;
         self.out.wrench = wrench;
@@ -651,7 +673,11 @@ impl Plant {
     /// Outputs of plate state `s` at time `t` (readings with the noise of t's sensor sample,
     /// pose, gap). The readings are written only when every beam hits its mirror.
     fn observe_state(&mut self, s: &PlateState, gap_m: f64, t: f64) -> Result<(), String> {
-        let q_m = self.config.realism.metrology_offset.to_metrology(&s.q_r);
+        let r = &self.config.realism;
+        let offset = r
+            .frame_suspension
+            .offset_at(&r.metrology_offset, self.config.seed, t);
+        let q_m = offset.to_metrology(&s.q_r);
         self.sensors
             .read(&self.plate, &q_m, &s.q_f, t, &mut self.out.readings)
             .map_err(|e| format!("t = {t} s: {e}"))?;
@@ -659,11 +685,10 @@ impl Plant {
         self.out.q_metrology = q_m;
         self.out.q_f.copy_from_slice(&s.q_f);
         self.out.gap_m = gap_m;
-        self.out.offset_meas = self.config.offset_sensor.read(
-            &self.config.realism.metrology_offset,
-            &self.offset_noise,
-            self.sensors.sample_at(t),
-        );
+        self.out.offset_meas =
+            self.config
+                .offset_sensor
+                .read(&offset, &self.offset_noise, self.sensors.sample_at(t));
         Ok(())
     }
 }
@@ -880,6 +905,89 @@ pub(crate) mod tests {
         // the state is the last valid one: above the stator, finite
         assert!(p.outputs().gap_m > 0.0);
         assert!(p.state().time_s < at);
+    }
+
+    /// A switch of amplifier k's multiplexer: for the dead time the plate feels the currents
+    /// with i_k = 0, then coil k carries its set-point again (ideal amplifiers); a state taken
+    /// during the dead time replays it.
+    #[test]
+    fn a_switched_amplifier_drives_no_coil_for_the_dead_time() {
+        let mut p = nominal_plant(0.0);
+        p.config.realism.multiplexer_dead_time_s = 2.5e-4;
+        let sel = sel_of(&p);
+        let i = levitation_currents(&mut p, &sel);
+        let k = (0..N_AMPLIFIERS)
+            .max_by(|&a, &b| i[a].abs().total_cmp(&i[b].abs()))
+            .unwrap();
+        let inputs = PlantInputs {
+            currents_a: &i,
+            sel: &sel,
+        };
+        let start = p.state().clone();
+        // the same plant without coil k, for comparison
+        let mut i_off = i.clone();
+        i_off[k] = 0.0;
+        let mut without = Vec::new();
+        for _ in 0..2 {
+            p.step(
+                &PlantInputs {
+                    currents_a: &i_off,
+                    sel: &sel,
+                },
+                1e-4,
+            )
+            .unwrap();
+            without.push(p.outputs().wrench);
+        }
+        p.restore(&start).unwrap();
+        p.step(&inputs, 1e-4).unwrap();
+        let all_on = p.outputs().wrench;
+        p.restore(&start).unwrap();
+        // as if the last step had selected another copy for amplifier k
+        let mut s = start.clone();
+        s.multiplexer.sel = sel.clone();
+        s.multiplexer.sel[k] = sel[k] % 4 + 1;
+        p.restore(&s).unwrap();
+        p.step(&inputs, 1e-4).unwrap();
+        assert_eq!(p.outputs().wrench, without[0]);
+        let mid = p.state().clone();
+        p.step(&inputs, 1e-4).unwrap();
+        let w2 = p.outputs().wrench;
+        assert!(w2
+            .iter()
+            .zip(&without[1])
+            .all(|(a, b)| (a - b).abs() < 1e-9));
+        // half of the third step dead: F_z halfway between without and with coil k
+        p.step(&inputs, 1e-4).unwrap();
+        let half = p.outputs().wrench[2];
+        let expect = 0.5 * (without[0][2] + all_on[2]);
+        assert!((half - expect).abs() < 1e-3 * (all_on[2] - without[0][2]).abs());
+        p.restore(&mid).unwrap();
+        p.step(&inputs, 1e-4).unwrap();
+        assert_eq!(p.outputs().wrench, w2);
+    }
+
+    #[test]
+    fn the_metrology_frame_sways_in_the_readings_and_the_offset_reading() {
+        let mut p = nominal_plant(0.0);
+        p.config.offset_sensor = OffsetSensor::exact();
+        p.config.realism.frame_suspension = FrameSuspension::typical();
+        let sel = sel_of(&p);
+        let i = levitation_currents(&mut p, &sel);
+        let inputs = PlantInputs {
+            currents_a: &i,
+            sel: &sel,
+        };
+        for n in 1..=50 {
+            p.step(&inputs, 1e-4).unwrap();
+            let t = n as f64 * 1e-4;
+            let o = FrameSuspension::typical().offset_at(&MetrologyOffset::default(), 1, t);
+            let out = p.outputs();
+            assert!((out.offset_meas[0] - o.translation_m[0]).abs() < 1e-18);
+            assert!((out.offset_meas[5] - o.rotation_z_rad).abs() < 1e-18);
+            // the plate's pose in the metrology frame moves against the frame
+            assert!((out.q_metrology[2] - (out.q_r[2] - o.translation_m[2])).abs() < 1e-15);
+        }
     }
 
     #[test]

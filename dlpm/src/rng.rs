@@ -98,7 +98,7 @@ impl CounterNormal {
     }
 
     /// Uniform in [0, 1) with 53 bits: SplitMix64's output number m of this key.
-    fn uniform(&self, m: u64) -> f64 {
+    pub fn uniform(&self, m: u64) -> f64 {
         let bits = mix64(
             self.key
                 .wrapping_add(m.wrapping_add(1).wrapping_mul(GOLDEN_GAMMA)),
