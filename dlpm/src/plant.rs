@@ -2,12 +2,13 @@
 //! active coils, seen through the interferometers.
 //!
 //! State: rigid pose q_r and rate (4), the n_f modal coordinates q_f and rates of (3), the
-//! amplifier output currents, the noise generator. Per communication step [t, t + h] with the
-//! master's currents i and selection `sel` held (zero-order hold):
-//! 1. the amplifier current loop (§3.7: first order, bandwidth f_a; off = ideal) gives the
-//!    currents the coils carry; the mechanics see their step average, which makes the impulse
-//!    ∫W dt of the step exact (the position error is O(h²·Δi), below a nanometre per 0.3 A at
-//!    h = 1e-4 s and 5 kHz);
+//! amplifier output currents and the multiplexers' last selection, the time. Per communication
+//! step [t, t + h] with the master's currents i and selection `sel` held (zero-order hold):
+//! 1. the amplifiers and their multiplexers (`em::amplifiers`, §3.7: first-order current loop of
+//!    bandwidth f_a, off = ideal; a switched amplifier drives no coil for the dead time and its
+//!    new coil starts from zero) give the currents the coils carry; the mechanics see their
+//!    step average, which makes the impulse ∫W dt of the step exact (the position error is
+//!    O(h²·Δi), below a nanometre per 0.3 A at h = 1e-4 s and 5 kHz);
 //! 2. Γ(q_r) of the selected coils from the coupling tables (`actuation`), held over the step
 //!    and evaluated at its midpoint pose q_r + q̇_r h/2: W = M^r i (2) in stator axes about the
 //!    centre of mass, F_f = Φ_f^T M^M i (9). The force the coils exert over the step is Γ along
@@ -19,13 +20,15 @@
 //!    outside the stroke's x–y range, is an error stating the time and the pose; the state is
 //!    then left at the last valid step;
 //! 5. readings y (9) and zaux (25) at t + h in the metrology frame (with the §3.7 stator-to-
-//!    metrology offset), with seeded white noise; the eddy-current reading of that offset
-//!    (`offset_meas`, `metrology::offset_sensor`), from a noise stream of its own.
+//!    metrology offset, swaying with the frame when `frame_suspension` moves it), with seeded
+//!    white noise; the eddy-current reading of that offset (`offset_meas`,
+//!    `metrology::offset_sensor`), from a noise stream of its own.
 //!
 //! Realism (§3.7, [`Realism`]): all zero is the nominal model exactly, i.e. the controller's
 //! model. What it changes: the plate's modulus and an unmodelled corner mass (a different
-//! `PlateModel`: true frequencies and shapes), the metrology offset, the amplifier bandwidth,
-//! and the magnets' remanence and placement scatter (drawn from `seed`).
+//! `PlateModel`: true frequencies and shapes), the metrology offset and the frame's sway, the
+//! amplifiers' bandwidth, dead time and current noise, and the magnets' remanence and placement
+//! scatter (drawn from `seed`).
 
 use crate::em::actuation::{load_tables, Actuation};
 use crate::em::amplifiers::{Amplifiers, MultiplexerState};
@@ -81,6 +84,9 @@ pub struct Realism {
     /// another (break before make, `em::amplifiers`), s; 0 = an instantaneous switch. Typical
     /// 0.5 ms.
     pub multiplexer_dead_time_s: f64,
+    /// White noise on each amplifier's current, A RMS per 0.1 ms sample (`em::amplifiers`);
+    /// 0 = none.
+    pub amplifier_current_noise_a: f64,
     /// The metrology frame's sway on its air mounts about `metrology_offset`
     /// (`metrology::suspension`); still in the typical realism (`FrameSuspension::typical()`:
     /// 1 µm and 2 µrad at 1.5–2.5 Hz, is reachable by the config file).
@@ -111,6 +117,7 @@ impl Realism {
             corner_mass_position_g_m: None,
             amplifier_bandwidth_hz: 0.0,
             multiplexer_dead_time_s: 0.0,
+            amplifier_current_noise_a: 0.0,
             frame_suspension: FrameSuspension::still(),
         }
     }
@@ -130,6 +137,7 @@ impl Realism {
             corner_mass_position_g_m: None,
             amplifier_bandwidth_hz: 5000.0,
             multiplexer_dead_time_s: 0.5e-3,
+            amplifier_current_noise_a: 0.0,
             // measured, not typical: it moves the offset below the band of e_ℓ2 and, through
             // the controller's 10 s filter of the offset reading, its tracking (§3.7)
             frame_suspension: FrameSuspension::still(),
@@ -176,6 +184,7 @@ impl Realism {
                 self.amplifier_bandwidth_hz / k
             },
             multiplexer_dead_time_s: self.multiplexer_dead_time_s * k,
+            amplifier_current_noise_a: self.amplifier_current_noise_a,
             frame_suspension: self.frame_suspension.scaled(k),
         })
     }
@@ -200,6 +209,7 @@ impl Realism {
         nonneg("corner_mass_kg", self.corner_mass_kg)?;
         nonneg("amplifier_bandwidth_hz", self.amplifier_bandwidth_hz)?;
         nonneg("multiplexer_dead_time_s", self.multiplexer_dead_time_s)?;
+        nonneg("amplifier_current_noise_a", self.amplifier_current_noise_a)?;
         self.frame_suspension.validate()?;
         if !(self.magnet_shear_factor > 0.0 && self.magnet_shear_factor <= 1.0) {
             return Err(format!(
@@ -356,6 +366,9 @@ pub struct PlantOutputs {
 /// Stream of the offset reading's noise under the seed (ASCII "offset!!"): its own, so that
 /// the interferometers' noise is the same with and without it.
 const OFFSET_NOISE_STREAM: u64 = 0x6f66_6673_6574_2121;
+
+/// Stream of the amplifiers' current noise under the seed (ASCII "current!").
+const CURRENT_NOISE_STREAM: u64 = 0x6375_7272_656e_7421;
 
 /// The plant: models (fixed after construction) and state.
 pub struct Plant {
@@ -547,6 +560,8 @@ impl Plant {
         let amplifiers = Amplifiers {
             bandwidth_hz: r.amplifier_bandwidth_hz,
             dead_time_s: r.multiplexer_dead_time_s,
+            current_noise_a: r.amplifier_current_noise_a,
+            noise: CounterNormal::new(self.config.seed, CURRENT_NOISE_STREAM),
         };
         let mut mux = self.state.multiplexer.clone();
         let mut i_end = [0.0; N_AMPLIFIERS];

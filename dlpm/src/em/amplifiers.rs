@@ -12,10 +12,20 @@
 //!   its commutation assumes the coil carries what it asked for. t_m = 0 is an instantaneous
 //!   switch, after which the new coil's current still starts from zero.
 //!
+//! - **Current noise**: white, σ_i RMS per amplifier and 0.1 ms sample (the controller's), on
+//!   the set-point the loop follows: the noise of the current measurement and the DAC that a
+//!   current loop cannot tell from the set-point. Deviate 40·n + k of its own stream for
+//!   amplifier k in sample n, the sample of the step's start (`rng::sample_index`): a pure
+//!   function of time, held over a step.
+//!
 //! The mechanics see each coil's step average (which makes the impulse of the step exact), the
 //! next step starts from the current at its end.
 
+use crate::rng::{sample_index, CounterNormal};
 use serde::{Deserialize, Serialize};
+
+/// The sample period of the current noise, s: the controller's (docs/design.md §4.1).
+pub const NOISE_SAMPLE_S: f64 = 1e-4;
 
 /// The amplifiers' model errors, from the plant's realism.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -24,6 +34,9 @@ pub struct Amplifiers {
     pub bandwidth_hz: f64,
     /// t_m, s: how long an amplifier drives no coil when its selection changes.
     pub dead_time_s: f64,
+    /// σ_i, A RMS per sample (0: none), and the deviates it scales.
+    pub current_noise_a: f64,
+    pub noise: CounterNormal,
 }
 
 /// What the multiplexers remember between steps (part of the plant's FMU state).
@@ -67,8 +80,13 @@ impl Amplifiers {
         mux.sel.clear();
         mux.sel.extend_from_slice(sel);
         let whole = self.weights(h);
+        let first = sample_index(t0, NOISE_SAMPLE_S).wrapping_mul(n as u64);
         for k in 0..n {
-            let (i0, ic) = (currents_a[k], set_a[k]);
+            let mut ic = set_a[k];
+            if self.current_noise_a > 0.0 {
+                ic += self.current_noise_a * self.noise.normal(first.wrapping_add(k as u64));
+            }
+            let i0 = currents_a[k];
             // the part of the step before the switch makes the coil carries nothing
             let dead = (mux.connects_at_s[k] - t0).clamp(0.0, h);
             if dead == 0.0 {
@@ -126,6 +144,8 @@ mod tests {
         let amp = Amplifiers {
             bandwidth_hz: 0.0,
             dead_time_s: 2.5e-4,
+            current_noise_a: 0.0,
+            noise: CounterNormal::new(1, 2),
         };
         let h = 1e-4;
         let r = run(amp, &[1, 1, 2, 2, 2, 2], h);
@@ -139,11 +159,75 @@ mod tests {
         assert_eq!(r[5], (1.0, 1.0));
     }
 
+    /// σ_i per sample and amplifier, white, a function of the sample alone: two steps of half
+    /// a sample carry the same deviate, the next sample another.
+    #[test]
+    fn the_current_noise_is_white_per_sample_with_its_rms() {
+        let amp = Amplifiers {
+            bandwidth_hz: 0.0,
+            dead_time_s: 0.0,
+            current_noise_a: 2e-3,
+            noise: CounterNormal::new(1, 2),
+        };
+        let (n, h) = (2, NOISE_SAMPLE_S);
+        let mut mux = MultiplexerState::default();
+        let (mut i, mut avg) = (vec![0.0; n], vec![0.0; n]);
+        let mut e = Vec::new();
+        for s in 0..20_000 {
+            amp.step(
+                &mut mux,
+                &mut i,
+                &[1.0, -1.0],
+                &[1, 1],
+                (s as f64 * h, h),
+                &mut avg,
+            );
+            e.push([avg[0] - 1.0, avg[1] + 1.0]);
+        }
+        let rms = |j: usize| (e.iter().map(|v| v[j] * v[j]).sum::<f64>() / e.len() as f64).sqrt();
+        let lag1 = e.windows(2).map(|w| w[0][0] * w[1][0]).sum::<f64>() / e.len() as f64;
+        let cross = e.iter().map(|v| v[0] * v[1]).sum::<f64>() / e.len() as f64;
+        println!(
+            "rms {:.4e} {:.4e} A, lag-1 and cross correlation {:.3} {:.3}",
+            rms(0),
+            rms(1),
+            lag1 / 4e-6,
+            cross / 4e-6
+        );
+        for j in 0..n {
+            assert!((rms(j) / 2e-3 - 1.0).abs() < 0.03, "rms {}", rms(j));
+        }
+        assert!((lag1 / 4e-6).abs() < 0.03 && (cross / 4e-6).abs() < 0.03);
+        // half-sample steps within sample 7 carry its deviate twice
+        let t = 7.0 * h;
+        amp.step(
+            &mut mux,
+            &mut i,
+            &[1.0, -1.0],
+            &[1, 1],
+            (t, h / 2.0),
+            &mut avg,
+        );
+        let a = avg[0];
+        amp.step(
+            &mut mux,
+            &mut i,
+            &[1.0, -1.0],
+            &[1, 1],
+            (t + h / 2.0, h / 2.0),
+            &mut avg,
+        );
+        assert_eq!(avg[0], a);
+        assert_eq!(a - 1.0, e[7][0]);
+    }
+
     #[test]
     fn without_a_switch_the_current_loop_is_first_order_and_a_new_coil_starts_from_zero() {
         let amp = Amplifiers {
             bandwidth_hz: 5000.0,
             dead_time_s: 0.0,
+            current_noise_a: 0.0,
+            noise: CounterNormal::new(1, 2),
         };
         let h = 1e-4;
         let r = run(amp, &[1, 1, 3], h);
