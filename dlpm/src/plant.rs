@@ -384,6 +384,7 @@ pub struct Plant {
     /// Scratch (no allocation per step); `next` is the state being computed.
     gamma: Vec<f64>,
     next: PlateState,
+    mux_next: MultiplexerState,
     acc: Vec<f64>,
     /// The last outputs.
     out: PlantOutputs,
@@ -479,6 +480,7 @@ impl Plant {
             state,
             gamma: vec![0.0; n_out * N_AMPLIFIERS],
             next: PlateState::at_rest(q0, nf),
+            mux_next: MultiplexerState::default(),
             acc: vec![0.0; n_out],
             out: PlantOutputs {
                 q_f: vec![0.0; nf],
@@ -563,7 +565,8 @@ impl Plant {
             current_noise_a: r.amplifier_current_noise_a,
             noise: CounterNormal::new(self.config.seed, CURRENT_NOISE_STREAM),
         };
-        let mut mux = self.state.multiplexer.clone();
+        let mut mux = std::mem::take(&mut self.mux_next);
+        mux.clone_from(&self.state.multiplexer);
         let mut i_end = [0.0; N_AMPLIFIERS];
         i_end.copy_from_slice(&self.state.coil_currents_a);
         let mut i_avg = [0.0; N_AMPLIFIERS];
@@ -603,7 +606,7 @@ impl Plant {
         self.next = next;
         advanced?;
         self.state.coil_currents_a.copy_from_slice(&i_end);
-        self.state.multiplexer = mux;
+        self.mux_next = std::mem::replace(&mut self.state.multiplexer, mux);
         self.state.time_s = t0 + h;
         self.state.warned_low_gap |= clamped;
         self.out.wrench = wrench;

@@ -40,7 +40,7 @@ pub struct Amplifiers {
 }
 
 /// What the multiplexers remember between steps (part of the plant's FMU state).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct MultiplexerState {
     /// The selection of the last step, quadrant 1..4 per amplifier (empty before the first
     /// step: the initial selection is made before the start).
@@ -48,6 +48,21 @@ pub struct MultiplexerState {
     /// Per amplifier, the time its switch makes the newly selected coil, s (before the start:
     /// connected).
     pub connects_at_s: Vec<f64>,
+}
+
+impl Clone for MultiplexerState {
+    fn clone(&self) -> Self {
+        MultiplexerState {
+            sel: self.sel.clone(),
+            connects_at_s: self.connects_at_s.clone(),
+        }
+    }
+
+    /// Into the buffers already there: the plant's step copies the state without allocating.
+    fn clone_from(&mut self, source: &Self) {
+        self.sel.clone_from(&source.sel);
+        self.connects_at_s.clone_from(&source.connects_at_s);
+    }
 }
 
 impl Amplifiers {
