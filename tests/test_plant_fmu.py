@@ -173,6 +173,9 @@ def test_bad_config_keys_and_values_are_errors_naming_the_key(dist_dir, tmp_path
 
     for text, needle in [
         ('{"realism": {"amplifier_bandwidth_hz": -1}}', "amplifier_bandwidth_hz"),
+        ('{"realism": {"multiplexer_dead_time_s": -1e-3}}', "multiplexer_dead_time_s"),
+        ('{"realism": {"frame_suspension": {"frequency_hz": [0, 1, 1, 1]}}}', "frame_suspension.frequency_hz"),
+        ('{"realism": {"frame_suspension": {"amplitude": 1e-6}}}', "amplitude"),
         ('{"no_such_key": 1}', "no_such_key"),
         ('{"seed": "seven"}', "string"),
     ]:
