@@ -73,6 +73,9 @@ pub struct Realism {
     /// in (0, 1]): the glue joints between the blocks, softer in shear than the model's smeared
     /// layer; lowers the twist mode most and changes its shape. Typical 1 (off).
     pub magnet_shear_factor: f64,
+    /// The magnet layer's stiffness distribution over the planform
+    /// (`PlateSpec::magnet_bond_gradient`), [g_x, g_y]; typical [0, 0] (uniform).
+    pub magnet_bond_gradient: [f64; 2],
     /// Unmodelled point mass (glue, mirror mount), kg, at `corner_mass_position_g_m`. Typical 0.02.
     pub corner_mass_kg: f64,
     /// Its position in the plate model's frame G (planform centre, bottom of the magnets), m;
@@ -94,11 +97,12 @@ pub struct Realism {
 }
 
 impl Realism {
-    /// The plate errors of this realism on `spec`: the modulus factor and the corner mass
-    /// (§3.7). What the plant's plate is, and what `dlpm modes --realism` shows.
+    /// The plate errors of this realism on `spec`: the modulus factor, the magnet layer's shear
+    /// factor and bond gradient, and the corner mass (§3.7). What the plant's plate is, and what `dlpm modes --realism` shows.
     pub fn apply_to_plate(&self, spec: &mut PlateSpec) {
         spec.modulus_factor = self.modulus_factor;
         spec.magnet_shear_factor = self.magnet_shear_factor;
+        spec.magnet_bond_gradient = self.magnet_bond_gradient;
         spec.corner_mass_kg = self.corner_mass_kg;
         if let Some(p) = self.corner_mass_position_g_m {
             spec.corner_mass_position_g_m = p;
@@ -113,6 +117,7 @@ impl Realism {
             metrology_offset: MetrologyOffset::default(),
             modulus_factor: 1.0,
             magnet_shear_factor: 1.0,
+            magnet_bond_gradient: [0.0, 0.0],
             corner_mass_kg: 0.0,
             corner_mass_position_g_m: None,
             amplifier_bandwidth_hz: 0.0,
@@ -133,6 +138,7 @@ impl Realism {
             },
             modulus_factor: 0.97,
             magnet_shear_factor: 1.0,
+            magnet_bond_gradient: [0.0, 0.0],
             corner_mass_kg: 0.020,
             corner_mass_position_g_m: None,
             amplifier_bandwidth_hz: 5000.0,
@@ -176,6 +182,7 @@ impl Realism {
             },
             modulus_factor: 1.0 - (1.0 - self.modulus_factor) * k,
             magnet_shear_factor: 1.0 - (1.0 - self.magnet_shear_factor) * k,
+            magnet_bond_gradient: self.magnet_bond_gradient.map(|g| g * k),
             corner_mass_kg: self.corner_mass_kg * k,
             corner_mass_position_g_m: self.corner_mass_position_g_m,
             amplifier_bandwidth_hz: if k == 0.0 {

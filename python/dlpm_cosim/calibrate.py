@@ -40,6 +40,19 @@ class Parameter:
     def from_x(self, x):
         return min(max(math.exp(x), self.low), self.high)
 
+    def config_value(self, v):
+        """What the plant's config key gets for the value `v`."""
+        return float(v)
+
+
+class BondRatio(Parameter):
+    """The magnet layer's stiffness at one edge of the planform over the opposite edge, r: the
+    plate's key is the gradient g = (r - 1) / (r + 1) (stiffness 1 + g·η, η in [-1, 1]), whose
+    sign the log scale of r keeps apart."""
+
+    def config_value(self, v):
+        return (float(v) - 1.0) / (float(v) + 1.0)
+
 
 PARAMETERS = (
     Parameter("modulus_factor", "realism.modulus_factor", 0.70, 1.05, 0.84, "1",
@@ -57,6 +70,14 @@ PARAMETERS = (
               "runs of identical settings but for the position) bound it from both sides: the model's floor "
               "is 0.47x the noise per sample (0.15 nm gives 0.071 nm), so 0.15-1.7 nm; heterodyne "
               "interferometers in air resolve 0.1-1 nm at 10 kHz"),
+    BondRatio("magnet_bond_ratio_y", "realism.magnet_bond_gradient[1]", 0.25, 4.0, 2.333, "1",
+              "the glue joints' stiffness is not uniform over the 325 x 350 mm array (joint thickness and "
+              "cure vary across a bonded plate): the magnet layer's stiffness at the +y edge over the -y "
+              "edge, varying linearly between. It moves modes 1, 2 and 4 by < 0.6 % and mode 3 by 2.5 % (the "
+              "gradient averages out) and changes the shapes, mode 2's most, which the controller's model keeps uniform. "
+              "0.25-4: joints up to twice as thick, or half as cured, on one side as on the other, each way. "
+              "Along y, not x: with the calibrated values otherwise, r = 2.33 along x gave mode 2's Exp. 3 "
+              "4.58 nm, along y 6.99 nm (uniform 4.23)"),
 )
 
 # Table II of the paper: the fit's only targets (mode, experiment) -> e_l2 [nm].
@@ -64,10 +85,18 @@ TARGETS = {(m, f"exp{k}"): experiments.PAPER["standstill"][f"mode{m}"][k - 1] fo
 
 
 def _set(d, dotted, value):
+    """d[a][b]... = value for the key "a.b..."; a last part "name[i]" sets entry i of a list of
+    zeros (the plant's two-entry keys such as `magnet_bond_gradient`)."""
     *path, last = dotted.split(".")
     for p in path:
         d = d.setdefault(p, {})
-    d[last] = value
+    name, _, index = last.partition("[")
+    if index:
+        i = int(index.rstrip("]"))
+        entries = d.setdefault(name, [0.0] * (i + 1))
+        entries[i] = value
+    else:
+        d[last] = value
 
 
 def plant_config(values):
@@ -75,7 +104,7 @@ def plant_config(values):
     cfg = {}
     for p in PARAMETERS:
         if p.name in values:
-            _set(cfg, p.key, float(values[p.name]))
+            _set(cfg, p.key, p.config_value(values[p.name]))
     return cfg
 
 

@@ -282,6 +282,8 @@ pub(super) fn assemble(spec: &PlateSpec, rb: &RigidBody) -> Discrete {
     // Section of the layer stack about z_T = 0: ABD (6×6) and inertia (5×5 on
     // [u0, v0, w, w_x, w_y]).
     let mut abd = vec![vec![0.0; 6]; 6];
+    // the magnet layer's own, which `magnet_bond_gradient` varies over the planform
+    let mut abd_magnets = vec![vec![0.0; 6]; 6];
     let (mut i0, mut i1, mut i2) = (0.0, 0.0, 0.0);
     let mut z0 = -com[2];
     for (index, l) in spec.layers.iter().enumerate() {
@@ -306,6 +308,16 @@ pub(super) fn assemble(spec: &PlateSpec, rb: &RigidBody) -> Discrete {
                 abd[r + 3][c + 3] += q[r][c] * h3;
             }
         }
+        if index == 0 {
+            for r in 0..3 {
+                for c in 0..3 {
+                    abd_magnets[r][c] = q[r][c] * h1;
+                    abd_magnets[r][c + 3] = q[r][c] * h2;
+                    abd_magnets[r + 3][c] = q[r][c] * h2;
+                    abd_magnets[r + 3][c + 3] = q[r][c] * h3;
+                }
+            }
+        }
         let rho = l.density_kg_m3 * l.mass_fraction;
         i0 += rho * h1;
         i1 += rho * h2;
@@ -324,6 +336,7 @@ pub(super) fn assemble(spec: &PlateSpec, rb: &RigidBody) -> Discrete {
     let mut mf = FormSum::new(n);
     let nq = nb + 2;
     let (gx, gw) = gauss_legendre(nq);
+    let mut abd_here = vec![vec![0.0; 6]; 6];
     let jac = grid.half_a * grid.half_b;
     for (ix, &xi) in gx.iter().enumerate() {
         for (iy, &eta) in gx.iter().enumerate() {
@@ -339,7 +352,15 @@ pub(super) fn assemble(spec: &PlateSpec, rb: &RigidBody) -> Discrete {
             b.add(&grid, &mut e[4], W, 0, 2, -1.0);
             b.add(&grid, &mut e[5], W, 1, 1, -2.0);
             let wq = gw[ix] * gw[iy] * jac;
-            kf.add(&e, &abd, wq);
+            let [bond_x, bond_y] = spec.magnet_bond_gradient;
+            // the uniform plate's ABD exactly when the gradient is zero
+            let df = bond_x * xi + bond_y * eta;
+            for r in 0..6 {
+                for c in 0..6 {
+                    abd_here[r][c] = abd[r][c] + df * abd_magnets[r][c];
+                }
+            }
+            kf.add(&e, &abd_here, wq);
             let kin = kinematic_rows(&grid, &b);
             mf.add(&kin[..5], &inertia, wq);
         }

@@ -91,6 +91,12 @@ pub struct PlateSpec {
     /// than the smeared isotropic layer assumes: the twist mode (mode 1) softens most and its
     /// shape changes (§3.7 "plate shear"). Like `modulus_factor`, not seen by the updating.
     pub magnet_shear_factor: f64,
+    /// Relative change of the magnet layer's stiffness (every entry of its Q) per half-length
+    /// of the planform in x and in y, [g_x, g_y]: the layer's stiffness at planform coordinates
+    /// (ξ, η) ∈ [−1, 1]² is (1 + g_x ξ + g_y η) times the uniform one. A distribution of the
+    /// glue joints' stiffness (cure, joint thickness); [0, 0] = uniform. |g_x| + |g_y| < 1.
+    #[serde(default)]
+    pub magnet_bond_gradient: [f64; 2],
     pub updating: Updating,
     /// Modal damping ratio ζ_k of every flexible mode (paper's Z in (3)).
     pub damping_ratio: f64,
@@ -298,6 +304,7 @@ impl PlateSpec {
             corner_mass_position_g_m: [-0.150, -0.130, stack_top],
             modulus_factor: 1.0,
             magnet_shear_factor: 1.0,
+            magnet_bond_gradient: [0.0, 0.0],
             updating: Updating::default(),
             damping_ratio: DEFAULT_DAMPING_RATIO,
             damping_ratio_per_mode: Vec::new(),
@@ -363,6 +370,7 @@ impl PlateSpec {
             corner_mass_position_g_m: [0.0; 3],
             modulus_factor: 1.0,
             magnet_shear_factor: 1.0,
+            magnet_bond_gradient: [0.0, 0.0],
             updating: Updating {
                 enabled: false,
                 ..Updating::default()
@@ -485,6 +493,13 @@ impl PlateSpec {
             "in (0, 1]",
             self.magnet_shear_factor,
         )?;
+        let [gx, gy] = self.magnet_bond_gradient;
+        check(
+            "magnet_bond_gradient (|g_x| + |g_y|)",
+            gx.is_finite() && gy.is_finite() && gx.abs() + gy.abs() < 1.0,
+            "< 1",
+            gx.abs() + gy.abs(),
+        )?;
         check(
             "damping_ratio",
             self.damping_ratio >= 0.0 && self.damping_ratio.is_finite(),
@@ -553,6 +568,7 @@ impl PlateSpec {
             corner_mass_kg: 0.0,
             modulus_factor: 1.0,
             magnet_shear_factor: 1.0,
+            magnet_bond_gradient: [0.0, 0.0],
             ..self.clone()
         }
     }

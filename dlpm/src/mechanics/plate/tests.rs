@@ -616,6 +616,48 @@ fn magnet_shear_softens_the_twist_mode_changes_its_shape_and_leaves_mode_2() {
     }
 }
 
+/// A linear stiffness distribution of the magnet layer averages out of the frequencies to first
+/// order and tilts the shapes (MAC < 1); zero is the uniform plate exactly.
+#[test]
+fn a_bond_gradient_changes_the_shapes_more_than_the_frequencies() {
+    let nominal = updated_model();
+    let spec = PlateSpec {
+        magnet_bond_gradient: [0.0, 0.4],
+        ..PlateSpec::default()
+    };
+    let graded = PlateModel::new(&spec).unwrap();
+    let (f0, f) = (nominal.frequencies_hz(), graded.frequencies_hz());
+    let mac = |k: usize| top_surface_mac(&nominal, &graded, k);
+    println!(
+        "bond gradient [0, 0.4]: Hz {:?} (uniform {:?}); MAC modes 1-4 {:.5} {:.5} {:.5} {:.5}",
+        &f[..4],
+        &f0[..4],
+        mac(0),
+        mac(1),
+        mac(2),
+        mac(3)
+    );
+    for k in 0..4 {
+        assert!(rel(f[k], f0[k]) < 0.03, "mode {} {} Hz", k + 1, f[k]);
+    }
+    assert!(mac(1) < 0.999, "mode 2 MAC {}", mac(1));
+    let zero = PlateModel::new(&PlateSpec {
+        magnet_bond_gradient: [0.0, 0.0],
+        ..PlateSpec::default()
+    })
+    .unwrap();
+    assert_eq!(zero.frequencies_hz(), f0);
+    for bad in [[0.6, 0.5], [1.0, 0.0], [f64::NAN, 0.0]] {
+        let e = PlateModel::new(&PlateSpec {
+            magnet_bond_gradient: bad,
+            ..PlateSpec::default()
+        })
+        .err()
+        .unwrap_or_else(|| panic!("magnet_bond_gradient {bad:?} accepted"));
+        assert!(e.contains("magnet_bond_gradient"), "{e}");
+    }
+}
+
 #[test]
 fn lowest_point_is_the_tilted_corner_and_the_gap_is_1_mm_when_level() {
     let m = updated_model();
