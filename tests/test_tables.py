@@ -117,11 +117,11 @@ def test_table_iii_of_this_build_is_the_committed_calibrated_one(dist_dir, dlpm_
 
 def test_the_calibrated_plates_modes_are_those_the_docs_quote(dlpm_json, tmp_path):
     """README and results.md §2: the calibrated plate (with the realism's 20 g corner mass) has its
-    twist mode at 124 Hz and mode 2 at 489.0 Hz (`dlpm modes --config`)."""
-    c = json.loads(calibrate.SHIPPED.read_text())["fitted"]
+    twist mode at 128 Hz and mode 2 at 504.0 Hz (`dlpm modes --config`). The calibration's plate
+    keys (modulus, shear, bond gradient) are plate spec keys of the same names."""
+    realism = json.loads(calibrate.SHIPPED.read_text())["plant_config"]["realism"]
     cfg = tmp_path / "plate.json"
-    cfg.write_text(json.dumps({"modulus_factor": c["modulus_factor"],
-                               "magnet_shear_factor": c["magnet_shear_factor"], "corner_mass_kg": 0.02}))
+    cfg.write_text(json.dumps(dict(realism, corner_mass_kg=0.02)))
     f = [m["frequency_hz"] for m in dlpm_json("modes", "--config", str(cfg))["modes"]]
     print(f)
-    assert (round(f[0], 1), round(f[1], 1), round(f[3]), round(f[4])) == (123.6, 489.0, 731, 796)
+    assert (round(f[0], 1), round(f[1], 1), round(f[3]), round(f[4])) == (128.4, 504.0, 757, 834)
