@@ -327,8 +327,7 @@ pub struct PlantState {
     pub plate: PlateState,
     /// Currents the coils carry (amplifier outputs), A.
     pub coil_currents_a: Vec<f64>,
-    /// The multiplexers' last selection and pending switches.
-    #[serde(default)]
+    /// The multiplexers' last selection and pending switches (serialised FMU states format 3).
     pub multiplexer: MultiplexerState,
     /// Time of `plate`, s from the start of the simulation. The noise of every reading is a
     /// function of the sensor sample this time falls in (`rng::CounterNormal`), so the state

@@ -251,8 +251,9 @@ pub const SNAPSHOT_MAGIC: &[u8; 8] = b"FMI2RSST";
 /// Version of the serialised format; bumped whenever the layout changes, the layer's or a
 /// model's `Slave::State` (the GUID does not change with the state: a state of an older build
 /// with the same variables would otherwise decode into wrong values). 2: the plant's state
-/// holds no noise generators (counter-based noise).
-pub const SNAPSHOT_FORMAT: u32 = 2;
+/// holds no noise generators (counter-based noise). 3: the plant's state holds its multiplexers'
+/// last selection and pending switches.
+pub const SNAPSHOT_FORMAT: u32 = 3;
 
 /// One FMU instance. The fields are public for the ABI layers (this crate's `abi` and the
 /// `fmi3` crate's); models never see an instance, only a [`View`] and a [`Context`].
