@@ -98,7 +98,8 @@ pub struct Realism {
 
 impl Realism {
     /// The plate errors of this realism on `spec`: the modulus factor, the magnet layer's shear
-    /// factor and bond gradient, and the corner mass (§3.7). What the plant's plate is, and what `dlpm modes --realism` shows.
+    /// factor and bond gradient, and the corner mass (§3.7). What the plant's plate is, and what
+    /// `dlpm modes --realism` shows.
     pub fn apply_to_plate(&self, spec: &mut PlateSpec) {
         spec.modulus_factor = self.modulus_factor;
         spec.magnet_shear_factor = self.magnet_shear_factor;
@@ -570,6 +571,7 @@ impl Plant {
             dead_time_s: r.multiplexer_dead_time_s,
             current_noise_a: r.amplifier_current_noise_a,
             noise: CounterNormal::new(self.config.seed, CURRENT_NOISE_STREAM),
+            sample: self.sensors.sample_at(t0),
         };
         let mut mux = std::mem::take(&mut self.mux_next);
         mux.clone_from(&self.state.multiplexer);

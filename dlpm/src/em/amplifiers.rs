@@ -15,17 +15,15 @@
 //! - **Current noise**: white, σ_i RMS per amplifier and 0.1 ms sample (the controller's), on
 //!   the set-point the loop follows: the noise of the current measurement and the DAC that a
 //!   current loop cannot tell from the set-point. Deviate 40·n + k of its own stream for
-//!   amplifier k in sample n, the sample of the step's start (`rng::sample_index`): a pure
-//!   function of time, held over a step.
+//!   amplifier k in sample n, the plant's sensor sample of the step's start
+//!   (`Sensors::sample_at`, the clock of all its noise): a pure function of time, held over a
+//!   step.
 //!
 //! The mechanics see each coil's step average (which makes the impulse of the step exact), the
 //! next step starts from the current at its end.
 
-use crate::rng::{sample_index, CounterNormal};
+use crate::rng::CounterNormal;
 use serde::{Deserialize, Serialize};
-
-/// The sample period of the current noise, s: the controller's (docs/design.md §4.1).
-pub const NOISE_SAMPLE_S: f64 = 1e-4;
 
 /// The amplifiers' model errors, from the plant's realism.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -37,6 +35,8 @@ pub struct Amplifiers {
     /// σ_i, A RMS per sample (0: none), and the deviates it scales.
     pub current_noise_a: f64,
     pub noise: CounterNormal,
+    /// The sensor sample n of the step's start, which numbers its deviates.
+    pub sample: u64,
 }
 
 /// What the multiplexers remember between steps (part of the plant's FMU state).
@@ -95,7 +95,7 @@ impl Amplifiers {
         mux.sel.clear();
         mux.sel.extend_from_slice(sel);
         let whole = self.weights(h);
-        let first = sample_index(t0, NOISE_SAMPLE_S).wrapping_mul(n as u64);
+        let first = self.sample.wrapping_mul(n as u64);
         for k in 0..n {
             let mut ic = set_a[k];
             if self.current_noise_a > 0.0 {
@@ -104,13 +104,14 @@ impl Amplifiers {
             let i0 = currents_a[k];
             // the part of the step before the switch makes the coil carries nothing
             let dead = (mux.connects_at_s[k] - t0).clamp(0.0, h);
-            if dead == 0.0 {
-                let (decay, avg) = whole;
-                avg_a[k] = ic + (i0 - ic) * avg;
-                currents_a[k] = ic + (i0 - ic) * decay;
-            } else if dead < h {
+            if dead < h {
+                // live / h is exactly 1 for a connected coil
                 let live = h - dead;
-                let (decay, avg) = self.weights(live);
+                let (decay, avg) = if dead == 0.0 {
+                    whole
+                } else {
+                    self.weights(live)
+                };
                 avg_a[k] = (ic + (i0 - ic) * avg) * (live / h);
                 currents_a[k] = ic + (i0 - ic) * decay;
             } else {
@@ -161,6 +162,7 @@ mod tests {
             dead_time_s: 2.5e-4,
             current_noise_a: 0.0,
             noise: CounterNormal::new(1, 2),
+            sample: 0,
         };
         let h = 1e-4;
         let r = run(amp, &[1, 1, 2, 2, 2, 2], h);
@@ -183,13 +185,19 @@ mod tests {
             dead_time_s: 0.0,
             current_noise_a: 2e-3,
             noise: CounterNormal::new(1, 2),
+            sample: 0,
         };
-        let (n, h) = (2, NOISE_SAMPLE_S);
+        let (n, h) = (2, 1e-4);
+        // the plant's numbering of a step's sensor sample
+        let at = |t: f64| Amplifiers {
+            sample: crate::rng::sample_index(t, h),
+            ..amp
+        };
         let mut mux = MultiplexerState::default();
         let (mut i, mut avg) = (vec![0.0; n], vec![0.0; n]);
         let mut e = Vec::new();
         for s in 0..20_000 {
-            amp.step(
+            at(s as f64 * h).step(
                 &mut mux,
                 &mut i,
                 &[1.0, -1.0],
@@ -215,7 +223,7 @@ mod tests {
         assert!((lag1 / 4e-6).abs() < 0.03 && (cross / 4e-6).abs() < 0.03);
         // half-sample steps within sample 7 carry its deviate twice
         let t = 7.0 * h;
-        amp.step(
+        at(t).step(
             &mut mux,
             &mut i,
             &[1.0, -1.0],
@@ -224,7 +232,7 @@ mod tests {
             &mut avg,
         );
         let a = avg[0];
-        amp.step(
+        at(t + h / 2.0).step(
             &mut mux,
             &mut i,
             &[1.0, -1.0],
@@ -243,6 +251,7 @@ mod tests {
             dead_time_s: 0.0,
             current_noise_a: 0.0,
             noise: CounterNormal::new(1, 2),
+            sample: 0,
         };
         let h = 1e-4;
         let r = run(amp, &[1, 1, 3], h);

@@ -300,23 +300,22 @@ pub(super) fn assemble(spec: &PlateSpec, rb: &RigidBody) -> Discrete {
             (z1 * z1 - z0 * z0) / 2.0,
             (z1.powi(3) - z0.powi(3)) / 3.0,
         );
+        let mut own = vec![vec![0.0; 6]; 6];
         for r in 0..3 {
             for c in 0..3 {
-                abd[r][c] += q[r][c] * h1;
-                abd[r][c + 3] += q[r][c] * h2;
-                abd[r + 3][c] += q[r][c] * h2;
-                abd[r + 3][c + 3] += q[r][c] * h3;
+                own[r][c] = q[r][c] * h1;
+                own[r][c + 3] = q[r][c] * h2;
+                own[r + 3][c] = q[r][c] * h2;
+                own[r + 3][c + 3] = q[r][c] * h3;
+            }
+        }
+        for (sum, layer) in abd.iter_mut().zip(&own) {
+            for (s, l) in sum.iter_mut().zip(layer) {
+                *s += l;
             }
         }
         if index == 0 {
-            for r in 0..3 {
-                for c in 0..3 {
-                    abd_magnets[r][c] = q[r][c] * h1;
-                    abd_magnets[r][c + 3] = q[r][c] * h2;
-                    abd_magnets[r + 3][c] = q[r][c] * h2;
-                    abd_magnets[r + 3][c + 3] = q[r][c] * h3;
-                }
-            }
+            abd_magnets = own;
         }
         let rho = l.density_kg_m3 * l.mass_fraction;
         i0 += rho * h1;
@@ -337,6 +336,7 @@ pub(super) fn assemble(spec: &PlateSpec, rb: &RigidBody) -> Discrete {
     let nq = nb + 2;
     let (gx, gw) = gauss_legendre(nq);
     let mut abd_here = vec![vec![0.0; 6]; 6];
+    let [bond_x, bond_y] = spec.magnet_bond_gradient;
     let jac = grid.half_a * grid.half_b;
     for (ix, &xi) in gx.iter().enumerate() {
         for (iy, &eta) in gx.iter().enumerate() {
@@ -352,7 +352,6 @@ pub(super) fn assemble(spec: &PlateSpec, rb: &RigidBody) -> Discrete {
             b.add(&grid, &mut e[4], W, 0, 2, -1.0);
             b.add(&grid, &mut e[5], W, 1, 1, -2.0);
             let wq = gw[ix] * gw[iy] * jac;
-            let [bond_x, bond_y] = spec.magnet_bond_gradient;
             // the uniform plate's ABD exactly when the gradient is zero
             let df = bond_x * xi + bond_y * eta;
             for r in 0..6 {

@@ -606,13 +606,13 @@ fn magnet_shear_softens_the_twist_mode_changes_its_shape_and_leaves_mode_2() {
     // Not a uniform scale: the shape moves too (a modulus factor alone keeps MAC 1).
     assert!(mac(0) < 0.9999, "{}", mac(0));
     for bad in [0.0, -0.1, 1.2, f64::NAN] {
-        let e = PlateModel::new(&PlateSpec {
-            magnet_shear_factor: bad,
-            ..PlateSpec::default()
-        })
-        .err()
-        .unwrap_or_else(|| panic!("magnet_shear_factor {bad} accepted"));
-        assert!(e.contains("magnet_shear_factor"), "{e}");
+        assert_refused(
+            PlateSpec {
+                magnet_shear_factor: bad,
+                ..PlateSpec::default()
+            },
+            "magnet_shear_factor",
+        );
     }
 }
 
@@ -648,14 +648,22 @@ fn a_bond_gradient_changes_the_shapes_more_than_the_frequencies() {
     .unwrap();
     assert_eq!(zero.frequencies_hz(), f0);
     for bad in [[0.6, 0.5], [1.0, 0.0], [f64::NAN, 0.0]] {
-        let e = PlateModel::new(&PlateSpec {
-            magnet_bond_gradient: bad,
-            ..PlateSpec::default()
-        })
-        .err()
-        .unwrap_or_else(|| panic!("magnet_bond_gradient {bad:?} accepted"));
-        assert!(e.contains("magnet_bond_gradient"), "{e}");
+        assert_refused(
+            PlateSpec {
+                magnet_bond_gradient: bad,
+                ..PlateSpec::default()
+            },
+            "magnet_bond_gradient",
+        );
     }
+}
+
+/// `spec` is refused with a message naming `key`.
+fn assert_refused(spec: PlateSpec, key: &str) {
+    let e = PlateModel::new(&spec)
+        .err()
+        .unwrap_or_else(|| panic!("{key} accepted in {spec:?}"));
+    assert!(e.contains(key), "{e}");
 }
 
 #[test]
